@@ -1,0 +1,90 @@
+// A thin RAII layer over the HDF5 C API: files, groups, whole-array datasets (chunked and
+// compressed), string tables and attributes. Every failure throws Error naming the file and
+// the dataset. Layouts are documented in README.md ("Output formats").
+#pragma once
+
+#include <hdf5.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace graspflow::h5 {
+
+// Owns one HDF5 identifier.
+class Id {
+ public:
+  Id() = default;
+  Id(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
+  Id(Id&& o) noexcept : id_(o.id_), close_(o.close_) { o.id_ = H5I_INVALID_HID; }
+  Id& operator=(Id&& o) noexcept;
+  Id(const Id&) = delete;
+  Id& operator=(const Id&) = delete;
+  ~Id() { reset(); }
+  hid_t get() const { return id_; }
+  void reset();
+
+ private:
+  hid_t id_ = H5I_INVALID_HID;
+  herr_t (*close_)(hid_t) = nullptr;
+};
+
+// A group or file, with the file name kept for error messages. Groups close with their last
+// Location copy (files are opened with H5F_CLOSE_STRONG, so closing the file closes them too).
+struct Location {
+  hid_t id;
+  std::string file;
+  std::shared_ptr<Id> owner;  // null for a file's root
+};
+
+class File {
+ public:
+  static File create(const std::filesystem::path& path);  // truncates
+  static File open_read(const std::filesystem::path& path);
+  Location root() const { return {id_.get(), path_, nullptr}; }
+  const std::string& path() const { return path_; }
+  void close();  // flushes; throws on failure (a full disk shows here)
+
+ private:
+  Id id_;
+  std::string path_;
+};
+
+struct WriteOptions {
+  std::size_t chunk_rows = 4096;  // rows along the first dimension per chunk
+  int deflate_level = 4;          // 0 disables compression
+};
+
+Location group(const Location& parent, const std::string& path);  // creates missing groups
+bool exists(const Location& loc, const std::string& path);
+// Number of rows (first dimension) of a dataset; all its dims through `dims`.
+std::vector<hsize_t> dims(const Location& loc, const std::string& name);
+
+template <class T>
+void write(const Location& loc, const std::string& name, std::span<const T> data,
+           const std::vector<hsize_t>& shape, const WriteOptions& options = {});
+template <class T>
+std::vector<T> read(const Location& loc, const std::string& name,
+                    std::vector<hsize_t>* shape = nullptr);
+
+void write_strings(const Location& loc, const std::string& name,
+                   const std::vector<std::string>& values);
+std::vector<std::string> read_strings(const Location& loc, const std::string& name);
+// A scalar variable-length string dataset (ACRONYM stores /object/file and /gripper/type so).
+void write_string(const Location& loc, const std::string& name, const std::string& value);
+
+void set_attr(const Location& loc, const std::string& name, const std::string& value);
+void set_attr(const Location& loc, const std::string& name, std::int64_t value);
+void set_attr(const Location& loc, const std::string& name, double value);
+bool has_attr(const Location& loc, const std::string& name);
+std::string attr_string(const Location& loc, const std::string& name);
+std::int64_t attr_int(const Location& loc, const std::string& name);
+double attr_double(const Location& loc, const std::string& name);
+
+// Silences HDF5's own error printing (errors are rethrown as Error). Called by File.
+void silence_hdf5_errors();
+
+}  // namespace graspflow::h5

@@ -1,0 +1,74 @@
+#include "graspflow/core/atomic_file.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+
+#include "graspflow/core/error.h"
+
+namespace graspflow {
+namespace {
+
+std::atomic<unsigned> temp_counter{0};
+
+void fsync_path(const std::filesystem::path& path, int flags) {
+  const int fd = ::open(path.c_str(), flags);
+  if (fd < 0) return;  // best effort: the rename below is what makes the output visible
+  ::fsync(fd);
+  ::close(fd);
+}
+
+}  // namespace
+
+void require_writable_dir(const std::filesystem::path& dir, bool create) {
+  std::error_code ec;
+  if (create) std::filesystem::create_directories(dir, ec);
+  if (!std::filesystem::is_directory(dir))
+    fail(dir.string(), "output folder does not exist{}", ec ? " (" + ec.message() + ")" : "");
+  if (::access(dir.c_str(), W_OK) != 0)
+    fail(dir.string(), "output folder is not writable: {}", std::strerror(errno));
+}
+
+AtomicOutput::AtomicOutput(std::filesystem::path final_path) : final_path_(std::move(final_path)) {
+  std::filesystem::path dir = final_path_.parent_path();
+  if (dir.empty()) dir = ".";
+  require_writable_dir(dir, false);
+  temp_path_ = dir / fmt::format("{}.tmp.{}.{}", final_path_.filename().string(), ::getpid(),
+                                 temp_counter.fetch_add(1));
+}
+
+AtomicOutput::~AtomicOutput() {
+  if (!committed_) {
+    std::error_code ignored;
+    std::filesystem::remove(temp_path_, ignored);
+  }
+}
+
+void AtomicOutput::commit() {
+  if (!std::filesystem::exists(temp_path_))
+    fail(final_path_.string(), "nothing was written to the temporary file {}", temp_path_.string());
+  fsync_path(temp_path_, O_RDONLY);
+  if (std::rename(temp_path_.c_str(), final_path_.c_str()) != 0)
+    fail(final_path_.string(), "cannot rename {} into place: {}", temp_path_.string(),
+         std::strerror(errno));
+  committed_ = true;
+  fsync_path(final_path_.parent_path().empty() ? "." : final_path_.parent_path(),
+             O_RDONLY | O_DIRECTORY);
+}
+
+void write_file_atomically(const std::filesystem::path& path, std::string_view content) {
+  AtomicOutput out(path);
+  {
+    std::ofstream file(out.temp_path(), std::ios::binary);
+    file.write(content.data(), static_cast<std::streamsize>(content.size()));
+    file.flush();
+    if (!file) fail(path.string(), "write failed (disk full?)");
+  }
+  out.commit();
+}
+
+}  // namespace graspflow

@@ -1,0 +1,1 @@
+# graspflow_refine: see issues; sources are added as the module grows.

@@ -1,0 +1,4 @@
+graspflow_library(graspflow_sim
+  SOURCES src/mesh.cc src/object.cc
+  PUBLIC_DEPS graspflow_core mujoco::mujoco
+  PRIVATE_DEPS PkgConfig::QHULL)

@@ -1,0 +1,4 @@
+add_executable(core_tests core_config_test.cc)
+target_link_libraries(core_tests PRIVATE graspflow_core GTest::gtest_main)
+graspflow_target_settings(core_tests)
+gtest_discover_tests(core_tests)

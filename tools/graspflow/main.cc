@@ -1,0 +1,31 @@
+// graspflow: grasp dataset generation in simulation and grasp refinement benchmarks.
+#include <cstdio>
+#include <cstdlib>
+
+#include "commands.h"
+#include "graspflow/core/error.h"
+#include "graspflow/core/version.h"
+
+namespace graspflow::cli {
+
+void run_guarded(const std::string& command, const std::function<void()>& body) {
+  try {
+    body();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "graspflow %s: error: %s\n", command.c_str(), e.what());
+    std::exit(1);
+  }
+}
+
+}  // namespace graspflow::cli
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "graspflow: label grasps in MuJoCo, refine them with GraspFlow, benchmark the result.\n"
+      "Run 'graspflow <command> --help' for the options of each command."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", graspflow::project_version());
+  graspflow::cli::add_objects_command(app);
+  CLI11_PARSE(app, argc, argv);
+  return 0;
+}
