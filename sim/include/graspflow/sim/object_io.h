@@ -1,0 +1,29 @@
+// Object files. An object is two files side by side:
+//   <name>.obj   one mesh ("o" group) per convex part, named after the part, in the object frame
+//   <name>.json  metadata: name, category, instance seed, split, source, scale, density,
+//                friction, parts (name, label), mass, volume, com, inertia, geometry hash
+// An object set is a folder of such pairs plus index.json listing them in order.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "graspflow/sim/object.h"
+
+namespace graspflow::sim {
+
+// Writes <dir>/<name>.obj and <dir>/<name>.json atomically.
+void write_object(const ObjectModel& object, const std::filesystem::path& dir);
+// Reads an object from its .json file (the .obj beside it holds the geometry).
+ObjectModel read_object(const std::filesystem::path& json_path);
+
+// Writes every object and index.json.
+void write_object_set(const std::vector<ObjectModel>& objects, const std::filesystem::path& dir);
+std::vector<ObjectModel> read_object_set(const std::filesystem::path& dir);
+
+// Resolves a user's object argument: an object .json, a mesh file of any format assimp reads
+// (imported with default options at `scale`), or "DIR/NAME" naming an object of a set.
+ObjectModel load_object(const std::string& spec, double scale = 1.0);
+
+}  // namespace graspflow::sim
