@@ -1,4 +1,10 @@
 graspflow_library(graspflow_sim
-  SOURCES src/grasp_io.cc src/mesh.cc src/object.cc
+  SOURCES src/grasp_io.cc src/mesh.cc src/object.cc src/primitives.cc src/world.cc
   PUBLIC_DEPS graspflow_core mujoco::mujoco
   PRIVATE_DEPS PkgConfig::QHULL)
+
+# The hand asset is compiled into the library so the tool runs from any folder.
+file(READ ${PROJECT_SOURCE_DIR}/assets/panda_hand.xml GRASPFLOW_HAND_XML)
+configure_file(src/hand_asset.cc.in ${CMAKE_CURRENT_BINARY_DIR}/hand_asset.cc @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/assets/panda_hand.xml)
+target_sources(graspflow_sim PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/hand_asset.cc)

@@ -2,3 +2,8 @@ add_executable(core_tests core_config_test.cc)
 target_link_libraries(core_tests PRIVATE graspflow_core GTest::gtest_main)
 graspflow_target_settings(core_tests)
 gtest_discover_tests(core_tests)
+
+add_executable(sim_hand_tests sim_hand_test.cc)
+target_link_libraries(sim_hand_tests PRIVATE graspflow_sim GTest::gtest_main)
+graspflow_target_settings(sim_hand_tests)
+gtest_discover_tests(sim_hand_tests)

@@ -1,0 +1,148 @@
+// The simulated world: the free-floating Panda hand (assets/panda_hand.xml) and one free object,
+// compiled once into a read-only World (mjModel), simulated through per-worker WorldData (mjData),
+// as MuJoCo and Pinocchio split Model and Data.
+//
+// World frame W = the object frame O at the start of a trial: the object is placed at the origin
+// with identity rotation, so a grasp pose X_OG is also the hand's initial pose in W.
+#pragma once
+
+#include <mujoco/mujoco.h>
+
+#include <array>
+#include <memory>
+#include <string>
+
+#include "graspflow/core/config.h"
+#include "graspflow/core/pose.h"
+#include "graspflow/sim/object.h"
+
+namespace graspflow::sim {
+
+// MuJoCo solver and contact settings. Defaults follow REFERENCE.md section 4: elliptic cones,
+// impratio 10 and the Newton solver keep a held object from creeping.
+struct PhysicsConfig {
+  double timestep_s = 0.002;
+  std::string cone = "elliptic";
+  double impratio = 10.0;
+  int solver_iterations = 50;
+  int noslip_iterations = 0;
+  double contact_timeconst_s = 0.004;  // contact and weld stiffness (>= 2 timesteps)
+  double torsional_friction_m = 0.005;
+  double rolling_friction_m = 0.0001;
+  std::array<double, 3> gravity_m_s2{0.0, 0.0, 0.0};  // off: the paper's free-floating setup
+
+  template <class V>
+  void visit(V& v) {
+    v("timestep_s", timestep_s, in_range(1e-4, 0.01));
+    v.choice("cone", cone, {"elliptic", "pyramidal"});
+    v("impratio", impratio, in_range(1.0, 100.0));
+    v("solver_iterations", solver_iterations, in_range(1, 1000));
+    v("noslip_iterations", noslip_iterations, in_range(0, 100));
+    v("contact_timeconst_s", contact_timeconst_s, positive());
+    v("torsional_friction_m", torsional_friction_m, non_negative());
+    v("rolling_friction_m", rolling_friction_m, non_negative());
+    v("gravity_m_s2", gravity_m_s2);
+  }
+};
+
+// The hand's drive. Each finger is a position servo whose force saturates at grip_force_n;
+// closing commands a target past fully closed, so a finger in contact squeezes with exactly
+// that force.
+struct HandConfig {
+  double grip_force_n = 70.0;          // per finger (Franka: 70 N continuous)
+  double finger_gain_n_per_m = 5000.0;  // servo stiffness
+  double finger_damping_ns_per_m = 140.0;  // sets the closing speed: grip_force / damping m/s
+  double hand_mass_kg = 0.73;
+  double pad_friction = 1.0;  // hand-object contacts use the object's friction (priority)
+
+  template <class V>
+  void visit(V& v) {
+    v("grip_force_n", grip_force_n, positive());
+    v("finger_gain_n_per_m", finger_gain_n_per_m, positive());
+    v("finger_damping_ns_per_m", finger_damping_ns_per_m, positive());
+    v("hand_mass_kg", hand_mass_kg, positive());
+    v("pad_friction", pad_friction, positive());
+  }
+};
+
+struct WorldConfig {
+  PhysicsConfig physics;
+  HandConfig hand;
+  template <class V>
+  void visit(V& v) {
+    v.section("physics", physics);
+    v.section("hand", hand);
+  }
+};
+
+// The hand asset's MJCF text (assets/panda_hand.xml, embedded at build time).
+const std::string& panda_hand_mjcf();
+
+// MuJoCo's version string, for output metadata.
+std::string mujoco_version();
+
+// MJCF text of the world: options, the hand (included) and the object as a free body of mesh
+// geoms, one per convex part, with its inertia from the object's mass properties.
+std::string world_mjcf(const ObjectModel& object, const WorldConfig& config);
+
+class World {
+ public:
+  World(const ObjectModel& object, const WorldConfig& config);
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+  ~World();
+
+  const mjModel* model() const { return model_; }
+  const ObjectModel& object() const { return object_; }
+  const WorldConfig& config() const { return config_; }
+
+  // Ids into the model.
+  int hand_body = -1, object_body = -1, mocap_index = -1;
+  std::array<int, 2> finger_qpos{};      // qpos address of each finger (0 left/+x, 1 right/-x)
+  std::array<int, 2> finger_actuator{};
+  std::array<int, 2> pad_geom{};
+  int hand_qpos = -1, object_qpos = -1, hand_dof = -1, object_dof = -1;
+  int object_first_geom = -1, object_geom_count = 0;
+
+ private:
+  ObjectModel object_;
+  WorldConfig config_;
+  mjModel* model_ = nullptr;
+};
+
+// Per-worker simulation state of a World.
+class WorldData {
+ public:
+  explicit WorldData(const World& world);
+  WorldData(const WorldData&) = delete;
+  WorldData& operator=(const WorldData&) = delete;
+  ~WorldData();
+
+  const World& world() const { return world_; }
+  mjData* data() { return data_; }
+  const mjData* data() const { return data_; }
+
+  // Resets to: object at rest at the origin, hand at X_WG at rest with both fingers at
+  // `finger_opening_m` (per finger) and commanded to stay there, mocap on the hand.
+  void reset(const Pose& X_WG, double finger_opening_m);
+
+  void command_finger_opening(double opening_m);  // per finger, 0..0.04
+  void command_close();                           // squeeze with the grip force
+  void set_hand_target(const Pose& X_WG);         // moves the mocap body
+  // One mj_step. Returns false when MuJoCo warned (bad qacc, NaN...) during the step.
+  bool step();
+
+  Pose hand_pose() const;    // X_WG of the hand body (the grasp frame)
+  Pose object_pose() const;  // X_WO
+  double finger_width() const;  // m, distance between the pads' inner faces
+  // Whether the pad (0 left, 1 right) touches the object; the summed normal force through
+  // `normal_force_n` if given.
+  bool pad_touches_object(int pad, double* normal_force_n = nullptr) const;
+  double simulated_time() const { return data_->time; }
+
+ private:
+  const World& world_;
+  mjData* data_ = nullptr;
+};
+
+}  // namespace graspflow::sim

@@ -1,0 +1,43 @@
+#include "graspflow/sim/primitives.h"
+
+#include <cmath>
+#include <numbers>
+
+namespace graspflow::sim {
+namespace {
+
+ObjectModel single_part_object(const std::string& name, std::vector<Vec3> points,
+                               double density_kg_m3, double friction) {
+  ObjectModel object;
+  object.name = name;
+  object.category = "primitive";
+  object.density_kg_m3 = density_kg_m3;
+  object.friction = friction;
+  object.parts.push_back({"body_0", "body", convex_hull(points)});
+  object.update_mass();
+  return object;
+}
+
+}  // namespace
+
+ObjectModel make_box_object(const std::string& name, const Vec3& size_m, double density_kg_m3,
+                            double friction) {
+  std::vector<Vec3> corners;
+  for (int i = 0; i < 8; ++i)
+    corners.emplace_back((i & 1 ? 0.5 : -0.5) * size_m.x(), (i & 2 ? 0.5 : -0.5) * size_m.y(),
+                         (i & 4 ? 0.5 : -0.5) * size_m.z());
+  return single_part_object(name, corners, density_kg_m3, friction);
+}
+
+ObjectModel make_cylinder_object(const std::string& name, double radius_m, double height_m,
+                                 int sides, double density_kg_m3, double friction) {
+  std::vector<Vec3> points;
+  for (int i = 0; i < sides; ++i) {
+    const double angle = 2.0 * std::numbers::pi * i / sides;
+    for (double z : {-0.5 * height_m, 0.5 * height_m})
+      points.emplace_back(radius_m * std::cos(angle), radius_m * std::sin(angle), z);
+  }
+  return single_part_object(name, points, density_kg_m3, friction);
+}
+
+}  // namespace graspflow::sim

@@ -1,0 +1,242 @@
+#include "graspflow/sim/world.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstring>
+#include <mutex>
+#include <sstream>
+
+#include "graspflow/core/error.h"
+
+namespace graspflow::sim {
+namespace {
+
+// mj_loadXML uses process-wide state (error callbacks, parser): compile one model at a time.
+std::mutex compile_mutex;
+
+int require_id(const mjModel* m, mjtObj type, const char* name) {
+  const int id = mj_name2id(m, type, name);
+  if (id < 0) fail("World", "panda_hand.xml has no element named '{}'", name);
+  return id;
+}
+
+// Sum of the warnings that mean the step went wrong.
+int trouble_count(const mjData* d) {
+  return d->warning[mjWARN_BADQACC].number + d->warning[mjWARN_BADQPOS].number +
+         d->warning[mjWARN_BADQVEL].number + d->warning[mjWARN_BADCTRL].number +
+         d->warning[mjWARN_CONTACTFULL].number + d->warning[mjWARN_CNSTRFULL].number +
+         d->warning[mjWARN_INERTIA].number;
+}
+
+void write_pose_qpos(mjtNum* qpos, const Pose& X) {
+  const Eigen::Quaterniond q(X.linear());
+  qpos[0] = X.translation().x();
+  qpos[1] = X.translation().y();
+  qpos[2] = X.translation().z();
+  qpos[3] = q.w();
+  qpos[4] = q.x();
+  qpos[5] = q.y();
+  qpos[6] = q.z();
+}
+
+Pose body_pose(const mjData* d, int body) {
+  Pose X = Pose::Identity();
+  X.translation() = Eigen::Map<const Eigen::Vector3d>(d->xpos + 3 * body);
+  X.linear() = Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>>(d->xmat + 9 * body);
+  return X;
+}
+
+}  // namespace
+
+std::string mujoco_version() { return mj_versionString(); }
+
+std::string world_mjcf(const ObjectModel& object, const WorldConfig& config) {
+  const PhysicsConfig& physics = config.physics;
+  std::string xml = panda_hand_mjcf();
+  const std::string option = fmt::format(
+      "\n  <option timestep=\"{}\" cone=\"{}\" impratio=\"{}\" solver=\"Newton\" "
+      "iterations=\"{}\" noslip_iterations=\"{}\" gravity=\"{} {} {}\"/>\n"
+      "  <size nconmax=\"400\" njmax=\"2000\"/>\n",
+      physics.timestep_s, physics.cone, physics.impratio, physics.solver_iterations,
+      physics.noslip_iterations, physics.gravity_m_s2[0], physics.gravity_m_s2[1],
+      physics.gravity_m_s2[2]);
+  const std::size_t root = xml.find("<mujoco");
+  xml.insert(xml.find('>', root) + 1, option);
+
+  std::ostringstream assets, body;
+  assets << "\n  <asset>\n";
+  body << "    <body name=\"object\">\n      <freejoint name=\"object_free\"/>\n";
+  const MassProperties& mass = object.mass;
+  const Mat3& I = mass.inertia_about_com;
+  body << fmt::format(
+      "      <inertial pos=\"{} {} {}\" mass=\"{}\" fullinertia=\"{} {} {} {} {} {}\"/>\n",
+      mass.com.x(), mass.com.y(), mass.com.z(), mass.mass_kg, I(0, 0), I(1, 1), I(2, 2), I(0, 1),
+      I(0, 2), I(1, 2));
+  for (std::size_t p = 0; p < object.parts.size(); ++p) {
+    assets << fmt::format("    <mesh name=\"object_part_{}\" vertex=\"", p);
+    for (const Vec3& v : object.parts[p].hull.vertices)
+      assets << fmt::format("{:.9g} {:.9g} {:.9g} ", v.x(), v.y(), v.z());
+    assets << "\"/>\n";
+    // priority 1: hand-object contacts take the object's friction and softness.
+    body << fmt::format(
+        "      <geom name=\"object_part_{0}\" type=\"mesh\" mesh=\"object_part_{0}\" "
+        "contype=\"0\" conaffinity=\"1\" condim=\"4\" priority=\"1\" friction=\"{1} {2} {3}\" "
+        "solref=\"{4} 1\" rgba=\"0.85 0.35 0.2 1\" group=\"0\"/>\n",
+        p, object.friction, physics.torsional_friction_m, physics.rolling_friction_m,
+        physics.contact_timeconst_s);
+  }
+  assets << "  </asset>\n";
+  body << "    </body>\n  ";
+  xml.insert(xml.find("</worldbody>"), body.str());
+  xml.insert(xml.find("<worldbody>"), assets.str() + "  ");
+  return xml;
+}
+
+World::World(const ObjectModel& object, const WorldConfig& config)
+    : object_(object), config_(config) {
+  validate_config(config_);
+  if (object_.parts.empty()) fail("World", "object '{}' has no convex parts", object_.name);
+  if (!(object_.mass.mass_kg > 0))
+    fail("World", "object '{}' has no mass (mass properties not computed?)", object_.name);
+  const std::string xml = world_mjcf(object_, config_);
+  {
+    std::lock_guard lock(compile_mutex);
+    auto vfs = std::make_unique<mjVFS>();  // ~2 MB: keep it off the stack
+    mj_defaultVFS(vfs.get());
+    const char* name = "graspflow_world.xml";
+    if (mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(xml.size())) != 0)
+      fail("World", "cannot allocate MuJoCo's virtual file for '{}'", object_.name);
+    const int file = mj_findFileVFS(vfs.get(), name);
+    std::memcpy(vfs->filedata[file], xml.data(), xml.size());
+    char error[1024] = "";
+    model_ = mj_loadXML(name, vfs.get(), error, sizeof(error));
+    mj_deleteVFS(vfs.get());
+    if (!model_) fail("World", "MuJoCo rejected the model of object '{}': {}", object_.name, error);
+  }
+
+  hand_body = require_id(model_, mjOBJ_BODY, "hand");
+  object_body = require_id(model_, mjOBJ_BODY, "object");
+  mocap_index = model_->body_mocapid[require_id(model_, mjOBJ_BODY, "hand_target")];
+  const char* fingers[2] = {"left_finger", "right_finger"};
+  const char* pads[2] = {"left_pad", "right_pad"};
+  for (int i = 0; i < 2; ++i) {
+    finger_qpos[i] = model_->jnt_qposadr[require_id(model_, mjOBJ_JOINT, fingers[i])];
+    finger_actuator[i] = require_id(model_, mjOBJ_ACTUATOR, fingers[i]);
+    pad_geom[i] = require_id(model_, mjOBJ_GEOM, pads[i]);
+  }
+  const int hand_joint = require_id(model_, mjOBJ_JOINT, "hand_free");
+  const int object_joint = require_id(model_, mjOBJ_JOINT, "object_free");
+  hand_qpos = model_->jnt_qposadr[hand_joint];
+  object_qpos = model_->jnt_qposadr[object_joint];
+  hand_dof = model_->jnt_dofadr[hand_joint];
+  object_dof = model_->jnt_dofadr[object_joint];
+  object_first_geom = model_->body_geomadr[object_body];
+  object_geom_count = model_->body_geomnum[object_body];
+
+  // The drive and contact parameters come from the config, not from the asset.
+  const HandConfig& hand = config_.hand;
+  for (int i = 0; i < 2; ++i) {
+    const int a = finger_actuator[i];
+    model_->actuator_gainprm[a * mjNGAIN] = hand.finger_gain_n_per_m;
+    model_->actuator_biasprm[a * mjNBIAS + 1] = -hand.finger_gain_n_per_m;
+    model_->actuator_forcerange[2 * a] = -hand.grip_force_n;
+    model_->actuator_forcerange[2 * a + 1] = hand.grip_force_n;
+    model_->dof_damping[model_->jnt_dofadr[model_->actuator_trnid[2 * a]]] =
+        hand.finger_damping_ns_per_m;
+    model_->geom_friction[3 * pad_geom[i]] = hand.pad_friction;
+  }
+  const double mass_scale = hand.hand_mass_kg / model_->body_mass[hand_body];
+  model_->body_mass[hand_body] *= mass_scale;
+  for (int k = 0; k < 3; ++k) model_->body_inertia[3 * hand_body + k] *= mass_scale;
+  for (int g = 0; g < model_->ngeom; ++g)
+    model_->geom_solref[mjNREF * g] = config_.physics.contact_timeconst_s;
+  for (int e = 0; e < model_->neq; ++e)
+    model_->eq_solref[mjNREF * e] = config_.physics.contact_timeconst_s;
+  mjData* scratch = mj_makeData(model_);
+  mj_setConst(model_, scratch);  // refresh constants derived from masses
+  mj_deleteData(scratch);
+}
+
+World::~World() { mj_deleteModel(model_); }
+
+WorldData::WorldData(const World& world) : world_(world), data_(mj_makeData(world.model())) {
+  if (!data_) fail("WorldData", "MuJoCo could not allocate data for '{}'", world.object().name);
+}
+
+WorldData::~WorldData() { mj_deleteData(data_); }
+
+void WorldData::reset(const Pose& X_WG, double finger_opening_m) {
+  const mjModel* m = world_.model();
+  mj_resetData(m, data_);
+  write_pose_qpos(data_->qpos + world_.hand_qpos, X_WG);
+  write_pose_qpos(data_->qpos + world_.object_qpos, Pose::Identity());
+  for (int i = 0; i < 2; ++i) data_->qpos[world_.finger_qpos[i]] = finger_opening_m;
+  command_finger_opening(finger_opening_m);
+  set_hand_target(X_WG);
+  mj_forward(m, data_);
+}
+
+void WorldData::command_finger_opening(double opening_m) {
+  for (int i = 0; i < 2; ++i) data_->ctrl[world_.finger_actuator[i]] = opening_m;
+}
+
+void WorldData::command_close() {
+  // The lower end of ctrlrange lies past fully closed, so the servo saturates at the grip force
+  // whatever the object's width.
+  const mjModel* m = world_.model();
+  for (int i = 0; i < 2; ++i) {
+    const int a = world_.finger_actuator[i];
+    data_->ctrl[a] = m->actuator_ctrlrange[2 * a];
+  }
+}
+
+void WorldData::set_hand_target(const Pose& X_WG) {
+  const int k = world_.mocap_index;
+  const Eigen::Quaterniond q(X_WG.linear());
+  for (int i = 0; i < 3; ++i) data_->mocap_pos[3 * k + i] = X_WG.translation()[i];
+  data_->mocap_quat[4 * k] = q.w();
+  data_->mocap_quat[4 * k + 1] = q.x();
+  data_->mocap_quat[4 * k + 2] = q.y();
+  data_->mocap_quat[4 * k + 3] = q.z();
+}
+
+bool WorldData::step() {
+  const int before = trouble_count(data_);
+  mj_step(world_.model(), data_);
+  if (trouble_count(data_) != before) return false;
+  for (int i = 0; i < world_.model()->nq; ++i)
+    if (!std::isfinite(data_->qpos[i])) return false;
+  return true;
+}
+
+Pose WorldData::hand_pose() const { return body_pose(data_, world_.hand_body); }
+Pose WorldData::object_pose() const { return body_pose(data_, world_.object_body); }
+
+double WorldData::finger_width() const {
+  return data_->qpos[world_.finger_qpos[0]] + data_->qpos[world_.finger_qpos[1]];
+}
+
+bool WorldData::pad_touches_object(int pad, double* normal_force_n) const {
+  const int pad_geom = world_.pad_geom[pad];
+  const int first = world_.object_first_geom, last = first + world_.object_geom_count;
+  bool touches = false;
+  double force = 0;
+  for (int c = 0; c < data_->ncon; ++c) {
+    const mjContact& contact = data_->contact[c];
+    const int other = contact.geom1 == pad_geom ? contact.geom2
+                      : contact.geom2 == pad_geom ? contact.geom1
+                                                  : -1;
+    if (other < first || other >= last) continue;
+    touches = true;
+    if (normal_force_n) {
+      mjtNum wrench[6];
+      mj_contactForce(world_.model(), data_, c, wrench);
+      force += wrench[0];
+    }
+  }
+  if (normal_force_n) *normal_force_n = force;
+  return touches;
+}
+
+}  // namespace graspflow::sim

@@ -1,0 +1,146 @@
+// The Panda hand model: geometry agrees with the documented grasp frame, the fingers open to a
+// commanded width, squeeze with the configured force, and hold a box under gravity.
+#include <gtest/gtest.h>
+
+#include <numbers>
+
+#include "graspflow/sim/grasp_frame.h"
+#include "graspflow/sim/primitives.h"
+#include "graspflow/sim/world.h"
+
+namespace graspflow::sim {
+namespace {
+
+namespace gf = grasp_frame;
+
+// Simulates `seconds` of time; fails the test if MuJoCo reports trouble.
+void simulate(WorldData& data, double seconds) {
+  const double end = data.simulated_time() + seconds;
+  while (data.simulated_time() < end) ASSERT_TRUE(data.step());
+}
+
+Vec3 geom_position(const WorldData& data, int geom) {
+  return Eigen::Map<const Vec3>(data.data()->geom_xpos + 3 * geom);
+}
+
+// A box far away from the hand, so the hand moves freely.
+ObjectModel distant_box() {
+  ObjectModel box = make_box_object("box", Vec3(0.02, 0.02, 0.02));
+  for (auto& part : box.parts)
+    for (Vec3& v : part.hull.vertices) v += Vec3(1.0, 1.0, 1.0);
+  box.update_mass();
+  return box;
+}
+
+TEST(PandaHand, PadsSitWhereTheGraspFrameSays) {
+  const World world(distant_box(), WorldConfig{});
+  WorldData data(world);
+  for (double opening : {0.0, 0.013, 0.04}) {
+    data.reset(Pose::Identity(), opening);
+    const mjModel* m = world.model();
+    for (int side = 0; side < 2; ++side) {
+      const int g = world.pad_geom[side];
+      const Vec3 center = geom_position(data, g);
+      const Vec3 half(m->geom_size[3 * g], m->geom_size[3 * g + 1], m->geom_size[3 * g + 2]);
+      const double sign = side == 0 ? 1.0 : -1.0;
+      EXPECT_NEAR(sign * center.x() - half.x(), opening, 1e-12) << "inner face at the opening";
+      EXPECT_NEAR(2 * half.x(), gf::kPadSize.x(), 1e-12);
+      EXPECT_NEAR(2 * half.y(), gf::kPadSize.y(), 1e-12);
+      EXPECT_NEAR(2 * half.z(), gf::kPadSize.z(), 1e-12);
+      EXPECT_NEAR(center.z() - half.z(), gf::kPadBottomZ, 1e-12);
+      EXPECT_NEAR(center.y(), 0.0, 1e-12);
+      // The documented TCP (pad centre) lies on the pads' height span.
+      EXPECT_GT(gf::kTcpZ, center.z() - half.z());
+      EXPECT_LT(gf::kTcpZ, center.z() + half.z());
+    }
+    EXPECT_NEAR(data.finger_width(), 2 * opening, 1e-12);
+  }
+  const mjModel* m = world.model();
+  for (const char* finger : {"left_finger", "right_finger"}) {
+    const int body = mj_name2id(m, mjOBJ_BODY, finger);
+    EXPECT_NEAR(m->body_pos[3 * body + 2], gf::kFingerMountZ, 1e-12);
+  }
+  EXPECT_NEAR(m->body_mass[world.hand_body], 0.73, 1e-12);
+}
+
+TEST(PandaHand, FingersGoToTheCommandedWidthAndClose) {
+  const World world(distant_box(), WorldConfig{});
+  WorldData data(world);
+  data.reset(Pose::Identity(), 0.04);
+  EXPECT_NEAR(data.finger_width(), gf::kMaxWidth, 1e-9);
+  data.command_finger_opening(0.015);
+  simulate(data, 0.5);
+  EXPECT_NEAR(data.finger_width(), 0.03, 5e-4);
+  data.command_close();
+  simulate(data, 0.5);
+  EXPECT_LT(data.finger_width(), 1e-3);
+  data.command_finger_opening(0.04);
+  simulate(data, 0.5);
+  EXPECT_NEAR(data.finger_width(), gf::kMaxWidth, 5e-4);
+}
+
+// A box centred between the pads at the pad height.
+ObjectModel box_between_pads(double width_m, double mass_kg) {
+  const Vec3 size(width_m, 0.04, 0.04);
+  ObjectModel box = make_box_object("held_box", size, mass_kg / size.prod());
+  for (auto& part : box.parts)
+    for (Vec3& v : part.hull.vertices) v.z() += gf::kTcpZ;
+  box.update_mass();
+  return box;
+}
+
+TEST(PandaHand, SqueezesWithTheConfiguredGripForce) {
+  for (double grip_force : {70.0, 120.0}) {
+    WorldConfig config;
+    config.hand.grip_force_n = grip_force;
+    const World world(box_between_pads(0.04, 0.2), config);
+    WorldData data(world);
+    data.reset(Pose::Identity(), 0.04);
+    data.command_close();
+    simulate(data, 0.4);
+    for (int pad = 0; pad < 2; ++pad) {
+      double force = 0;
+      ASSERT_TRUE(data.pad_touches_object(pad, &force));
+      EXPECT_NEAR(force, grip_force, 0.03 * grip_force) << "pad " << pad;
+    }
+    // Soft contacts: the pads sink in by about 1-2.5 mm at 70-120 N, like Franka's rubber tips.
+    EXPECT_LT(data.finger_width(), 0.04);
+    EXPECT_GT(data.finger_width(), 0.04 - 0.006);
+  }
+}
+
+// Gravity pulls the box out of the fingertips (approach axis pointing down); it must creep less
+// than 1 mm in 2 s (REFERENCE.md section 4).
+TEST(PandaHand, HeldBoxCreepsLessThanOneMillimetreUnderGravity) {
+  WorldConfig config;
+  config.physics.gravity_m_s2 = {0.0, 0.0, -9.81};
+  const World world(box_between_pads(0.04, 0.2), config);
+  WorldData data(world);
+  // The object starts at the world origin frame; a hand turned upside down about x puts the box
+  // below the palm, so gravity acts along the approach axis.
+  Pose X_WG = Pose::Identity();
+  X_WG.linear() = Eigen::AngleAxisd(std::numbers::pi, Vec3::UnitX()).toRotationMatrix();
+  // Keep the box where it is in the hand: flip the object with the hand.
+  data.reset(X_WG, 0.04);
+  mjData* d = data.data();
+  const Eigen::Quaterniond q(X_WG.linear());
+  d->qpos[world.object_qpos + 3] = q.w();
+  d->qpos[world.object_qpos + 4] = q.x();
+  d->qpos[world.object_qpos + 5] = q.y();
+  d->qpos[world.object_qpos + 6] = q.z();
+  mj_forward(world.model(), d);
+  data.command_close();
+  simulate(data, 0.5);
+  ASSERT_TRUE(data.pad_touches_object(0) && data.pad_touches_object(1));
+  const Vec3 start = (data.hand_pose().inverse() * data.object_pose()).translation();
+  simulate(data, 2.0);
+  const Vec3 end = (data.hand_pose().inverse() * data.object_pose()).translation();
+  const double creep_m = (end - start).norm();
+  RecordProperty("creep_mm", std::to_string(creep_m * 1e3));
+  std::printf("held 0.2 kg box creep over 2 s: %.4f mm\n", creep_m * 1e3);
+  EXPECT_LT(creep_m, 1e-3);
+  EXPECT_TRUE(data.pad_touches_object(0) && data.pad_touches_object(1));
+}
+
+}  // namespace
+}  // namespace graspflow::sim
