@@ -26,7 +26,7 @@
         <geom condim="4" rgba="0.12 0.12 0.12 1"/>
       </default>
       <default class="finger">
-        <joint type="slide" range="0 0.04" damping="140" armature="0.005"/>
+        <joint type="slide" range="0 0.04" damping="280" armature="0.005" solreflimit="0.004 1"/>
       </default>
     </default>
   </default>

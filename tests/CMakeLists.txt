@@ -7,3 +7,8 @@ add_executable(sim_hand_tests sim_hand_test.cc)
 target_link_libraries(sim_hand_tests PRIVATE graspflow_sim GTest::gtest_main)
 graspflow_target_settings(sim_hand_tests)
 gtest_discover_tests(sim_hand_tests)
+
+add_executable(sim_shake_tests sim_shake_test.cc)
+target_link_libraries(sim_shake_tests PRIVATE graspflow_sim GTest::gtest_main)
+graspflow_target_settings(sim_shake_tests)
+gtest_discover_tests(sim_shake_tests)

@@ -120,8 +120,9 @@ TEST(PandaHand, HeldBoxCreepsLessThanOneMillimetreUnderGravity) {
   // below the palm, so gravity acts along the approach axis.
   Pose X_WG = Pose::Identity();
   X_WG.linear() = Eigen::AngleAxisd(std::numbers::pi, Vec3::UnitX()).toRotationMatrix();
-  // Keep the box where it is in the hand: flip the object with the hand.
-  data.reset(X_WG, 0.04);
+  // Keep the box where it is in the hand: flip the object with the hand. The fingers start
+  // 1 mm off the box so they grip it before gravity pulls it away.
+  data.reset(X_WG, 0.021);
   mjData* d = data.data();
   const Eigen::Quaterniond q(X_WG.linear());
   d->qpos[world.object_qpos + 3] = q.w();

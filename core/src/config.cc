@@ -66,8 +66,7 @@ void ConfigReader::choice(std::string_view key, std::string& value,
       value = parsed;
       return;
     }
-  fail_at(child, key,
-          fmt::format("'{}' is not one of: {}", parsed, fmt::join(allowed, ", ")));
+  fail_at(child, key, fmt::format("'{}' is not one of: {}", parsed, fmt::join(allowed, ", ")));
 }
 
 void ConfigReader::finish() const {
@@ -75,8 +74,8 @@ void ConfigReader::finish() const {
   for (const auto& item : node_) {
     const std::string key = item.first.as<std::string>();
     if (!claimed_.contains(key))
-      fail(fmt::format("{}:{}", file_, item.first.Mark().line + 1), "unknown key '{}{}' (known: {})",
-           prefix_, key, fmt::join(known, ", "));
+      fail(fmt::format("{}:{}", file_, item.first.Mark().line + 1),
+           "unknown key '{}{}' (known: {})", prefix_, key, fmt::join(known, ", "));
   }
 }
 

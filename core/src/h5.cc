@@ -9,14 +9,22 @@ namespace {
 
 template <class T>
 hid_t native_type() {
-  if constexpr (std::is_same_v<T, double>) return H5T_NATIVE_DOUBLE;
-  else if constexpr (std::is_same_v<T, float>) return H5T_NATIVE_FLOAT;
-  else if constexpr (std::is_same_v<T, std::int64_t>) return H5T_NATIVE_INT64;
-  else if constexpr (std::is_same_v<T, std::int32_t>) return H5T_NATIVE_INT32;
-  else if constexpr (std::is_same_v<T, std::uint64_t>) return H5T_NATIVE_UINT64;
-  else if constexpr (std::is_same_v<T, std::uint8_t>) return H5T_NATIVE_UINT8;
-  else if constexpr (std::is_same_v<T, std::int8_t>) return H5T_NATIVE_INT8;
-  else static_assert(sizeof(T) == 0, "unsupported HDF5 element type");
+  if constexpr (std::is_same_v<T, double>)
+    return H5T_NATIVE_DOUBLE;
+  else if constexpr (std::is_same_v<T, float>)
+    return H5T_NATIVE_FLOAT;
+  else if constexpr (std::is_same_v<T, std::int64_t>)
+    return H5T_NATIVE_INT64;
+  else if constexpr (std::is_same_v<T, std::int32_t>)
+    return H5T_NATIVE_INT32;
+  else if constexpr (std::is_same_v<T, std::uint64_t>)
+    return H5T_NATIVE_UINT64;
+  else if constexpr (std::is_same_v<T, std::uint8_t>)
+    return H5T_NATIVE_UINT8;
+  else if constexpr (std::is_same_v<T, std::int8_t>)
+    return H5T_NATIVE_INT8;
+  else
+    static_assert(sizeof(T) == 0, "unsupported HDF5 element type");
 }
 
 hid_t check(hid_t id, const Location& loc, const std::string& what) {
@@ -186,9 +194,9 @@ std::vector<T> read(const Location& loc, const std::string& name, std::vector<hs
   return out;
 }
 
-#define GRASPFLOW_H5_INSTANTIATE(T)                                                          \
-  template void write<T>(const Location&, const std::string&, std::span<const T>,            \
-                         const std::vector<hsize_t>&, const WriteOptions&);                  \
+#define GRASPFLOW_H5_INSTANTIATE(T)                                               \
+  template void write<T>(const Location&, const std::string&, std::span<const T>, \
+                         const std::vector<hsize_t>&, const WriteOptions&);       \
   template std::vector<T> read<T>(const Location&, const std::string&, std::vector<hsize_t>*);
 GRASPFLOW_H5_INSTANTIATE(double)
 GRASPFLOW_H5_INSTANTIATE(float)
@@ -276,8 +284,7 @@ void set_attr(const Location& loc, const std::string& name, const std::string& v
   if (H5Aexists(loc.id, name.c_str()) > 0) H5Adelete(loc.id, name.c_str());
   Id space(H5Screate(H5S_SCALAR), H5Sclose);
   Id type = string_type();
-  Id attr(check(H5Acreate2(loc.id, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
-                           H5P_DEFAULT),
+  Id attr(check(H5Acreate2(loc.id, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
                 loc, "create attribute " + name),
           H5Aclose);
   const char* pointer = value.c_str();

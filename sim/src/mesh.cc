@@ -130,8 +130,7 @@ MassProperties mass_properties(const TriangleMesh& mesh, double density_kg_m3) {
     const Vec3& p1 = mesh.vertices[t[1]];
     const Vec3& p2 = mesh.vertices[t[2]];
     const Vec3 d = (p1 - p0).cross(p2 - p0);
-    double f1x, f2x, f3x, g0x, g1x, g2x, f1y, f2y, f3y, g0y, g1y, g2y, f1z, f2z, f3z, g0z, g1z,
-        g2z;
+    double f1x, f2x, f3x, g0x, g1x, g2x, f1y, f2y, f3y, g0y, g1y, g2y, f1z, f2z, f3z, g0z, g1z, g2z;
     subexpressions(p0.x(), p1.x(), p2.x(), f1x, f2x, f3x, g0x, g1x, g2x);
     subexpressions(p0.y(), p1.y(), p2.y(), f1y, f2y, f3y, g0y, g1y, g2y);
     subexpressions(p0.z(), p1.z(), p2.z(), f1z, f2z, f3z, g0z, g1z, g2z);
@@ -146,7 +145,7 @@ MassProperties mass_properties(const TriangleMesh& mesh, double density_kg_m3) {
     integral[8] += d.y() * (p0.z() * g0y + p1.z() * g1y + p2.z() * g2y);
     integral[9] += d.z() * (p0.x() * g0z + p1.x() * g1z + p2.x() * g2z);
   }
-  constexpr std::array<double, 10> kScale{1.0 / 6,  1.0 / 24, 1.0 / 24, 1.0 / 24,  1.0 / 60,
+  constexpr std::array<double, 10> kScale{1.0 / 6,  1.0 / 24, 1.0 / 24,  1.0 / 24,  1.0 / 60,
                                           1.0 / 60, 1.0 / 60, 1.0 / 120, 1.0 / 120, 1.0 / 120};
   for (std::size_t i = 0; i < integral.size(); ++i) integral[i] *= kScale[i];
 

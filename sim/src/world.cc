@@ -56,11 +56,12 @@ std::string world_mjcf(const ObjectModel& object, const WorldConfig& config) {
   std::string xml = panda_hand_mjcf();
   const std::string option = fmt::format(
       "\n  <option timestep=\"{}\" cone=\"{}\" impratio=\"{}\" solver=\"Newton\" "
-      "iterations=\"{}\" noslip_iterations=\"{}\" gravity=\"{} {} {}\"/>\n"
-      "  <size nconmax=\"400\" njmax=\"2000\"/>\n",
+      "iterations=\"{}\" noslip_iterations=\"{}\" gravity=\"{} {} {}\">\n"
+      "    <flag multiccd=\"{}\"/>\n  </option>\n"
+      "  <size nconmax=\"100\" njmax=\"500\"/>\n",
       physics.timestep_s, physics.cone, physics.impratio, physics.solver_iterations,
       physics.noslip_iterations, physics.gravity_m_s2[0], physics.gravity_m_s2[1],
-      physics.gravity_m_s2[2]);
+      physics.gravity_m_s2[2], physics.multi_point_contacts ? "enable" : "disable");
   const std::size_t root = xml.find("<mujoco");
   xml.insert(xml.find('>', root) + 1, option);
 
@@ -121,7 +122,9 @@ World::World(const ObjectModel& object, const WorldConfig& config)
   const char* fingers[2] = {"left_finger", "right_finger"};
   const char* pads[2] = {"left_pad", "right_pad"};
   for (int i = 0; i < 2; ++i) {
-    finger_qpos[i] = model_->jnt_qposadr[require_id(model_, mjOBJ_JOINT, fingers[i])];
+    const int joint = require_id(model_, mjOBJ_JOINT, fingers[i]);
+    finger_qpos[i] = model_->jnt_qposadr[joint];
+    finger_dof[i] = model_->jnt_dofadr[joint];
     finger_actuator[i] = require_id(model_, mjOBJ_ACTUATOR, fingers[i]);
     pad_geom[i] = require_id(model_, mjOBJ_GEOM, pads[i]);
   }
@@ -142,8 +145,7 @@ World::World(const ObjectModel& object, const WorldConfig& config)
     model_->actuator_biasprm[a * mjNBIAS + 1] = -hand.finger_gain_n_per_m;
     model_->actuator_forcerange[2 * a] = -hand.grip_force_n;
     model_->actuator_forcerange[2 * a + 1] = hand.grip_force_n;
-    model_->dof_damping[model_->jnt_dofadr[model_->actuator_trnid[2 * a]]] =
-        hand.finger_damping_ns_per_m;
+    model_->dof_damping[finger_dof[i]] = hand.finger_damping_ns_per_m;
     model_->geom_friction[3 * pad_geom[i]] = hand.pad_friction;
   }
   const double mass_scale = hand.hand_mass_kg / model_->body_mass[hand_body];
@@ -217,6 +219,11 @@ double WorldData::finger_width() const {
   return data_->qpos[world_.finger_qpos[0]] + data_->qpos[world_.finger_qpos[1]];
 }
 
+double WorldData::finger_speed() const {
+  return std::max(std::abs(data_->qvel[world_.finger_dof[0]]),
+                  std::abs(data_->qvel[world_.finger_dof[1]]));
+}
+
 bool WorldData::pad_touches_object(int pad, double* normal_force_n) const {
   const int pad_geom = world_.pad_geom[pad];
   const int first = world_.object_first_geom, last = first + world_.object_geom_count;
@@ -224,7 +231,7 @@ bool WorldData::pad_touches_object(int pad, double* normal_force_n) const {
   double force = 0;
   for (int c = 0; c < data_->ncon; ++c) {
     const mjContact& contact = data_->contact[c];
-    const int other = contact.geom1 == pad_geom ? contact.geom2
+    const int other = contact.geom1 == pad_geom   ? contact.geom2
                       : contact.geom2 == pad_geom ? contact.geom1
                                                   : -1;
     if (other < first || other >= last) continue;

@@ -1,5 +1,4 @@
 #include "commands.h"
-
 #include "graspflow/core/error.h"
 
 namespace graspflow::cli {

@@ -6,7 +6,6 @@
 #pragma once
 
 #include <Eigen/Geometry>
-
 #include <cstdint>
 #include <initializer_list>
 #include <random>

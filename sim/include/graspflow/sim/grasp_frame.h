@@ -12,7 +12,6 @@
 #pragma once
 
 #include <Eigen/Geometry>
-
 #include <array>
 #include <numbers>
 
@@ -52,7 +51,8 @@ inline const std::array<Eigen::Vector3d, 6> kControlPoints{{
 // about z, so G's closing axis x is H's -y (H closes along y) and G's y is H's x.
 inline Eigen::Isometry3d panda_hand_from_grasp() {
   Eigen::Isometry3d X_HG = Eigen::Isometry3d::Identity();
-  X_HG.linear() = Eigen::AngleAxisd(-std::numbers::pi / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  X_HG.linear() =
+      Eigen::AngleAxisd(-std::numbers::pi / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   return X_HG;
 }
 

@@ -3,7 +3,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <optional>
 #include <span>
 #include <string>
@@ -14,7 +13,7 @@
 namespace graspflow::sim {
 
 struct TriangleMesh {
-  std::vector<Vec3> vertices;            // m
+  std::vector<Vec3> vertices;              // m
   std::vector<Eigen::Vector3i> triangles;  // counter-clockwise seen from outside
 
   bool empty() const { return triangles.empty(); }
@@ -36,8 +35,8 @@ TriangleMesh convex_hull(std::span<const Vec3> points);
 struct MassProperties {
   double volume_m3 = 0;
   double mass_kg = 0;
-  Vec3 com = Vec3::Zero();                      // centre of mass in the mesh frame, m
-  Mat3 inertia_about_com = Mat3::Zero();        // kg m^2, in the mesh frame axes
+  Vec3 com = Vec3::Zero();                // centre of mass in the mesh frame, m
+  Mat3 inertia_about_com = Mat3::Zero();  // kg m^2, in the mesh frame axes
 };
 
 // Mass properties of a closed, outward-oriented mesh of uniform density (kg/m^3).

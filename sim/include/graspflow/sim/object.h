@@ -25,7 +25,7 @@ struct ObjectModel {
   std::string name;      // unique in a set, e.g. "mug_003"
   std::string category;  // "mug", "hammer", ... or "mesh" for an imported file
   std::uint64_t instance_seed = 0;
-  std::string split = "train";  // "train" or "unseen" (held out for benchmarks)
+  std::string split = "train";       // "train" or "unseen" (held out for benchmarks)
   std::string source = "generated";  // the mesh file for an imported object
   double scale = 1.0;
   double density_kg_m3 = 150.0;

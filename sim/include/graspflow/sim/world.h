@@ -25,8 +25,11 @@ struct PhysicsConfig {
   std::string cone = "elliptic";
   double impratio = 10.0;
   int solver_iterations = 50;
-  int noslip_iterations = 0;
+  int noslip_iterations = 3;  // removes the slow slip of soft friction (REFERENCE.md section 4)
   double contact_timeconst_s = 0.004;  // contact and weld stiffness (>= 2 timesteps)
+  // Several contact points per pair of convex geoms (MuJoCo's multiccd): a pad on a flat face
+  // then touches over a patch, not at one point that jumps around.
+  bool multi_point_contacts = false;
   double torsional_friction_m = 0.005;
   double rolling_friction_m = 0.0001;
   std::array<double, 3> gravity_m_s2{0.0, 0.0, 0.0};  // off: the paper's free-floating setup
@@ -39,6 +42,7 @@ struct PhysicsConfig {
     v("solver_iterations", solver_iterations, in_range(1, 1000));
     v("noslip_iterations", noslip_iterations, in_range(0, 100));
     v("contact_timeconst_s", contact_timeconst_s, positive());
+    v("multi_point_contacts", multi_point_contacts);
     v("torsional_friction_m", torsional_friction_m, non_negative());
     v("rolling_friction_m", rolling_friction_m, non_negative());
     v("gravity_m_s2", gravity_m_s2);
@@ -49,9 +53,9 @@ struct PhysicsConfig {
 // closing commands a target past fully closed, so a finger in contact squeezes with exactly
 // that force.
 struct HandConfig {
-  double grip_force_n = 70.0;          // per finger (Franka: 70 N continuous)
-  double finger_gain_n_per_m = 5000.0;  // servo stiffness
-  double finger_damping_ns_per_m = 140.0;  // sets the closing speed: grip_force / damping m/s
+  double grip_force_n = 70.0;              // per finger (Franka: 70 N continuous)
+  double finger_gain_n_per_m = 5000.0;     // servo stiffness
+  double finger_damping_ns_per_m = 280.0;  // closing speed = grip_force / damping (0.25 m/s)
   double hand_mass_kg = 0.73;
   double pad_friction = 1.0;  // hand-object contacts use the object's friction (priority)
 
@@ -98,7 +102,8 @@ class World {
 
   // Ids into the model.
   int hand_body = -1, object_body = -1, mocap_index = -1;
-  std::array<int, 2> finger_qpos{};      // qpos address of each finger (0 left/+x, 1 right/-x)
+  std::array<int, 2> finger_qpos{};  // qpos address of each finger (0 left/+x, 1 right/-x)
+  std::array<int, 2> finger_dof{};   // qvel address of each finger
   std::array<int, 2> finger_actuator{};
   std::array<int, 2> pad_geom{};
   int hand_qpos = -1, object_qpos = -1, hand_dof = -1, object_dof = -1;
@@ -132,9 +137,10 @@ class WorldData {
   // One mj_step. Returns false when MuJoCo warned (bad qacc, NaN...) during the step.
   bool step();
 
-  Pose hand_pose() const;    // X_WG of the hand body (the grasp frame)
-  Pose object_pose() const;  // X_WO
+  Pose hand_pose() const;       // X_WG of the hand body (the grasp frame)
+  Pose object_pose() const;     // X_WO
   double finger_width() const;  // m, distance between the pads' inner faces
+  double finger_speed() const;  // m/s, the faster finger's speed
   // Whether the pad (0 left, 1 right) touches the object; the summed normal force through
   // `normal_force_n` if given.
   bool pad_touches_object(int pad, double* normal_force_n = nullptr) const;
