@@ -1,7 +1,7 @@
 graspflow_library(graspflow_sim
-  SOURCES src/grasp_io.cc src/mesh.cc src/object.cc src/candidates.cc src/grasp_checks.cc src/primitives.cc src/shake_test.cc src/world.cc
-  PUBLIC_DEPS graspflow_core mujoco::mujoco
-  PRIVATE_DEPS PkgConfig::QHULL fcl)
+  SOURCES src/grasp_io.cc src/mesh.cc src/object.cc src/candidates.cc src/dataset.cc src/grasp_checks.cc src/labeler.cc src/primitives.cc src/shake_test.cc src/world.cc
+  PUBLIC_DEPS graspflow_core mujoco::mujoco TBB::tbb
+  PRIVATE_DEPS PkgConfig::QHULL fcl nlohmann_json::nlohmann_json)
 
 # The hand asset is compiled into the library so the tool runs from any folder.
 file(READ ${PROJECT_SOURCE_DIR}/assets/panda_hand.xml GRASPFLOW_HAND_XML)

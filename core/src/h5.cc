@@ -42,6 +42,12 @@ Id string_type() {
   return Id(type, H5Tclose);
 }
 
+Id untimed_dataset_props() {
+  Id props(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  H5Pset_obj_track_times(props.get(), 0);
+  return props;
+}
+
 Id open_dataset(const Location& loc, const std::string& name) {
   if (!exists(loc, name)) fail(loc.file, "missing dataset '{}'", name);
   return Id(check(H5Dopen2(loc.id, name.c_str(), H5P_DEFAULT), loc, "open dataset " + name),
@@ -118,8 +124,11 @@ Location group(const Location& parent, const std::string& path) {
     hid_t next;
     if (H5Lexists(current, part.c_str(), H5P_DEFAULT) > 0)
       next = H5Gopen2(current, part.c_str(), H5P_DEFAULT);
-    else
-      next = H5Gcreate2(current, part.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    else {
+      Id group_props(H5Pcreate(H5P_GROUP_CREATE), H5Pclose);
+      H5Pset_obj_track_times(group_props.get(), 0);
+      next = H5Gcreate2(current, part.c_str(), H5P_DEFAULT, group_props.get(), H5P_DEFAULT);
+    }
     check(next, parent, "open group " + path);
     opened.emplace_back(next, H5Gclose);
     current = next;
@@ -168,6 +177,7 @@ void write(const Location& loc, const std::string& name, std::span<const T> data
     }
     H5Pset_fletcher32(props.get());  // checksums let `verify` catch flipped bytes
   }
+  H5Pset_obj_track_times(props.get(), 0);  // no timestamps: same data, same bytes
   Id dataset(check(H5Dcreate2(loc.id, name.c_str(), native_type<T>(), space.get(), H5P_DEFAULT,
                               props.get(), H5P_DEFAULT),
                    loc, "create dataset " + name),
@@ -216,7 +226,7 @@ void write_strings(const Location& loc, const std::string& name,
   Id space(H5Screate_simple(1, &n, nullptr), H5Sclose);
   Id type = string_type();
   Id dataset(check(H5Dcreate2(loc.id, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
-                              H5P_DEFAULT, H5P_DEFAULT),
+                              untimed_dataset_props().get(), H5P_DEFAULT),
                    loc, "create dataset " + name),
              H5Dclose);
   if (n > 0)
@@ -228,7 +238,7 @@ void write_string(const Location& loc, const std::string& name, const std::strin
   Id space(H5Screate(H5S_SCALAR), H5Sclose);
   Id type = string_type();
   Id dataset(check(H5Dcreate2(loc.id, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
-                              H5P_DEFAULT, H5P_DEFAULT),
+                              untimed_dataset_props().get(), H5P_DEFAULT),
                    loc, "create dataset " + name),
              H5Dclose);
   const char* pointer = value.c_str();

@@ -1,0 +1,75 @@
+// Labeled datasets on disk: a folder of HDF5 shards.
+//
+//   DIR/dataset.json     what the dataset is (config YAML, seed, objects, shard plan); a run into
+//                        a folder holding another dataset is refused
+//   DIR/shard-NNNNN.h5   shard NNNNN, written under a temporary name and renamed when complete,
+//                        so a file with this name is always whole
+//   DIR/manifest.json    the complete shards, rewritten at the end of every run
+//
+// Shard layout (README "Output formats"): a flat table of N grasps
+//   transforms (N,4,4) f64 X_OG row-major | object_index (N,) i32 | grasp_index (N,) i64
+//   source (N,) i8 | label (N,) i8 | outcome (N,) i8 | final_width (N,) f64 | sim_time (N,) f64
+//   object_motion_during_{closing,shaking}_{linear,angular} (N,) f64
+//   objects/{name,category,split,geometry_hash} str, objects/{instance_seed} u64,
+//   objects/{scale,mass,friction,density} f64
+// and root attributes schema, schema_version, config (YAML), seed, shard_index, shard_count,
+// first_grasp, grasp_count, outcome_names, source_names, versions.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "graspflow/sim/labeler.h"
+
+namespace graspflow::sim {
+
+inline constexpr const char* kShardSchema = "graspflow.shard";
+inline constexpr std::int64_t kShardSchemaVersion = 1;
+
+struct ShardMetadata {
+  std::string config_yaml;
+  std::uint64_t seed = 0;
+  std::int64_t shard_index = 0, shard_count = 1, first_grasp = 0;
+};
+
+// Writes records as one shard, atomically.
+void write_shard(const std::filesystem::path& path, const std::vector<GraspRecord>& records,
+                 const std::vector<ObjectModel>& objects, const ShardMetadata& metadata,
+                 int deflate_level);
+
+struct ShardContents {
+  ShardMetadata metadata;
+  std::vector<GraspRecord> records;
+  std::vector<std::string> object_names;
+};
+// Reads a shard back (checks the schema and the shapes; errors name the file and dataset).
+ShardContents read_shard(const std::filesystem::path& path);
+
+std::filesystem::path shard_path(const std::filesystem::path& dir, std::int64_t index);
+
+struct LabelRunOptions {
+  std::filesystem::path dir;
+  int task_index = 0;  // this process labels the shards s with s % task_count == task_index
+  int task_count = 1;
+  bool progress = true;
+};
+
+struct LabelRunSummary {
+  std::uint64_t grasps_labeled = 0;  // in this run (skipped shards not counted)
+  std::int64_t shards_written = 0, shards_skipped = 0, shard_count = 0;
+  std::array<std::uint64_t, kOutcomeCount> outcome_counts{};
+  std::map<std::string, std::pair<std::uint64_t, std::uint64_t>> held_by_category;  // held, all
+  std::uint64_t shake_tests = 0, mj_steps = 0;
+  double wall_s = 0;
+};
+
+// Labels every shard of the dataset that this task owns and that is not complete yet.
+LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options);
+
+// Rewrites DIR/manifest.json from the complete shards found in DIR.
+void write_manifest(const std::filesystem::path& dir);
+
+}  // namespace graspflow::sim
