@@ -2,3 +2,11 @@ add_executable(core_tests core_config_test.cc)
 target_link_libraries(core_tests PRIVATE graspflow_core GTest::gtest_main)
 graspflow_target_settings(core_tests)
 gtest_discover_tests(core_tests)
+
+add_executable(sim_objects_tests sim_objects_test.cc)
+target_link_libraries(sim_objects_tests PRIVATE graspflow_sim assimp::assimp GTest::gtest_main)
+target_compile_definitions(sim_objects_tests PRIVATE
+  GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GRASPFLOW_BIN="$<TARGET_FILE:graspflow>")
+add_dependencies(sim_objects_tests graspflow)
+graspflow_target_settings(sim_objects_tests)
+gtest_discover_tests(sim_objects_tests)

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cstring>
 
 namespace graspflow::sim {
@@ -75,9 +76,14 @@ std::string ObjectModel::geometry_hash() const {
     const auto* bytes = static_cast<const unsigned char*>(data);
     for (std::size_t i = 0; i < size; ++i) hash = (hash ^ bytes[i]) * 0x100000001b3ULL;
   };
+  // A convex part is determined by its vertices; the triangulation qhull picks for coplanar
+  // faces may depend on the input order, so it is left out.
   for (const auto& part : parts) {
-    mix(part.hull.vertices.data(), part.hull.vertices.size() * sizeof(Vec3));
-    mix(part.hull.triangles.data(), part.hull.triangles.size() * sizeof(Eigen::Vector3i));
+    mix(part.name.data(), part.name.size() + 1);
+    std::vector<std::array<double, 3>> sorted;
+    for (const Vec3& v : part.hull.vertices) sorted.push_back({v.x(), v.y(), v.z()});
+    std::sort(sorted.begin(), sorted.end());
+    mix(sorted.data(), sorted.size() * sizeof(sorted[0]));
   }
   return fmt::format("{:016x}", hash);
 }
@@ -87,6 +93,7 @@ void ObjectModel::update_mass() {
   hulls.reserve(parts.size());
   for (const auto& part : parts) hulls.push_back(part.hull);
   mass = mass_properties(hulls, density_kg_m3);
+  mass_from_mesh = false;
 }
 
 }  // namespace graspflow::sim

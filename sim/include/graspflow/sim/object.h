@@ -31,7 +31,10 @@ struct ObjectModel {
   double density_kg_m3 = 150.0;
   double friction = 1.0;
   std::vector<ConvexPart> parts;
-  MassProperties mass;  // from the parts, which must not overlap
+  MassProperties mass;  // from the parts, which must not overlap (or from the source mesh)
+  // True when `mass` was computed from an imported closed mesh rather than from the parts
+  // (which only approximate a non-convex mesh); update_mass() resets it.
+  bool mass_from_mesh = false;
 
   // The surface used for sampling, FCL and rendering: the union of the parts' closed hulls,
   // kept as separate closed shells (where parts touch, their shared faces lie inside the
@@ -46,7 +49,8 @@ struct ObjectModel {
   std::optional<Vec3> part_centroid(const std::string& label) const;
   std::vector<std::string> part_labels() const;  // distinct, in order of first appearance
   Eigen::AlignedBox3d bounds() const;
-  // Content hash of the geometry (hex), recorded in datasets to tie labels to a mesh.
+  // Content hash of the geometry (hex), recorded in datasets to tie labels to a mesh: part names
+  // and each part's vertex set (sorted, so re-hulling the same points gives the same hash).
   std::string geometry_hash() const;
   // Recomputes `mass` from parts and density.
   void update_mass();

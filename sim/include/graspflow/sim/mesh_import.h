@@ -1,0 +1,95 @@
+// Mesh files through assimp (OBJ, STL, PLY, glTF/GLB, DAE, ...) and the approximate convex
+// decomposition of a non-convex closed mesh into parts MuJoCo can collide.
+//
+// Import rules: a file with several meshes is taken as a convex decomposition (each mesh is one
+// convex part, hulled). A single mesh must be closed; if it is not convex (its hull exceeds its
+// volume by more than `convex_tolerance`) it is decomposed. Mass properties come from the mesh
+// (a single mesh) or from the parts (a decomposition given in the file). Vertices are rounded to
+// float, as the OBJ files of the object set store them. Imported objects keep the file's frame
+// (scaled): grasps stored against it stay valid.
+#pragma once
+
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "graspflow/sim/object.h"
+
+namespace graspflow::sim {
+
+// Rounds a coordinate to what an OBJ file written and re-read by assimp holds (a float printed
+// with 9 digits, parsed by assimp's own, not correctly rounded, parser). Object vertices are
+// rounded so, which makes a written object read back bit for bit.
+double round_to_file_precision(double x);
+Vec3 round_to_file_precision(const Vec3& v);
+
+struct NamedMesh {
+  std::string name;
+  TriangleMesh mesh;
+};
+
+// Every mesh of the file, node transforms applied, vertices welded (identical positions merged),
+// scaled by `scale`. Throws Error naming the file: missing, unreadable, no triangles, NaN or
+// infinite vertices.
+std::vector<NamedMesh> read_mesh_file(const std::filesystem::path& file, double scale = 1.0);
+
+// Serialises meshes (one aiMesh and one node per entry, both named after it) with assimp's
+// exporter. `format` is an assimp export id: "objnomtl", "stl", "stlb", "ply", "plyb",
+// "gltf2", "glb2", "collada", ...
+std::string export_meshes(std::span<const NamedMesh> meshes, const std::string& format);
+// The same, written atomically to `file`.
+void write_mesh_file(std::span<const NamedMesh> meshes, const std::filesystem::path& file,
+                     const std::string& format);
+
+struct DecompositionOptions {
+  // Scanlines along x across the largest extent of the mesh: sets the size (extent/resolution)
+  // of the smallest cut and of the volume estimates.
+  int resolution = 64;
+  // Stop splitting once the parts' hulls exceed the mesh volume by at most this fraction.
+  double target_volume_error = 0.02;
+  int max_parts = 64;
+};
+
+struct DecompositionReport {
+  std::string method;  // "convex", "decomposed" or "given" (one part per mesh of the file)
+  std::size_t mesh_count = 0;
+  std::size_t part_count = 0;
+  std::size_t triangle_count = 0;
+  double mesh_volume_m3 = 0;   // of the closed mesh (0 for a given decomposition)
+  double parts_volume_m3 = 0;  // sum of the convex parts
+  // (parts - mesh) / mesh: > 0 where the parts' hulls cover the mesh's empty space.
+  double volume_error = 0;
+};
+
+// Splits a closed, outward-oriented mesh into convex parts: recursive axis-aligned cuts (the cut
+// that most reduces the hulls' excess volume, among candidates at the mesh's vertex coordinates
+// and evenly spaced planes), each cell's part the exact hull of the solid clipped to the cell.
+// Parts never overlap (cells are disjoint) and cover the whole solid.
+std::vector<TriangleMesh> decompose_convex(const TriangleMesh& mesh,
+                                           const DecompositionOptions& options,
+                                           DecompositionReport* report = nullptr);
+
+struct MeshImportOptions {
+  double scale = 1.0;
+  double density_kg_m3 = 150.0;
+  double friction = 1.0;
+  // A single mesh whose hull exceeds its volume by at most this fraction is used as one part.
+  double convex_tolerance = 0.01;
+  DecompositionOptions decomposition;
+  // Sizes allowed after scaling (largest bounding-box extent), m.
+  double min_size_m = 0.005;
+  double max_size_m = 2.0;
+};
+
+struct ImportedObject {
+  ObjectModel object;
+  DecompositionReport report;
+};
+
+// Imports a mesh file as an object named after the file's stem (category "mesh"). Throws Error
+// naming the file for: missing or unreadable file, empty mesh, NaN/inf vertices, zero volume,
+// an open single mesh, a size outside [min_size_m, max_size_m] after scaling.
+ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOptions& options);
+
+}  // namespace graspflow::sim

@@ -1,0 +1,548 @@
+#include "graspflow/sim/mesh_import.h"
+
+#include <assimp/fast_atof.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <assimp/Exporter.hpp>
+#include <assimp/Importer.hpp>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <set>
+#include <sstream>
+
+#include "graspflow/core/atomic_file.h"
+#include "graspflow/core/error.h"
+
+namespace graspflow::sim {
+namespace {
+
+// Collects the meshes under `node`, applying the accumulated node transforms.
+void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent, double scale,
+             const std::filesystem::path& file, std::vector<NamedMesh>& out,
+             std::set<std::string>& names) {
+  const aiMatrix4x4 X = parent * node->mTransformation;
+  for (unsigned i = 0; i < node->mNumMeshes; ++i) {
+    const aiMesh* m = scene->mMeshes[node->mMeshes[i]];
+    if (!(m->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;  // points and lines
+    std::string name = m->mName.length ? m->mName.C_Str() : node->mName.C_Str();
+    if (name.empty()) name = "mesh";
+    for (int k = 1; names.count(name); ++k) name = fmt::format("{}_{}", name, k);
+    names.insert(name);
+
+    NamedMesh named{name, {}};
+    // Weld identical positions: formats such as STL, or OBJ with per-face normals, repeat them.
+    std::map<std::array<double, 3>, int> index;
+    std::vector<int> remap(m->mNumVertices);
+    for (unsigned v = 0; v < m->mNumVertices; ++v) {
+      const aiVector3D p = X * m->mVertices[v];
+      const Vec3 q = round_to_file_precision(scale * Vec3(p.x, p.y, p.z));
+      if (!q.allFinite())
+        fail(file.string(), "mesh '{}': vertex {} has NaN or infinite coordinates", name, v);
+      auto [it, inserted] =
+          index.emplace(std::array{q.x(), q.y(), q.z()}, int(named.mesh.vertices.size()));
+      if (inserted) named.mesh.vertices.push_back(q);
+      remap[v] = it->second;
+    }
+    for (unsigned f = 0; f < m->mNumFaces; ++f) {
+      const aiFace& face = m->mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      const Eigen::Vector3i t(remap[face.mIndices[0]], remap[face.mIndices[1]],
+                              remap[face.mIndices[2]]);
+      if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;  // collapsed by welding
+      named.mesh.triangles.push_back(t);
+    }
+    if (!named.mesh.empty()) out.push_back(std::move(named));
+  }
+  for (unsigned c = 0; c < node->mNumChildren; ++c)
+    collect(scene, node->mChildren[c], X, scale, file, out, names);
+}
+
+}  // namespace
+
+namespace {
+// For assimp's parser template: its default exception type is not exported by Debian's library.
+struct ParseError : std::runtime_error {
+  template <class... Args>
+  explicit ParseError(Args&&...) : std::runtime_error("cannot parse a number") {}
+};
+}  // namespace
+
+double round_to_file_precision(double x) {
+  if (!std::isfinite(x)) return x;
+  // As assimp's OBJ exporter prints (classic locale, precision 9) and its parser reads.
+  std::ostringstream text;
+  text.imbue(std::locale::classic());
+  text.precision(9);
+  text << static_cast<float>(x);
+  float parsed = 0;
+  Assimp::fast_atoreal_move<float, ParseError>(text.str().c_str(), parsed);
+  return parsed;
+}
+
+Vec3 round_to_file_precision(const Vec3& v) {
+  return {round_to_file_precision(v.x()), round_to_file_precision(v.y()),
+          round_to_file_precision(v.z())};
+}
+
+std::vector<NamedMesh> read_mesh_file(const std::filesystem::path& file, double scale) {
+  std::error_code ec;
+  if (!std::filesystem::exists(file, ec)) fail(file.string(), "file does not exist");
+  if (!std::filesystem::is_regular_file(file, ec)) fail(file.string(), "not a regular file");
+  if (!(std::isfinite(scale) && scale > 0))
+    fail(file.string(), "scale must be a positive finite number, got {}", scale);
+  Assimp::Importer importer;
+  const aiScene* scene =
+      importer.ReadFile(file.string(), aiProcess_Triangulate | aiProcess_SortByPType);
+  if (scene == nullptr || scene->mRootNode == nullptr)
+    fail(file.string(), "cannot read mesh: {}", importer.GetErrorString());
+  std::vector<NamedMesh> meshes;
+  std::set<std::string> names;
+  collect(scene, scene->mRootNode, aiMatrix4x4(), scale, file, meshes, names);
+  if (meshes.empty()) fail(file.string(), "contains no triangles (empty mesh)");
+  return meshes;
+}
+
+std::string export_meshes(std::span<const NamedMesh> meshes, const std::string& format) {
+  // aiScene frees everything it points to.
+  auto scene = std::make_unique<aiScene>();
+  scene->mRootNode = new aiNode("object");
+  scene->mNumMaterials = 1;
+  scene->mMaterials = new aiMaterial* [1] { new aiMaterial() };
+  scene->mNumMeshes = static_cast<unsigned>(meshes.size());
+  scene->mMeshes = new aiMesh*[meshes.size()];
+  scene->mRootNode->mNumChildren = static_cast<unsigned>(meshes.size());
+  scene->mRootNode->mChildren = new aiNode*[meshes.size()];
+  for (std::size_t i = 0; i < meshes.size(); ++i) {
+    const TriangleMesh& mesh = meshes[i].mesh;
+    auto* m = new aiMesh();
+    scene->mMeshes[i] = m;
+    m->mName = aiString(meshes[i].name);
+    m->mMaterialIndex = 0;
+    m->mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
+    m->mNumVertices = static_cast<unsigned>(mesh.vertices.size());
+    m->mVertices = new aiVector3D[mesh.vertices.size()];
+    for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
+      const Vec3& p = mesh.vertices[v];
+      m->mVertices[v] = aiVector3D(float(p.x()), float(p.y()), float(p.z()));
+    }
+    m->mNumFaces = static_cast<unsigned>(mesh.triangles.size());
+    m->mFaces = new aiFace[mesh.triangles.size()];
+    for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+      aiFace& face = m->mFaces[f];
+      face.mNumIndices = 3;
+      face.mIndices = new unsigned[3];
+      for (int k = 0; k < 3; ++k) face.mIndices[k] = static_cast<unsigned>(mesh.triangles[f][k]);
+    }
+    auto* node = new aiNode(meshes[i].name);
+    node->mParent = scene->mRootNode;
+    node->mNumMeshes = 1;
+    node->mMeshes = new unsigned[1]{static_cast<unsigned>(i)};
+    scene->mRootNode->mChildren[i] = node;
+  }
+  Assimp::Exporter exporter;
+  const aiExportDataBlob* blob = exporter.ExportToBlob(scene.get(), format);
+  if (blob == nullptr)
+    fail("export_meshes", "assimp cannot export '{}': {}", format, exporter.GetErrorString());
+  return std::string(static_cast<const char*>(blob->data), blob->size);
+}
+
+void write_mesh_file(std::span<const NamedMesh> meshes, const std::filesystem::path& file,
+                     const std::string& format) {
+  write_file_atomically(file, export_meshes(meshes, format));
+}
+
+// --- convex decomposition ---------------------------------------------------------------------
+
+namespace {
+
+struct Interval {
+  double a, b;
+};
+
+// The solid sampled by rays along +x on a square grid of rows in (y, z): exact along x.
+class Scanlines {
+ public:
+  Scanlines(const TriangleMesh& mesh, int resolution) {
+    box_ = mesh.bounds();
+    const Vec3 extent = box_.sizes();
+    h_ = extent.maxCoeff() / resolution;
+    ny_ = std::max(1, int(std::ceil(extent.y() / h_)));
+    nz_ = std::max(1, int(std::ceil(extent.z() / h_)));
+    rows_.resize(std::size_t(ny_) * nz_);
+    const double x_start = box_.min().x() - 0.5 * extent.x() - h_;
+    for (int j = 0; j < ny_; ++j)
+      for (int k = 0; k < nz_; ++k) {
+        // Off-centre by a small generic amount so rows miss the edges of grid-aligned meshes;
+        // retried elsewhere in the row's square if the hit count is odd (a grazed edge).
+        for (int attempt = 0; attempt < 4; ++attempt) {
+          const double jitter = 0.0137 + 0.0911 * attempt;
+          const Vec3 origin(x_start, y_of(j) + jitter * h_, z_of(k) + 0.7 * jitter * h_);
+          const auto hits = ray_hits(mesh, origin, Vec3::UnitX());
+          if (hits.size() % 2 != 0) continue;
+          auto& row = rows_[index(j, k)];
+          for (std::size_t i = 0; i + 1 < hits.size(); i += 2)
+            row.push_back({x_start + hits[i].distance, x_start + hits[i + 1].distance});
+          break;
+        }
+      }
+  }
+  double h() const { return h_; }
+  int ny() const { return ny_; }
+  int nz() const { return nz_; }
+  const Eigen::AlignedBox3d& box() const { return box_; }
+  double y_bound(int j) const { return box_.min().y() + j * h_; }
+  double z_bound(int k) const { return box_.min().z() + k * h_; }
+  // Volume of the solid in x [x0, x1] over rows [j0, j1) x [k0, k1).
+  double volume(double x0, double x1, int j0, int j1, int k0, int k1) const {
+    double length = 0;
+    for (int j = j0; j < j1; ++j)
+      for (int k = k0; k < k1; ++k)
+        for (const Interval& in : rows_[index(j, k)])
+          length += std::max(0.0, std::min(in.b, x1) - std::max(in.a, x0));
+    return length * h_ * h_;
+  }
+
+ private:
+  double y_of(int j) const { return box_.min().y() + (j + 0.5) * h_; }
+  double z_of(int k) const { return box_.min().z() + (k + 0.5) * h_; }
+  std::size_t index(int j, int k) const { return std::size_t(j) * nz_ + k; }
+  Eigen::AlignedBox3d box_;
+  double h_ = 0;
+  int ny_ = 0, nz_ = 0;
+  std::vector<std::vector<Interval>> rows_;
+};
+
+struct Cell {
+  double x0, x1;
+  int j0, j1, k0, k1;
+};
+
+// Clips a convex polygon to the half-space s * (p[axis] - c) <= 0.
+std::vector<Vec3> clip(const std::vector<Vec3>& poly, int axis, double c, double s) {
+  std::vector<Vec3> out;
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const Vec3& p = poly[i];
+    const Vec3& q = poly[(i + 1) % poly.size()];
+    const double dp = s * (p[axis] - c), dq = s * (q[axis] - c);
+    if (dp <= 0) out.push_back(p);
+    if ((dp < 0 && dq > 0) || (dp > 0 && dq < 0)) out.push_back(p + (q - p) * (dp / (dp - dq)));
+  }
+  return out;
+}
+
+double polygon_area(const std::vector<Vec3>& poly) {
+  Vec3 twice = Vec3::Zero();
+  for (std::size_t i = 1; i + 1 < poly.size(); ++i)
+    twice += (poly[i] - poly[0]).cross(poly[i + 1] - poly[0]);
+  return 0.5 * twice.norm();
+}
+
+class Decomposer {
+ public:
+  Decomposer(const TriangleMesh& mesh, const DecompositionOptions& options)
+      : mesh_(mesh), options_(options), scan_(mesh, options.resolution) {
+    for (const auto& t : mesh.triangles) {
+      Eigen::AlignedBox3d b;
+      for (int k = 0; k < 3; ++k) b.extend(mesh.vertices[t[k]]);
+      tri_boxes_.push_back(b);
+    }
+  }
+
+  struct Piece {
+    Cell cell;
+    std::optional<TriangleMesh> hull;
+    double hull_volume = 0, solid_volume = 0;
+    double excess() const { return hull_volume - solid_volume; }
+  };
+
+  Eigen::AlignedBox3d cell_box(const Cell& c) const {
+    return {Vec3(c.x0, scan_.y_bound(c.j0), scan_.z_bound(c.k0)),
+            Vec3(c.x1, scan_.y_bound(c.j1), scan_.z_bound(c.k1))};
+  }
+
+  Piece make_piece(const Cell& c) const {
+    Piece piece{c, std::nullopt, 0, scan_.volume(c.x0, c.x1, c.j0, c.j1, c.k0, c.k1)};
+    const Eigen::AlignedBox3d box = cell_box(c);
+    std::vector<Vec3> points;
+    // Vertices of (solid ∩ cell): the mesh clipped to the cell, the cell's corners inside the
+    // solid and the points where the cell's edges cross the mesh.
+    const double eps = 1e-9 * scan_.box().sizes().maxCoeff();
+    const double min_area = 1e-12 * scan_.box().sizes().squaredNorm();
+    for (std::size_t t = 0; t < mesh_.triangles.size(); ++t) {
+      if (!box.intersects(tri_boxes_[t])) continue;
+      // A face lying in one of the cell's planes belongs to the cell only if the solid is on
+      // the cell's side of it; otherwise it would add a flap of the neighbouring cell's solid.
+      if (lies_in_face_of_other_side(int(t), box, eps)) continue;
+      std::vector<Vec3> poly{mesh_.vertices[mesh_.triangles[t][0]],
+                             mesh_.vertices[mesh_.triangles[t][1]],
+                             mesh_.vertices[mesh_.triangles[t][2]]};
+      for (int axis = 0; axis < 3 && !poly.empty(); ++axis) {
+        poly = clip(poly, axis, box.max()[axis], 1.0);
+        if (!poly.empty()) poly = clip(poly, axis, box.min()[axis], -1.0);
+      }
+      // A triangle that only touches the cell clips to a segment or point on its boundary: not
+      // part of the solid inside the cell.
+      if (poly.size() < 3 || polygon_area(poly) <= min_area) continue;
+      points.insert(points.end(), poly.begin(), poly.end());
+    }
+    for (int i = 0; i < 8; ++i) {
+      const Vec3 corner = box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i));
+      // Tested a hair inside the cell: a corner on the mesh's surface counts only if the solid
+      // continues into the cell.
+      if (contains(mesh_, corner + 1e-6 * (box.center() - corner))) points.push_back(corner);
+    }
+    for (int axis = 0; axis < 3; ++axis)
+      for (int i = 0; i < 8; ++i) {
+        if (i & (1 << axis)) continue;  // edges from corners with the low coordinate on axis
+        const Vec3 from = box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i));
+        const double length = box.sizes()[axis];
+        for (const RayHit& hit : ray_hits(mesh_, from, Vec3::Unit(axis)))
+          if (hit.distance <= length) points.push_back(from + hit.distance * Vec3::Unit(axis));
+      }
+    if (points.size() >= 4) {
+      try {
+        piece.hull = convex_hull(points);
+        piece.hull_volume = mass_properties(*piece.hull, 1.0).volume_m3;
+      } catch (const Error&) {
+        piece.hull.reset();  // flat: the solid only touches this cell
+      }
+    }
+    return piece;
+  }
+
+  bool lies_in_face_of_other_side(int t, const Eigen::AlignedBox3d& box, double eps) const {
+    const auto& tri = mesh_.triangles[std::size_t(t)];
+    for (int axis = 0; axis < 3; ++axis)
+      for (int side = 0; side < 2; ++side) {
+        const double c = side ? box.max()[axis] : box.min()[axis];
+        bool in_plane = true;
+        for (int k = 0; k < 3; ++k)
+          in_plane = in_plane && std::abs(mesh_.vertices[tri[k]][axis] - c) <= eps;
+        if (!in_plane) continue;
+        const double n = triangle_normal(mesh_, t)[axis];
+        // The cell's outward normal on this face is +axis (max side) or -axis (min side).
+        return side ? n < 0 : n > 0;
+      }
+    return false;
+  }
+
+  // Candidate cuts of a cell: (axis, position). x positions are exact; y and z snap to rows.
+  std::vector<std::pair<int, double>> candidates(const Cell& c) const {
+    std::vector<std::pair<int, double>> out;
+    const Eigen::AlignedBox3d box = cell_box(c);
+    std::array<std::set<double>, 3> from_vertices;
+    for (const Vec3& v : mesh_.vertices)
+      if (box.contains(v))
+        for (int axis = 0; axis < 3; ++axis) from_vertices[axis].insert(v[axis]);
+    // Longest axis first, its midpoint first: ties go to the balanced cut.
+    std::array<int, 3> axes{0, 1, 2};
+    std::sort(axes.begin(), axes.end(),
+              [&](int a, int b) { return box.sizes()[a] > box.sizes()[b]; });
+    for (int axis : axes) {
+      std::vector<double> positions{box.center()[axis]};
+      for (int f = 1; f < 8; ++f)
+        if (f != 4) positions.push_back(box.min()[axis] + f / 8.0 * box.sizes()[axis]);
+      const std::vector<double> vs(from_vertices[axis].begin(), from_vertices[axis].end());
+      const std::size_t step = std::max<std::size_t>(1, vs.size() / 12);
+      for (std::size_t i = 0; i < vs.size(); i += step) positions.push_back(vs[i]);
+      for (double p : positions) {
+        if (axis == 0) {
+          if (p > c.x0 + 0.25 * scan_.h() && p < c.x1 - 0.25 * scan_.h()) out.push_back({0, p});
+        } else {
+          const double lo = axis == 1 ? scan_.y_bound(0) : scan_.z_bound(0);
+          const int row = int(std::lround((p - lo) / scan_.h()));
+          const int r0 = axis == 1 ? c.j0 : c.k0, r1 = axis == 1 ? c.j1 : c.k1;
+          if (row > r0 && row < r1) out.push_back({axis, double(row)});
+        }
+      }
+    }
+    std::vector<std::pair<int, double>> unique;
+    for (const auto& cand : out)
+      if (std::find(unique.begin(), unique.end(), cand) == unique.end()) unique.push_back(cand);
+    return unique;
+  }
+
+  static std::pair<Cell, Cell> split(const Cell& c, int axis, double at) {
+    Cell a = c, b = c;
+    if (axis == 0) {
+      a.x1 = b.x0 = at;
+    } else if (axis == 1) {
+      a.j1 = b.j0 = int(at);
+    } else {
+      a.k1 = b.k0 = int(at);
+    }
+    return {a, b};
+  }
+
+  std::vector<TriangleMesh> run(double mesh_volume) {
+    const Eigen::AlignedBox3d& b = scan_.box();
+    // The x range is widened slightly so the mesh's extreme faces lie strictly inside.
+    const double pad = 1e-9 * b.sizes().maxCoeff();
+    std::vector<Piece> pieces{
+        make_piece({b.min().x() - pad, b.max().x() + pad, 0, scan_.ny(), 0, scan_.nz()})};
+    std::vector<bool> final_piece{false};
+    while (int(pieces.size()) < options_.max_parts) {
+      double total_excess = 0;
+      int worst = -1;
+      for (std::size_t i = 0; i < pieces.size(); ++i) {
+        if (!pieces[i].hull) continue;
+        total_excess += std::max(0.0, pieces[i].excess());
+        if (!final_piece[i] && (worst < 0 || pieces[i].excess() > pieces[worst].excess()))
+          worst = int(i);
+      }
+      if (worst < 0 || total_excess <= options_.target_volume_error * mesh_volume) break;
+      const Piece parent = pieces[worst];
+      std::optional<std::pair<Piece, Piece>> best;
+      double best_excess = 0;
+      for (const auto& [axis, at] : candidates(parent.cell)) {
+        auto [ca, cb] = split(parent.cell, axis, at);
+        Piece pa = make_piece(ca), pb = make_piece(cb);
+        const double e = (pa.hull ? pa.excess() : 0) + (pb.hull ? pb.excess() : 0);
+        if (!best || e < best_excess - 1e-6 * mesh_volume) {
+          best_excess = e;
+          best = std::pair{std::move(pa), std::move(pb)};
+        }
+      }
+      if (!best) {
+        final_piece[worst] = true;  // too small to cut further
+        continue;
+      }
+      pieces[worst] = std::move(best->first);
+      final_piece[worst] = false;
+      pieces.push_back(std::move(best->second));
+      final_piece.push_back(false);
+    }
+    std::vector<TriangleMesh> parts;
+    for (auto& piece : pieces)
+      if (piece.hull) parts.push_back(std::move(*piece.hull));
+    return parts;
+  }
+
+ private:
+  const TriangleMesh& mesh_;
+  DecompositionOptions options_;
+  Scanlines scan_;
+  std::vector<Eigen::AlignedBox3d> tri_boxes_;
+};
+
+}  // namespace
+
+std::vector<TriangleMesh> decompose_convex(const TriangleMesh& mesh,
+                                           const DecompositionOptions& options,
+                                           DecompositionReport* report) {
+  if (options.resolution < 4 || options.max_parts < 1 || !(options.target_volume_error >= 0))
+    fail("decompose_convex", "resolution >= 4, max_parts >= 1, target_volume_error >= 0 needed");
+  const double volume = mass_properties(mesh, 1.0).volume_m3;
+  if (!(volume > 0)) fail("decompose_convex", "the mesh encloses no volume");
+  Decomposer decomposer(mesh, options);
+  std::vector<TriangleMesh> parts = decomposer.run(volume);
+  if (report) {
+    report->method = "decomposed";
+    report->mesh_count = 1;
+    report->part_count = parts.size();
+    report->triangle_count = mesh.triangles.size();
+    report->mesh_volume_m3 = volume;
+    report->parts_volume_m3 = 0;
+    for (const auto& p : parts) report->parts_volume_m3 += mass_properties(p, 1.0).volume_m3;
+    report->volume_error = (report->parts_volume_m3 - volume) / volume;
+  }
+  return parts;
+}
+
+// --- import -----------------------------------------------------------------------------------
+
+ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOptions& options) {
+  const std::string where = file.string();
+  std::vector<NamedMesh> meshes = read_mesh_file(file, options.scale);
+  Eigen::AlignedBox3d bounds;
+  std::size_t triangles = 0;
+  for (const auto& m : meshes) {
+    bounds.extend(m.mesh.bounds());
+    triangles += m.mesh.triangles.size();
+  }
+  const double size = bounds.sizes().maxCoeff();
+  if (size > options.max_size_m)
+    fail(where,
+         "object is {:.4g} m across after scaling by {}: larger than {} m (wrong scale or units?)",
+         size, options.scale, options.max_size_m);
+  if (size < options.min_size_m)
+    fail(where,
+         "object is {:.4g} m across after scaling by {}: smaller than {} m (wrong scale or units?)",
+         size, options.scale, options.min_size_m);
+
+  ImportedObject result;
+  ObjectModel& object = result.object;
+  DecompositionReport& report = result.report;
+  object.name = file.stem().string();
+  object.category = "mesh";
+  object.source = file.string();
+  object.scale = options.scale;
+  object.density_kg_m3 = options.density_kg_m3;
+  object.friction = options.friction;
+  report.mesh_count = meshes.size();
+  report.triangle_count = triangles;
+
+  auto add_part = [&](const std::string& name, const std::vector<Vec3>& points) {
+    std::vector<Vec3> rounded;
+    for (const Vec3& p : points) rounded.push_back(round_to_file_precision(p));
+    try {
+      object.parts.push_back({name, "body", convex_hull(rounded)});
+    } catch (const Error&) {
+      return false;
+    }
+    return true;
+  };
+
+  if (meshes.size() > 1) {
+    for (const auto& m : meshes)
+      if (!add_part(m.name, m.mesh.vertices))
+        fail(where, "mesh '{}' is flat or degenerate (zero volume)", m.name);
+    object.update_mass();
+    report.method = "given";
+    report.parts_volume_m3 = object.mass.volume_m3;
+    report.part_count = object.parts.size();
+    return result;
+  }
+
+  TriangleMesh mesh = meshes[0].mesh;
+  if (const std::size_t open = mesh.open_edge_count(); open > 0)
+    fail(where,
+         "mesh is open or inconsistently oriented ({} edges not shared by exactly two "
+         "triangles): a closed surface is needed for its volume and decomposition",
+         open);
+  MassProperties props = mass_properties(mesh, options.density_kg_m3);
+  const double box_volume = bounds.sizes().prod();
+  if (!(std::abs(props.volume_m3) > 1e-9 * std::max(box_volume, 1e-30)))
+    fail(where, "mesh encloses zero volume ({:.3g} m^3)", props.volume_m3);
+  if (props.volume_m3 < 0) {  // inside-out: flip every triangle
+    for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
+    props = mass_properties(mesh, options.density_kg_m3);
+  }
+  report.mesh_volume_m3 = props.volume_m3;
+  const TriangleMesh hull = convex_hull(mesh.vertices);
+  const double hull_volume = mass_properties(hull, 1.0).volume_m3;
+  if (hull_volume <= (1 + options.convex_tolerance) * props.volume_m3) {
+    add_part("body_0", hull.vertices);
+    report.method = "convex";
+  } else {
+    const auto parts = decompose_convex(mesh, options.decomposition);
+    for (std::size_t i = 0; i < parts.size(); ++i)
+      add_part(fmt::format("body_{}", object.parts.size()), parts[i].vertices);
+    report.method = "decomposed";
+  }
+  if (object.parts.empty()) fail(where, "decomposition produced no parts");
+  object.mass = props;  // exact, from the mesh itself
+  object.mass_from_mesh = true;
+  report.part_count = object.parts.size();
+  for (const auto& p : object.parts)
+    report.parts_volume_m3 += mass_properties(p.hull, 1.0).volume_m3;
+  report.volume_error = (report.parts_volume_m3 - report.mesh_volume_m3) / report.mesh_volume_m3;
+  return result;
+}
+
+}  // namespace graspflow::sim
