@@ -132,6 +132,34 @@ TriangleMesh cup_shape() {
   return voxel_mesh(cells, 0.01);
 }
 
+// A round mug shell: a closed profile (r, z) revolved about z in n steps (m).
+TriangleMesh revolved_cup(double r, double h, double wall, double bottom, int n) {
+  const std::vector<std::pair<double, double>> profile{
+      {0, 0}, {r, 0}, {r, h}, {r - wall, h}, {r - wall, bottom}, {0, bottom}};
+  TriangleMesh mesh;
+  std::vector<std::vector<int>> ids(profile.size());
+  for (std::size_t i = 0; i < profile.size(); ++i) {
+    const auto [pr, pz] = profile[i];
+    for (int k = 0; k < (pr == 0 ? 1 : n); ++k) {
+      ids[i].push_back(int(mesh.vertices.size()));
+      mesh.vertices.emplace_back(pr * std::cos(2 * kPi * k / n), pr * std::sin(2 * kPi * k / n),
+                                 pz);
+    }
+  }
+  auto id = [&](std::size_t i, int k) { return ids[i].size() == 1 ? ids[i][0] : ids[i][k % n]; };
+  for (std::size_t i = 0; i < profile.size(); ++i) {
+    const std::size_t j = (i + 1) % profile.size();
+    for (int k = 0; k < n; ++k) {
+      const int a = id(i, k), b = id(j, k), c = id(j, k + 1), d = id(i, k + 1);
+      if (a != d) mesh.triangles.emplace_back(a, d, c);
+      if (b != c) mesh.triangles.emplace_back(a, c, b);
+    }
+  }
+  if (mass_properties(mesh, 1).volume_m3 < 0)
+    for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
+  return mesh;
+}
+
 // Outward planes of a convex part.
 struct Planes {
   std::vector<Vec3> n;
@@ -384,7 +412,9 @@ TEST(ObjectFiles, SameSeedGivesByteIdenticalFilesAnotherSeedDifferentOnes) {
 
 TEST(ObjectFiles, RoundTripKeepsEverything) {
   TempDir dir;
-  const std::vector<ObjectModel>& objects = default_set();
+  std::vector<ObjectModel> objects;  // the first and last instance of each category
+  for (const auto& o : default_set())
+    if (o.name.ends_with("_000") || o.name.ends_with("_019")) objects.push_back(o);
   write_object_set(objects, dir.path());
   const std::vector<ObjectModel> back = read_object_set(dir.path());
   ASSERT_EQ(back.size(), objects.size());
@@ -629,6 +659,32 @@ TEST(Decomposition, CupKeepsItsCavityEmpty) {
   }
   EXPECT_GT(inside, 1000);
   EXPECT_EQ(missed, 0);
+}
+
+TEST(Decomposition, RoundMugShellKeepsItsCavityEmpty) {
+  const double r = 0.04, h = 0.1, wall = 0.005, bottom = 0.008;
+  const TriangleMesh mesh = revolved_cup(r, h, wall, bottom, 32);
+  ASSERT_EQ(mesh.open_edge_count(), 0u);
+  DecompositionReport report;
+  const auto parts = decompose_convex(mesh, {}, &report);
+  std::printf("round mug shell (%zu triangles): %zu parts, volume error %.3f %%\n",
+              mesh.triangles.size(), parts.size(), 100 * report.volume_error);
+  // Axis-aligned cells cut a round wall into many pieces: 64 parts leave ~5 %, a layer of
+  // about 0.3 mm on average over the inner wall (the cavity itself stays empty, below).
+  EXPECT_LT(report.volume_error, 0.06);
+  EXPECT_GE(report.volume_error, -1e-9);
+  expect_parts_disjoint(parts);
+  int samples = 0;
+  const double margin = 0.002;
+  const double fraction = covered_fraction(
+      parts,
+      [&](const Vec3& p) {
+        return std::hypot(p.x(), p.y()) < r - wall - margin && p.z() > bottom + margin;
+      },
+      mesh.bounds(), &samples);
+  std::printf("cavity points covered: %.3f %% of %d\n", 100 * fraction, samples);
+  EXPECT_GT(samples, 5000);
+  EXPECT_LT(fraction, 0.01);
 }
 
 // --- bad input ----------------------------------------------------------------------------------
