@@ -12,3 +12,11 @@ add_executable(sim_shake_tests sim_shake_test.cc)
 target_link_libraries(sim_shake_tests PRIVATE graspflow_sim GTest::gtest_main)
 graspflow_target_settings(sim_shake_tests)
 gtest_discover_tests(sim_shake_tests)
+
+add_executable(sim_objects_tests sim_objects_test.cc)
+target_link_libraries(sim_objects_tests PRIVATE graspflow_sim assimp::assimp GTest::gtest_main)
+target_compile_definitions(sim_objects_tests PRIVATE
+  GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GRASPFLOW_BIN="$<TARGET_FILE:graspflow>")
+add_dependencies(sim_objects_tests graspflow)
+graspflow_target_settings(sim_objects_tests)
+gtest_discover_tests(sim_objects_tests)
