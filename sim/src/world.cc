@@ -15,6 +15,10 @@ namespace {
 // mj_loadXML uses process-wide state (error callbacks, parser): compile one model at a time.
 std::mutex compile_mutex;
 
+// MuJoCo's default warning handler prints; graspflow records trouble as a grasp outcome
+// (sim_unstable) from mjData's warning counters instead, so warnings are silenced.
+void ignore_warning(const char*) {}
+
 int require_id(const mjModel* m, mjtObj type, const char* name) {
   const int id = mj_name2id(m, type, name);
   if (id < 0) fail("World", "panda_hand.xml has no element named '{}'", name);
@@ -103,6 +107,7 @@ World::World(const ObjectModel& object, const WorldConfig& config)
   const std::string xml = world_mjcf(object_, config_);
   {
     std::lock_guard lock(compile_mutex);
+    mju_user_warning = ignore_warning;
     auto vfs = std::make_unique<mjVFS>();  // ~2 MB: keep it off the stack
     mj_defaultVFS(vfs.get());
     const char* name = "graspflow_world.xml";

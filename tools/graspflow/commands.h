@@ -6,6 +6,9 @@
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <string>
+#include <vector>
+
+#include "graspflow/sim/object.h"
 
 namespace graspflow::cli {
 
@@ -13,6 +16,17 @@ namespace graspflow::cli {
 // any exception.
 void run_guarded(const std::string& command, const std::function<void()>& body);
 
+// Where a command's objects come from: an object set folder, or a mesh file.
+struct ObjectSource {
+  std::string dir;   // --objects DIR (graspflow objects' output)
+  std::string mesh;  // --mesh FILE (any format assimp reads)
+  double scale = 1.0;
+};
+void add_object_source_options(CLI::App& cmd, ObjectSource& source);
+// Loads the objects; exactly one of --objects and --mesh must be given.
+std::vector<sim::ObjectModel> load_objects(const ObjectSource& source);
+
 void add_objects_command(CLI::App& app);
+void add_label_command(CLI::App& app);
 
 }  // namespace graspflow::cli

@@ -1,0 +1,140 @@
+// graspflow label: labels grasps with the shake test into HDF5 shards, or labels given poses.
+#include <fmt/format.h>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include <cstdio>
+#include <memory>
+
+#include "commands.h"
+#include "graspflow/core/atomic_file.h"
+#include "graspflow/core/config.h"
+#include "graspflow/core/error.h"
+#include "graspflow/core/progress.h"
+#include "graspflow/sim/dataset.h"
+#include "graspflow/sim/grasp_io.h"
+#include "graspflow/sim/object_io.h"
+
+namespace graspflow::cli {
+namespace {
+
+struct LabelOptions {
+  ObjectSource objects;
+  std::string config_file;
+  int grasps_per_object = 0;  // 0: from the config
+  std::int64_t seed = -1;     // -1: from the config
+  int shard_size = 0;
+  std::string shards_dir;
+  int threads = 0;
+  int shard_index = 0, shard_count = 1;
+  std::string poses_file, object_name, out_file;
+  bool quiet = false;
+};
+
+void print_summary(const sim::LabelRunSummary& s, int threads) {
+  std::printf("labeled %llu grasps in %.1f s (%d threads): %.0f grasps/s, %.0f shake tests/s\n",
+              static_cast<unsigned long long>(s.grasps_labeled), s.wall_s, threads,
+              s.grasps_labeled / std::max(s.wall_s, 1e-9), s.shake_tests / std::max(s.wall_s, 1e-9));
+  std::printf("shards: %lld written, %lld already complete, %lld in the dataset\n",
+              static_cast<long long>(s.shards_written), static_cast<long long>(s.shards_skipped),
+              static_cast<long long>(s.shard_count));
+  if (s.grasps_labeled == 0) return;
+  std::printf("%-14s %10s %7s\n", "outcome", "grasps", "share");
+  for (int i = 0; i < sim::kOutcomeCount; ++i)
+    std::printf("%-14s %10llu %6.1f%%\n", sim::outcome_name(static_cast<sim::Outcome>(i)),
+                static_cast<unsigned long long>(s.outcome_counts[static_cast<std::size_t>(i)]),
+                100.0 * s.outcome_counts[static_cast<std::size_t>(i)] / s.grasps_labeled);
+  std::printf("%-14s %10s %9s\n", "category", "grasps", "positive");
+  for (const auto& [category, counts] : s.held_by_category)
+    std::printf("%-14s %10llu %8.1f%%\n", category.c_str(),
+                static_cast<unsigned long long>(counts.second),
+                100.0 * counts.first / std::max<std::uint64_t>(counts.second, 1));
+}
+
+void run_label(const LabelOptions& options) {
+  sim::LabelConfig config;
+  if (!options.config_file.empty()) config = load_config<sim::LabelConfig>(options.config_file);
+  if (options.grasps_per_object > 0) config.grasps_per_object = options.grasps_per_object;
+  if (options.seed >= 0) config.seed = static_cast<std::uint64_t>(options.seed);
+  if (options.shard_size > 0) config.shards.shard_size = options.shard_size;
+  validate_config(config);
+  const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                            static_cast<std::size_t>(threads));
+
+  std::vector<sim::ObjectModel> objects = load_objects(options.objects);
+  if (!options.poses_file.empty()) {
+    // Given poses on one object.
+    if (options.out_file.empty()) fail("label", "--poses needs --out FILE.h5");
+    int index = 0;
+    if (objects.size() > 1) {
+      if (options.object_name.empty())
+        fail("label", "--poses with an object set needs --object NAME");
+      auto it = std::find_if(objects.begin(), objects.end(),
+                             [&](const auto& o) { return o.name == options.object_name; });
+      if (it == objects.end())
+        fail("label", "no object named '{}' in {}", options.object_name, options.objects.dir);
+      index = static_cast<int>(it - objects.begin());
+    }
+    const std::vector<Pose> poses = sim::read_grasp_poses(options.poses_file);
+    if (poses.empty()) fail(options.poses_file, "holds no grasp poses");
+    AtomicOutput check(options.out_file);  // fails early on an unwritable destination
+    std::vector<sim::ObjectModel> one{objects[static_cast<std::size_t>(index)]};
+    sim::Labeler labeler(one, config);
+    Progress progress("label poses", poses.size(), !options.quiet);
+    const auto records = labeler.label_poses(0, poses, [&] { progress.add(); });
+    progress.finish();
+    sim::write_shard(options.out_file, records, one,
+                     {config_to_yaml(config), config.seed, 0, 1, 0}, config.shards.deflate_level);
+    std::size_t held = 0;
+    for (const auto& r : records) held += r.result.held();
+    std::printf("labeled %zu given poses on %s: %zu held (%.1f%%), written to %s\n",
+                records.size(), one[0].name.c_str(), held, 100.0 * held / records.size(),
+                options.out_file.c_str());
+    return;
+  }
+  if (options.shards_dir.empty()) fail("label", "give --shards DIR (or --poses FILE --out FILE)");
+  sim::Labeler labeler(std::move(objects), config);
+  const sim::LabelRunSummary summary = sim::label_dataset(
+      labeler, {options.shards_dir, options.shard_index, options.shard_count, !options.quiet});
+  print_summary(summary, threads);
+}
+
+}  // namespace
+
+void add_label_command(CLI::App& app) {
+  auto options = std::make_shared<LabelOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "label",
+      "Label grasps with the MuJoCo shake test into HDF5 shards (resumable), or label given "
+      "poses");
+  add_object_source_options(*cmd, options->objects);
+  cmd->add_option("--config", options->config_file, "Label config YAML (default: built-in, as "
+                                                    "configs/label.yaml)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--grasps-per-object,-n", options->grasps_per_object,
+                  "Candidates per object (overrides the config)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", options->seed, "Random seed (overrides the config)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--shard-size", options->shard_size, "Grasps per shard (overrides the config)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--shards", options->shards_dir,
+                  "Output folder of shards; rerunning resumes, skipping complete shards");
+  cmd->add_option("--threads,-j", options->threads, "Worker threads (default: all cores)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--shard-index", options->shard_index,
+                  "Label only shards s with s % shard-count == shard-index (cluster tasks)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--shard-count", options->shard_count, "Number of tasks sharing the dataset")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--poses", options->poses_file,
+                  "Label these poses instead (graspflow grasp file, shard or ACRONYM file)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--object", options->object_name, "With --poses and --objects: which object");
+  cmd->add_option("--out", options->out_file, "With --poses: output file (shard layout)");
+  cmd->add_flag("--quiet,-q", options->quiet, "No progress display");
+  cmd->callback([options] { run_guarded("label", [&] { run_label(*options); }); });
+}
+
+}  // namespace graspflow::cli
