@@ -20,3 +20,10 @@ target_compile_definitions(sim_objects_tests PRIVATE
 add_dependencies(sim_objects_tests graspflow)
 graspflow_target_settings(sim_objects_tests)
 gtest_discover_tests(sim_objects_tests)
+
+add_executable(sim_label_tests sim_label_test.cc)
+target_link_libraries(sim_label_tests PRIVATE graspflow_sim nlohmann_json::nlohmann_json
+                                              GTest::gtest_main)
+target_compile_definitions(sim_label_tests PRIVATE GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+graspflow_target_settings(sim_label_tests)
+gtest_discover_tests(sim_label_tests)

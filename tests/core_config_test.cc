@@ -1,2 +1,193 @@
+// Strict configuration loading, atomic outputs, seeded randomness and HDF5 round trips.
 #include <gtest/gtest.h>
-TEST(X, Y) {}
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "graspflow/core/atomic_file.h"
+#include "graspflow/core/config.h"
+#include "graspflow/core/h5.h"
+#include "graspflow/core/pose.h"
+#include "graspflow/core/rng.h"
+
+namespace graspflow {
+namespace {
+
+struct Inner {
+  double length_m = 0.5;
+  std::vector<std::string> names{"a", "b"};
+  template <class V>
+  void visit(V& v) {
+    v("length_m", length_m, positive());
+    v("names", names);
+  }
+};
+
+struct Outer {
+  int count = 3;
+  bool verbose = false;
+  std::string mode = "fast";
+  std::array<double, 3> axis{1, 0, 0};
+  Inner inner;
+  template <class V>
+  void visit(V& v) {
+    v("count", count, in_range(1, 10));
+    v("verbose", verbose);
+    v.choice("mode", mode, {"fast", "slow"});
+    v("axis", axis);
+    v.section("inner", inner);
+  }
+};
+
+std::string load_error(const std::string& text) {
+  Outer config;
+  try {
+    load_config_text(text, "test.yaml", config);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Config, LoadsValuesOverDefaults) {
+  Outer config;
+  load_config_text("count: 7\ninner:\n  length_m: 0.25\n", "test.yaml", config);
+  EXPECT_EQ(config.count, 7);
+  EXPECT_EQ(config.inner.length_m, 0.25);
+  EXPECT_EQ(config.mode, "fast");  // untouched default
+  EXPECT_EQ(config.inner.names, (std::vector<std::string>{"a", "b"}));
+}
+
+TEST(Config, UnknownKeyNamesFileLineAndKey) {
+  const std::string error = load_error("count: 2\ninner:\n  length_m: 1\n  lenght_m: 2\n");
+  EXPECT_NE(error.find("test.yaml:4"), std::string::npos) << error;
+  EXPECT_NE(error.find("inner.lenght_m"), std::string::npos) << error;
+}
+
+TEST(Config, WrongTypeAndRangeAndChoiceAreErrors) {
+  EXPECT_NE(load_error("count: many\n").find("test.yaml:1: count: expected an integer"),
+            std::string::npos);
+  EXPECT_NE(load_error("count: 2.5\n").find("count"), std::string::npos);
+  EXPECT_NE(load_error("\ncount: 11\n").find("test.yaml:2: count: must be in [1, 10]"),
+            std::string::npos);
+  EXPECT_NE(load_error("inner:\n  length_m: 0\n").find("inner.length_m: must be > 0"),
+            std::string::npos);
+  EXPECT_NE(load_error("mode: medium\n").find("'medium' is not one of: fast, slow"),
+            std::string::npos);
+  EXPECT_NE(load_error("axis: [1, 2]\n").find("expected a list of 3 values"), std::string::npos);
+  EXPECT_NE(load_error("inner: 3\n").find("expected a mapping"), std::string::npos);
+  EXPECT_NE(load_error("inner:\n  length_m: .nan\n").find("finite"), std::string::npos);
+}
+
+TEST(Config, SyntaxErrorNamesFileAndLine) {
+  const std::string error = load_error("count: 2\ninner: [1, 2\n");
+  EXPECT_NE(error.find("test.yaml:"), std::string::npos) << error;
+  EXPECT_NE(error.find("YAML syntax error"), std::string::npos) << error;
+}
+
+TEST(Config, DumpReadsBackToTheSameValues) {
+  Outer config;
+  config.count = 9;
+  config.inner.length_m = 0.004;
+  config.axis = {0, 0.1, 0.7};
+  const std::string yaml = config_to_yaml(config);
+  EXPECT_NE(yaml.find("length_m: 0.004\n"), std::string::npos) << "shortest round-trip text";
+  Outer back;
+  load_config_text(yaml, "dump.yaml", back);
+  EXPECT_EQ(config_to_yaml(back), yaml);
+  EXPECT_EQ(back.axis[2], 0.7);
+}
+
+TEST(Config, ValidatorChecksValuesSetInCode) {
+  Outer config;
+  config.count = 0;
+  EXPECT_THROW(validate_config(config), Error);
+  config.count = 2;
+  config.mode = "other";
+  EXPECT_THROW(validate_config(config), Error);
+}
+
+TEST(AtomicOutput, NothingVisibleUntilCommitted) {
+  const auto dir = std::filesystem::temp_directory_path() / "graspflow_atomic_test";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const auto target = dir / "out.txt";
+  {
+    AtomicOutput out(target);
+    std::ofstream(out.temp_path()) << "partial";
+    EXPECT_FALSE(std::filesystem::exists(target));
+  }  // destroyed without commit: the temporary file goes too
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
+  write_file_atomically(target, "whole");
+  std::ifstream in(target);
+  std::string text;
+  in >> text;
+  EXPECT_EQ(text, "whole");
+  EXPECT_THROW(AtomicOutput(dir / "missing" / "x.txt"), Error);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Rng, StreamsAreReproducibleAndIndependent) {
+  Rng a(42, {1, 2}), b(42, {1, 2}), c(42, {1, 3});
+  const double first = a.uniform();
+  EXPECT_EQ(first, b.uniform());
+  EXPECT_NE(first, c.uniform());
+  // Moments of the distributions.
+  Rng r(7, {0});
+  double sum = 0, sum_sq = 0;
+  const int n = 200000;
+  for (int i = 0; i < n; ++i) {
+    const double x = r.normal();
+    sum += x;
+    sum_sq += x * x;
+  }
+  EXPECT_NEAR(sum / n, 0.0, 0.01);
+  EXPECT_NEAR(sum_sq / n, 1.0, 0.01);
+  // Uniform rotations: the mean of R is zero (no preferred direction).
+  Mat3 mean = Mat3::Zero();
+  for (int i = 0; i < 20000; ++i) mean += r.rotation().toRotationMatrix();
+  EXPECT_LT((mean / 20000).cwiseAbs().maxCoeff(), 0.02);
+}
+
+TEST(Pose, So3ExpAndLogAreInverse) {
+  Rng rng(3, {0});
+  for (int i = 0; i < 1000; ++i) {
+    const Vec3 w = rng.direction() * rng.uniform(0.0, 3.1);
+    const Mat3 R = so3_exp(w);
+    EXPECT_LT(orthonormality_error(R), 1e-12);
+    EXPECT_LT((so3_log(R) - w).norm(), 1e-9);
+  }
+  std::array<double, 16> bad{};
+  EXPECT_NE(rigid_transform_problem(bad), "");
+  const auto good = to_row_major(Pose::Identity());
+  EXPECT_EQ(rigid_transform_problem(good), "");
+}
+
+TEST(H5, DatasetsStringsAndAttributesRoundTrip) {
+  const auto path = std::filesystem::temp_directory_path() / "graspflow_h5_test.h5";
+  {
+    h5::File file = h5::File::create(path);
+    const auto g = h5::group(file.root(), "a/b");
+    const std::vector<double> values{1, 2, 3, 4, 5, 6};
+    h5::write<double>(g, "values", values, {2, 3});
+    h5::write_strings(g, "names", {"mug", "", "hammer"});
+    h5::set_attr(file.root(), "config", std::string("x: 1\n"));
+    h5::set_attr(file.root(), "count", std::int64_t{12});
+    file.close();
+  }
+  const h5::File file = h5::File::open_read(path);
+  std::vector<hsize_t> shape;
+  const auto g = h5::group(file.root(), "a/b");
+  EXPECT_EQ(h5::read<double>(g, "values", &shape), (std::vector<double>{1, 2, 3, 4, 5, 6}));
+  EXPECT_EQ(shape, (std::vector<hsize_t>{2, 3}));
+  EXPECT_EQ(h5::read_strings(g, "names"), (std::vector<std::string>{"mug", "", "hammer"}));
+  EXPECT_EQ(h5::attr_string(file.root(), "config"), "x: 1\n");
+  EXPECT_EQ(h5::attr_int(file.root(), "count"), 12);
+  EXPECT_THROW(h5::read<double>(g, "missing"), Error);
+  EXPECT_THROW(h5::read<std::int64_t>(g, "values"), Error);  // wrong element type
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace graspflow

@@ -163,9 +163,12 @@ void write(const Location& loc, const std::string& name, std::span<const T> data
   if (count != data.size())
     fail(loc.file, "dataset '{}': {} values do not fill shape of {} elements", name, data.size(),
          count);
-  Id space(check(H5Screate_simple(static_cast<int>(shape.size()), shape.data(), nullptr), loc,
-                 "create dataspace for " + name),
-           H5Sclose);
+  // An empty shape is a scalar dataset (ACRONYM stores /object/mass and friends so).
+  Id space(
+      check(shape.empty() ? H5Screate(H5S_SCALAR)
+                          : H5Screate_simple(static_cast<int>(shape.size()), shape.data(), nullptr),
+            loc, "create dataspace for " + name),
+      H5Sclose);
   Id props(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
   if (!shape.empty() && shape[0] > 0) {
     std::vector<hsize_t> chunk = shape;

@@ -54,8 +54,8 @@ void Progress::draw(bool final) {
   const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
   const double eta = rate > 0 ? static_cast<double>(total_ - std::min(done, total_)) / rate : -1;
   std::fprintf(stderr, "\r%s  %llu/%llu  %.0f/s  %s %s\033[K%s", label_.c_str(),
-               static_cast<unsigned long long>(done), static_cast<unsigned long long>(total_),
-               rate, final ? "took" : "ETA", format_duration(final ? elapsed : eta).c_str(),
+               static_cast<unsigned long long>(done), static_cast<unsigned long long>(total_), rate,
+               final ? "took" : "ETA", format_duration(final ? elapsed : eta).c_str(),
                final ? "\n" : "");
   std::fflush(stderr);
 }

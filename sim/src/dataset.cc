@@ -97,8 +97,7 @@ void write_shard(const std::filesystem::path& path, const std::vector<GraspRecor
            column<std::int64_t>(records, [](const auto& r) { return r.grasp_index; }));
     write1("source", column<std::int8_t>(records, [](const auto& r) { return r.source; }));
     write1("label", column<std::int8_t>(records, [](const auto& r) { return r.result.held(); }));
-    write1("outcome",
-           column<std::int8_t>(records, [](const auto& r) { return r.result.outcome; }));
+    write1("outcome", column<std::int8_t>(records, [](const auto& r) { return r.result.outcome; }));
     write1("object_motion_during_closing_linear",
            column<double>(records, [](const auto& r) { return r.result.closing_linear_m; }));
     write1("object_motion_during_closing_angular",

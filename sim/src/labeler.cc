@@ -10,7 +10,9 @@ namespace graspflow::sim {
 
 struct Labeler::ObjectContext {
   ObjectContext(const ObjectModel& object, const LabelConfig& config)
-      : world(object, config.world), checker(world), candidates(world.object(), config.candidates) {}
+      : world(object, config.world),
+        checker(world),
+        candidates(world.object(), config.candidates) {}
   World world;
   GraspChecker checker;
   CandidateGenerator candidates;
@@ -32,8 +34,8 @@ std::uint64_t Labeler::total_grasps() const {
 Labeler::ObjectContext& Labeler::context(int object_index) {
   auto& slot = contexts_[static_cast<std::size_t>(object_index)];
   if (!slot)
-    slot = std::make_unique<ObjectContext>(objects_[static_cast<std::size_t>(object_index)],
-                                           config_);
+    slot =
+        std::make_unique<ObjectContext>(objects_[static_cast<std::size_t>(object_index)], config_);
   return *slot;
 }
 
@@ -76,33 +78,32 @@ std::vector<GraspRecord> Labeler::run(int given_object, std::uint64_t first, std
     std::unique_ptr<WorldData> data;
   };
   tbb::enumerable_thread_specific<Worker> workers;
-  tbb::parallel_for(
-      tbb::blocked_range<std::uint64_t>(first, last, 8), [&](const auto& range) {
-        Worker& worker = workers.local();
-        for (std::uint64_t g = range.begin(); g != range.end(); ++g) {
-          const int k = object_of(g);
-          ObjectContext& ctx = *contexts_[static_cast<std::size_t>(k)];
-          if (worker.object != k) {
-            worker.data = std::make_unique<WorldData>(ctx.world);
-            worker.object = k;
-          }
-          GraspRecord& record = records[g - first];
-          record.object_index = k;
-          if (given) {
-            record.grasp_index = static_cast<std::int64_t>(g);
-            record.X_OG = (*given)[g];
-            record.source = CandidateSource::kGiven;
-          } else {
-            record.grasp_index = static_cast<std::int64_t>(g % per_object);
-            const Candidate candidate = ctx.candidates.candidate(
-                config_.seed, static_cast<std::uint64_t>(k), g % per_object);
-            record.X_OG = candidate.X_OG;
-            record.source = candidate.source;
-          }
-          record.result = label_grasp(ctx.checker, shake_, *worker.data, record.X_OG);
-          if (on_done) on_done();
-        }
-      });
+  tbb::parallel_for(tbb::blocked_range<std::uint64_t>(first, last, 8), [&](const auto& range) {
+    Worker& worker = workers.local();
+    for (std::uint64_t g = range.begin(); g != range.end(); ++g) {
+      const int k = object_of(g);
+      ObjectContext& ctx = *contexts_[static_cast<std::size_t>(k)];
+      if (worker.object != k) {
+        worker.data = std::make_unique<WorldData>(ctx.world);
+        worker.object = k;
+      }
+      GraspRecord& record = records[g - first];
+      record.object_index = k;
+      if (given) {
+        record.grasp_index = static_cast<std::int64_t>(g);
+        record.X_OG = (*given)[g];
+        record.source = CandidateSource::kGiven;
+      } else {
+        record.grasp_index = static_cast<std::int64_t>(g % per_object);
+        const Candidate candidate =
+            ctx.candidates.candidate(config_.seed, static_cast<std::uint64_t>(k), g % per_object);
+        record.X_OG = candidate.X_OG;
+        record.source = candidate.source;
+      }
+      record.result = label_grasp(ctx.checker, shake_, *worker.data, record.X_OG);
+      if (on_done) on_done();
+    }
+  });
   return records;
 }
 

@@ -74,6 +74,8 @@ struct ParseError : std::runtime_error {
 
 double round_to_file_precision(double x) {
   if (!std::isfinite(x)) return x;
+  // Below a nanometre is zero: assimp's parser does not read such tiny values back exactly.
+  if (std::abs(x) < 1e-9) return 0.0;
   // As assimp's OBJ exporter prints (classic locale, precision 9) and its parser reads.
   std::ostringstream text;
   text.imbue(std::locale::classic());

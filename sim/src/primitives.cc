@@ -3,6 +3,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "graspflow/sim/mesh_import.h"
+
 namespace graspflow::sim {
 namespace {
 
@@ -13,6 +15,8 @@ ObjectModel single_part_object(const std::string& name, std::vector<Vec3> points
   object.category = "primitive";
   object.density_kg_m3 = density_kg_m3;
   object.friction = friction;
+  // Rounded as object files store coordinates, so a written object reads back bit for bit.
+  for (Vec3& p : points) p = round_to_file_precision(p);
   object.parts.push_back({"body_0", "body", convex_hull(points)});
   object.update_mass();
   return object;

@@ -34,7 +34,8 @@ struct LabelOptions {
 void print_summary(const sim::LabelRunSummary& s, int threads) {
   std::printf("labeled %llu grasps in %.1f s (%d threads): %.0f grasps/s, %.0f shake tests/s\n",
               static_cast<unsigned long long>(s.grasps_labeled), s.wall_s, threads,
-              s.grasps_labeled / std::max(s.wall_s, 1e-9), s.shake_tests / std::max(s.wall_s, 1e-9));
+              s.grasps_labeled / std::max(s.wall_s, 1e-9),
+              s.shake_tests / std::max(s.wall_s, 1e-9));
   std::printf("shards: %lld written, %lld already complete, %lld in the dataset\n",
               static_cast<long long>(s.shards_written), static_cast<long long>(s.shards_skipped),
               static_cast<long long>(s.shard_count));
@@ -84,13 +85,12 @@ void run_label(const LabelOptions& options) {
     Progress progress("label poses", poses.size(), !options.quiet);
     const auto records = labeler.label_poses(0, poses, [&] { progress.add(); });
     progress.finish();
-    sim::write_shard(options.out_file, records, one,
-                     {config_to_yaml(config), config.seed, 0, 1, 0}, config.shards.deflate_level);
+    sim::write_shard(options.out_file, records, one, {config_to_yaml(config), config.seed, 0, 1, 0},
+                     config.shards.deflate_level);
     std::size_t held = 0;
     for (const auto& r : records) held += r.result.held();
-    std::printf("labeled %zu given poses on %s: %zu held (%.1f%%), written to %s\n",
-                records.size(), one[0].name.c_str(), held, 100.0 * held / records.size(),
-                options.out_file.c_str());
+    std::printf("labeled %zu given poses on %s: %zu held (%.1f%%), written to %s\n", records.size(),
+                one[0].name.c_str(), held, 100.0 * held / records.size(), options.out_file.c_str());
     return;
   }
   if (options.shards_dir.empty()) fail("label", "give --shards DIR (or --poses FILE --out FILE)");
@@ -109,8 +109,9 @@ void add_label_command(CLI::App& app) {
       "Label grasps with the MuJoCo shake test into HDF5 shards (resumable), or label given "
       "poses");
   add_object_source_options(*cmd, options->objects);
-  cmd->add_option("--config", options->config_file, "Label config YAML (default: built-in, as "
-                                                    "configs/label.yaml)")
+  cmd->add_option("--config", options->config_file,
+                  "Label config YAML (default: built-in, as "
+                  "configs/label.yaml)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--grasps-per-object,-n", options->grasps_per_object,
                   "Candidates per object (overrides the config)")

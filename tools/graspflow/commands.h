@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -28,5 +29,9 @@ std::vector<sim::ObjectModel> load_objects(const ObjectSource& source);
 
 void add_objects_command(CLI::App& app);
 void add_label_command(CLI::App& app);
+void add_config_command(CLI::App& app);
+void add_export_command(CLI::App& app);
+// Built-in defaults of each config by name (label, objects, ...), as YAML.
+const std::map<std::string, std::function<std::string()>>& default_configs();
 
 }  // namespace graspflow::cli

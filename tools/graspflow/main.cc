@@ -27,6 +27,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", graspflow::project_version());
   graspflow::cli::add_objects_command(app);
   graspflow::cli::add_label_command(app);
+  graspflow::cli::add_config_command(app);
+  graspflow::cli::add_export_command(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

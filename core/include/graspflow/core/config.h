@@ -155,12 +155,10 @@ class ConfigWriter {
     out_ << YAML::Key << std::string(key) << YAML::Value;
     if constexpr (config_detail::is_vector<T>::value || config_detail::is_array<T>::value) {
       out_ << YAML::Flow << YAML::BeginSeq;
-      for (const auto& e : value) out_ << e;
+      for (const auto& e : value) scalar(e);
       out_ << YAML::EndSeq;
-    } else if constexpr (std::is_floating_point_v<T>) {
-      out_ << YAML::Precision(17) << value;
     } else {
-      out_ << value;
+      scalar(value);
     }
   }
   void choice(std::string_view key, const std::string& value,
@@ -175,6 +173,14 @@ class ConfigWriter {
   }
 
  private:
+  template <class T>
+  void scalar(const T& value) {
+    // Shortest text that reads back to the same double: 0.004, not 0.0040000000000000001.
+    if constexpr (std::is_floating_point_v<T>)
+      out_ << fmt::format("{}", value);
+    else
+      out_ << value;
+  }
   YAML::Emitter& out_;
 };
 

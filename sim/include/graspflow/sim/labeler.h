@@ -81,8 +81,8 @@ class Labeler {
   struct ObjectContext;
   ObjectContext& context(int object_index);
   void keep_only(int first_object, int last_object);
-  std::vector<GraspRecord> run(int object_index_for_given, std::uint64_t first,
-                               std::uint64_t last, const std::vector<Pose>* given,
+  std::vector<GraspRecord> run(int object_index_for_given, std::uint64_t first, std::uint64_t last,
+                               const std::vector<Pose>* given,
                                const std::function<void()>& on_done);
 
   std::vector<ObjectModel> objects_;

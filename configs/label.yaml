@@ -1,0 +1,45 @@
+# Labeling (graspflow label). Holds exactly the defaults of graspflow::sim::LabelConfig
+# (a test checks it); print them with `graspflow config label`. Units: metres, seconds,
+# newtons, kilograms, degrees where a name says so.
+seed: 1
+grasps_per_object: 2000        # ACRONYM's count per object
+world:
+  physics:
+    timestep_s: 0.002
+    cone: elliptic             # elliptic cones + impratio 10 keep a held object from creeping
+    impratio: 10
+    solver_iterations: 50
+    noslip_iterations: 3
+    contact_timeconst_s: 0.004 # contact and weld stiffness, >= 2 timesteps
+    multi_point_contacts: false
+    torsional_friction_m: 0.005
+    rolling_friction_m: 0.0001
+    gravity_m_s2: [0, 0, 0]    # the paper's free-floating setup
+  hand:
+    grip_force_n: 70           # per finger, Franka's continuous force
+    finger_gain_n_per_m: 5000
+    finger_damping_ns_per_m: 280  # closing speed = grip force / damping = 0.25 m/s
+    hand_mass_kg: 0.73
+    pad_friction: 1
+candidates:
+  antipodal_fraction: 0.5      # share of candidate groups from ACRONYM's antipodal sampler
+  rolls: 12                    # candidates per group (rolls about the closing axis)
+  max_width_m: 0.08
+  uniform_margin_m: 0.02
+  max_attempts: 200
+shake:
+  close_time_s: 0.2
+  settle_time_s: 0.02
+  motions: [forward, pitch_up, pitch_down]
+  translation_m: 0.1
+  translation_time_s: 0.25
+  rotation_deg: 30
+  rotation_time_s: 0.25
+  rotation_axis: [1, 0, 0]     # pitch about the closing axis (the line through both pads)
+  hold_translation_m: 0.02
+  hold_rotation_deg: 20
+  lost_distance_m: 0.05
+  stall_speed_m_s: 0.002
+shards:
+  shard_size: 100000
+  deflate_level: 4

@@ -1,0 +1,105 @@
+#include "graspflow/sim/acronym.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <map>
+#include <regex>
+
+#include "graspflow/core/atomic_file.h"
+#include "graspflow/core/error.h"
+#include "graspflow/core/h5.h"
+#include "graspflow/core/version.h"
+#include "graspflow/sim/dataset.h"
+#include "graspflow/sim/grasp_frame.h"
+#include "graspflow/sim/grasp_io.h"
+#include "graspflow/sim/object_io.h"
+#include "graspflow/sim/world.h"
+
+namespace graspflow::sim {
+
+AcronymExportSummary export_acronym(const std::filesystem::path& shards_dir,
+                                    const std::filesystem::path& objects_dir,
+                                    const std::filesystem::path& out_dir) {
+  static const std::regex shard_name(R"(shard-\d{5,}\.h5)");
+  std::vector<std::filesystem::path> shards;
+  if (!std::filesystem::is_directory(shards_dir))
+    fail(shards_dir.string(), "is not a folder of shards");
+  for (const auto& entry : std::filesystem::directory_iterator(shards_dir))
+    if (std::regex_match(entry.path().filename().string(), shard_name))
+      shards.push_back(entry.path());
+  std::sort(shards.begin(), shards.end());
+  if (shards.empty()) fail(shards_dir.string(), "holds no shards (shard-NNNNN.h5)");
+
+  const std::vector<ObjectModel> objects = read_object_set(objects_dir);
+  std::map<std::string, const ObjectModel*> by_name;
+  for (const auto& o : objects) by_name[o.name] = &o;
+
+  // Group every record by object name, in shard order.
+  std::map<std::string, std::vector<GraspRecord>> grasps;
+  for (const auto& path : shards) {
+    ShardContents contents = read_shard(path);
+    for (GraspRecord& r : contents.records) {
+      const auto& name = contents.object_names.at(static_cast<std::size_t>(r.object_index));
+      if (!by_name.contains(name))
+        fail(path.string(), "object '{}' is not in the object set {}", name, objects_dir.string());
+      grasps[name].push_back(r);
+    }
+  }
+  require_writable_dir(out_dir, true);
+  AcronymExportSummary summary;
+  for (const auto& [name, records] : grasps) {
+    const ObjectModel& object = *by_name[name];
+    AtomicOutput out(out_dir / (name + ".h5"));
+    {
+      h5::File file = h5::File::create(out.temp_path());
+      const h5::Location root = file.root();
+      const std::size_t n = records.size();
+      std::vector<Pose> poses;
+      std::vector<std::int64_t> in_gripper;
+      std::vector<double> closing_linear, closing_angular, shaking_linear, shaking_angular;
+      for (const auto& r : records) {
+        poses.push_back(r.X_OG);
+        in_gripper.push_back(r.result.held() ? 1 : 0);
+        closing_linear.push_back(r.result.closing_linear_m);
+        closing_angular.push_back(r.result.closing_angular_rad);
+        shaking_linear.push_back(r.result.shaking_linear_m);
+        shaking_angular.push_back(r.result.shaking_angular_rad);
+      }
+      write_grasp_poses(h5::group(root, "grasps"), poses);
+      const h5::Location flex = h5::group(root, "grasps/qualities/flex");
+      h5::write<std::int64_t>(flex, "object_in_gripper", in_gripper, {n});
+      h5::write<double>(flex, "object_motion_during_closing_linear", closing_linear, {n});
+      h5::write<double>(flex, "object_motion_during_closing_angular", closing_angular, {n});
+      h5::write<double>(flex, "object_motion_during_shaking_linear", shaking_linear, {n});
+      h5::write<double>(flex, "object_motion_during_shaking_angular", shaking_angular, {n});
+      const h5::Location gripper = h5::group(root, "gripper");
+      h5::write_string(gripper, "type", "panda");
+      const std::vector<double> configuration{grasp_frame::kMaxFingerOpening};
+      h5::write<double>(gripper, "configuration", configuration, {1});
+      const h5::Location obj = h5::group(root, "object");
+      h5::write_string(obj, "file", (objects_dir / (name + ".obj")).string());
+      auto scalar = [&](const char* key, double value) {
+        h5::write<double>(obj, key, std::span<const double>(&value, 1), {});
+      };
+      scalar("scale", object.scale);
+      scalar("density", object.density_kg_m3);
+      scalar("friction", object.friction);
+      scalar("mass", object.mass.mass_kg);
+      scalar("volume", object.mass.volume_m3);
+      h5::write<double>(obj, "com", std::span<const double>(object.mass.com.data(), 3), {3});
+      const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> inertia = object.mass.inertia_about_com;
+      h5::write<double>(obj, "inertia", std::span<const double>(inertia.data(), 9), {3, 3});
+      h5::set_attr(root, "simulator",
+                   fmt::format("graspflow {} shake test in MuJoCo {} (not FleX)", project_version(),
+                               mujoco_version()));
+      file.close();
+    }
+    out.commit();
+    ++summary.files;
+    summary.grasps += records.size();
+  }
+  return summary;
+}
+
+}  // namespace graspflow::sim

@@ -1,0 +1,86 @@
+#!/usr/bin/python3
+"""Reads graspflow outputs with h5py alone, as a user would, and checks names, shapes, dtypes
+and values. Usage:
+  check_h5.py shard FILE EXPECTED.json     compares a shard against values dumped by the test
+  check_h5.py acronym FILE                 checks ACRONYM's layout and invariants
+"""
+import json
+import sys
+
+import h5py
+import numpy as np
+
+
+def check_shard(path, expected_path):
+    expected = json.load(open(expected_path))
+    with h5py.File(path, "r") as f:
+        n = expected["count"]
+        assert f["transforms"].shape == (n, 4, 4) and f["transforms"].dtype == np.float64
+        for name, dtype in [("object_index", np.int32), ("grasp_index", np.int64),
+                            ("source", np.int8), ("label", np.int8), ("outcome", np.int8),
+                            ("final_width", np.float64), ("sim_time", np.float64),
+                            ("object_motion_during_closing_linear", np.float64),
+                            ("object_motion_during_closing_angular", np.float64),
+                            ("object_motion_during_shaking_linear", np.float64),
+                            ("object_motion_during_shaking_angular", np.float64)]:
+            assert f[name].shape == (n,), (name, f[name].shape)
+            assert f[name].dtype == dtype, (name, f[name].dtype)
+        np.testing.assert_array_equal(f["label"][:], expected["label"])
+        np.testing.assert_array_equal(f["outcome"][:], expected["outcome"])
+        np.testing.assert_array_equal(f["object_index"][:], expected["object_index"])
+        np.testing.assert_allclose(f["transforms"][:], np.array(expected["transforms"]),
+                                   rtol=0, atol=1e-15)
+        np.testing.assert_allclose(f["final_width"][:], expected["final_width"], rtol=0, atol=1e-15)
+        names = [s.decode() if isinstance(s, bytes) else s for s in f["objects/name"][:]]
+        assert names == expected["object_names"], names
+        assert f.attrs["schema"] == "graspflow.shard"
+        assert int(f.attrs["schema_version"]) == 1
+        assert int(f.attrs["seed"]) == expected["seed"]
+        assert "timestep_s" in f.attrs["config"]
+        assert f.attrs["mujoco_version"].startswith("2.")
+        outcome_names = f.attrs["outcome_names"].split(",")
+        assert outcome_names[0] == "held"
+        # label is exactly outcome == held
+        assert np.array_equal(f["label"][:] == 1, f["outcome"][:] == 0)
+        R = f["transforms"][:, :3, :3]
+        assert np.abs(np.einsum("nij,nkj->nik", R, R) - np.eye(3)).max() < 1e-9
+
+
+def check_acronym(path):
+    with h5py.File(path, "r") as f:
+        T = f["grasps/transforms"][:]
+        n = T.shape[0]
+        assert T.shape == (n, 4, 4) and T.dtype == np.float64 and n > 0
+        success = f["grasps/qualities/flex/object_in_gripper"][:]
+        assert success.shape == (n,) and success.dtype == np.int64
+        assert set(np.unique(success)) <= {0, 1}
+        for key in ["closing_linear", "closing_angular", "shaking_linear", "shaking_angular"]:
+            d = f["grasps/qualities/flex/object_motion_during_" + key]
+            assert d.shape == (n,) and d.dtype == np.float64
+        gtype = f["gripper/type"][()]
+        assert (gtype.decode() if isinstance(gtype, bytes) else gtype) == "panda"
+        assert f["gripper/configuration"][:].tolist() == [0.04]
+        mesh = f["object/file"][()]
+        mesh = mesh.decode() if isinstance(mesh, bytes) else mesh
+        assert mesh.endswith(".obj"), mesh
+        for key in ["scale", "density", "friction", "mass", "volume"]:
+            assert f["object/" + key].shape == (), key
+            assert float(f["object/" + key][()]) > 0, key
+        assert f["object/com"].shape == (3,)
+        inertia = f["object/inertia"][:]
+        assert inertia.shape == (3, 3) and np.allclose(inertia, inertia.T)
+        assert np.all(np.linalg.eigvalsh(inertia) > 0)
+        # acronym_tools.load_grasps reads exactly these two:
+        assert f["grasps/transforms"][()].shape == (n, 4, 4)
+        assert f["grasps/qualities/flex/object_in_gripper"][()].shape == (n,)
+        assert "MuJoCo" in f.attrs["simulator"]
+
+
+if __name__ == "__main__":
+    if sys.argv[1] == "shard":
+        check_shard(sys.argv[2], sys.argv[3])
+    elif sys.argv[1] == "acronym":
+        check_acronym(sys.argv[2])
+    else:
+        sys.exit("unknown check " + sys.argv[1])
+    print("ok")

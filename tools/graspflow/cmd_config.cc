@@ -1,0 +1,39 @@
+// graspflow config NAME: prints a config's built-in defaults as YAML, the starting point for a
+// config file (configs/NAME.yaml holds the same values).
+#include <cstdio>
+#include <functional>
+#include <map>
+#include <memory>
+
+#include "commands.h"
+#include "graspflow/core/config.h"
+#include "graspflow/core/error.h"
+#include "graspflow/sim/labeler.h"
+#include "graspflow/sim/object_generator.h"
+
+namespace graspflow::cli {
+
+const std::map<std::string, std::function<std::string()>>& default_configs() {
+  static const std::map<std::string, std::function<std::string()>> configs{
+      {"label", [] { return config_to_yaml(sim::LabelConfig{}); }},
+      {"objects", [] { return config_to_yaml(sim::ObjectSetConfig{}); }},
+  };
+  return configs;
+}
+
+void add_config_command(CLI::App& app) {
+  auto name = std::make_shared<std::string>();
+  CLI::App* cmd = app.add_subcommand("config", "Print a config's defaults as YAML");
+  std::string names;
+  for (const auto& [key, _] : default_configs()) names += (names.empty() ? "" : ", ") + key;
+  cmd->add_option("name", *name, "One of: " + names)->required();
+  cmd->callback([name] {
+    run_guarded("config", [&] {
+      const auto it = default_configs().find(*name);
+      if (it == default_configs().end()) fail("config", "unknown config '{}'", *name);
+      std::fputs(it->second().c_str(), stdout);
+    });
+  });
+}
+
+}  // namespace graspflow::cli
