@@ -1,3 +1,3 @@
-add_executable(graspflow main.cc cmd_config.cc cmd_export.cc cmd_label.cc cmd_objects.cc object_source.cc)
+add_executable(graspflow main.cc cmd_benchmark.cc cmd_config.cc cmd_export.cc cmd_label.cc cmd_objects.cc object_source.cc)
 target_link_libraries(graspflow PRIVATE graspflow_sim CLI11::CLI11 spdlog::spdlog fmt::fmt)
 graspflow_target_settings(graspflow)

@@ -31,6 +31,7 @@ void add_objects_command(CLI::App& app);
 void add_label_command(CLI::App& app);
 void add_config_command(CLI::App& app);
 void add_export_command(CLI::App& app);
+void add_benchmark_command(CLI::App& app);
 // Built-in defaults of each config by name (label, objects, ...), as YAML.
 const std::map<std::string, std::function<std::string()>>& default_configs();
 

@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   graspflow::cli::add_label_command(app);
   graspflow::cli::add_config_command(app);
   graspflow::cli::add_export_command(app);
+  graspflow::cli::add_benchmark_command(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }
