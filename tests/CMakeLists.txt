@@ -27,3 +27,10 @@ target_link_libraries(sim_label_tests PRIVATE graspflow_sim nlohmann_json::nlohm
 target_compile_definitions(sim_label_tests PRIVATE GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 graspflow_target_settings(sim_label_tests)
 gtest_discover_tests(sim_label_tests)
+
+add_executable(cli_label_tests cli_label_test.cc)
+target_link_libraries(cli_label_tests PRIVATE graspflow_sim GTest::gtest_main)
+target_compile_definitions(cli_label_tests PRIVATE GRASPFLOW_BIN="$<TARGET_FILE:graspflow>")
+add_dependencies(cli_label_tests graspflow)
+graspflow_target_settings(cli_label_tests)
+gtest_discover_tests(cli_label_tests)
