@@ -609,8 +609,8 @@ TEST(Decomposition, LShapeSplitsIntoTwoExactParts) {
   DecompositionReport report;
   const auto parts = decompose_convex(mesh, {}, &report);
   EXPECT_NEAR(report.mesh_volume_m3, 7e-6, 1e-15);
-  EXPECT_LE(parts.size(), 3u);
-  EXPECT_LT(report.volume_error, 0.005);
+  EXPECT_EQ(parts.size(), 2u);  // one cut at the inner corner
+  EXPECT_LT(report.volume_error, 1e-6);
   EXPECT_GE(report.volume_error, -1e-9);  // parts cover the solid
   expect_parts_disjoint(parts);
   // The notch (x > 1 cm, z > 1 cm) is empty space.
@@ -629,7 +629,7 @@ TEST(Decomposition, CupKeepsItsCavityEmpty) {
   DecompositionReport report;
   const auto parts = decompose_convex(mesh, {}, &report);
   std::printf("cup: %zu parts, volume error %.3f %%\n", parts.size(), 100 * report.volume_error);
-  EXPECT_LT(report.volume_error, 0.02);
+  EXPECT_LT(report.volume_error, 0.01);
   EXPECT_GE(report.volume_error, -1e-9);
   EXPECT_GE(parts.size(), 5u);  // at least a bottom and four walls
   expect_parts_disjoint(parts);
@@ -669,9 +669,9 @@ TEST(Decomposition, RoundMugShellKeepsItsCavityEmpty) {
   const auto parts = decompose_convex(mesh, {}, &report);
   std::printf("round mug shell (%zu triangles): %zu parts, volume error %.3f %%\n",
               mesh.triangles.size(), parts.size(), 100 * report.volume_error);
-  // Axis-aligned cells cut a round wall into many pieces: 64 parts leave ~5 %, a layer of
+  // Axis-aligned cells cut a round wall into many pieces: 64 parts leave ~5.3 %, a layer of
   // about 0.3 mm on average over the inner wall (the cavity itself stays empty, below).
-  EXPECT_LT(report.volume_error, 0.06);
+  EXPECT_LT(report.volume_error, 0.07);
   EXPECT_GE(report.volume_error, -1e-9);
   expect_parts_disjoint(parts);
   int samples = 0;

@@ -164,10 +164,84 @@ struct Interval {
   double a, b;
 };
 
+// Rays along the coordinate axes, the only ones the decomposition casts: a triangle's bounding
+// box rejects it with a few comparisons, which keeps large meshes affordable.
+class AxisRays {
+ public:
+  explicit AxisRays(const TriangleMesh& mesh) : mesh_(mesh), bounds_(mesh.bounds()) {
+    for (const auto& t : mesh.triangles) {
+      Eigen::AlignedBox3d b;
+      for (int k = 0; k < 3; ++k) b.extend(mesh.vertices[t[k]]);
+      boxes_.push_back(b);
+    }
+    // Per axis, a kBins x kBins grid over the two other coordinates listing the triangles
+    // whose boxes overlap each bin: a ray only visits its bin.
+    for (int axis = 0; axis < 3; ++axis) {
+      bins_[axis].resize(kBins * kBins);
+      for (std::size_t i = 0; i < boxes_.size(); ++i) {
+        const auto [u0, v0] = bin_of(boxes_[i].min(), axis);
+        const auto [u1, v1] = bin_of(boxes_[i].max(), axis);
+        for (int a = u0; a <= u1; ++a)
+          for (int b = v0; b <= v1; ++b) bins_[axis][a * kBins + b].push_back(int(i));
+      }
+    }
+  }
+  const std::vector<Eigen::AlignedBox3d>& boxes() const { return boxes_; }
+  // Sorted distances (> 0) at which the ray from p along +axis crosses the mesh.
+  std::vector<double> hits(const Vec3& p, int axis) const {
+    const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+    std::vector<double> out;
+    const auto [bu_, bv_] = bin_of(p, axis);
+    for (const int i : bins_[axis][bu_ * kBins + bv_]) {
+      const Eigen::AlignedBox3d& b = boxes_[std::size_t(i)];
+      if (p[u] < b.min()[u] || p[u] > b.max()[u] || p[v] < b.min()[v] || p[v] > b.max()[v] ||
+          b.max()[axis] < p[axis])
+        continue;
+      // Moller-Trumbore with dir = e_axis.
+      const auto& t = mesh_.triangles[std::size_t(i)];
+      const Vec3& a = mesh_.vertices[t[0]];
+      const Vec3 e1 = mesh_.vertices[t[1]] - a, e2 = mesh_.vertices[t[2]] - a;
+      const Vec3 q = Vec3::Unit(axis).cross(e2);
+      const double det = e1.dot(q);
+      if (std::abs(det) < 1e-30) continue;
+      const Vec3 s = p - a;
+      const double bu = s.dot(q) / det;
+      if (bu < 0 || bu > 1) continue;
+      const Vec3 r = s.cross(e1);
+      const double bv = r[axis] / det;
+      if (bv < 0 || bu + bv > 1) continue;
+      const double d = e2.dot(r) / det;
+      if (d > 1e-12) out.push_back(d);
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+  // Inside by the parity along +x, +y, +z, by majority.
+  bool contains(const Vec3& p) const {
+    int votes = 0;
+    for (int axis = 0; axis < 3; ++axis) votes += hits(p, axis).size() % 2;
+    return votes >= 2;
+  }
+
+ private:
+  static constexpr int kBins = 48;
+  std::pair<int, int> bin_of(const Vec3& p, int axis) const {
+    auto bin = [&](int c) {
+      const double f = (p[c] - bounds_.min()[c]) / std::max(bounds_.sizes()[c], 1e-300);
+      return std::clamp(int(f * kBins), 0, kBins - 1);
+    };
+    return {bin((axis + 1) % 3), bin((axis + 2) % 3)};
+  }
+  const TriangleMesh& mesh_;
+  Eigen::AlignedBox3d bounds_;
+  std::vector<Eigen::AlignedBox3d> boxes_;
+  std::array<std::vector<std::vector<int>>, 3> bins_;
+};
+
 // The solid sampled by rays along +x on a square grid of rows in (y, z): exact along x.
 class Scanlines {
  public:
-  Scanlines(const TriangleMesh& mesh, int resolution) {
+  Scanlines(const TriangleMesh& mesh, const AxisRays& rays, int resolution) {
     box_ = mesh.bounds();
     const Vec3 extent = box_.sizes();
     h_ = extent.maxCoeff() / resolution;
@@ -182,11 +256,11 @@ class Scanlines {
         for (int attempt = 0; attempt < 4; ++attempt) {
           const double jitter = 0.0137 + 0.0911 * attempt;
           const Vec3 origin(x_start, y_of(j) + jitter * h_, z_of(k) + 0.7 * jitter * h_);
-          const auto hits = ray_hits(mesh, origin, Vec3::UnitX());
+          const std::vector<double> hits = rays.hits(origin, 0);
           if (hits.size() % 2 != 0) continue;
           auto& row = rows_[index(j, k)];
           for (std::size_t i = 0; i + 1 < hits.size(); i += 2)
-            row.push_back({x_start + hits[i].distance, x_start + hits[i + 1].distance});
+            row.push_back({x_start + hits[i], x_start + hits[i + 1]});
           break;
         }
       }
@@ -245,13 +319,7 @@ double polygon_area(const std::vector<Vec3>& poly) {
 class Decomposer {
  public:
   Decomposer(const TriangleMesh& mesh, const DecompositionOptions& options)
-      : mesh_(mesh), options_(options), scan_(mesh, options.resolution) {
-    for (const auto& t : mesh.triangles) {
-      Eigen::AlignedBox3d b;
-      for (int k = 0; k < 3; ++k) b.extend(mesh.vertices[t[k]]);
-      tri_boxes_.push_back(b);
-    }
-  }
+      : mesh_(mesh), options_(options), rays_(mesh), scan_(mesh, rays_, options.resolution) {}
 
   struct Piece {
     Cell cell;
@@ -273,11 +341,18 @@ class Decomposer {
     // solid and the points where the cell's edges cross the mesh.
     const double eps = 1e-9 * scan_.box().sizes().maxCoeff();
     const double min_area = 1e-12 * scan_.box().sizes().squaredNorm();
+    std::vector<char> used(mesh_.vertices.size(), 0);
     for (std::size_t t = 0; t < mesh_.triangles.size(); ++t) {
-      if (!box.intersects(tri_boxes_[t])) continue;
+      if (!box.intersects(rays_.boxes()[t])) continue;
       // A face lying in one of the cell's planes belongs to the cell only if the solid is on
       // the cell's side of it; otherwise it would add a flap of the neighbouring cell's solid.
       if (lies_in_face_of_other_side(int(t), box, eps)) continue;
+      const Eigen::AlignedBox3d& tb = rays_.boxes()[t];
+      if ((tb.min().array() > box.min().array()).all() &&
+          (tb.max().array() < box.max().array()).all()) {
+        for (int k = 0; k < 3; ++k) used[std::size_t(mesh_.triangles[t][k])] = 1;  // once each
+        continue;
+      }
       std::vector<Vec3> poly{mesh_.vertices[mesh_.triangles[t][0]],
                              mesh_.vertices[mesh_.triangles[t][1]],
                              mesh_.vertices[mesh_.triangles[t][2]]};
@@ -290,19 +365,26 @@ class Decomposer {
       if (poly.size() < 3 || polygon_area(poly) <= min_area) continue;
       points.insert(points.end(), poly.begin(), poly.end());
     }
+    for (std::size_t v = 0; v < used.size(); ++v)
+      if (used[v]) points.push_back(mesh_.vertices[v]);
     for (int i = 0; i < 8; ++i) {
       const Vec3 corner = box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i));
       // Tested a hair inside the cell: a corner on the mesh's surface counts only if the solid
       // continues into the cell.
-      if (contains(mesh_, corner + 1e-6 * (box.center() - corner))) points.push_back(corner);
+      if (rays_.contains(corner + 1e-6 * (box.center() - corner))) points.push_back(corner);
     }
     for (int axis = 0; axis < 3; ++axis)
       for (int i = 0; i < 8; ++i) {
         if (i & (1 << axis)) continue;  // edges from corners with the low coordinate on axis
         const Vec3 from = box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i));
         const double length = box.sizes()[axis];
-        for (const RayHit& hit : ray_hits(mesh_, from, Vec3::Unit(axis)))
-          if (hit.distance <= length) points.push_back(from + hit.distance * Vec3::Unit(axis));
+        // Cast a hair inside the cell: an edge that only grazes the solid (along a face the
+        // solid lies beyond) must not add points; a true crossing moves by ~1e-7 of the size.
+        Vec3 inside = from;
+        for (int c = 0; c < 3; ++c)
+          if (c != axis) inside[c] += (i & (1 << c) ? -1.0 : 1.0) * 1e-7 * box.sizes()[c];
+        for (double d : rays_.hits(inside, axis))
+          if (d <= length) points.push_back(from + d * Vec3::Unit(axis));
       }
     if (points.size() >= 4) {
       try {
@@ -345,10 +427,9 @@ class Decomposer {
               [&](int a, int b) { return box.sizes()[a] > box.sizes()[b]; });
     for (int axis : axes) {
       std::vector<double> positions{box.center()[axis]};
-      for (int f = 1; f < 8; ++f)
-        if (f != 4) positions.push_back(box.min()[axis] + f / 8.0 * box.sizes()[axis]);
+      for (double f : {0.25, 0.75}) positions.push_back(box.min()[axis] + f * box.sizes()[axis]);
       const std::vector<double> vs(from_vertices[axis].begin(), from_vertices[axis].end());
-      const std::size_t step = std::max<std::size_t>(1, vs.size() / 12);
+      const std::size_t step = std::max<std::size_t>(1, vs.size() / 8);
       for (std::size_t i = 0; i < vs.size(); i += step) positions.push_back(vs[i]);
       for (double p : positions) {
         if (axis == 0) {
@@ -426,8 +507,8 @@ class Decomposer {
  private:
   const TriangleMesh& mesh_;
   DecompositionOptions options_;
+  AxisRays rays_;
   Scanlines scan_;
-  std::vector<Eigen::AlignedBox3d> tri_boxes_;
 };
 
 }  // namespace
