@@ -447,6 +447,21 @@ void expect_read_error(const fs::path& json, std::initializer_list<std::string> 
   }
 }
 
+TEST(ObjectFiles, ASmallerSetReplacesALargerOneCleanly) {
+  TempDir dir;
+  ObjectSetConfig config;
+  config.instances_per_category = 2;
+  config.unseen_per_category = 1;
+  config.categories = {"mug", "box"};
+  write_object_set(generate_object_set(config), dir.path());
+  EXPECT_EQ(file_count(dir.path()), 9u);
+  config.categories = {"box"};
+  write_object_set(generate_object_set(config), dir.path());
+  EXPECT_EQ(file_count(dir.path()), 5u);
+  EXPECT_FALSE(fs::exists(dir / "mug_000.obj"));
+  EXPECT_EQ(read_object_set(dir.path()).size(), 2u);
+}
+
 TEST(ObjectFiles, MissingOrCorruptFilesAreClearErrors) {
   TempDir dir;
   write_object(default_set()[0], dir.path());  // mug_000
@@ -714,7 +729,9 @@ TEST(BadInput, EachMeshProblemIsOneClearMessageAndNoOutput) {
                      {"garbage.stl", "cannot read mesh"});
 
   write_text(dir / "empty.obj", "# nothing\nv 0 0 0\nv 1 0 0\n");
-  expect_cli_failure(dir, "--mesh " + (dir / "empty.obj").string(), {"empty.obj"});
+  expect_cli_failure(dir, "--mesh " + (dir / "empty.obj").string(), {"empty.obj", "no triangles"});
+  write_text(dir / "empty.stl", "solid x\nendsolid x\n");
+  expect_cli_failure(dir, "--mesh " + (dir / "empty.stl").string(), {"empty.stl", "cannot read"});
 
   // Assimp's exporter mangles NaN (it indexes vertices by value): written by hand.
   write_text(dir / "nan.obj",
@@ -747,6 +764,7 @@ TEST(BadInput, EachMeshProblemIsOneClearMessageAndNoOutput) {
   expect_cli_failure(dir, "--mesh " + (dir / "cube.obj").string() + " --scale -1",
                      {"cube.obj", "scale"});
 
+  expect_cli_failure(dir, "--config " + (dir / "none.yaml").string(), {"none.yaml", "cannot open"});
   write_text(dir / "broken.yaml", "seed: 3\ninstances_per_category: [\n");
   expect_cli_failure(dir, "--config " + (dir / "broken.yaml").string(), {"broken.yaml"});
   write_text(dir / "unknown.yaml", "seed: 3\ncolour: red\n");

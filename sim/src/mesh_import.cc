@@ -148,6 +148,8 @@ std::string export_meshes(std::span<const NamedMesh> meshes, const std::string& 
   const aiExportDataBlob* blob = exporter.ExportToBlob(scene.get(), format);
   if (blob == nullptr)
     fail("export_meshes", "assimp cannot export '{}': {}", format, exporter.GetErrorString());
+  if (blob->next != nullptr)  // e.g. text glTF and its .bin: the pieces could not find each other
+    fail("export_meshes", "format '{}' writes several files; use a single-file format", format);
   return std::string(static_cast<const char*>(blob->data), blob->size);
 }
 
@@ -467,7 +469,10 @@ class Decomposer {
     std::vector<Piece> pieces{
         make_piece({b.min().x() - pad, b.max().x() + pad, 0, scan_.ny(), 0, scan_.nz()})};
     std::vector<bool> final_piece{false};
-    while (int(pieces.size()) < options_.max_parts) {
+    auto part_count = [&] {
+      return std::count_if(pieces.begin(), pieces.end(), [](const Piece& p) { return p.hull; });
+    };
+    while (part_count() < options_.max_parts) {
       double total_excess = 0;
       int worst = -1;
       for (std::size_t i = 0; i < pieces.size(); ++i) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/config.h"
@@ -228,6 +229,15 @@ ObjectModel read_object(const std::filesystem::path& json_path) {
 
 void write_object_set(const std::vector<ObjectModel>& objects, const std::filesystem::path& dir) {
   require_writable_dir(dir, true);
+  // Objects of a set this one replaces, removed once the new index is in place.
+  std::set<std::string> previous;
+  std::error_code ec;
+  if (std::filesystem::exists(dir / "index.json", ec)) {
+    const json old = parse_json_file(dir / "index.json");
+    if (old.contains("objects") && old["objects"].is_array())
+      for (const auto& e : old["objects"])
+        if (e.contains("name") && e["name"].is_string()) previous.insert(e["name"]);
+  }
   json index = json::array();
   for (const auto& object : objects) {
     write_object(object, dir);
@@ -239,6 +249,12 @@ void write_object_set(const std::vector<ObjectModel>& objects, const std::filesy
   // Last: a set is complete once its index exists.
   const json j = {{"format_version", kFormatVersion}, {"objects", index}};
   write_file_atomically(dir / "index.json", j.dump(2) + "\n");
+  for (const auto& object : objects) previous.erase(object.name);
+  for (const std::string& name : previous)
+    if (name.find('/') == std::string::npos && !name.empty()) {
+      std::filesystem::remove(dir / (name + ".obj"), ec);
+      std::filesystem::remove(dir / (name + ".json"), ec);
+    }
 }
 
 std::vector<ObjectModel> read_object_set(const std::filesystem::path& dir) {

@@ -115,8 +115,7 @@ void add_objects_command(CLI::App& app) {
   cmd->add_option("--out", opt->out, "Output folder (created; must be empty or an object set)")
       ->required();
   cmd->add_option("--config", opt->config,
-                  "YAML object set config (default: built-in defaults = configs/objects.yaml)")
-      ->check(CLI::ExistingFile);
+                  "YAML object set config (default: built-in defaults = configs/objects.yaml)");
   CLI::Option* seed =
       cmd->add_option("--seed", opt->seed, "Seed of the set (overrides the config)");
   CLI::Option* mesh = cmd->add_option(
