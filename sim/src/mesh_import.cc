@@ -472,7 +472,9 @@ class Decomposer {
     auto part_count = [&] {
       return std::count_if(pieces.begin(), pieces.end(), [](const Piece& p) { return p.hull; });
     };
-    while (part_count() < options_.max_parts) {
+    // Bounded: a cut may leave the part count unchanged (one side empty).
+    for (int iteration = 0; iteration < 8 * options_.max_parts && part_count() < options_.max_parts;
+         ++iteration) {
       double total_excess = 0;
       int worst = -1;
       for (std::size_t i = 0; i < pieces.size(); ++i) {
