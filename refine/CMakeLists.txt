@@ -1,1 +1,3 @@
-# graspflow_refine: see issues; sources are added as the module grows.
+graspflow_library(graspflow_refine
+  SOURCES src/panda.cc
+  PUBLIC_DEPS graspflow_sim TBB::tbb)

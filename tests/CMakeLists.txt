@@ -2,3 +2,8 @@ add_executable(core_tests core_config_test.cc)
 target_link_libraries(core_tests PRIVATE graspflow_core GTest::gtest_main)
 graspflow_target_settings(core_tests)
 gtest_discover_tests(core_tests)
+
+add_executable(refine_tests refine_panda_test.cc)
+target_link_libraries(refine_tests PRIVATE graspflow_refine GTest::gtest_main)
+graspflow_target_settings(refine_tests)
+gtest_discover_tests(refine_tests)
