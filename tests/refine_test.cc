@@ -566,7 +566,6 @@ TEST(RefineOutput, FileHoldsTheResultAndIsAtomic) {
   rep.initial = X;
   rep.result = refine(X, cs, Observation{}, o);
   rep.classifier_names = {"quadratic"};
-  rep.initial_logits.assign(5, kA);
   rep.method = "kl";
   rep.reachable_initial = std::vector<std::uint8_t>(5, 0);
   rep.warnings = {"every initial grasp is unreachable"};

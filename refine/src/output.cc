@@ -14,7 +14,7 @@ void write_refine_file(const std::filesystem::path& path, const RefineReport& re
   const RefineResult& r = rep.result;
   const hsize_t n = r.n, k = r.k, cols = static_cast<hsize_t>(r.iterations + 1);
   if (rep.initial.size() != r.n || rep.classifier_names.size() != r.k ||
-      rep.initial_logits.size() != r.n * r.k)
+      r.initial_logits.size() != r.n * r.k || r.logits.size() != r.n * r.k)
     fail(path.string(), "inconsistent refine report");
   AtomicOutput out(path);
   {
@@ -27,7 +27,7 @@ void write_refine_file(const std::filesystem::path& path, const RefineReport& re
     for (std::size_t i = 0; i < r.n; ++i) final_scores[i] = r.final_score(i);
     h5::write<double>(root, "final_scores", final_scores, {n});
     h5::write<double>(root, "final_logits", r.logits, {n, k});
-    h5::write<double>(root, "initial_logits", rep.initial_logits, {n, k});
+    h5::write<double>(root, "initial_logits", r.initial_logits, {n, k});
     h5::write_strings(root, "classifiers", rep.classifier_names);
     h5::write<std::int32_t>(root, "accepted", r.accepted, {n});
     h5::write<std::uint8_t>(root, "frozen", r.frozen, {n});

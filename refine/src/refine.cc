@@ -184,6 +184,7 @@ RefineResult refine(std::span<const Pose> X_OG, std::span<const ClassifierPtr> c
   (uses_gradient ? r.used.gradient_evaluations : r.used.value_evaluations) +=
       static_cast<std::int64_t>(n);
 
+  r.initial_logits = logits;
   r.stop_reason = "iterations";
   const double init_s = std::chrono::duration<double>(Clock::now() - start).count();
   std::size_t t = 1;

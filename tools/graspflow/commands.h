@@ -4,7 +4,6 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
-
 #include <functional>
 #include <string>
 
@@ -15,5 +14,6 @@ namespace graspflow::cli {
 void run_guarded(const std::string& command, const std::function<void()>& body);
 
 void add_objects_command(CLI::App& app);
+void add_refine_command(CLI::App& app);
 
 }  // namespace graspflow::cli

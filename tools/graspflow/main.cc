@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", graspflow::project_version());
   graspflow::cli::add_objects_command(app);
+  graspflow::cli::add_refine_command(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

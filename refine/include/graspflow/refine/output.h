@@ -32,7 +32,6 @@ struct RefineReport {
   std::vector<Pose> initial;
   RefineResult result;
   std::vector<std::string> classifier_names;
-  std::vector<double> initial_logits;  // N x K
   std::optional<std::vector<std::uint8_t>> reachable_initial, reachable_final;
   std::string method;
   std::uint64_t seed = 0;

@@ -65,6 +65,7 @@ struct RefineResult {
   std::vector<Pose> X_OG;              // refined grasps
   std::vector<double> scores;          // n x (iterations + 1), row-major, composite P
   std::vector<double> logits;          // n x k, row-major: every classifier's final logit
+  std::vector<double> initial_logits;  // n x k: on the input grasps
   std::vector<std::int32_t> accepted;  // MH: accepted moves per grasp; others: 0
   std::vector<std::uint8_t> frozen;    // flows, gradient: frozen above flow.freeze_above
   ComputeUsed used;

@@ -1,0 +1,207 @@
+// graspflow refine: refine a file of grasps with a GraspFlow flow or a baseline.
+#include <spdlog/spdlog.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <optional>
+#include <thread>
+
+#include "commands.h"
+#include "graspflow/core/atomic_file.h"
+#include "graspflow/core/config.h"
+#include "graspflow/core/error.h"
+#include "graspflow/refine/execution.h"
+#include "graspflow/refine/output.h"
+#include "graspflow/refine/refine.h"
+#include "graspflow/sim/grasp_io.h"
+#include "graspflow/sim/object_io.h"
+
+namespace graspflow::cli {
+
+namespace {
+
+struct RefineArgs {
+  std::string grasps, object, out, config, classifiers, method, budget_from, budget_by = "time";
+  std::optional<int> iterations;
+  std::uint64_t seed = 0;
+  int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::vector<double> handover_point;
+  std::optional<std::int64_t> max_evaluations;
+  std::optional<double> max_wall_s;
+};
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : s) {
+    if (c == ',') {
+      out.push_back(cur);
+      cur.clear();
+    } else if (c != ' ') {
+      cur.push_back(c);
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+std::vector<std::uint8_t> reachability(const refine::ExecutionClassifier& c,
+                                       const std::vector<Pose>& X, const refine::Observation& obs,
+                                       tbb::task_arena& arena) {
+  std::vector<std::uint8_t> r(X.size());
+  arena.execute([&] {
+    tbb::parallel_for(std::size_t{0}, X.size(),
+                      [&](std::size_t i) { r[i] = c.reachable(X[i], obs) ? 1 : 0; });
+  });
+  return r;
+}
+
+void run_refine(const RefineArgs& a) {
+  refine::RefineConfig cfg;
+  if (!a.config.empty()) cfg = load_config<refine::RefineConfig>(a.config);
+  if (!a.method.empty()) {
+    refine::parse_method(a.method);  // a clear error for an unknown name
+    cfg.method = a.method;
+  }
+  if (a.iterations) {
+    if (*a.iterations < 1) fail("--iterations", "must be >= 1, got {}", *a.iterations);
+    cfg.iterations = *a.iterations;
+  }
+  if (!a.classifiers.empty()) cfg.classifiers = split_list(a.classifiers);
+  if (a.max_evaluations) cfg.budget.max_evaluations = *a.max_evaluations;
+  if (a.max_wall_s) cfg.budget.max_wall_s = *a.max_wall_s;
+  if (a.threads < 1) fail("--threads", "must be >= 1, got {}", a.threads);
+  validate_config(cfg);
+
+  const std::filesystem::path out = a.out;
+  require_writable_dir(out.parent_path().empty() ? "." : out.parent_path(), false);
+
+  const std::vector<Pose> X = sim::read_grasp_poses(a.grasps);
+  refine::check_grasps(X);
+
+  std::optional<sim::ObjectModel> object;
+  if (!a.object.empty()) {
+#ifdef GRASPFLOW_HAVE_OBJECT_IO
+    object = sim::load_object(a.object);
+#else
+    fail("--object",
+         "object files cannot be read by this build yet (sim::load_object is not "
+         "built); give the handover point with --handover-point x,y,z");
+#endif
+  }
+  std::optional<Vec3> handover_point;
+  if (!a.handover_point.empty()) {
+    if (a.handover_point.size() != 3) fail("--handover-point", "expected x,y,z (m)");
+    handover_point = Vec3(a.handover_point[0], a.handover_point[1], a.handover_point[2]);
+  }
+  const auto classifiers =
+      refine::make_classifiers(cfg.classifiers, cfg, object ? &*object : nullptr, handover_point);
+  refine::Observation obs;
+  obs.object = object ? &*object : nullptr;
+  obs.X_OB = refine::base_in_object(cfg.execution);
+
+  refine::RefineOptions options = refine::options_from_config(cfg, a.seed, a.threads);
+  if (!a.budget_from.empty())
+    options.budget = refine::matched_budget(refine::read_compute_used(a.budget_from), a.budget_by);
+
+  refine::RefineReport rep;
+  rep.initial = X;
+  rep.method = cfg.method;
+  rep.seed = a.seed;
+  rep.threads = a.threads;
+  rep.iterations_requested = cfg.iterations;
+  rep.config_yaml = config_to_yaml(cfg);
+  for (const auto& c : classifiers) rep.classifier_names.push_back(c->name());
+
+  tbb::task_arena arena(a.threads);
+  const refine::ExecutionClassifier* execution = nullptr;
+  for (const auto& c : classifiers)
+    if (auto* e = dynamic_cast<const refine::ExecutionClassifier*>(c.get())) execution = e;
+  if (execution) {
+    rep.reachable_initial = reachability(*execution, X, obs, arena);
+    std::size_t reachable = 0;
+    for (auto v : *rep.reachable_initial) reachable += v;
+    if (reachable == 0) {
+      const auto& p = cfg.execution.object_position_in_base_m;
+      rep.warnings.push_back(fmt::format(
+          "all {} initial grasps are unreachable by the arm with the object at ({}, {}, {}) m in "
+          "the robot base frame (execution.object_position_in_base_m): the execution classifier "
+          "only gives its unreachability penalty",
+          X.size(), p[0], p[1], p[2]));
+      spdlog::warn("{}", rep.warnings.back());
+    } else {
+      spdlog::info("{} of {} initial grasps are reachable", reachable, X.size());
+    }
+  }
+
+  rep.result = refine::refine(X, classifiers, obs, options);
+  const refine::RefineResult& r = rep.result;
+  if (execution) rep.reachable_final = reachability(*execution, r.X_OG, obs, arena);
+
+  write_refine_file(out, rep);
+
+  double before = 0, after = 0;
+  for (std::size_t i = 0; i < r.n; ++i) {
+    before += r.score(i, 0);
+    after += r.final_score(i);
+  }
+  const double n = static_cast<double>(r.n);
+  fmt::print(
+      "refine: {} grasps, method {}, {} iterations ({}), mean score {:.4f} -> {:.4f}; "
+      "{} value + {} gradient evaluations, {:.3f} s on {} threads -> {}\n",
+      r.n, cfg.method, r.iterations, r.stop_reason, before / n, after / n, r.used.value_evaluations,
+      r.used.gradient_evaluations, r.used.wall_s, a.threads, out.string());
+}
+
+}  // namespace
+
+void add_refine_command(CLI::App& app) {
+  auto args = std::make_shared<RefineArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "refine",
+      "Refine grasps with a GraspFlow flow (kl, logd, js) or a baseline (mh, gradient) under\n"
+      "the execution and handover classifiers, writing refined poses, per-iteration scores and\n"
+      "the compute used (output layout: refine/include/graspflow/refine/output.h).");
+  cmd->add_option("--grasps", args->grasps,
+                  "Input grasps: HDF5 with /transforms or ACRONYM's "
+                  "/grasps/transforms (N,4,4), object frame, m")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--object", args->object,
+                  "The object: an object .json, a mesh file, or DIR/NAME of an object set (the "
+                  "handover classifier takes the centroid of its part handover.part)");
+  cmd->add_option("--handover-point", args->handover_point,
+                  "x,y,z (m, object frame): the point the handover classifier keeps the grasp "
+                  "away from, instead of the object's part centroid")
+      ->delimiter(',')
+      ->expected(3);
+  cmd->add_option("--classifiers", args->classifiers,
+                  "Comma-separated classifiers: execution, handover (default: from the config, "
+                  "execution,handover)");
+  cmd->add_option("--method", args->method,
+                  "kl | logd | js (GraspFlow flows), mh (Metropolis-Hastings), gradient "
+                  "(GraspNet gradient ascent); default: from the config (kl)");
+  cmd->add_option("--iterations", args->iterations,
+                  "Iterations T (maximum if a budget is set); default: from the config (50)");
+  cmd->add_option("--config", args->config, "YAML config (defaults: configs/refine.yaml)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--seed", args->seed, "Random seed (per-grasp streams)")->capture_default_str();
+  cmd->add_option("--threads", args->threads, "Worker threads (results do not depend on it)")
+      ->capture_default_str();
+  cmd->add_option("--max-evaluations", args->max_evaluations,
+                  "Budget: total grasp evaluations (overrides budget.max_evaluations)");
+  cmd->add_option("--max-wall-s", args->max_wall_s,
+                  "Budget: wall time in seconds (overrides budget.max_wall_s)");
+  cmd->add_option("--budget-from", args->budget_from,
+                  "Matched compute: take the budget from the compute used by this refine output "
+                  "(e.g. give MH a KL flow's budget)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--budget-by", args->budget_by,
+                  "With --budget-from: match 'time' (wall seconds) or 'evaluations'")
+      ->check(CLI::IsMember({"time", "evaluations"}))
+      ->capture_default_str();
+  cmd->add_option("--out", args->out, "Output HDF5 file (written atomically)")->required();
+  cmd->callback([args] { run_guarded("refine", [&] { run_refine(*args); }); });
+}
+
+}  // namespace graspflow::cli
