@@ -25,8 +25,8 @@ execution:
   q7_margin_rad: 0.2
   refine_q7: true
   warm_start: true
-  warm_start_window_rad: 0.15
-  warm_start_samples: 7
+  warm_start_window_rad: 0.1
+  warm_start_samples: 3
   unreachable_gain: 10
   reach_rad_per_m: 10
   object_position_in_base_m: [0.5, 0, 0.1]

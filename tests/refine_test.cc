@@ -553,6 +553,31 @@ TEST(RefineBadInput, AllUnreachableBasePoseIsDetectedAndPenalised) {
   }
 }
 
+TEST(RefineOutput, AllUnreachableBasePoseIsReportedInTheOutput) {
+  RefineConfig cfg;
+  cfg.execution.object_position_in_base_m = {0.0, 3.0, 0.0};
+  cfg.iterations = 2;
+  Observation obs;
+  obs.X_OB = base_in_object(cfg.execution);
+  const auto cs = make_classifiers({"execution", "handover"}, cfg, nullptr, Vec3::Zero());
+  const std::vector<Pose> X = tabletop_grasps(8, 24);
+  const RefineReport rep = refine_with_report(X, cs, obs, options_from_config(cfg, 1, 2), cfg);
+  ASSERT_EQ(rep.warnings.size(), 1u);
+  EXPECT_NE(rep.warnings[0].find("all 8 initial grasps are unreachable"), std::string::npos);
+  const auto path = std::filesystem::temp_directory_path() / "graspflow_refine_unreachable.h5";
+  write_refine_file(path, rep);
+  const h5::File f = h5::File::open_read(path);
+  EXPECT_EQ(h5::attr_int(f.root(), "all_unreachable_initial"), 1);
+  EXPECT_NE(h5::attr_string(f.root(), "warnings").find("unreachable"), std::string::npos);
+  EXPECT_EQ(h5::read<std::uint8_t>(f.root(), "reachable_initial"), std::vector<std::uint8_t>(8, 0));
+  std::filesystem::remove(path);
+  // A reachable placement: no warning.
+  const RefineConfig ok;
+  obs.X_OB = base_in_object(ok.execution);
+  const RefineReport good = refine_with_report(X, cs, obs, options_from_config(cfg, 1, 2), ok);
+  EXPECT_TRUE(good.warnings.empty());
+}
+
 TEST(RefineOutput, FileHoldsTheResultAndIsAtomic) {
   const auto dir = std::filesystem::temp_directory_path() / "graspflow_refine_test";
   std::filesystem::create_directories(dir);

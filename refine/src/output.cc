@@ -1,14 +1,67 @@
 #include "graspflow/refine/output.h"
 
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
 #include "graspflow/core/version.h"
+#include "graspflow/refine/execution.h"
 #include "graspflow/sim/grasp_io.h"
 
 namespace graspflow::refine {
+
+namespace {
+
+std::vector<std::uint8_t> reachability(const ExecutionClassifier& c, std::span<const Pose> X,
+                                       const Observation& obs, int threads) {
+  std::vector<std::uint8_t> r(X.size());
+  tbb::task_arena arena(threads);
+  arena.execute([&] {
+    tbb::parallel_for(std::size_t{0}, X.size(),
+                      [&](std::size_t i) { r[i] = c.reachable(X[i], obs) ? 1 : 0; });
+  });
+  return r;
+}
+
+}  // namespace
+
+RefineReport refine_with_report(std::span<const Pose> X_OG,
+                                std::span<const ClassifierPtr> classifiers, const Observation& obs,
+                                const RefineOptions& options, const RefineConfig& config) {
+  check_grasps(X_OG);
+  RefineReport rep;
+  rep.initial.assign(X_OG.begin(), X_OG.end());
+  rep.method = method_name(options.method);
+  rep.seed = options.seed;
+  rep.threads = options.threads;
+  rep.iterations_requested = options.iterations;
+  rep.config_yaml = config_to_yaml(config);
+  for (const auto& c : classifiers) rep.classifier_names.push_back(c ? c->name() : "?");
+  const ExecutionClassifier* execution = nullptr;
+  for (const auto& c : classifiers)
+    if (auto* e = dynamic_cast<const ExecutionClassifier*>(c.get())) execution = e;
+  if (execution) {
+    rep.reachable_initial = reachability(*execution, X_OG, obs, std::max(1, options.threads));
+    std::size_t reachable = 0;
+    for (auto v : *rep.reachable_initial) reachable += v;
+    if (reachable == 0) {
+      const Vec3 p = obs.X_OB.inverse().translation();
+      rep.warnings.push_back(fmt::format(
+          "all {} initial grasps are unreachable by the arm with the object frame at ({:.3f}, "
+          "{:.3f}, {:.3f}) m in the robot base frame (execution.object_position_in_base_m): the "
+          "execution classifier gives only its unreachability penalty",
+          X_OG.size(), p.x(), p.y(), p.z()));
+    }
+  }
+  rep.result = refine(X_OG, classifiers, obs, options);
+  if (execution)
+    rep.reachable_final =
+        reachability(*execution, rep.result.X_OG, obs, std::max(1, options.threads));
+  return rep;
+}
 
 void write_refine_file(const std::filesystem::path& path, const RefineReport& rep) {
   const RefineResult& r = rep.result;

@@ -1,7 +1,5 @@
 // graspflow refine: refine a file of grasps with a GraspFlow flow or a baseline.
 #include <spdlog/spdlog.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <optional>
 #include <thread>
@@ -43,17 +41,6 @@ std::vector<std::string> split_list(const std::string& s) {
   }
   out.push_back(cur);
   return out;
-}
-
-std::vector<std::uint8_t> reachability(const refine::ExecutionClassifier& c,
-                                       const std::vector<Pose>& X, const refine::Observation& obs,
-                                       tbb::task_arena& arena) {
-  std::vector<std::uint8_t> r(X.size());
-  arena.execute([&] {
-    tbb::parallel_for(std::size_t{0}, X.size(),
-                      [&](std::size_t i) { r[i] = c.reachable(X[i], obs) ? 1 : 0; });
-  });
-  return r;
 }
 
 void run_refine(const RefineArgs& a) {
@@ -104,40 +91,14 @@ void run_refine(const RefineArgs& a) {
   if (!a.budget_from.empty())
     options.budget = refine::matched_budget(refine::read_compute_used(a.budget_from), a.budget_by);
 
-  refine::RefineReport rep;
-  rep.initial = X;
-  rep.method = cfg.method;
-  rep.seed = a.seed;
-  rep.threads = a.threads;
-  rep.iterations_requested = cfg.iterations;
-  rep.config_yaml = config_to_yaml(cfg);
-  for (const auto& c : classifiers) rep.classifier_names.push_back(c->name());
-
-  tbb::task_arena arena(a.threads);
-  const refine::ExecutionClassifier* execution = nullptr;
-  for (const auto& c : classifiers)
-    if (auto* e = dynamic_cast<const refine::ExecutionClassifier*>(c.get())) execution = e;
-  if (execution) {
-    rep.reachable_initial = reachability(*execution, X, obs, arena);
+  const refine::RefineReport rep = refine::refine_with_report(X, classifiers, obs, options, cfg);
+  for (const std::string& w : rep.warnings) spdlog::warn("{}", w);
+  if (rep.reachable_initial) {
     std::size_t reachable = 0;
     for (auto v : *rep.reachable_initial) reachable += v;
-    if (reachable == 0) {
-      const auto& p = cfg.execution.object_position_in_base_m;
-      rep.warnings.push_back(fmt::format(
-          "all {} initial grasps are unreachable by the arm with the object at ({}, {}, {}) m in "
-          "the robot base frame (execution.object_position_in_base_m): the execution classifier "
-          "only gives its unreachability penalty",
-          X.size(), p[0], p[1], p[2]));
-      spdlog::warn("{}", rep.warnings.back());
-    } else {
-      spdlog::info("{} of {} initial grasps are reachable", reachable, X.size());
-    }
+    spdlog::info("{} of {} initial grasps are reachable", reachable, X.size());
   }
-
-  rep.result = refine::refine(X, classifiers, obs, options);
   const refine::RefineResult& r = rep.result;
-  if (execution) rep.reachable_final = reachability(*execution, r.X_OG, obs, arena);
-
   write_refine_file(out, rep);
 
   double before = 0, after = 0;

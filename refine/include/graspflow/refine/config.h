@@ -20,8 +20,8 @@ struct ExecutionConfig {
   double q7_margin_rad = 0.2;  // GraspFlow's margin: q7 in [-2.6973, 2.6973]
   bool refine_q7 = true;       // refine the best sweep sample to the continuous optimum of w
   bool warm_start = true;      // in a run, search near each grasp's last q7 and branch
-  double warm_start_window_rad = 0.15;  // +- this around the last q7 ...
-  int warm_start_samples = 7;           // ... sampled at this many points
+  double warm_start_window_rad = 0.1;  // +- this around the last q7 ...
+  int warm_start_samples = 3;          // ... sampled at this many points
   // Unreachable grasps (no IK solution within limits anywhere on the sweep): logit
   //   d = -C w_th - unreachable_gain * e
   // where e is the smallest excess over the sweep and branches: the joint-limit excess (rad,

@@ -41,6 +41,13 @@ struct RefineReport {
   std::vector<std::string> warnings;
 };
 
+// Runs refine() and assembles its report: names, settings, the config as YAML, and, when an
+// execution classifier is among `classifiers`, which initial and final grasps are reachable,
+// with a warning if none of the initial grasps is (the caller prints rep.warnings).
+RefineReport refine_with_report(std::span<const Pose> X_OG,
+                                std::span<const ClassifierPtr> classifiers, const Observation& obs,
+                                const RefineOptions& options, const RefineConfig& config);
+
 void write_refine_file(const std::filesystem::path& path, const RefineReport& report);
 
 // Reads the compute used by a refine output file (for matched budgets).
