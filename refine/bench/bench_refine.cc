@@ -4,12 +4,14 @@
 //   graspflow-bench-refine [--grasps N] [--iterations T] [--seed S]
 //
 // Prints grasp-iterations per second (one grasp-iteration = one update and one value+gradient
-// evaluation of both classifiers) for the KL flow on 1 and 2 threads, with and without the
+// evaluation of both classifiers) for the KL flow on 1 and 2 threads, per wall second and per
+// CPU second (the machine may be shared), with and without the
 // execution classifier's warm start, and per-call costs of the kinematics.
 #include <fmt/format.h>
 
 #include <chrono>
 #include <cstdlib>
+#include <ctime>
 #include <string>
 #include <thread>
 
@@ -130,14 +132,16 @@ int main(int argc, char** argv) {
     for (int threads : {1, 2}) {
       RefineOptions o = options_from_config(cfg, seed, threads);
       o.iterations = warm ? iterations : std::max(2, iterations / 10);
+      const std::clock_t c0 = std::clock();
       const RefineResult r = graspflow::refine::refine(X, cs, obs, o);
+      const double cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
       const double gi = static_cast<double>(r.n) * r.iterations;
       fmt::print(
           "KL flow, execution+handover, warm start {:3}, {} thread{}: {:9.0f} grasp-iterations/s "
-          "({:7.0f} per thread; {} grasps x {} iterations in {:.3f} s, initial cold sweep "
-          "included)\n",
-          warm ? "on" : "off", threads, threads > 1 ? "s" : " ", gi / r.used.wall_s,
-          gi / r.used.wall_s / threads, r.n, r.iterations, r.used.wall_s);
+          "wall, {:7.0f} per CPU-second ({} x {} grasp-iterations, {:.3f} s wall, {:.3f} s CPU, "
+          "initial cold sweep included)\n",
+          warm ? "on" : "off", threads, threads > 1 ? "s" : " ", gi / r.used.wall_s, gi / cpu_s,
+          r.n, r.iterations, r.used.wall_s, cpu_s);
     }
   }
   return g_sink == 12345.678 ? 1 : 0;

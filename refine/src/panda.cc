@@ -26,9 +26,10 @@ const double kLenU = std::sqrt(kLenU2), kLenV = std::sqrt(kLenV2);
 constexpr double kCosCoeff = kA4 * kA4 - kD3 * kD5;
 constexpr double kSinCoeff = kA4 * (kD3 + kD5);
 
-double wrap(double a) {  // to (-pi, pi]
-  a = std::remainder(a, 2 * kPi);
-  if (a <= -kPi) a += 2 * kPi;
+double wrap(double a) {  // to (-pi, pi]; inputs here are sums of a few angles
+  if (!std::isfinite(a)) return a;
+  while (a > kPi) a -= 2 * kPi;
+  while (a <= -kPi) a += 2 * kPi;
   return a;
 }
 
@@ -133,8 +134,23 @@ double manipulability(const Chain& c, const Jacobian& J, Joints* dw_dq) {
   for (int i = 0; i < 6; ++i) det *= llt.matrixLLT()(i, i);
   const double w = std::abs(det);  // sqrt(det A) = prod diag(L)
   if (!dw_dq) return w;
-  // dw/dq_k = w <A^-1 J, dJ/dq_k> (from d log det A = 2 tr(J^T A^-1 dJ)).
-  const Jacobian M = llt.solve(J);
+  // dw/dq_k = w <A^-1 J, dJ/dq_k> (from d log det A = 2 tr(J^T A^-1 dJ)). M = A^-1 J by
+  // forward and back substitution with the Cholesky factor (fixed-size loops: Eigen's generic
+  // triangular solve for a matrix right-hand side is slow at this size).
+  const Eigen::Matrix<double, 6, 6>& LL = llt.matrixLLT();  // lower triangle holds L
+  Jacobian M = J;
+  for (int col = 0; col < 7; ++col) {
+    for (int i = 0; i < 6; ++i) {  // L y = j
+      double v = M(i, col);
+      for (int j = 0; j < i; ++j) v -= LL(i, j) * M(j, col);
+      M(i, col) = v / LL(i, i);
+    }
+    for (int i = 5; i >= 0; --i) {  // L^T x = y
+      double v = M(i, col);
+      for (int j = i + 1; j < 6; ++j) v -= LL(j, i) * M(j, col);
+      M(i, col) = v / LL(i, i);
+    }
+  }
   const Vec3 pe = c.X_BF.translation();
   for (int k = 0; k < 7; ++k) {
     const auto kk = static_cast<std::size_t>(k);
