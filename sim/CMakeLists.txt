@@ -1,4 +1,12 @@
 graspflow_library(graspflow_sim
-  SOURCES src/grasp_io.cc src/mesh.cc src/object.cc
-  PUBLIC_DEPS graspflow_core mujoco::mujoco
-  PRIVATE_DEPS PkgConfig::QHULL)
+  SOURCES src/candidates.cc src/dataset.cc src/grasp_checks.cc src/grasp_io.cc src/labeler.cc
+          src/mesh.cc src/mesh_import.cc src/object.cc src/object_generator.cc src/object_io.cc
+          src/primitives.cc src/shake_test.cc src/world.cc
+  PUBLIC_DEPS graspflow_core mujoco::mujoco TBB::tbb
+  PRIVATE_DEPS PkgConfig::QHULL fcl assimp::assimp nlohmann_json::nlohmann_json)
+
+# The hand asset is compiled into the library so the tool runs from any folder.
+file(READ ${PROJECT_SOURCE_DIR}/assets/panda_hand.xml GRASPFLOW_HAND_XML)
+configure_file(src/hand_asset.cc.in ${CMAKE_CURRENT_BINARY_DIR}/hand_asset.cc @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/assets/panda_hand.xml)
+target_sources(graspflow_sim PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/hand_asset.cc)

@@ -3,6 +3,24 @@ target_link_libraries(core_tests PRIVATE graspflow_core GTest::gtest_main)
 graspflow_target_settings(core_tests)
 gtest_discover_tests(core_tests)
 
+add_executable(sim_hand_tests sim_hand_test.cc)
+target_link_libraries(sim_hand_tests PRIVATE graspflow_sim GTest::gtest_main)
+graspflow_target_settings(sim_hand_tests)
+gtest_discover_tests(sim_hand_tests)
+
+add_executable(sim_shake_tests sim_shake_test.cc)
+target_link_libraries(sim_shake_tests PRIVATE graspflow_sim GTest::gtest_main)
+graspflow_target_settings(sim_shake_tests)
+gtest_discover_tests(sim_shake_tests)
+
+add_executable(sim_objects_tests sim_objects_test.cc)
+target_link_libraries(sim_objects_tests PRIVATE graspflow_sim assimp::assimp GTest::gtest_main)
+target_compile_definitions(sim_objects_tests PRIVATE
+  GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GRASPFLOW_BIN="$<TARGET_FILE:graspflow>")
+add_dependencies(sim_objects_tests graspflow)
+graspflow_target_settings(sim_objects_tests)
+gtest_discover_tests(sim_objects_tests)
+
 add_executable(refine_tests refine_panda_test.cc refine_test.cc)
 target_link_libraries(refine_tests PRIVATE graspflow_refine GTest::gtest_main)
 target_compile_definitions(refine_tests PRIVATE GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

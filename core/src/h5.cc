@@ -9,14 +9,22 @@ namespace {
 
 template <class T>
 hid_t native_type() {
-  if constexpr (std::is_same_v<T, double>) return H5T_NATIVE_DOUBLE;
-  else if constexpr (std::is_same_v<T, float>) return H5T_NATIVE_FLOAT;
-  else if constexpr (std::is_same_v<T, std::int64_t>) return H5T_NATIVE_INT64;
-  else if constexpr (std::is_same_v<T, std::int32_t>) return H5T_NATIVE_INT32;
-  else if constexpr (std::is_same_v<T, std::uint64_t>) return H5T_NATIVE_UINT64;
-  else if constexpr (std::is_same_v<T, std::uint8_t>) return H5T_NATIVE_UINT8;
-  else if constexpr (std::is_same_v<T, std::int8_t>) return H5T_NATIVE_INT8;
-  else static_assert(sizeof(T) == 0, "unsupported HDF5 element type");
+  if constexpr (std::is_same_v<T, double>)
+    return H5T_NATIVE_DOUBLE;
+  else if constexpr (std::is_same_v<T, float>)
+    return H5T_NATIVE_FLOAT;
+  else if constexpr (std::is_same_v<T, std::int64_t>)
+    return H5T_NATIVE_INT64;
+  else if constexpr (std::is_same_v<T, std::int32_t>)
+    return H5T_NATIVE_INT32;
+  else if constexpr (std::is_same_v<T, std::uint64_t>)
+    return H5T_NATIVE_UINT64;
+  else if constexpr (std::is_same_v<T, std::uint8_t>)
+    return H5T_NATIVE_UINT8;
+  else if constexpr (std::is_same_v<T, std::int8_t>)
+    return H5T_NATIVE_INT8;
+  else
+    static_assert(sizeof(T) == 0, "unsupported HDF5 element type");
 }
 
 hid_t check(hid_t id, const Location& loc, const std::string& what) {
@@ -32,6 +40,12 @@ Id string_type() {
   H5Tset_size(type, H5T_VARIABLE);
   H5Tset_cset(type, H5T_CSET_UTF8);
   return Id(type, H5Tclose);
+}
+
+Id untimed_dataset_props() {
+  Id props(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  H5Pset_obj_track_times(props.get(), 0);
+  return props;
 }
 
 Id open_dataset(const Location& loc, const std::string& name) {
@@ -110,8 +124,11 @@ Location group(const Location& parent, const std::string& path) {
     hid_t next;
     if (H5Lexists(current, part.c_str(), H5P_DEFAULT) > 0)
       next = H5Gopen2(current, part.c_str(), H5P_DEFAULT);
-    else
-      next = H5Gcreate2(current, part.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    else {
+      Id group_props(H5Pcreate(H5P_GROUP_CREATE), H5Pclose);
+      H5Pset_obj_track_times(group_props.get(), 0);
+      next = H5Gcreate2(current, part.c_str(), H5P_DEFAULT, group_props.get(), H5P_DEFAULT);
+    }
     check(next, parent, "open group " + path);
     opened.emplace_back(next, H5Gclose);
     current = next;
@@ -160,6 +177,7 @@ void write(const Location& loc, const std::string& name, std::span<const T> data
     }
     H5Pset_fletcher32(props.get());  // checksums let `verify` catch flipped bytes
   }
+  H5Pset_obj_track_times(props.get(), 0);  // no timestamps: same data, same bytes
   Id dataset(check(H5Dcreate2(loc.id, name.c_str(), native_type<T>(), space.get(), H5P_DEFAULT,
                               props.get(), H5P_DEFAULT),
                    loc, "create dataset " + name),
@@ -186,9 +204,9 @@ std::vector<T> read(const Location& loc, const std::string& name, std::vector<hs
   return out;
 }
 
-#define GRASPFLOW_H5_INSTANTIATE(T)                                                          \
-  template void write<T>(const Location&, const std::string&, std::span<const T>,            \
-                         const std::vector<hsize_t>&, const WriteOptions&);                  \
+#define GRASPFLOW_H5_INSTANTIATE(T)                                               \
+  template void write<T>(const Location&, const std::string&, std::span<const T>, \
+                         const std::vector<hsize_t>&, const WriteOptions&);       \
   template std::vector<T> read<T>(const Location&, const std::string&, std::vector<hsize_t>*);
 GRASPFLOW_H5_INSTANTIATE(double)
 GRASPFLOW_H5_INSTANTIATE(float)
@@ -208,7 +226,7 @@ void write_strings(const Location& loc, const std::string& name,
   Id space(H5Screate_simple(1, &n, nullptr), H5Sclose);
   Id type = string_type();
   Id dataset(check(H5Dcreate2(loc.id, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
-                              H5P_DEFAULT, H5P_DEFAULT),
+                              untimed_dataset_props().get(), H5P_DEFAULT),
                    loc, "create dataset " + name),
              H5Dclose);
   if (n > 0)
@@ -220,7 +238,7 @@ void write_string(const Location& loc, const std::string& name, const std::strin
   Id space(H5Screate(H5S_SCALAR), H5Sclose);
   Id type = string_type();
   Id dataset(check(H5Dcreate2(loc.id, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
-                              H5P_DEFAULT, H5P_DEFAULT),
+                              untimed_dataset_props().get(), H5P_DEFAULT),
                    loc, "create dataset " + name),
              H5Dclose);
   const char* pointer = value.c_str();
@@ -276,8 +294,7 @@ void set_attr(const Location& loc, const std::string& name, const std::string& v
   if (H5Aexists(loc.id, name.c_str()) > 0) H5Adelete(loc.id, name.c_str());
   Id space(H5Screate(H5S_SCALAR), H5Sclose);
   Id type = string_type();
-  Id attr(check(H5Acreate2(loc.id, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
-                           H5P_DEFAULT),
+  Id attr(check(H5Acreate2(loc.id, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
                 loc, "create attribute " + name),
           H5Aclose);
   const char* pointer = value.c_str();

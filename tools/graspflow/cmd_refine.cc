@@ -67,15 +67,7 @@ void run_refine(const RefineArgs& a) {
   refine::check_grasps(X);
 
   std::optional<sim::ObjectModel> object;
-  if (!a.object.empty()) {
-#ifdef GRASPFLOW_HAVE_OBJECT_IO
-    object = sim::load_object(a.object);
-#else
-    fail("--object",
-         "object files cannot be read by this build yet (sim::load_object is not "
-         "built); give the handover point with --handover-point x,y,z");
-#endif
-  }
+  if (!a.object.empty()) object = sim::load_object(a.object);
   std::optional<Vec3> handover_point;
   if (!a.handover_point.empty()) {
     if (a.handover_point.size() != 3) fail("--handover-point", "expected x,y,z (m)");
