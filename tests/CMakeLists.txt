@@ -21,8 +21,10 @@ add_dependencies(sim_objects_tests graspflow)
 graspflow_target_settings(sim_objects_tests)
 gtest_discover_tests(sim_objects_tests)
 
-add_executable(refine_tests refine_panda_test.cc refine_test.cc)
+add_executable(refine_tests refine_panda_test.cc refine_test.cc refine_cli_test.cc)
 target_link_libraries(refine_tests PRIVATE graspflow_refine GTest::gtest_main)
-target_compile_definitions(refine_tests PRIVATE GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(refine_tests PRIVATE
+  GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GRASPFLOW_BIN="$<TARGET_FILE:graspflow>")
+add_dependencies(refine_tests graspflow)
 graspflow_target_settings(refine_tests)
 gtest_discover_tests(refine_tests)

@@ -1,0 +1,115 @@
+// End-to-end tests of `graspflow refine`: exit status, output file, no partial output.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "graspflow/core/h5.h"
+#include "graspflow/core/rng.h"
+#include "graspflow/sim/grasp_io.h"
+
+namespace graspflow {
+namespace {
+
+namespace fs = std::filesystem;
+
+class RefineCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("graspflow_refine_cli_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    std::vector<Pose> X;
+    Rng rng(5, {0});
+    for (int i = 0; i < 20; ++i) {
+      Pose g = Pose::Identity();
+      g.linear() = rng.rotation().toRotationMatrix();
+      g.translation() = Vec3(rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(0, 0.1));
+      X.push_back(g);
+    }
+    write(dir_ / "in.h5", X, false);
+    write(dir_ / "nan.h5", X, true);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  static void write(const fs::path& p, const std::vector<Pose>& X, bool nan) {
+    std::vector<double> data;
+    for (const Pose& g : X) {
+      const auto m = to_row_major(g);
+      data.insert(data.end(), m.begin(), m.end());
+    }
+    if (nan) data[16 * 3 + 5] = std::nan("");
+    h5::File f = h5::File::create(p);
+    h5::write<double>(f.root(), "transforms", data, {X.size(), 4, 4});
+    f.close();
+  }
+
+  int run(const std::string& args) {
+    const std::string cmd = std::string(GRASPFLOW_BIN) + " refine " + args + " > " +
+                            (dir_ / "log.txt").string() + " 2>&1";
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  std::string in() const { return (dir_ / "in.h5").string(); }
+  fs::path out(const std::string& name) const { return dir_ / name; }
+  fs::path dir_;
+};
+
+TEST_F(RefineCli, WritesTheRefinedGraspsScoresAndCompute) {
+  ASSERT_EQ(run("--grasps " + in() +
+                " --handover-point 0.05,0,0 --classifiers execution,handover"
+                " --method kl --iterations 3 --seed 1 --threads 2 --out " +
+                out("kl.h5").string()),
+            0);
+  EXPECT_EQ(sim::read_grasp_poses(out("kl.h5")).size(), 20u);
+  const h5::File f = h5::File::open_read(out("kl.h5"));
+  std::vector<hsize_t> shape;
+  h5::read<double>(f.root(), "scores", &shape);
+  EXPECT_EQ(shape, (std::vector<hsize_t>{20, 4}));
+  EXPECT_EQ(h5::attr_int(f.root(), "gradient_evaluations"), 20 * 3);
+  EXPECT_EQ(h5::attr_int(f.root(), "all_unreachable_initial"), 0);
+  EXPECT_EQ(h5::attr_string(f.root(), "method"), "kl");
+  // MH with the flow's evaluation budget.
+  ASSERT_EQ(run("--grasps " + in() +
+                " --handover-point 0.05,0,0 --method mh --iterations 1000"
+                " --budget-from " +
+                out("kl.h5").string() + " --budget-by evaluations --out " + out("mh.h5").string()),
+            0);
+  const h5::File m = h5::File::open_read(out("mh.h5"));
+  EXPECT_EQ(h5::attr_int(m.root(), "value_evaluations"), 20 * 4);
+  EXPECT_EQ(h5::attr_string(m.root(), "stop_reason"), "evaluation budget");
+}
+
+TEST_F(RefineCli, BadInputFailsWithoutOutput) {
+  const std::string base =
+      " --handover-point 0.05,0,0 --iterations 2 --out " + out("x.h5").string();
+  EXPECT_NE(run("--grasps " + (dir_ / "nan.h5").string() + base), 0);
+  EXPECT_NE(run("--grasps " + in() + " --method langevin" + base), 0);
+  EXPECT_NE(run("--grasps " + in() + " --classifiers execution,stability" + base), 0);
+  EXPECT_NE(run("--grasps " + in() + " --iterations 0 --out " + out("x.h5").string()), 0);
+  EXPECT_NE(run("--grasps " + in() + " --classifiers handover --iterations 2 --out " +
+                out("x.h5").string()),  // no object, no handover point
+            0);
+  std::ofstream(dir_ / "zero.yaml") << "flow:\n  eta_rot: 0\n";
+  EXPECT_NE(run("--grasps " + in() + " --config " + (dir_ / "zero.yaml").string() + base), 0);
+  EXPECT_FALSE(fs::exists(out("x.h5")));
+  for (const auto& e : fs::directory_iterator(dir_))
+    EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+}
+
+TEST_F(RefineCli, AllUnreachableBasePoseWarnsAndSaysSoInTheOutput) {
+  std::ofstream(dir_ / "far.yaml") << "execution:\n  object_position_in_base_m: [3, 0, 0]\n";
+  ASSERT_EQ(run("--grasps " + in() + " --handover-point 0.05,0,0 --iterations 2 --config " +
+                (dir_ / "far.yaml").string() + " --out " + out("far.h5").string()),
+            0);
+  std::ifstream log(dir_ / "log.txt");
+  const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("all 20 initial grasps are unreachable"), std::string::npos) << text;
+  const h5::File f = h5::File::open_read(out("far.h5"));
+  EXPECT_EQ(h5::attr_int(f.root(), "all_unreachable_initial"), 1);
+}
+
+}  // namespace
+}  // namespace graspflow
