@@ -41,11 +41,12 @@ std::vector<Pose> random_grasps(std::size_t n, std::uint64_t seed) {
   return X;
 }
 
+// CPU seconds per call (process CPU time: robust on a shared machine; single-threaded here).
 template <class F>
 double seconds_per_call(F&& f, int calls) {
-  const auto t0 = Clock::now();
+  const std::clock_t c0 = std::clock();
   for (int i = 0; i < calls; ++i) f(i);
-  return std::chrono::duration<double>(Clock::now() - t0).count() / calls;
+  return static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC / calls;
 }
 
 }  // namespace
@@ -114,13 +115,13 @@ int main(int argc, char** argv) {
         g_sink = g_sink + panda::manipulability(qs[static_cast<std::size_t>(i % 1000)], &g);
       },
       200000);
-  fmt::print("one IK sweep (100 q7 values x 8 branches, IK only):     {:8.2f} us\n",
+  fmt::print("one IK sweep (100 q7 values x 8 branches, IK only):     {:8.2f} us CPU\n",
              ik_sweep * 1e6);
-  fmt::print("one cold execution solve (sweep + w + q7 refinement):  {:8.2f} us\n",
+  fmt::print("one cold execution solve (sweep + w + q7 refinement):  {:8.2f} us CPU\n",
              full_solve * 1e6);
-  fmt::print("one Jacobian (FK chain + 6x7 geometric Jacobian):       {:8.3f} us\n", jac * 1e6);
-  fmt::print("one manipulability sqrt(det(J J^T)):                    {:8.3f} us\n", manip * 1e6);
-  fmt::print("one manipulability with its analytic joint gradient:    {:8.3f} us\n",
+  fmt::print("one Jacobian (FK chain + 6x7 geometric Jacobian):       {:8.3f} us CPU\n", jac * 1e6);
+  fmt::print("one manipulability sqrt(det(J J^T)):                    {:8.3f} us CPU\n", manip * 1e6);
+  fmt::print("one manipulability with its analytic joint gradient:    {:8.3f} us CPU\n",
              manip_grad * 1e6);
 
   // Refinement throughput.
