@@ -54,12 +54,14 @@ Tangent numeric_gradient(const Classifier& c, const Pose& X, const Observation& 
   return g;
 }
 
+double kMarginFraction = 0.15;
 // A grasp the arm reaches (from random joints within the limits, kept away from them).
 Pose reachable_grasp(Rng& rng, const Observation& obs) {
   panda::Joints q;
   for (int i = 0; i < 7; ++i) {
     const auto idx = static_cast<std::size_t>(i);
-    const double lo = panda::kJointMin[idx], hi = panda::kJointMax[idx], m = 0.15 * (hi - lo);
+    const double lo = panda::kJointMin[idx], hi = panda::kJointMax[idx],
+                 m = kMarginFraction * (hi - lo);
     q[i] = rng.uniform(lo + m, hi - m);
   }
   return obs.X_OB * panda::forward_kinematics(q) * panda::flange_in_grasp().inverse();
@@ -110,6 +112,23 @@ TEST(RefineClassifiers, ExecutionGradientMatchesCentralDifferences) {
     ++checked;
   }
   EXPECT_EQ(checked, 100);
+}
+
+TEST(RefineClassifiers, ExecutionGradientNearJointLimits) {
+  kMarginFraction = 0.0;
+  const ExecutionClassifier c{ExecutionConfig{}};
+  const Observation obs = default_observation();
+  Rng rng(31, {0});
+  int bad = 0;
+  for (int trial = 0; trial < 100; ++trial) {
+    const Pose X = reachable_grasp(rng, obs);
+    Tangent g;
+    c.logit(X, obs, &g);
+    const Tangent fd = numeric_gradient(c, X, obs, 1e-6);
+    if ((g - fd).norm() > 1e-4 * fd.norm()) ++bad;
+  }
+  kMarginFraction = 0.15;
+  EXPECT_EQ(bad, 0);
 }
 
 TEST(RefineClassifiers, ExecutionUnreachablePenaltyGradientMatchesAndPointsBack) {
