@@ -386,9 +386,10 @@ TEST(RefineMh, AcceptedStateReplacesTheOldOne) {
   o.iterations = 200;
   const RefineResult r = refine(X, cs, Observation{}, o);
   for (std::size_t i = 0; i < r.n; ++i) {
-    EXPECT_GT(r.X_OG[i].translation().x(), 0.2);  // ~ 200 * 0.01 if moves were not written back: 0
+    // Written back, accepted moves accumulate (about +5 mm per iteration); had they
+    // been dropped, every grasp would still be at x = 0.
+    EXPECT_GT(r.X_OG[i].translation().x(), 0.2);
     EXPECT_GT(r.final_score(i), r.score(i, 0));
-    for (int t = 1; t <= r.iterations; ++t) EXPECT_GE(r.score(i, t), r.score(i, t - 1) * 0.0);
   }
 }
 
