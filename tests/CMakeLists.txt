@@ -34,3 +34,11 @@ target_compile_definitions(cli_label_tests PRIVATE GRASPFLOW_BIN="$<TARGET_FILE:
 add_dependencies(cli_label_tests graspflow)
 graspflow_target_settings(cli_label_tests)
 gtest_discover_tests(cli_label_tests)
+
+add_executable(refine_tests refine_panda_test.cc refine_test.cc refine_cli_test.cc)
+target_link_libraries(refine_tests PRIVATE graspflow_refine GTest::gtest_main)
+target_compile_definitions(refine_tests PRIVATE
+  GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GRASPFLOW_BIN="$<TARGET_FILE:graspflow>")
+add_dependencies(refine_tests graspflow)
+graspflow_target_settings(refine_tests)
+gtest_discover_tests(refine_tests)

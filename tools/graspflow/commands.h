@@ -34,5 +34,6 @@ void add_export_command(CLI::App& app);
 void add_benchmark_command(CLI::App& app);
 // Built-in defaults of each config by name (label, objects, ...), as YAML.
 const std::map<std::string, std::function<std::string()>>& default_configs();
+void add_refine_command(CLI::App& app);
 
 }  // namespace graspflow::cli
