@@ -8,6 +8,7 @@
 #include "commands.h"
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
+#include "graspflow/refine/config.h"
 #include "graspflow/sim/labeler.h"
 #include "graspflow/sim/object_generator.h"
 
@@ -17,6 +18,7 @@ const std::map<std::string, std::function<std::string()>>& default_configs() {
   static const std::map<std::string, std::function<std::string()>> configs{
       {"label", [] { return config_to_yaml(sim::LabelConfig{}); }},
       {"objects", [] { return config_to_yaml(sim::ObjectSetConfig{}); }},
+      {"refine", [] { return config_to_yaml(refine::RefineConfig{}); }},
   };
   return configs;
 }
