@@ -23,6 +23,7 @@
 #include "graspflow/sim/mesh_import.h"
 #include "graspflow/sim/object_generator.h"
 #include "graspflow/sim/object_io.h"
+#include "test_support.h"
 
 namespace graspflow::sim {
 namespace {
@@ -32,27 +33,8 @@ constexpr double kPi = std::numbers::pi;
 
 // --- helpers ------------------------------------------------------------------------------------
 
-// A fresh temporary folder, removed at the end of the test.
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "graspflow_objects_XXXXXX").string();
-    path_ = ::mkdtemp(pattern.data());
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-  fs::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  fs::path path_;
-};
-
-std::string read_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using graspflow::testing::read_bytes;
+using graspflow::testing::TempDir;
 
 void write_text(const fs::path& p, const std::string& text) {
   std::ofstream out(p, std::ios::binary);
@@ -200,12 +182,7 @@ const std::vector<ObjectModel>& default_set() {
 
 // Runs the graspflow binary; returns the exit status, stderr in `err`.
 int run_cli(const std::string& args, std::string* err) {
-  TempDir log;
-  const std::string cmd =
-      fmt::format("{} {} >/dev/null 2>{}", GRASPFLOW_BIN, args, (log / "err").string());
-  const int status = std::system(cmd.c_str());
-  *err = read_bytes(log / "err");
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return graspflow::testing::run_graspflow(args, err);
 }
 
 // --- mass properties against closed forms -------------------------------------------------------
