@@ -20,3 +20,20 @@ target_compile_definitions(sim_objects_tests PRIVATE
 add_dependencies(sim_objects_tests graspflow)
 graspflow_target_settings(sim_objects_tests)
 gtest_discover_tests(sim_objects_tests)
+
+add_executable(sim_shard_tools_tests sim_shard_tools_test.cc)
+target_link_libraries(sim_shard_tools_tests PRIVATE graspflow_sim nlohmann_json::nlohmann_json
+                                                    GTest::gtest_main)
+target_compile_definitions(sim_shard_tools_tests PRIVATE GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+graspflow_target_settings(sim_shard_tools_tests)
+gtest_discover_tests(sim_shard_tools_tests)
+
+# Crash safety and scale-out (issue 8): shell tests driving the graspflow tool.
+add_test(NAME fault_inject_kill_resume
+         COMMAND ${PROJECT_SOURCE_DIR}/tools/fault-inject --points 5 --graspflow $<TARGET_FILE:graspflow>)
+add_test(NAME disk_full_resume
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/disk_full_test.sh $<TARGET_FILE:graspflow>)
+add_test(NAME slurm_end_to_end
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_e2e_test.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:graspflow>)
+set_tests_properties(fault_inject_kill_resume disk_full_resume slurm_end_to_end
+                     PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)

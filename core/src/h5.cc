@@ -1,5 +1,6 @@
 #include "graspflow/core/h5.h"
 
+#include <algorithm>
 #include <mutex>
 
 #include "graspflow/core/error.h"
@@ -323,6 +324,145 @@ std::int64_t attr_int(const Location& loc, const std::string& name) {
 }
 double attr_double(const Location& loc, const std::string& name) {
   return numeric_attr<double>(loc, name);
+}
+
+namespace {
+herr_t collect_dataset(hid_t, const char* name, const H5O_info_t* info, void* data) {
+  if (info->type == H5O_TYPE_DATASET) static_cast<std::vector<std::string>*>(data)->push_back(name);
+  return 0;
+}
+}  // namespace
+
+std::vector<std::string> dataset_paths(const Location& loc) {
+  std::vector<std::string> paths;
+  check(H5Ovisit(loc.id, H5_INDEX_NAME, H5_ITER_INC, collect_dataset, &paths), loc,
+        "list the datasets", 0);
+  std::sort(paths.begin(), paths.end());
+  return paths;
+}
+
+std::vector<hsize_t> read_through(const Location& loc, const std::string& name) {
+  Id dataset = open_dataset(loc, name);
+  const std::vector<hsize_t> shape = dims(loc, name);
+  hsize_t count = 1;
+  for (hsize_t d : shape) count *= d;
+  if (count == 0) return shape;
+  Id file_type(check(H5Dget_type(dataset.get()), loc, "get the type of " + name), H5Tclose);
+  if (H5Tis_variable_str(file_type.get()) > 0) {
+    std::vector<char*> pointers(count, nullptr);
+    Id type = string_type();
+    const herr_t status =
+        H5Dread(dataset.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, pointers.data());
+    Id space(H5Dget_space(dataset.get()), H5Sclose);
+    if (status >= 0) H5Dvlen_reclaim(type.get(), space.get(), H5P_DEFAULT, pointers.data());
+    check(status, loc, "read dataset " + name + " (corrupt data?)", 0);
+    return shape;
+  }
+  Id memory_type(check(H5Tget_native_type(file_type.get(), H5T_DIR_ASCEND), loc,
+                       "get the memory type of " + name),
+                 H5Tclose);
+  std::vector<unsigned char> buffer(count * H5Tget_size(memory_type.get()));
+  check(H5Dread(dataset.get(), memory_type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()),
+        loc, "read dataset " + name + " (corrupt data? checksum mismatch?)", 0);
+  return shape;
+}
+
+void write_concat(const Location& loc, const std::string& name,
+                  const std::vector<ConcatSource>& sources, bool virtual_dataset) {
+  if (sources.empty()) fail(loc.file, "dataset '{}': nothing to concatenate", name);
+  std::vector<hsize_t> total = sources.front().dims;
+  if (total.empty()) fail(loc.file, "dataset '{}': cannot concatenate scalars", name);
+  total[0] = 0;
+  for (const ConcatSource& source : sources) {
+    if (source.dims.size() != total.size() ||
+        !std::equal(source.dims.begin() + 1, source.dims.end(), total.begin() + 1))
+      fail(source.file.string(), "dataset '{}' has a shape that does not line up with {}'s",
+           source.dataset, sources.front().file.string());
+    total[0] += source.dims[0];
+  }
+  const File first = File::open_read(sources.front().file);
+  const Location first_root = first.root();
+  Id first_dataset = open_dataset(first_root, sources.front().dataset);
+  Id file_type(check(H5Dget_type(first_dataset.get()), first_root, "get the type of " + name),
+               H5Tclose);
+  Id space(check(H5Screate_simple(static_cast<int>(total.size()), total.data(), nullptr), loc,
+                 "create dataspace for " + name),
+           H5Sclose);
+  auto select_rows = [&](hsize_t offset, const std::vector<hsize_t>& part) {
+    std::vector<hsize_t> start(total.size(), 0);
+    start[0] = offset;
+    check(H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start.data(), nullptr, part.data(),
+                              nullptr),
+          loc, "select rows of " + name, 0);
+  };
+
+  if (virtual_dataset) {
+    Id props(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+    H5Pset_obj_track_times(props.get(), 0);
+    hsize_t offset = 0;
+    for (const ConcatSource& source : sources) {
+      if (source.dims[0] == 0) continue;
+      Id source_space(
+          H5Screate_simple(static_cast<int>(source.dims.size()), source.dims.data(), nullptr),
+          H5Sclose);
+      select_rows(offset, source.dims);
+      check(H5Pset_virtual(props.get(), space.get(), source.link.c_str(), source.dataset.c_str(),
+                           source_space.get()),
+            loc, "map " + source.link + " into virtual dataset " + name, 0);
+      offset += source.dims[0];
+    }
+    H5Sselect_all(space.get());
+    Id dataset(check(H5Dcreate2(loc.id, name.c_str(), file_type.get(), space.get(), H5P_DEFAULT,
+                                props.get(), H5P_DEFAULT),
+                     loc, "create virtual dataset " + name),
+               H5Dclose);
+    return;
+  }
+
+  Id props(
+      check(H5Dget_create_plist(first_dataset.get()), first_root, "read properties of " + name),
+      H5Pclose);
+  Id dataset(check(H5Dcreate2(loc.id, name.c_str(), file_type.get(), space.get(), H5P_DEFAULT,
+                              props.get(), H5P_DEFAULT),
+                   loc, "create dataset " + name),
+             H5Dclose);
+  const bool strings = H5Tis_variable_str(file_type.get()) > 0;
+  Id memory_type =
+      strings ? string_type() : Id(H5Tget_native_type(file_type.get(), H5T_DIR_ASCEND), H5Tclose);
+  const std::size_t element_size = H5Tget_size(memory_type.get());
+  hsize_t offset = 0;
+  for (const ConcatSource& source : sources) {
+    hsize_t count = 1;
+    for (hsize_t d : source.dims) count *= d;
+    if (count == 0) continue;
+    const File part_file = File::open_read(source.file);
+    const Location part_root = part_file.root();
+    Id part = open_dataset(part_root, source.dataset);
+    std::vector<unsigned char> buffer(count * element_size);
+    Id part_space(H5Dget_space(part.get()), H5Sclose);
+    check(H5Dread(part.get(), memory_type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()),
+          part_root, "read dataset " + source.dataset + " (corrupt data?)", 0);
+    select_rows(offset, source.dims);
+    Id memory_space(
+        H5Screate_simple(static_cast<int>(source.dims.size()), source.dims.data(), nullptr),
+        H5Sclose);
+    const herr_t written = H5Dwrite(dataset.get(), memory_type.get(), memory_space.get(),
+                                    space.get(), H5P_DEFAULT, buffer.data());
+    if (strings) H5Dvlen_reclaim(memory_type.get(), part_space.get(), H5P_DEFAULT, buffer.data());
+    check(written, loc, "write dataset " + name + " (disk full?)", 0);
+    offset += source.dims[0];
+  }
+}
+
+void copy_object(const Location& src, const std::string& name, const Location& dst) {
+  check(H5Ocopy(src.id, name.c_str(), dst.id, name.c_str(), H5P_DEFAULT, H5P_DEFAULT), dst,
+        "copy " + name + " from " + src.file, 0);
+}
+
+bool is_virtual(const Location& loc, const std::string& name) {
+  Id dataset = open_dataset(loc, name);
+  Id props(H5Dget_create_plist(dataset.get()), H5Pclose);
+  return H5Pget_layout(props.get()) == H5D_VIRTUAL;
 }
 
 }  // namespace graspflow::h5

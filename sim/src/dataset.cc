@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 #include <regex>
 
@@ -13,6 +14,7 @@
 #include "graspflow/core/progress.h"
 #include "graspflow/core/version.h"
 #include "graspflow/sim/grasp_io.h"
+#include "graspflow/sim/shard_tools.h"
 
 namespace graspflow::sim {
 namespace {
@@ -49,7 +51,8 @@ json dataset_description(const Labeler& labeler) {
           {"objects", objects}};
 }
 
-// Creates DIR/dataset.json, or checks that the one there describes the same dataset.
+}  // namespace
+
 void claim_folder(const std::filesystem::path& dir, const Labeler& labeler) {
   require_writable_dir(dir, true);
   const json wanted = dataset_description(labeler);
@@ -69,8 +72,6 @@ void claim_folder(const std::filesystem::path& dir, const Labeler& labeler) {
          "holds shards of another dataset (its dataset.json differs in config, objects or shard "
          "plan); use an empty folder or the same config");
 }
-
-}  // namespace
 
 std::filesystem::path shard_path(const std::filesystem::path& dir, std::int64_t index) {
   return dir / fmt::format("shard-{:05}.h5", index);
@@ -97,8 +98,7 @@ void write_shard(const std::filesystem::path& path, const std::vector<GraspRecor
            column<std::int64_t>(records, [](const auto& r) { return r.grasp_index; }));
     write1("source", column<std::int8_t>(records, [](const auto& r) { return r.source; }));
     write1("label", column<std::int8_t>(records, [](const auto& r) { return r.result.held(); }));
-    write1("outcome",
-           column<std::int8_t>(records, [](const auto& r) { return r.result.outcome; }));
+    write1("outcome", column<std::int8_t>(records, [](const auto& r) { return r.result.outcome; }));
     write1("object_motion_during_closing_linear",
            column<double>(records, [](const auto& r) { return r.result.closing_linear_m; }));
     write1("object_motion_during_closing_angular",
@@ -241,12 +241,22 @@ LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) 
     fail("label", "--shard-count {} is larger than the dataset's {} shards", options.task_count,
          summary.shard_count);
 
+  const DatasetPlan plan = read_dataset_plan(options.dir);
   std::vector<std::int64_t> todo;
   for (std::int64_t s = options.task_index; s < summary.shard_count; s += options.task_count) {
-    if (std::filesystem::exists(shard_path(options.dir, s)))
-      ++summary.shards_skipped;  // complete by construction: written under a temporary name
-    else
-      todo.push_back(s);
+    // Complete by construction (written under a temporary name), unless damaged since:
+    // a truncated or corrupt shard is removed and relabeled.
+    const std::filesystem::path path = shard_path(options.dir, s);
+    if (std::filesystem::exists(path)) {
+      const std::string problem = shard_problem(path, expected_shard(plan, s));
+      if (problem.empty()) {
+        ++summary.shards_skipped;
+        continue;
+      }
+      std::fprintf(stderr, "label: %s: %s; relabeling it\n", path.c_str(), problem.c_str());
+      std::filesystem::remove(path);
+    }
+    todo.push_back(s);
   }
   std::uint64_t todo_grasps = 0;
   for (std::int64_t s : todo)

@@ -1,3 +1,4 @@
-add_executable(graspflow main.cc cmd_label.cc cmd_objects.cc object_source.cc)
+add_executable(graspflow main.cc cmd_label.cc cmd_objects.cc cmd_slurm.cc cmd_verify.cc
+  object_source.cc)
 target_link_libraries(graspflow PRIVATE graspflow_sim CLI11::CLI11 spdlog::spdlog fmt::fmt)
 graspflow_target_settings(graspflow)

@@ -28,5 +28,8 @@ std::vector<sim::ObjectModel> load_objects(const ObjectSource& source);
 
 void add_objects_command(CLI::App& app);
 void add_label_command(CLI::App& app);
+void add_verify_command(CLI::App& app);
+void add_merge_command(CLI::App& app);
+void add_slurm_command(CLI::App& app);
 
 }  // namespace graspflow::cli

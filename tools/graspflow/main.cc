@@ -27,6 +27,9 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", graspflow::project_version());
   graspflow::cli::add_objects_command(app);
   graspflow::cli::add_label_command(app);
+  graspflow::cli::add_verify_command(app);
+  graspflow::cli::add_merge_command(app);
+  graspflow::cli::add_slurm_command(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

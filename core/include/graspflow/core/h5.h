@@ -84,6 +84,30 @@ std::string attr_string(const Location& loc, const std::string& name);
 std::int64_t attr_int(const Location& loc, const std::string& name);
 double attr_double(const Location& loc, const std::string& name);
 
+// Every dataset below `loc` (recursing into groups), as paths relative to it, sorted.
+std::vector<std::string> dataset_paths(const Location& loc);
+// Reads every element of a dataset through its filters, so fletcher32 checksums catch flipped
+// bytes; throws Error naming the file and dataset on any failure. Returns the dims.
+std::vector<hsize_t> read_through(const Location& loc, const std::string& name);
+
+// One part of a dataset concatenated along its first dimension.
+struct ConcatSource {
+  std::filesystem::path file;  // opened to read it
+  std::string link;            // the file name a virtual dataset records (relative: to its file)
+  std::string dataset;
+  std::vector<hsize_t> dims;
+};
+// Creates dataset `name` in `loc` as the concatenation of `sources` along the first dimension,
+// with the element type of the first source. Virtual: an HDF5 virtual dataset mapping each
+// source (no data copied). Copy: the data are read and written, with the first source's
+// creation properties (chunks, filters, checksums), one source in memory at a time.
+void write_concat(const Location& loc, const std::string& name,
+                  const std::vector<ConcatSource>& sources, bool virtual_dataset);
+// Copies object `name` (group or dataset, recursively) from `src` to `dst`.
+void copy_object(const Location& src, const std::string& name, const Location& dst);
+// Whether a dataset is virtual.
+bool is_virtual(const Location& loc, const std::string& name);
+
 // Silences HDF5's own error printing (errors are rethrown as Error). Called by File.
 void silence_hdf5_errors();
 

@@ -66,6 +66,13 @@ struct LabelRunSummary {
   double wall_s = 0;
 };
 
+// Creates DIR (if needed) and DIR/dataset.json, or checks that the one there describes the
+// labeler's dataset; fails if the folder holds shards of another dataset.
+void claim_folder(const std::filesystem::path& dir, const Labeler& labeler);
+
+// Labels every shard of the dataset that this task owns and that is not complete yet (shards
+// that fail shard_problem(), shard_tools.h, are removed and relabeled).
+//
 // Labels every shard of the dataset that this task owns and that is not complete yet.
 LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options);
 

@@ -1,0 +1,275 @@
+// verify and merge over small labeled datasets: a truncated shard and a flipped byte are named
+// and relabeled by resume; foreign, misplaced and missing shards are reported; merge refuses
+// mismatched configs, incomplete folders and an existing output; virtual and copied merges read
+// back as the concatenated shards (in C++ and in h5py, from another folder).
+#include <gtest/gtest.h>
+#include <hdf5.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+
+#include "graspflow/core/error.h"
+#include "graspflow/core/h5.h"
+#include "graspflow/sim/dataset.h"
+#include "graspflow/sim/labeler.h"
+#include "graspflow/sim/object_generator.h"
+#include "graspflow/sim/shard_tools.h"
+
+namespace graspflow::sim {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<ObjectModel> small_objects() {
+  ObjectSetConfig config;
+  config.instances_per_category = 1;
+  config.unseen_per_category = 0;
+  config.categories = {"box", "cylinder"};
+  return generate_object_set(config);
+}
+
+LabelConfig small_config(std::uint64_t seed) {
+  LabelConfig config;
+  config.seed = seed;
+  config.grasps_per_object = 16;
+  config.shards.shard_size = 8;  // 4 shards
+  return config;
+}
+
+LabelRunSummary label(const fs::path& dir, std::uint64_t seed) {
+  Labeler labeler(small_objects(), small_config(seed));
+  return label_dataset(labeler, {dir, 0, 1, false});
+}
+
+std::string bytes_of(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+class ShardToolsTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = fs::temp_directory_path() / fmt::format("graspflow-shard-tools-{}", ::getpid());
+    fs::remove_all(root_);
+    label(root_ / "a", 1);
+    label(root_ / "b", 2);
+  }
+  static void TearDownTestSuite() { fs::remove_all(root_); }
+
+  void SetUp() override {
+    dir_ = root_ / ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    fs::copy(root_ / "a", dir_ / "a");
+  }
+
+  fs::path shard(int index) const { return shard_path(dir_ / "a", index); }
+  // The bytes of shard `index` of the reference dataset.
+  static std::string reference(int index) { return bytes_of(shard_path(root_ / "a", index)); }
+
+  static inline fs::path root_;
+  fs::path dir_;
+};
+
+std::string bad_reason(const VerifyReport& report, const std::string& file) {
+  for (const auto& [name, reason] : report.bad)
+    if (name == file) return reason;
+  return "";
+}
+
+TEST_F(ShardToolsTest, CompleteDatasetVerifies) {
+  const VerifyReport report = verify_dataset(dir_ / "a", false);
+  EXPECT_TRUE(report.complete());
+  EXPECT_EQ(report.good, (std::vector<std::int64_t>{0, 1, 2, 3}));
+  EXPECT_EQ(report.grasps, 32);
+  const std::string manifest = bytes_of(dir_ / "a" / "manifest.json");
+  EXPECT_NE(manifest.find("\"verified\": true"), std::string::npos);
+  EXPECT_NE(manifest.find("shard-00003.h5"), std::string::npos);
+}
+
+TEST_F(ShardToolsTest, TruncatedShardIsNamedAndRelabeledByResume) {
+  fs::resize_file(shard(1), fs::file_size(shard(1)) / 2);
+  const VerifyReport report = verify_dataset(dir_ / "a", false);
+  EXPECT_FALSE(report.complete());
+  EXPECT_EQ(report.bad.size(), 1u);
+  EXPECT_NE(bad_reason(report, "shard-00001.h5").find("truncated"), std::string::npos)
+      << bad_reason(report, "shard-00001.h5");
+  EXPECT_EQ(report.missing, std::vector<std::int64_t>{1});
+  // The manifest lists the good shards, and the bad one apart.
+  const auto manifest = nlohmann::json::parse(bytes_of(dir_ / "a" / "manifest.json"));
+  EXPECT_EQ(manifest["shards"].size(), 3u);
+  for (const auto& entry : manifest["shards"]) EXPECT_NE(entry["file"], "shard-00001.h5");
+  EXPECT_EQ(manifest["bad"][0]["file"], "shard-00001.h5");
+  EXPECT_EQ(manifest["missing"], nlohmann::json::array({1}));
+
+  const LabelRunSummary summary = label(dir_ / "a", 1);
+  EXPECT_EQ(summary.shards_written, 1);
+  EXPECT_EQ(summary.shards_skipped, 3);
+  EXPECT_EQ(bytes_of(shard(1)), reference(1));
+  EXPECT_TRUE(verify_dataset(dir_ / "a", false).complete());
+}
+
+// The file offset of the first chunk of a dataset.
+haddr_t chunk_offset(const fs::path& file, const char* dataset) {
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  const hid_t d = H5Dopen2(f, dataset, H5P_DEFAULT);
+  const hid_t space = H5Dget_space(d);
+  hsize_t offset[3];
+  unsigned mask;
+  haddr_t address = HADDR_UNDEF;
+  hsize_t size = 0;
+  H5Dget_chunk_info(d, space, 0, offset, &mask, &address, &size);
+  H5Sclose(space);
+  H5Dclose(d);
+  H5Fclose(f);
+  return address + size / 2;
+}
+
+TEST_F(ShardToolsTest, FlippedByteIsCaughtByChecksumsAndRepaired) {
+  const haddr_t offset = chunk_offset(shard(2), "transforms");
+  ASSERT_NE(offset, HADDR_UNDEF);
+  {
+    std::fstream file(shard(2), std::ios::in | std::ios::out | std::ios::binary);
+    file.seekg(static_cast<std::streamoff>(offset));
+    char byte = 0;
+    file.read(&byte, 1);
+    byte = static_cast<char>(byte ^ 0x10);
+    file.seekp(static_cast<std::streamoff>(offset));
+    file.write(&byte, 1);
+  }
+  ASSERT_NE(bytes_of(shard(2)), reference(2));
+  // The plain reader sees the damage too (the checksums are checked on every read).
+  EXPECT_THROW(read_shard(shard(2)), Error);
+  const VerifyReport report = verify_dataset(dir_ / "a", true);
+  const std::string reason = bad_reason(report, "shard-00002.h5");
+  EXPECT_NE(reason.find("transforms"), std::string::npos) << reason;
+  EXPECT_EQ(report.removed, std::vector<std::string>{"shard-00002.h5"});
+  EXPECT_FALSE(fs::exists(shard(2)));
+
+  EXPECT_EQ(label(dir_ / "a", 1).shards_written, 1);
+  EXPECT_EQ(bytes_of(shard(2)), reference(2));
+}
+
+TEST_F(ShardToolsTest, ForeignMisplacedAndMissingShardsAreNamed) {
+  fs::copy_file(shard_path(root_ / "b", 0), shard(0), fs::copy_options::overwrite_existing);
+  fs::copy_file(shard(2), shard_path(dir_ / "a", 7));
+  fs::copy_file(shard(1), dir_ / "a" / "shard-000001.h5");
+  fs::rename(shard(3), dir_ / "a" / "shard-00003.h5.tmp.123.0");
+  const VerifyReport report = verify_dataset(dir_ / "a", false);
+  EXPECT_NE(bad_reason(report, "shard-00000.h5").find("config"), std::string::npos)
+      << bad_reason(report, "shard-00000.h5");
+  EXPECT_NE(bad_reason(report, "shard-00007.h5").find("outside"), std::string::npos);
+  EXPECT_NE(bad_reason(report, "shard-000001.h5").find("misnamed"), std::string::npos);
+  EXPECT_EQ(report.missing, (std::vector<std::int64_t>{0, 3}));
+  EXPECT_EQ(report.good, (std::vector<std::int64_t>{1, 2}));
+
+  // A shard under the wrong index is caught by its attributes.
+  fs::copy_file(shard(2), shard(3));
+  EXPECT_NE(bad_reason(verify_dataset(dir_ / "a", false), "shard-00003.h5").find("shard_index"),
+            std::string::npos);
+
+  // Repair removes the bad files and the stale temporary; resume restores the dataset.
+  verify_dataset(dir_ / "a", true);
+  EXPECT_FALSE(fs::exists(dir_ / "a" / "shard-00003.h5.tmp.123.0"));
+  EXPECT_EQ(label(dir_ / "a", 1).shards_written, 2);
+  for (int s = 0; s < 4; ++s) EXPECT_EQ(bytes_of(shard(s)), reference(s)) << s;
+  EXPECT_TRUE(verify_dataset(dir_ / "a", false).complete());
+}
+
+TEST_F(ShardToolsTest, VerifyRefusesAFolderWithoutDatasetJson) {
+  fs::remove(dir_ / "a" / "dataset.json");
+  EXPECT_THROW(verify_dataset(dir_ / "a", false), Error);
+}
+
+TEST_F(ShardToolsTest, MergeRefusesMismatchedConfigsNamingTheShard) {
+  fs::copy_file(shard_path(root_ / "b", 1), shard(1), fs::copy_options::overwrite_existing);
+  try {
+    merge_dataset(dir_ / "a", dir_ / "merged.h5", {});
+    FAIL() << "merge accepted a shard of another dataset";
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("shard-00001.h5"), std::string::npos) << message;
+    EXPECT_NE(message.find("different config"), std::string::npos) << message;
+    EXPECT_EQ(message.find("shard-00000.h5"), std::string::npos) << message;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "merged.h5"));
+  for (const auto& entry : fs::directory_iterator(dir_))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos);
+}
+
+TEST_F(ShardToolsTest, MergeRefusesIncompleteFoldersAndExistingOutput) {
+  fs::remove(shard(3));
+  EXPECT_THROW(merge_dataset(dir_ / "a", dir_ / "merged.h5", {}), Error);
+  EXPECT_FALSE(fs::exists(dir_ / "merged.h5"));
+  label(dir_ / "a", 1);
+  merge_dataset(dir_ / "a", dir_ / "merged.h5", {});
+  const std::string first = bytes_of(dir_ / "merged.h5");
+  EXPECT_THROW(merge_dataset(dir_ / "a", dir_ / "merged.h5", {.copy = true}), Error);
+  EXPECT_EQ(bytes_of(dir_ / "merged.h5"), first);
+  merge_dataset(dir_ / "a", dir_ / "merged.h5", {.copy = true, .force = true});
+  EXPECT_NE(bytes_of(dir_ / "merged.h5"), first);
+}
+
+void expect_same_records(const ShardContents& merged, const std::vector<ShardContents>& parts) {
+  std::size_t row = 0;
+  for (const ShardContents& part : parts)
+    for (const GraspRecord& r : part.records) {
+      ASSERT_LT(row, merged.records.size());
+      const GraspRecord& m = merged.records[row++];
+      EXPECT_TRUE(m.X_OG.isApprox(r.X_OG, 0.0));
+      EXPECT_EQ(m.object_index, r.object_index);
+      EXPECT_EQ(m.grasp_index, r.grasp_index);
+      EXPECT_EQ(m.result.outcome, r.result.outcome);
+      EXPECT_EQ(m.result.final_width_m, r.result.final_width_m);
+      EXPECT_EQ(m.result.shaking_linear_m, r.result.shaking_linear_m);
+    }
+  EXPECT_EQ(row, merged.records.size());
+}
+
+int run_python_check(const fs::path& merged, const fs::path& shards, const char* layout) {
+  // From another folder: the virtual datasets' paths are relative to the merged file.
+  const std::string command =
+      fmt::format("cd / && /usr/bin/python3 {}/tests/compare_datasets.py {} {} --layout {}",
+                  GRASPFLOW_SOURCE_DIR, merged.string(), shards.string(), layout);
+  return std::system(command.c_str());
+}
+
+TEST_F(ShardToolsTest, VirtualAndCopiedMergesEqualTheConcatenatedShards) {
+  std::vector<ShardContents> parts;
+  for (int s = 0; s < 4; ++s) parts.push_back(read_shard(shard(s)));
+
+  const MergeSummary summary = merge_dataset(dir_ / "a", dir_ / "a" / "dataset.h5", {});
+  EXPECT_EQ(summary.grasps, 32);
+  {
+    const h5::File file = h5::File::open_read(dir_ / "a" / "dataset.h5");
+    EXPECT_TRUE(h5::is_virtual(file.root(), "transforms"));
+    EXPECT_TRUE(h5::is_virtual(file.root(), "label"));
+  }
+  // A virtual merge is small: it holds the mapping, not the data.
+  EXPECT_LT(summary.bytes, fs::file_size(shard(0)) * 2);
+  expect_same_records(read_shard(dir_ / "a" / "dataset.h5"), parts);
+  EXPECT_EQ(read_shard(dir_ / "a" / "dataset.h5").object_names, parts[0].object_names);
+  EXPECT_EQ(run_python_check(dir_ / "a" / "dataset.h5", dir_ / "a", "virtual"), 0);
+  // The merged file is not a shard: verify still sees the dataset as complete.
+  EXPECT_TRUE(verify_dataset(dir_ / "a", false).complete());
+
+  // The folder moves as a whole: the links are relative.
+  fs::rename(dir_ / "a", dir_ / "moved");
+  expect_same_records(read_shard(dir_ / "moved" / "dataset.h5"), parts);
+
+  // A copy is self-contained.
+  merge_dataset(dir_ / "moved", dir_ / "copy.h5", {.copy = true});
+  fs::remove_all(dir_ / "moved");
+  {
+    const h5::File file = h5::File::open_read(dir_ / "copy.h5");
+    EXPECT_FALSE(h5::is_virtual(file.root(), "transforms"));
+  }
+  expect_same_records(read_shard(dir_ / "copy.h5"), parts);
+  fs::copy(root_ / "a", dir_ / "a");
+  EXPECT_EQ(run_python_check(dir_ / "copy.h5", dir_ / "a", "copy"), 0);
+}
+
+}  // namespace
+}  // namespace graspflow::sim

@@ -1,0 +1,130 @@
+#!/usr/bin/env bash
+# End to end on a real single-node Slurm (tools/slurm-local, which installs it): a 4-task
+# 'graspflow slurm label' array over 4 objects and its merge job give a merged file equal to a
+# single-process run's data (checked with h5py); a run whose array is cancelled mid-shard
+# (scancel) and re-submitted gives the same result, re-running only the unfinished tasks; bad
+# input (too many tasks, no Slurm commands) fails cleanly without writing anything.
+#   tests/slurm_e2e_test.sh SOURCE_DIR GRASPFLOW_BIN
+set -euo pipefail
+
+src=$1
+graspflow=$2
+work=$(mktemp -d /tmp/graspflow-slurm-e2e-XXXXXX)
+started=0
+cleanup() {
+  ((started)) && "$src/tools/slurm-local" stop >/dev/null
+  rm -rf "$work"
+}
+trap cleanup EXIT
+say() { echo "slurm_e2e_test: $*"; }
+die() {
+  echo "slurm_e2e_test: $*" >&2
+  exit 1
+}
+
+if ! "$src/tools/slurm-local" status >/dev/null 2>&1; then
+  "$src/tools/slurm-local" start
+  started=1
+fi
+eval "$("$src/tools/slurm-local" env)"
+export SLURM_CONF
+
+cat >"$work/objects.yaml" <<EOF
+seed: 0
+instances_per_category: 1
+unseen_per_category: 0
+categories: [box, cylinder, bottle, mug]
+EOF
+"$graspflow" objects --config "$work/objects.yaml" --out "$work/objects" >/dev/null
+common=(--objects "$work/objects" -n 12 --shard-size 6 --seed 3)  # 48 grasps, 8 shards
+
+"$graspflow" label "${common[@]}" --threads 2 --quiet --shards "$work/single" >/dev/null
+
+# Waits for jobs to leave the queue; fails unless each ended COMPLETED.
+wait_jobs() {
+  local id state
+  for _ in $(seq 600); do
+    [[ -z $(squeue -h -j "$(
+      IFS=,
+      echo "$*"
+    )" 2>/dev/null) ]] && break
+    sleep 0.2
+  done
+  for id in "$@"; do
+    state=$(scontrol show job "$id" | grep -o 'JobState=[A-Z_]*' | sort -u | tr '\n' ' ')
+    [[ $state == "JobState=COMPLETED " ]] || die "job $id ended as: $state"
+  done
+}
+job_ids() { grep -o 'submitted [a-z]* [a-z ]*job [0-9]*' "$1" | grep -o '[0-9]*$'; }
+
+# 1. A 4-task array and its merge job.
+"$graspflow" slurm label "${common[@]}" --shards "$work/cluster" --tasks 4 --cpus-per-task 1 \
+  --time 10 >"$work/submit1"
+cat "$work/submit1"
+grep -q 'afterok' "$work/cluster/slurm/label.sbatch" && die "label.sbatch should not depend"
+grep -q -- '--array=0-3' "$work/cluster/slurm/label.sbatch" || die "no --array=0-3 in label.sbatch"
+grep -q 'SLURM_CPUS_PER_TASK' "$work/cluster/slurm/label.sbatch" || die "threads do not follow SLURM_CPUS_PER_TASK"
+mapfile -t ids < <(job_ids "$work/submit1")
+((${#ids[@]} == 2)) || die "expected a label and a merge job id, got: ${ids[*]}"
+wait_jobs "${ids[@]}"
+grep -q "after ${ids[0]} succeeds" "$work/submit1" || die "merge job does not depend on the array"
+/usr/bin/python3 "$src/tests/compare_datasets.py" "$work/cluster/dataset.h5" "$work/single" \
+  --layout virtual
+for s in "$work/single"/shard-*.h5; do cmp "$s" "$work/cluster/$(basename "$s")"; done
+say "4-task array + merge equal the single-process run"
+
+# 2. Cancel the array once its first shard is written (tasks are mid-shard or pending), then
+#    re-submit: only the unfinished tasks run, and the result is the same.
+"$graspflow" slurm label "${common[@]}" --shards "$work/killed" --tasks 4 --merge-copy \
+  --merge-out "$work/killed.h5" >"$work/submit2"
+mapfile -t ids < <(job_ids "$work/submit2")
+for _ in $(seq 600); do
+  compgen -G "$work/killed/shard-*.h5" >/dev/null && break
+  sleep 0.05
+done
+scancel "${ids[0]}" "${ids[1]}"
+for _ in $(seq 300); do
+  [[ -z $(squeue -h -j "${ids[0]},${ids[1]}" 2>/dev/null) ]] && break
+  sleep 0.2
+done
+present=$(ls "$work/killed"/shard-*.h5 | wc -l)
+say "cancelled array ${ids[0]} with $present of 8 shards complete"
+((present < 8)) || die "the array finished before it could be cancelled"
+[[ -e $work/killed.h5 ]] && die "merge ran although the array was cancelled"
+"$graspflow" verify --shards "$work/killed" --allow-missing --quiet ||
+  die "an incomplete shard is visible after scancel"
+"$graspflow" slurm label "${common[@]}" --shards "$work/killed" --tasks 4 --merge-copy \
+  --merge-out "$work/killed.h5" >"$work/submit3"
+cat "$work/submit3"
+unfinished=0
+for t in 0 1 2 3; do
+  [[ -e $work/killed/shard-0000$t.h5 && -e $work/killed/shard-0000$((t + 4)).h5 ]] ||
+    unfinished=$((unfinished + 1))
+done
+grep -q " $unfinished of 4 tasks to run" "$work/submit3" ||
+  die "the re-submission should run exactly the $unfinished unfinished tasks"
+mapfile -t ids < <(job_ids "$work/submit3")
+wait_jobs "${ids[@]}"
+/usr/bin/python3 "$src/tests/compare_datasets.py" "$work/killed.h5" "$work/single" --layout copy
+say "cancelled and re-submitted array equals the single-process run"
+
+# 3. Bad input: clear errors, non-zero exit, nothing written.
+if "$graspflow" slurm label "${common[@]}" --shards "$work/too-many" --tasks 9 2>"$work/err"; then
+  die "--tasks 9 over 8 shards was accepted"
+fi
+grep -q 'larger than the dataset' "$work/err" || die "unclear error: $(cat "$work/err")"
+[[ -e $work/too-many ]] && die "--tasks 9 wrote $work/too-many"
+if env PATH=/nonexistent "$graspflow" slurm label "${common[@]}" --shards "$work/no-slurm" \
+  --tasks 2 2>"$work/err"; then
+  die "submitted without sbatch on PATH"
+fi
+grep -q 'install-deps --slurm' "$work/err" || die "unclear error: $(cat "$work/err")"
+[[ -e $work/no-slurm ]] && die "a failed submission wrote $work/no-slurm"
+"$graspflow" label --objects "$work/objects" -n 12 --shard-size 6 --seed 4 --quiet \
+  --shards "$work/other" >/dev/null
+if "$graspflow" slurm label "${common[@]}" --shards "$work/other" --tasks 2 2>"$work/err"; then
+  die "submitted into a folder of another dataset"
+fi
+grep -q 'another dataset' "$work/err" || die "unclear error: $(cat "$work/err")"
+[[ -e $work/other/slurm ]] && die "scripts written into a folder of another dataset"
+say "bad input refused"

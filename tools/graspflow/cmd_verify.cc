@@ -1,0 +1,95 @@
+// graspflow verify: checks every shard of a dataset folder; graspflow merge: one file over them.
+#include <cstdio>
+#include <memory>
+
+#include "commands.h"
+#include "graspflow/core/error.h"
+#include "graspflow/sim/shard_tools.h"
+
+namespace graspflow::cli {
+namespace {
+
+struct VerifyOptions {
+  std::string dir;
+  bool repair = false, allow_missing = false, quiet = false;
+};
+
+void run_verify(const VerifyOptions& options) {
+  const sim::VerifyReport report = sim::verify_dataset(options.dir, options.repair);
+  for (const auto& [file, reason] : report.bad)
+    std::fprintf(stderr, "graspflow verify: %s/%s: bad: %s\n", options.dir.c_str(), file.c_str(),
+                 reason.c_str());
+  for (const std::string& file : report.removed)
+    std::fprintf(stderr,
+                 "graspflow verify: removed %s/%s (the next 'graspflow label' relabels it)\n",
+                 options.dir.c_str(), file.c_str());
+  if (!report.missing.empty()) {
+    std::string list;
+    for (std::size_t i = 0; i < report.missing.size(); ++i)
+      list += (i ? ", " : "") + std::to_string(report.missing[i]);
+    std::fprintf(stderr, "graspflow verify: %s: %zu shard(s) missing: %s\n", options.dir.c_str(),
+                 report.missing.size(), list.c_str());
+  }
+  if (!report.manifest_problem.empty())
+    std::fprintf(stderr, "graspflow verify: warning: manifest.json not rewritten: %s\n",
+                 report.manifest_problem.c_str());
+  if (!options.quiet)
+    std::printf("%s: %zu of %lld shards good (%lld grasps), %zu bad, %zu missing\n",
+                options.dir.c_str(), report.good.size(), static_cast<long long>(report.shard_count),
+                static_cast<long long>(report.grasps), report.bad.size(), report.missing.size());
+  // After --repair the removed shards count as missing.
+  if ((!report.bad.empty() && !options.repair) ||
+      (!report.missing.empty() && !options.allow_missing))
+    std::exit(1);
+}
+
+struct MergeCommandOptions {
+  std::string dir, out;
+  sim::MergeOptions merge;
+};
+
+void run_merge(const MergeCommandOptions& options) {
+  const sim::MergeSummary summary = sim::merge_dataset(options.dir, options.out, options.merge);
+  std::printf("merged %lld shards (%lld grasps) into %s (%s, %.1f MB)\n",
+              static_cast<long long>(summary.shards), static_cast<long long>(summary.grasps),
+              options.out.c_str(),
+              options.merge.copy ? "self-contained copy" : "virtual datasets over the shards",
+              summary.bytes / 1e6);
+}
+
+}  // namespace
+
+void add_verify_command(CLI::App& app) {
+  auto options = std::make_shared<VerifyOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "verify",
+      "Check every shard of a dataset folder (opens, schema, counts, checksums, config and seed, "
+      "missing or duplicate shards); rewrites manifest.json; exit 1 if any shard is bad or "
+      "missing");
+  cmd->add_option("--shards", options->dir, "Dataset folder (graspflow label --shards)")
+      ->required();
+  cmd->add_flag("--repair", options->repair,
+                "Remove bad shards and stale temporary files so the next 'graspflow label' "
+                "relabels them");
+  cmd->add_flag("--allow-missing", options->allow_missing,
+                "A partial dataset (missing shards, or bad ones removed by --repair) is not an "
+                "error");
+  cmd->add_flag("--quiet,-q", options->quiet, "No summary line");
+  cmd->callback([options] { run_guarded("verify", [&] { run_verify(*options); }); });
+}
+
+void add_merge_command(CLI::App& app) {
+  auto options = std::make_shared<MergeCommandOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "merge",
+      "One HDF5 file presenting all shards as single datasets: virtual datasets over the shards "
+      "(no copy; keep the shards next to it) or, with --copy, a self-contained file");
+  cmd->add_option("--shards", options->dir, "Dataset folder (complete: see graspflow verify)")
+      ->required();
+  cmd->add_option("--out", options->out, "Merged file to write (written atomically)")->required();
+  cmd->add_flag("--copy", options->merge.copy, "Copy the data into a self-contained file");
+  cmd->add_flag("--force", options->merge.force, "Replace --out if it exists");
+  cmd->callback([options] { run_guarded("merge", [&] { run_merge(*options); }); });
+}
+
+}  // namespace graspflow::cli
