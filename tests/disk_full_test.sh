@@ -27,14 +27,22 @@ label=("$graspflow" label --objects "$work/objects" -n 24 --shard-size 4 --seed 
   --quiet)
 "${label[@]}" --shards "$work/reference" >/dev/null
 total_kb=$(du -sk "$work/reference" | cut -f1)
-shards=$(ls "$work/reference"/shard-*.h5 | wc -l)
+count() {
+  local f n=0
+  for f in "$@"; do [[ -e $f ]] && n=$((n + 1)); done
+  echo "$n"
+}
+shards=$(count "$work/reference"/shard-*.h5)
 
 # Room for about half of the dataset.
 mkdir "$mnt"
 as_root mount -t tmpfs -o size=$((total_kb / 2))k,mode=1777 tmpfs "$mnt"
 echo "disk_full_test: dataset ${total_kb} kB in $shards shards; tmpfs of $((total_kb / 2)) kB"
-if "${label[@]}" --shards "$mnt/ds" >"$work/out" 2>"$work/err"; then
-  echo "disk_full_test: labeling into a full disk succeeded" >&2
+rc=0
+"${label[@]}" --shards "$mnt/ds" >"$work/out" 2>"$work/err" || rc=$?
+if ((rc != 1)); then
+  echo "disk_full_test: labeling into a full disk exited with $rc, expected a clean error (1)" >&2
+  cat "$work/err" >&2
   exit 1
 fi
 echo "disk_full_test: failed as expected: $(cat "$work/err")"
@@ -42,12 +50,12 @@ grep -qiE 'disk full|no space' "$work/err" || {
   echo "disk_full_test: the error does not say the disk is full" >&2
   exit 1
 }
-present=$(ls "$mnt/ds"/shard-*.h5 2>/dev/null | wc -l)
+present=$(count "$mnt/ds"/shard-*.h5)
 ((present > 0 && present < shards)) || {
   echo "disk_full_test: expected a partial dataset, found $present of $shards shards" >&2
   exit 1
 }
-if ls "$mnt/ds"/*.tmp.* >/dev/null 2>&1; then
+if (($(count "$mnt/ds"/*.tmp.*) > 0)); then
   echo "disk_full_test: temporary files left behind: $(ls "$mnt/ds")" >&2
   exit 1
 fi

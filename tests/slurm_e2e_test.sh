@@ -87,7 +87,7 @@ for _ in $(seq 300); do
   [[ -z $(squeue -h -j "${ids[0]},${ids[1]}" 2>/dev/null) ]] && break
   sleep 0.2
 done
-present=$(ls "$work/killed"/shard-*.h5 | wc -l)
+present=$(compgen -G "$work/killed/shard-*.h5" | wc -l)
 say "cancelled array ${ids[0]} with $present of 8 shards complete"
 ((present < 8)) || die "the array finished before it could be cancelled"
 [[ -e $work/killed.h5 ]] && die "merge ran although the array was cancelled"

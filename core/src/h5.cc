@@ -78,7 +78,18 @@ void Id::reset() {
   id_ = H5I_INVALID_HID;
 }
 
+namespace {
+// HDF5 1.10 crashes in its atexit handler (H5F__close_cb) on a file whose H5Fclose failed, e.g.
+// on a full disk. Every file is closed explicitly (RAII), so skip that handler; registered at
+// static initialisation, before the library initialises itself.
+const bool kNoAtexit = [] {
+  H5dont_atexit();
+  return true;
+}();
+}  // namespace
+
 void silence_hdf5_errors() {
+  (void)kNoAtexit;
   static std::once_flag once;
   std::call_once(once, [] { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); });
 }
@@ -106,9 +117,10 @@ File File::open_read(const std::filesystem::path& path) {
 
 void File::close() {
   if (id_.get() < 0) return;
-  const herr_t flushed = H5Fflush(id_.get(), H5F_SCOPE_GLOBAL);
-  const herr_t closed = H5Fclose(id_.get());
-  id_ = Id();
+  // Closed exactly once: closing again after a failed H5Fclose (a full disk) crashes HDF5.
+  const hid_t id = id_.release();
+  const herr_t flushed = H5Fflush(id, H5F_SCOPE_GLOBAL);
+  const herr_t closed = H5Fclose(id);
   if (flushed < 0 || closed < 0) fail(path_, "HDF5 failed to flush and close (disk full?)");
 }
 

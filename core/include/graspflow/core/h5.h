@@ -26,6 +26,12 @@ class Id {
   ~Id() { reset(); }
   hid_t get() const { return id_; }
   void reset();
+  // Gives up ownership without closing.
+  hid_t release() {
+    const hid_t id = id_;
+    id_ = H5I_INVALID_HID;
+    return id;
+  }
 
  private:
   hid_t id_ = H5I_INVALID_HID;
