@@ -58,7 +58,7 @@ wait_jobs() {
 job_ids() { grep -o 'submitted [a-z]* [a-z ]*job [0-9]*' "$1" | grep -o '[0-9]*$'; }
 
 # 1. A 4-task array and its merge job.
-"$graspflow" slurm label "${common[@]}" --shards "$work/cluster" --tasks 4 --cpus-per-task 1 \
+"$graspflow" slurm label "${common[@]}" --shards "$work/cluster" --tasks 4 --cpus-per-task 2 \
   --time 10 >"$work/submit1"
 cat "$work/submit1"
 grep -q 'afterok' "$work/cluster/slurm/label.sbatch" && die "label.sbatch should not depend"
@@ -68,6 +68,10 @@ mapfile -t ids < <(job_ids "$work/submit1")
 ((${#ids[@]} == 2)) || die "expected a label and a merge job id, got: ${ids[*]}"
 wait_jobs "${ids[@]}"
 grep -q "after ${ids[0]} succeeds" "$work/submit1" || die "merge job does not depend on the array"
+for t in 0 1 2 3; do
+  grep -q '(2 threads)' "$work/cluster/slurm/label-${ids[0]}_$t.out" ||
+    die "task $t did not run with SLURM_CPUS_PER_TASK=2 threads"
+done
 /usr/bin/python3 "$src/tests/compare_datasets.py" "$work/cluster/dataset.h5" "$work/single" \
   --layout virtual
 for s in "$work/single"/shard-*.h5; do cmp "$s" "$work/cluster/$(basename "$s")"; done
@@ -120,6 +124,9 @@ if env PATH=/nonexistent "$graspflow" slurm label "${common[@]}" --shards "$work
 fi
 grep -q 'install-deps --slurm' "$work/err" || die "unclear error: $(cat "$work/err")"
 [[ -e $work/no-slurm ]] && die "a failed submission wrote $work/no-slurm"
+env PATH=/nonexistent "$graspflow" slurm label "${common[@]}" --shards "$work/dry" --tasks 2 \
+  --dry-run >/dev/null
+grep -q -- '--shard-count 2' "$work/dry/slurm/label.sbatch" || die "--dry-run wrote no label script"
 "$graspflow" label --objects "$work/objects" -n 12 --shard-size 6 --seed 4 --quiet \
   --shards "$work/other" >/dev/null
 if "$graspflow" slurm label "${common[@]}" --shards "$work/other" --tasks 2 2>"$work/err"; then
