@@ -10,9 +10,20 @@ set -euo pipefail
 src=$1
 graspflow=$2
 work=$(mktemp -d /tmp/graspflow-slurm-e2e-XXXXXX)
-started=0
+chmod 755 "$work" # munged wants its socket's folders open to all
+# A cluster of its own (folder and ports), so a Slurm started by someone else is left alone.
+export GRASPFLOW_SLURM_DIR=$work/slurm
+GRASPFLOW_SLURM_PORT=$(/usr/bin/python3 -c '
+import random, socket
+for port in random.sample(range(20000, 30000, 2), 200):
+    try:
+        for p in (port, port + 1):
+            s = socket.socket(); s.bind(("127.0.0.1", p)); s.close()
+        print(port); break
+    except OSError: pass')
+export GRASPFLOW_SLURM_PORT
 cleanup() {
-  ((started)) && "$src/tools/slurm-local" stop >/dev/null
+  "$src/tools/slurm-local" stop >/dev/null || true
   rm -rf "$work"
 }
 trap cleanup EXIT
@@ -22,10 +33,7 @@ die() {
   exit 1
 }
 
-if ! "$src/tools/slurm-local" status >/dev/null 2>&1; then
-  "$src/tools/slurm-local" start
-  started=1
-fi
+"$src/tools/slurm-local" start
 eval "$("$src/tools/slurm-local" env)"
 export SLURM_CONF
 
@@ -79,7 +87,10 @@ say "4-task array + merge equal the single-process run"
 
 # 2. Cancel the array once its first shard is written (tasks are mid-shard or pending), then
 #    re-submit: only the unfinished tasks run, and the result is the same.
-"$graspflow" slurm label "${common[@]}" --shards "$work/killed" --tasks 4 --merge-copy \
+#    Shards of 20 grasps, so the running tasks are caught inside their second shard.
+big=(--objects "$work/objects" -n 40 --shard-size 20 --seed 3) # 160 grasps, 8 shards
+"$graspflow" label "${big[@]}" --threads 2 --quiet --shards "$work/single-big" >/dev/null
+"$graspflow" slurm label "${big[@]}" --shards "$work/killed" --tasks 4 --merge-copy \
   --merge-out "$work/killed.h5" >"$work/submit2"
 mapfile -t ids < <(job_ids "$work/submit2")
 for _ in $(seq 600); do
@@ -95,9 +106,15 @@ present=$(compgen -G "$work/killed/shard-*.h5" | wc -l)
 say "cancelled array ${ids[0]} with $present of 8 shards complete"
 ((present < 8)) || die "the array finished before it could be cancelled"
 [[ -e $work/killed.h5 ]] && die "merge ran although the array was cancelled"
+mid_shard=0
+for log in "$work/killed/slurm/label-${ids[0]}"_*.out; do
+  [[ -e $log ]] && ! grep -q '^labeled' "$log" && mid_shard=$((mid_shard + 1))
+done
+((mid_shard > 0)) || die "no task was cancelled while labeling"
+say "$mid_shard task(s) cancelled while labeling a shard"
 "$graspflow" verify --shards "$work/killed" --allow-missing --quiet ||
   die "an incomplete shard is visible after scancel"
-"$graspflow" slurm label "${common[@]}" --shards "$work/killed" --tasks 4 --merge-copy \
+"$graspflow" slurm label "${big[@]}" --shards "$work/killed" --tasks 4 --merge-copy \
   --merge-out "$work/killed.h5" >"$work/submit3"
 cat "$work/submit3"
 unfinished=0
@@ -109,7 +126,7 @@ grep -q " $unfinished of 4 tasks to run" "$work/submit3" ||
   die "the re-submission should run exactly the $unfinished unfinished tasks"
 mapfile -t ids < <(job_ids "$work/submit3")
 wait_jobs "${ids[@]}"
-/usr/bin/python3 "$src/tests/compare_datasets.py" "$work/killed.h5" "$work/single" --layout copy
+/usr/bin/python3 "$src/tests/compare_datasets.py" "$work/killed.h5" "$work/single-big" --layout copy
 say "cancelled and re-submitted array equals the single-process run"
 
 # 3. Bad input: clear errors, non-zero exit, nothing written.
