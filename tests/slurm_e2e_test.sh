@@ -87,8 +87,8 @@ say "4-task array + merge equal the single-process run"
 
 # 2. Cancel the array once its first shard is written (tasks are mid-shard or pending), then
 #    re-submit: only the unfinished tasks run, and the result is the same.
-#    Shards of 20 grasps, so the running tasks are caught inside their second shard.
-big=(--objects "$work/objects" -n 40 --shard-size 20 --seed 3) # 160 grasps, 8 shards
+#    Shards of 50 grasps, so the running tasks are caught inside their second shard.
+big=(--objects "$work/objects" -n 100 --shard-size 50 --seed 3) # 400 grasps, 8 shards
 "$graspflow" label "${big[@]}" --threads 2 --quiet --shards "$work/single-big" >/dev/null
 "$graspflow" slurm label "${big[@]}" --shards "$work/killed" --tasks 4 --merge-copy \
   --merge-out "$work/killed.h5" >"$work/submit2"
