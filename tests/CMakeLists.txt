@@ -21,6 +21,28 @@ add_dependencies(sim_objects_tests graspflow)
 graspflow_target_settings(sim_objects_tests)
 gtest_discover_tests(sim_objects_tests)
 
+add_executable(sim_label_tests sim_label_test.cc)
+target_link_libraries(sim_label_tests PRIVATE graspflow_sim nlohmann_json::nlohmann_json
+                                              GTest::gtest_main)
+target_compile_definitions(sim_label_tests PRIVATE GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+graspflow_target_settings(sim_label_tests)
+gtest_discover_tests(sim_label_tests)
+
+add_executable(cli_label_tests cli_label_test.cc)
+target_link_libraries(cli_label_tests PRIVATE graspflow_sim GTest::gtest_main)
+target_compile_definitions(cli_label_tests PRIVATE GRASPFLOW_BIN="$<TARGET_FILE:graspflow>")
+add_dependencies(cli_label_tests graspflow)
+graspflow_target_settings(cli_label_tests)
+gtest_discover_tests(cli_label_tests)
+
+add_executable(refine_tests refine_panda_test.cc refine_test.cc refine_cli_test.cc)
+target_link_libraries(refine_tests PRIVATE graspflow_refine GTest::gtest_main)
+target_compile_definitions(refine_tests PRIVATE
+  GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GRASPFLOW_BIN="$<TARGET_FILE:graspflow>")
+add_dependencies(refine_tests graspflow)
+graspflow_target_settings(refine_tests)
+gtest_discover_tests(refine_tests)
+
 add_executable(sim_shard_tools_tests sim_shard_tools_test.cc)
 target_link_libraries(sim_shard_tools_tests PRIVATE graspflow_sim nlohmann_json::nlohmann_json
                                                     GTest::gtest_main)

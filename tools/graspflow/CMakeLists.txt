@@ -1,4 +1,5 @@
-add_executable(graspflow main.cc cmd_label.cc cmd_objects.cc cmd_slurm.cc cmd_verify.cc
-  object_source.cc)
-target_link_libraries(graspflow PRIVATE graspflow_sim CLI11::CLI11 spdlog::spdlog fmt::fmt)
+add_executable(graspflow main.cc cmd_benchmark.cc cmd_config.cc cmd_export.cc cmd_label.cc
+                         cmd_objects.cc cmd_refine.cc cmd_slurm.cc cmd_verify.cc object_source.cc)
+target_link_libraries(graspflow PRIVATE graspflow_sim graspflow_refine CLI11::CLI11 spdlog::spdlog
+                                        fmt::fmt)
 graspflow_target_settings(graspflow)
