@@ -35,5 +35,8 @@ void add_benchmark_command(CLI::App& app);
 // Built-in defaults of each config by name (label, objects, ...), as YAML.
 const std::map<std::string, std::function<std::string()>>& default_configs();
 void add_refine_command(CLI::App& app);
+void add_verify_command(CLI::App& app);
+void add_merge_command(CLI::App& app);
+void add_slurm_command(CLI::App& app);
 
 }  // namespace graspflow::cli

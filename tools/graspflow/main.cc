@@ -31,6 +31,9 @@ int main(int argc, char** argv) {
   graspflow::cli::add_export_command(app);
   graspflow::cli::add_benchmark_command(app);
   graspflow::cli::add_refine_command(app);
+  graspflow::cli::add_verify_command(app);
+  graspflow::cli::add_merge_command(app);
+  graspflow::cli::add_slurm_command(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }
