@@ -10,3 +10,10 @@ file(READ ${PROJECT_SOURCE_DIR}/assets/panda_hand.xml GRASPFLOW_HAND_XML)
 configure_file(src/hand_asset.cc.in ${CMAKE_CURRENT_BINARY_DIR}/hand_asset.cc @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/assets/panda_hand.xml)
 target_sources(graspflow_sim PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/hand_asset.cc)
+
+# Off-screen rendering and observations (OSMesa): a library of its own so the labeler does not
+# depend on GL.
+graspflow_library(graspflow_render
+  SOURCES src/render.cc src/observation.cc
+  PUBLIC_DEPS graspflow_sim
+  PRIVATE_DEPS PkgConfig::OSMESA)

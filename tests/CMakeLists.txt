@@ -20,3 +20,16 @@ target_compile_definitions(sim_objects_tests PRIVATE
 add_dependencies(sim_objects_tests graspflow)
 graspflow_target_settings(sim_objects_tests)
 gtest_discover_tests(sim_objects_tests)
+
+add_executable(sim_render_tests sim_render_test.cc)
+target_link_libraries(sim_render_tests PRIVATE graspflow_render GTest::gtest_main)
+target_compile_definitions(sim_render_tests PRIVATE GRASPFLOW_BIN="$<TARGET_FILE:graspflow>")
+add_dependencies(sim_render_tests graspflow)
+graspflow_target_settings(sim_render_tests)
+gtest_discover_tests(sim_render_tests)
+
+add_executable(bench_sampler_tests bench_sampler_test.cc)
+target_link_libraries(bench_sampler_tests PRIVATE graspflow_bench GTest::gtest_main)
+target_compile_definitions(bench_sampler_tests PRIVATE GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+graspflow_target_settings(bench_sampler_tests)
+gtest_discover_tests(bench_sampler_tests)

@@ -12,9 +12,6 @@
 namespace graspflow::sim {
 namespace {
 
-// mj_loadXML uses process-wide state (error callbacks, parser): compile one model at a time.
-std::mutex compile_mutex;
-
 // MuJoCo's default warning handler prints; graspflow records trouble as a grasp outcome
 // (sim_unstable) from mjData's warning counters instead, so warnings are silenced.
 void ignore_warning(const char*) {}
@@ -52,6 +49,12 @@ Pose body_pose(const mjData* d, int body) {
 }
 
 }  // namespace
+
+// mj_loadXML uses process-wide state (error callbacks, parser): compile one model at a time.
+std::mutex& mujoco_compile_mutex() {
+  static std::mutex mutex;
+  return mutex;
+}
 
 std::string mujoco_version() { return mj_versionString(); }
 
@@ -106,7 +109,7 @@ World::World(const ObjectModel& object, const WorldConfig& config)
     fail("World", "object '{}' has no mass (mass properties not computed?)", object_.name);
   const std::string xml = world_mjcf(object_, config_);
   {
-    std::lock_guard lock(compile_mutex);
+    std::lock_guard lock(mujoco_compile_mutex());
     mju_user_warning = ignore_warning;
     auto vfs = std::make_unique<mjVFS>();  // ~2 MB: keep it off the stack
     mj_defaultVFS(vfs.get());

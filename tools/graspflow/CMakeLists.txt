@@ -1,3 +1,4 @@
-add_executable(graspflow main.cc cmd_label.cc cmd_objects.cc object_source.cc)
-target_link_libraries(graspflow PRIVATE graspflow_sim CLI11::CLI11 spdlog::spdlog fmt::fmt)
+add_executable(graspflow main.cc cmd_benchmark.cc cmd_label.cc cmd_objects.cc cmd_observe.cc
+                         cmd_render.cc cmd_sample.cc object_source.cc)
+target_link_libraries(graspflow PRIVATE graspflow_sim graspflow_render graspflow_bench CLI11::CLI11 spdlog::spdlog fmt::fmt)
 graspflow_target_settings(graspflow)

@@ -25,8 +25,15 @@ struct ObjectSource {
 void add_object_source_options(CLI::App& cmd, ObjectSource& source);
 // Loads the objects; exactly one of --objects and --mesh must be given.
 std::vector<sim::ObjectModel> load_objects(const ObjectSource& source);
+// Loads one object: the --mesh, or the object `name` of the --objects set (a set of one object
+// needs no name). Errors name the folder and list a few known names.
+sim::ObjectModel load_one_object(const ObjectSource& source, const std::string& name);
 
 void add_objects_command(CLI::App& app);
 void add_label_command(CLI::App& app);
+void add_sample_command(CLI::App& app);
+void add_render_command(CLI::App& app);
+void add_observe_command(CLI::App& app);
+void add_benchmark_command(CLI::App& app);
 
 }  // namespace graspflow::cli

@@ -27,6 +27,10 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", graspflow::project_version());
   graspflow::cli::add_objects_command(app);
   graspflow::cli::add_label_command(app);
+  graspflow::cli::add_sample_command(app);
+  graspflow::cli::add_render_command(app);
+  graspflow::cli::add_observe_command(app);
+  graspflow::cli::add_benchmark_command(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

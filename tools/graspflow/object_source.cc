@@ -20,4 +20,26 @@ std::vector<sim::ObjectModel> load_objects(const ObjectSource& source) {
   return {sim::load_object(source.mesh, source.scale)};
 }
 
+sim::ObjectModel load_one_object(const ObjectSource& source, const std::string& name) {
+  std::vector<sim::ObjectModel> objects = load_objects(source);
+  if (!source.mesh.empty()) {
+    if (!name.empty() && name != objects[0].name)
+      fail("--object", "'{}' given with --mesh {} (whose object is '{}')", name, source.mesh,
+           objects[0].name);
+    return std::move(objects[0]);
+  }
+  if (name.empty()) {
+    if (objects.size() == 1) return std::move(objects[0]);
+    fail("--object", "the set {} holds {} objects: name one with --object NAME", source.dir,
+         objects.size());
+  }
+  for (auto& object : objects)
+    if (object.name == name) return std::move(object);
+  std::string known;
+  for (std::size_t i = 0; i < objects.size() && i < 5; ++i)
+    known += (i ? ", " : "") + objects[i].name;
+  fail("--object", "no object named '{}' in {} (it has {}{})", name, source.dir, known,
+       objects.size() > 5 ? ", ..." : "");
+}
+
 }  // namespace graspflow::cli

@@ -10,6 +10,7 @@
 
 #include <array>
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include "graspflow/core/config.h"
@@ -81,6 +82,9 @@ struct WorldConfig {
 
 // The hand asset's MJCF text (assets/panda_hand.xml, embedded at build time).
 const std::string& panda_hand_mjcf();
+
+// Held around every mj_loadXML in the process (its parser and error callbacks are global).
+std::mutex& mujoco_compile_mutex();
 
 // MuJoCo's version string, for output metadata.
 std::string mujoco_version();

@@ -1,0 +1,31 @@
+// Sampled grasp files (graspflow sample):
+//   /transforms  float64 (N,4,4)  X_OG row-major (sim/grasp_io.h), metres
+//   /scores      float64 (N,)     the sampler's score, higher is better (when it scores)
+// root attributes: schema "graspflow.grasps", schema_version 1, object, sampler, seed,
+// config (the sampler's YAML), graspflow_version, project_revision, mujoco_version,
+// hdf5_version. Written atomically.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "graspflow/core/pose.h"
+
+namespace graspflow::bench {
+
+inline constexpr const char* kGraspSchema = "graspflow.grasps";
+inline constexpr std::int64_t kGraspSchemaVersion = 1;
+
+struct GraspFile {
+  std::vector<Pose> X_OG;
+  std::vector<double> scores;  // empty when the sampler does not score
+  std::string object, sampler, config_yaml;
+  std::uint64_t seed = 0;
+};
+
+void write_grasp_file(const std::filesystem::path& path, const GraspFile& grasps);
+GraspFile read_grasp_file(const std::filesystem::path& path);
+
+}  // namespace graspflow::bench

@@ -1,0 +1,109 @@
+// graspflow benchmark render|sample: timings of the observation pipeline and of the antipodal
+// sampler on one object (not a test: the figures depend on the machine).
+#include <fmt/format.h>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+
+#include "commands.h"
+#include "graspflow/bench/antipodal_sampler.h"
+#include "graspflow/core/error.h"
+#include "graspflow/sim/object_generator.h"
+#include "graspflow/sim/observation.h"
+
+namespace graspflow::cli {
+namespace {
+
+struct BenchmarkOptions {
+  ObjectSource objects;
+  std::string object_name, what = "all";
+  int repeats = 5, grasps = 5000, threads = 1;
+  sim::ObservationConfig observation;
+};
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+void run_benchmark(const BenchmarkOptions& o) {
+  validate_config(o.observation);
+  if (o.repeats <= 0) fail("--repeats", "must be positive");
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                            static_cast<std::size_t>(o.threads));
+  // Default object: the first generated mug (as 'graspflow objects' makes it with seed 0).
+  const sim::ObjectModel object = o.objects.dir.empty() && o.objects.mesh.empty()
+                                      ? sim::generate_object("mug", 0, 0)
+                                      : load_one_object(o.objects, o.object_name);
+  std::printf("object %s, %d thread(s)\n", object.name.c_str(), o.threads);
+  if (o.what == "all" || o.what == "render") {
+    auto t = std::chrono::steady_clock::now();
+    sim::RenderSceneOptions scene;
+    scene.max_width = o.observation.width;
+    scene.max_height = o.observation.height;
+    sim::OffscreenRenderer renderer(object, scene);
+    std::printf("renderer setup (compile scene, OSMesa context): %.3f s\n", seconds_since(t));
+    std::vector<double> total, render;
+    for (int r = 0; r < o.repeats; ++r) {
+      t = std::chrono::steady_clock::now();
+      std::vector<sim::DepthImage> depth;
+      for (const auto& spec : sim::observation_cameras(object, o.observation))
+        depth.push_back(renderer.render_depth(spec));
+      render.push_back(seconds_since(t));
+      const sim::Observation fused = sim::fuse_depth_views(depth, o.observation);
+      const auto keep = sim::farthest_point_sample(
+          fused.points, std::min<std::size_t>(fused.points.size(), o.observation.points), 0);
+      total.push_back(seconds_since(t));
+      if (r == 0) std::printf("  %zu fused points, %zu kept\n", fused.points.size(), keep.size());
+    }
+    std::sort(total.begin(), total.end());
+    std::sort(render.begin(), render.end());
+    std::printf(
+        "observation (%d views %dx%d, back-projection, fusion, normals, FPS to %d): median %.3f "
+        "s (min %.3f), of which rendering + readback median %.3f s (%.1f ms per view)\n",
+        o.observation.views, o.observation.width, o.observation.height, o.observation.points,
+        total[total.size() / 2], total[0], render[render.size() / 2],
+        1e3 * render[render.size() / 2] / o.observation.views);
+  }
+  if (o.what == "all" || o.what == "sample") {
+    bench::AntipodalConfig config;
+    auto t = std::chrono::steady_clock::now();
+    const bench::AntipodalSampler sampler(object, bench::mesh_cloud(object, config.cloud_points, 0),
+                                          config);
+    std::printf("sampler setup (%d-point cloud, World, collision checker): %.3f s\n",
+                config.cloud_points, seconds_since(t));
+    bench::SamplerStats stats;
+    const auto grasps = sampler.sample(static_cast<std::size_t>(o.grasps), 0, &stats);
+    std::printf(
+        "antipodal sampling: %zu grasps in %.3f s = %.1f us per grasp (%llu samples, %llu "
+        "antipodal hands, %llu rejected for collision)\n",
+        grasps.size(), stats.wall_s, 1e6 * stats.wall_s / std::max<std::size_t>(1, grasps.size()),
+        static_cast<unsigned long long>(stats.samples),
+        static_cast<unsigned long long>(stats.antipodal),
+        static_cast<unsigned long long>(stats.collision_rejected));
+  }
+}
+
+}  // namespace
+
+void add_benchmark_command(CLI::App& app) {
+  auto o = std::make_shared<BenchmarkOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "benchmark", "Time the observation pipeline and the antipodal sampler on one object");
+  cmd->add_option("what", o->what, "render, sample or all")
+      ->check(CLI::IsMember({"all", "render", "sample"}));
+  add_object_source_options(*cmd, o->objects);
+  cmd->add_option("--object", o->object_name, "Object name (default: a generated mug)");
+  cmd->add_option("--repeats", o->repeats, "Observation repeats (median reported)");
+  cmd->add_option("--grasps", o->grasps, "Grasps to sample")->check(CLI::PositiveNumber);
+  cmd->add_option("--threads,-j", o->threads, "Threads (default 1)")->check(CLI::PositiveNumber);
+  cmd->add_option("--views", o->observation.views, "Cameras");
+  cmd->add_option("--width", o->observation.width, "Image width");
+  cmd->add_option("--height", o->observation.height, "Image height");
+  cmd->callback([o] { run_guarded("benchmark", [&] { run_benchmark(*o); }); });
+}
+
+}  // namespace graspflow::cli
