@@ -95,51 +95,66 @@ std::vector<SampledGrasp> AntipodalSampler::grasps_at(std::uint64_t seed, std::u
   axis = (axis - axis.dot(normal) * normal).normalized();
   const Vec3 binormal = axis.cross(normal);
 
-  // Points the hand can reach, relative to the sample.
+  // Points the hand can reach, relative to the sample. The hand's height axis is the curvature
+  // axis for every orientation, so the slab the fingers sweep (|d . axis| <= hand_height / 2)
+  // is found once; in it a point is kept by its coordinates along the normal and binormal.
   const double crop = std::hypot(cfg.outer_diameter_m, cfg.hand_depth_m);
-  const std::vector<std::size_t> region = impl_->grid.within(p, crop);
   const double half_height = 0.5 * cfg.hand_height_m;
   const double aperture = cfg.aperture_m();
   const double cos_cone = std::cos(cfg.friction_cone_deg * std::numbers::pi / 180);
+  struct SlabPoint {
+    double dn, db;
+    std::size_t index;
+  };
+  std::vector<SlabPoint> slab;
+  // A scan of the whole cloud: the crop spans most of a hand-sized object, where the fine grid
+  // (curvature_radius_m cells) would visit thousands of empty cells.
+  for (std::size_t j = 0; j < P.size(); ++j) {
+    const Vec3 d = P[j] - p;
+    if (std::abs(d.dot(axis)) > half_height || d.squaredNorm() > crop * crop) continue;
+    slab.push_back({d.dot(normal), d.dot(binormal), j});
+  }
 
   std::vector<SampledGrasp> out;
   std::vector<HandPoint> band;
+  band.reserve(slab.size());
+  std::vector<double> bites(static_cast<std::size_t>(cfg.finger_placements), 0.0);
+  std::vector<int> free;
   for (int o = 0; o < cfg.orientations; ++o) {
     const double angle = std::numbers::pi * (-0.5 + static_cast<double>(o) / cfg.orientations);
-    const Mat3 R = Eigen::AngleAxisd(angle, axis).toRotationMatrix();
-    const Vec3 approach = -(R * normal);
-    const Vec3 closing = R * binormal;
-    const Vec3 height_axis = approach.cross(closing);
+    const double ca = std::cos(angle), sa = std::sin(angle);
+    // Rotating by `angle` about the axis: R n = ca n + sa b, R b = ca b - sa n.
+    const Vec3 approach = -(ca * normal + sa * binormal);
+    const Vec3 closing = ca * binormal - sa * normal;
+    // Only points that some placement's hand can touch: not beyond the deepest fingertips,
+    // not beyond the outer face of a finger at the widest offset.
     band.clear();
-    for (std::size_t j : region) {
-      const Vec3 d = P[j] - p;
-      if (std::abs(d.dot(height_axis)) > half_height) continue;
-      band.push_back({d.dot(approach), d.dot(closing), j});
+    const double reach_c = 0.5 * (cfg.outer_diameter_m + aperture);
+    for (const SlabPoint& q : slab) {
+      const double a = -(ca * q.dn + sa * q.db), c = ca * q.db - sa * q.dn;
+      if (a <= cfg.hand_depth_m && std::abs(c) <= reach_c) band.push_back({a, c, q.index});
     }
-    // 3. Finger placements and depth.
-    auto collides = [&](double c0, double bite) {
-      const double base = bite - cfg.hand_depth_m;
-      for (const HandPoint& q : band) {
-        const double dc = std::abs(q.c - c0);
-        if (q.a > bite) continue;
-        if (q.a < base) {
-          if (dc <= 0.5 * cfg.outer_diameter_m) return true;  // behind the palm
-        } else if (dc >= 0.5 * aperture && dc <= 0.5 * aperture + cfg.finger_width_m) {
-          return true;  // inside a finger
-        }
-      }
-      return false;
-    };
-    int best = -1;
-    double best_bite = 0, best_c0 = 0;
-    std::vector<int> free;
-    std::vector<double> bites(static_cast<std::size_t>(cfg.finger_placements), 0.0);
+    // 3. Finger placements and depth. With the fingertips at a = bite, a point between the
+    // fingers' inner faces collides (behind the palm) once bite > a + hand_depth, a point in a
+    // finger's slab once bite >= a; so the deepest free bite follows from two minima.
+    free.clear();
     for (int k = 0; k < cfg.finger_placements; ++k) {
       const double c0 = -0.5 * aperture + aperture * (k + 0.5) / cfg.finger_placements;
+      double min_finger_a = 1e9, min_inner_a = 1e9;
+      for (const HandPoint& q : band) {
+        const double dc = std::abs(q.c - c0);
+        if (dc < 0.5 * aperture)
+          min_inner_a = std::min(min_inner_a, q.a);
+        else if (dc <= 0.5 * aperture + cfg.finger_width_m)
+          min_finger_a = std::min(min_finger_a, q.a);
+      }
+      auto free_at = [&](double bite) {
+        return bite < min_finger_a && bite <= min_inner_a + cfg.hand_depth_m;
+      };
       double bite = cfg.init_bite_m;
-      if (collides(c0, bite)) continue;
+      if (!free_at(bite)) continue;
       while (bite + cfg.deepen_step_m <= cfg.hand_depth_m + 1e-12 &&
-             !collides(c0, bite + cfg.deepen_step_m))
+             free_at(bite + cfg.deepen_step_m))
         bite += cfg.deepen_step_m;
       free.push_back(k);
       bites[static_cast<std::size_t>(k)] = bite;
@@ -148,6 +163,8 @@ std::vector<SampledGrasp> AntipodalSampler::grasps_at(std::uint64_t seed, std::u
     double middle = 0;
     for (int k : free) middle += k;
     middle /= static_cast<double>(free.size());
+    int best = -1;
+    double best_bite = 0, best_c0 = 0;
     for (int k : free) {
       const double bite = bites[static_cast<std::size_t>(k)];
       if (best < 0 || bite > best_bite + 1e-12 ||

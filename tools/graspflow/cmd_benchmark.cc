@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <memory>
 
 #include "commands.h"
@@ -29,6 +30,9 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
+// Process CPU time: the machine may be shared, so wall time alone overstates the cost.
+double cpu_s(std::clock_t start) { return double(std::clock() - start) / CLOCKS_PER_SEC; }
+
 void run_benchmark(const BenchmarkOptions& o) {
   validate_config(o.observation);
   if (o.repeats <= 0) fail("--repeats", "must be positive");
@@ -46,9 +50,10 @@ void run_benchmark(const BenchmarkOptions& o) {
     scene.max_height = o.observation.height;
     sim::OffscreenRenderer renderer(object, scene);
     std::printf("renderer setup (compile scene, OSMesa context): %.3f s\n", seconds_since(t));
-    std::vector<double> total, render;
+    std::vector<double> total, render, cpu;
     for (int r = 0; r < o.repeats; ++r) {
       t = std::chrono::steady_clock::now();
+      const std::clock_t cpu_start = std::clock();
       std::vector<sim::DepthImage> depth;
       for (const auto& spec : sim::observation_cameras(object, o.observation))
         depth.push_back(renderer.render_depth(spec));
@@ -57,15 +62,18 @@ void run_benchmark(const BenchmarkOptions& o) {
       const auto keep = sim::farthest_point_sample(
           fused.points, std::min<std::size_t>(fused.points.size(), o.observation.points), 0);
       total.push_back(seconds_since(t));
+      cpu.push_back(cpu_s(cpu_start));
       if (r == 0) std::printf("  %zu fused points, %zu kept\n", fused.points.size(), keep.size());
     }
     std::sort(total.begin(), total.end());
     std::sort(render.begin(), render.end());
+    std::sort(cpu.begin(), cpu.end());
     std::printf(
         "observation (%d views %dx%d, back-projection, fusion, normals, FPS to %d): median %.3f "
-        "s (min %.3f), of which rendering + readback median %.3f s (%.1f ms per view)\n",
+        "s wall (min %.3f), median %.3f s CPU; rendering + readback median %.3f s wall (%.1f ms "
+        "per view)\n",
         o.observation.views, o.observation.width, o.observation.height, o.observation.points,
-        total[total.size() / 2], total[0], render[render.size() / 2],
+        total[total.size() / 2], total[0], cpu[cpu.size() / 2], render[render.size() / 2],
         1e3 * render[render.size() / 2] / o.observation.views);
   }
   if (o.what == "all" || o.what == "sample") {
@@ -76,11 +84,14 @@ void run_benchmark(const BenchmarkOptions& o) {
     std::printf("sampler setup (%d-point cloud, World, collision checker): %.3f s\n",
                 config.cloud_points, seconds_since(t));
     bench::SamplerStats stats;
+    const std::clock_t cpu_start = std::clock();
     const auto grasps = sampler.sample(static_cast<std::size_t>(o.grasps), 0, &stats);
     std::printf(
-        "antipodal sampling: %zu grasps in %.3f s = %.1f us per grasp (%llu samples, %llu "
-        "antipodal hands, %llu rejected for collision)\n",
-        grasps.size(), stats.wall_s, 1e6 * stats.wall_s / std::max<std::size_t>(1, grasps.size()),
+        "antipodal sampling: %zu grasps in %.3f s wall, %.3f s CPU = %.1f us per grasp wall, %.1f "
+        "us CPU (%llu samples, %llu antipodal hands, %llu rejected for collision)\n",
+        grasps.size(), stats.wall_s, cpu_s(cpu_start),
+        1e6 * stats.wall_s / std::max<std::size_t>(1, grasps.size()),
+        1e6 * cpu_s(cpu_start) / std::max<std::size_t>(1, grasps.size()),
         static_cast<unsigned long long>(stats.samples),
         static_cast<unsigned long long>(stats.antipodal),
         static_cast<unsigned long long>(stats.collision_rejected));

@@ -33,7 +33,7 @@ struct RenderOptions {
 sim::Rgba score_color(double t) {
   t = std::clamp(t, 0.0, 1.0);
   return {static_cast<float>(t < 0.5 ? 0.9 : 0.9 * (1 - t) * 2),
-          static_cast<float>(t < 0.5 ? 0.9 * t * 2 : 0.8), 0.1f, 0.45f};
+          static_cast<float>(t < 0.5 ? 0.9 * t * 2 : 0.8), 0.1f, 0.35f};
 }
 
 std::vector<sim::HandOverlay> load_hands(const RenderOptions& o) {
@@ -72,11 +72,11 @@ std::vector<sim::HandOverlay> load_hands(const RenderOptions& o) {
     hand.X_OG = poses[i];
     if (by == "label")
       hand.color =
-          labels[i] ? sim::Rgba{0.1f, 0.8f, 0.1f, 0.45f} : sim::Rgba{0.9f, 0.1f, 0.1f, 0.45f};
+          labels[i] ? sim::Rgba{0.1f, 0.8f, 0.1f, 0.35f} : sim::Rgba{0.9f, 0.1f, 0.1f, 0.35f};
     else if (by == "score")
       hand.color = score_color(hi > lo ? (scores[i] - lo) / (hi - lo) : 1.0);
     else
-      hand.color = {0.3f, 0.55f, 0.95f, 0.45f};
+      hand.color = {0.3f, 0.55f, 0.95f, 0.35f};
     hands.push_back(hand);
   }
   return hands;
@@ -92,7 +92,7 @@ void run_render(const RenderOptions& o) {
   const std::vector<sim::HandOverlay> hands = load_hands(o);
   std::vector<sim::PointOverlay> points;
   if (!o.cloud_file.empty())
-    for (const Vec3& p : sim::read_observation(o.cloud_file).points) points.push_back({p, {}});
+    for (const Vec3& p : sim::read_observation(o.cloud_file).points) points.push_back({p, sim::Rgba{0.1f, 0.35f, 0.9f, 1.0f}});
 
   const Eigen::AlignedBox3d box = object.bounds();
   sim::CameraSpec camera;

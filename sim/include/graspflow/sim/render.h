@@ -75,7 +75,7 @@ struct Rgba {
 // Hands drawn at grasp poses: the open Panda hand's boxes (palm, finger links, pads) at X_OG.
 struct HandOverlay {
   Pose X_OG = Pose::Identity();
-  Rgba color{0.2f, 0.8f, 0.2f, 0.45f};
+  Rgba color{0.2f, 0.8f, 0.2f, 0.35f};
 };
 
 // Points drawn as small spheres.
