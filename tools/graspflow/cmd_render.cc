@@ -22,7 +22,7 @@ namespace {
 
 struct RenderOptions {
   ObjectSource objects;
-  std::string object_name, grasps_file, color_by = "auto", cloud_file, out_file;
+  std::string object_name, grasps_file, color_by = "auto", order = "best", cloud_file, out_file;
   int top = 10;
   double distance = 0, azimuth = 45, elevation = -30, fovy = 45;
   int width = 640, height = 480;
@@ -57,12 +57,13 @@ std::vector<sim::HandOverlay> load_hands(const RenderOptions& o) {
   // The best first: by score when there are scores, else held before dropped, else file order.
   std::vector<std::size_t> order(poses.size());
   std::iota(order.begin(), order.end(), 0);
-  if (scores.size() == poses.size())
+  if (o.order == "best" && scores.size() == poses.size()) {
     std::stable_sort(order.begin(), order.end(),
                      [&](std::size_t a, std::size_t b) { return scores[a] > scores[b]; });
-  else if (labels.size() == poses.size())
+  } else if (o.order == "best" && labels.size() == poses.size()) {
     std::stable_sort(order.begin(), order.end(),
                      [&](std::size_t a, std::size_t b) { return labels[a] > labels[b]; });
+  }
   order.resize(std::min<std::size_t>(order.size(), static_cast<std::size_t>(o.top)));
   double lo = 1e300, hi = -1e300;
   for (std::size_t i : order)
@@ -92,7 +93,8 @@ void run_render(const RenderOptions& o) {
   const std::vector<sim::HandOverlay> hands = load_hands(o);
   std::vector<sim::PointOverlay> points;
   if (!o.cloud_file.empty())
-    for (const Vec3& p : sim::read_observation(o.cloud_file).points) points.push_back({p, sim::Rgba{0.1f, 0.35f, 0.9f, 1.0f}});
+    for (const Vec3& p : sim::read_observation(o.cloud_file).points)
+      points.push_back({p, sim::Rgba{0.1f, 0.35f, 0.9f, 1.0f}});
 
   const Eigen::AlignedBox3d box = object.bounds();
   sim::CameraSpec camera;
@@ -145,6 +147,8 @@ void add_render_command(CLI::App& app) {
                   "Grasp file, shard or labeled file whose grasps to draw")
       ->check(CLI::ExistingFile);
   cmd->add_option("--top", o->top, "Draw the best K grasps (by score, else held first)");
+  cmd->add_option("--order", o->order, "Which grasps --top takes: best (score, else held) or file")
+      ->check(CLI::IsMember({"best", "file"}));
   cmd->add_option("--color-by", o->color_by, "Hand colours: label (green held, red not), score")
       ->check(CLI::IsMember({"auto", "label", "score", "none"}));
   cmd->add_option("--cloud", o->cloud_file, "Observation file whose points to draw")
