@@ -63,7 +63,9 @@ void run_sample(const SampleOptions& options) {
   progress.finish();
   if (grasps.empty())
     fail(fmt::format("object '{}'", object.name),
-         "the antipodal sampler found no grasp in {} samples", stats.samples);
+         "the antipodal sampler found no grasp in {} samples ({} free hands, {} antipodal, {} "
+         "rejected for collision)",
+         stats.samples, stats.hands_free, stats.antipodal, stats.collision_rejected);
   bench::GraspFile file;
   for (const auto& g : grasps) {
     file.X_OG.push_back(g.X_OG);
