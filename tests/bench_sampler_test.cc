@@ -115,6 +115,7 @@ TEST(AntipodalSampler, GraspFileRoundTrips) {
   file.scores = {0.5, 0.25};
   file.object = "box";
   file.sampler = "antipodal";
+  file.cloud_from = "mesh";
   file.seed = 42;
   file.config_yaml = config_to_yaml(AntipodalConfig{});
   write_grasp_file(path, file);
@@ -122,6 +123,7 @@ TEST(AntipodalSampler, GraspFileRoundTrips) {
   EXPECT_EQ(back.X_OG[0].matrix(), X.matrix());
   EXPECT_EQ(back.scores, file.scores);
   EXPECT_EQ(back.object, "box");
+  EXPECT_EQ(back.cloud_from, "mesh");
   EXPECT_EQ(back.seed, 42u);
   std::filesystem::remove(path);
 }

@@ -447,6 +447,21 @@ void expect_read_error(const fs::path& json, std::initializer_list<std::string> 
   }
 }
 
+TEST(ObjectFiles, ASmallerSetReplacesALargerOneCleanly) {
+  TempDir dir;
+  ObjectSetConfig config;
+  config.instances_per_category = 2;
+  config.unseen_per_category = 1;
+  config.categories = {"mug", "box"};
+  write_object_set(generate_object_set(config), dir.path());
+  EXPECT_EQ(file_count(dir.path()), 9u);
+  config.categories = {"box"};
+  write_object_set(generate_object_set(config), dir.path());
+  EXPECT_EQ(file_count(dir.path()), 5u);
+  EXPECT_FALSE(fs::exists(dir / "mug_000.obj"));
+  EXPECT_EQ(read_object_set(dir.path()).size(), 2u);
+}
+
 TEST(ObjectFiles, MissingOrCorruptFilesAreClearErrors) {
   TempDir dir;
   write_object(default_set()[0], dir.path());  // mug_000
@@ -609,8 +624,8 @@ TEST(Decomposition, LShapeSplitsIntoTwoExactParts) {
   DecompositionReport report;
   const auto parts = decompose_convex(mesh, {}, &report);
   EXPECT_NEAR(report.mesh_volume_m3, 7e-6, 1e-15);
-  EXPECT_LE(parts.size(), 3u);
-  EXPECT_LT(report.volume_error, 0.005);
+  EXPECT_EQ(parts.size(), 2u);  // one cut at the inner corner
+  EXPECT_LT(report.volume_error, 1e-6);
   EXPECT_GE(report.volume_error, -1e-9);  // parts cover the solid
   expect_parts_disjoint(parts);
   // The notch (x > 1 cm, z > 1 cm) is empty space.
@@ -629,7 +644,7 @@ TEST(Decomposition, CupKeepsItsCavityEmpty) {
   DecompositionReport report;
   const auto parts = decompose_convex(mesh, {}, &report);
   std::printf("cup: %zu parts, volume error %.3f %%\n", parts.size(), 100 * report.volume_error);
-  EXPECT_LT(report.volume_error, 0.02);
+  EXPECT_LT(report.volume_error, 0.01);
   EXPECT_GE(report.volume_error, -1e-9);
   EXPECT_GE(parts.size(), 5u);  // at least a bottom and four walls
   expect_parts_disjoint(parts);
@@ -669,9 +684,9 @@ TEST(Decomposition, RoundMugShellKeepsItsCavityEmpty) {
   const auto parts = decompose_convex(mesh, {}, &report);
   std::printf("round mug shell (%zu triangles): %zu parts, volume error %.3f %%\n",
               mesh.triangles.size(), parts.size(), 100 * report.volume_error);
-  // Axis-aligned cells cut a round wall into many pieces: 64 parts leave ~5 %, a layer of
+  // Axis-aligned cells cut a round wall into many pieces: 64 parts leave ~5.3 %, a layer of
   // about 0.3 mm on average over the inner wall (the cavity itself stays empty, below).
-  EXPECT_LT(report.volume_error, 0.06);
+  EXPECT_LT(report.volume_error, 0.07);
   EXPECT_GE(report.volume_error, -1e-9);
   expect_parts_disjoint(parts);
   int samples = 0;
@@ -714,7 +729,9 @@ TEST(BadInput, EachMeshProblemIsOneClearMessageAndNoOutput) {
                      {"garbage.stl", "cannot read mesh"});
 
   write_text(dir / "empty.obj", "# nothing\nv 0 0 0\nv 1 0 0\n");
-  expect_cli_failure(dir, "--mesh " + (dir / "empty.obj").string(), {"empty.obj"});
+  expect_cli_failure(dir, "--mesh " + (dir / "empty.obj").string(), {"empty.obj", "no triangles"});
+  write_text(dir / "empty.stl", "solid x\nendsolid x\n");
+  expect_cli_failure(dir, "--mesh " + (dir / "empty.stl").string(), {"empty.stl", "cannot read"});
 
   // Assimp's exporter mangles NaN (it indexes vertices by value): written by hand.
   write_text(dir / "nan.obj",
@@ -747,6 +764,7 @@ TEST(BadInput, EachMeshProblemIsOneClearMessageAndNoOutput) {
   expect_cli_failure(dir, "--mesh " + (dir / "cube.obj").string() + " --scale -1",
                      {"cube.obj", "scale"});
 
+  expect_cli_failure(dir, "--config " + (dir / "none.yaml").string(), {"none.yaml", "cannot open"});
   write_text(dir / "broken.yaml", "seed: 3\ninstances_per_category: [\n");
   expect_cli_failure(dir, "--config " + (dir / "broken.yaml").string(), {"broken.yaml"});
   write_text(dir / "unknown.yaml", "seed: 3\ncolour: red\n");

@@ -22,6 +22,7 @@ void write_grasp_file(const std::filesystem::path& path, const GraspFile& g) {
     h5::set_attr(root, "schema_version", kGraspSchemaVersion);
     h5::set_attr(root, "object", g.object);
     h5::set_attr(root, "sampler", g.sampler);
+    if (!g.cloud_from.empty()) h5::set_attr(root, "cloud_from", g.cloud_from);
     h5::set_attr(root, "seed", static_cast<std::int64_t>(g.seed));
     h5::set_attr(root, "config", g.config_yaml);
     h5::set_attr(root, "graspflow_version", project_version());
@@ -48,6 +49,7 @@ GraspFile read_grasp_file(const std::filesystem::path& path) {
   }
   g.object = h5::attr_string(root, "object");
   g.sampler = h5::attr_string(root, "sampler");
+  if (h5::has_attr(root, "cloud_from")) g.cloud_from = h5::attr_string(root, "cloud_from");
   g.config_yaml = h5::attr_string(root, "config");
   g.seed = static_cast<std::uint64_t>(h5::attr_int(root, "seed"));
   return g;

@@ -1,120 +1,163 @@
-// graspflow benchmark render|sample: timings of the observation pipeline and of the antipodal
-// sampler on one object (not a test: the figures depend on the machine).
-#include <fmt/format.h>
-#include <tbb/global_control.h>
-#include <tbb/info.h>
+// graspflow benchmark label: the labeler's speed against a bare mj_step loop on the same
+// compiled model, in the same process, per category of the object set.
+#include <sys/resource.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <ctime>
+#include <map>
 #include <memory>
 
 #include "commands.h"
-#include "graspflow/bench/antipodal_sampler.h"
 #include "graspflow/core/error.h"
-#include "graspflow/sim/object_generator.h"
-#include "graspflow/sim/observation.h"
+#include "graspflow/sim/grasp_checks.h"
+#include "graspflow/sim/labeler.h"
 
 namespace graspflow::cli {
 namespace {
 
-struct BenchmarkOptions {
-  ObjectSource objects;
-  std::string object_name, what = "all";
-  int repeats = 5, grasps = 5000, threads = 1;
-  sim::ObservationConfig observation;
-};
-
-double seconds_since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-// Process CPU time: the machine may be shared, so wall time alone overstates the cost.
-double cpu_s(std::clock_t start) { return double(std::clock() - start) / CLOCKS_PER_SEC; }
+double peak_memory_mb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;
+}
 
-void run_benchmark(const BenchmarkOptions& o) {
-  validate_config(o.observation);
-  if (o.repeats <= 0) fail("--repeats", "must be positive");
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
-                            static_cast<std::size_t>(o.threads));
-  // Default object: the first generated mug (as 'graspflow objects' makes it with seed 0).
-  const sim::ObjectModel object = o.objects.dir.empty() && o.objects.mesh.empty()
-                                      ? sim::generate_object("mug", 0, 0)
-                                      : load_one_object(o.objects, o.object_name);
-  std::printf("object %s, %d thread(s)\n", object.name.c_str(), o.threads);
-  if (o.what == "all" || o.what == "render") {
-    auto t = std::chrono::steady_clock::now();
-    sim::RenderSceneOptions scene;
-    scene.max_width = o.observation.width;
-    scene.max_height = o.observation.height;
-    sim::OffscreenRenderer renderer(object, scene);
-    std::printf("renderer setup (compile scene, OSMesa context): %.3f s\n", seconds_since(t));
-    std::vector<double> total, render, cpu;
-    for (int r = 0; r < o.repeats; ++r) {
-      t = std::chrono::steady_clock::now();
-      const std::clock_t cpu_start = std::clock();
-      std::vector<sim::DepthImage> depth;
-      for (const auto& spec : sim::observation_cameras(object, o.observation))
-        depth.push_back(renderer.render_depth(spec));
-      render.push_back(seconds_since(t));
-      const sim::Observation fused = sim::fuse_depth_views(depth, o.observation);
-      const auto keep = sim::farthest_point_sample(
-          fused.points, std::min<std::size_t>(fused.points.size(), o.observation.points), 0);
-      total.push_back(seconds_since(t));
-      cpu.push_back(cpu_s(cpu_start));
-      if (r == 0) std::printf("  %zu fused points, %zu kept\n", fused.points.size(), keep.size());
+struct CategoryFigures {
+  std::string object;
+  int candidates = 0, shake_tests = 0;
+  double candidate_s = 0, shake_s = 0;
+  std::uint64_t steps = 0;
+  double bare_steps_per_s = 0;
+};
+
+// Labels `n` candidates of one object on one thread, timing the shake tests apart, then steps
+// the same compiled model bare (mj_step only) for as many steps, from a held grasp.
+CategoryFigures measure_object(const sim::ObjectModel& object, const sim::LabelConfig& config,
+                               int n) {
+  CategoryFigures f;
+  f.object = object.name;
+  const sim::World world(object, config.world);
+  const sim::GraspChecker checker(world);
+  const sim::CandidateGenerator candidates(world.object(), config.candidates);
+  const sim::ShakeTest test(config.shake);
+  sim::WorldData data(world);
+  Pose held_grasp = Pose::Identity();
+  bool found_held = false;
+  const auto start = Clock::now();
+  for (int i = 0; i < n; ++i) {
+    const sim::Candidate c = candidates.candidate(config.seed, 0, static_cast<std::uint64_t>(i));
+    const auto shake_start = Clock::now();
+    const sim::TrialResult r = sim::label_grasp(checker, test, data, c.X_OG);
+    if (r.steps > 0) {
+      f.shake_s += seconds_since(shake_start);
+      ++f.shake_tests;
+      f.steps += static_cast<std::uint64_t>(r.steps);
     }
-    std::sort(total.begin(), total.end());
-    std::sort(render.begin(), render.end());
-    std::sort(cpu.begin(), cpu.end());
-    std::printf(
-        "observation (%d views %dx%d, back-projection, fusion, normals, FPS to %d): median %.3f "
-        "s wall (min %.3f), median %.3f s CPU; rendering + readback median %.3f s wall (%.1f ms "
-        "per view)\n",
-        o.observation.views, o.observation.width, o.observation.height, o.observation.points,
-        total[total.size() / 2], total[0], cpu[cpu.size() / 2], render[render.size() / 2],
-        1e3 * render[render.size() / 2] / o.observation.views);
+    if (r.held() && !found_held) {
+      held_grasp = c.X_OG;
+      found_held = true;
+    }
   }
-  if (o.what == "all" || o.what == "sample") {
-    bench::AntipodalConfig config;
-    auto t = std::chrono::steady_clock::now();
-    const bench::AntipodalSampler sampler(object, bench::mesh_cloud(object, config.cloud_points, 0),
-                                          config);
-    std::printf("sampler setup (%d-point cloud, World, collision checker): %.3f s\n",
-                config.cloud_points, seconds_since(t));
-    bench::SamplerStats stats;
-    const std::clock_t cpu_start = std::clock();
-    const auto grasps = sampler.sample(static_cast<std::size_t>(o.grasps), 0, &stats);
-    std::printf(
-        "antipodal sampling: %zu grasps in %.3f s wall, %.3f s CPU = %.1f us per grasp wall, %.1f "
-        "us CPU (%llu samples, %llu antipodal hands, %llu rejected for collision)\n",
-        grasps.size(), stats.wall_s, cpu_s(cpu_start),
-        1e6 * stats.wall_s / std::max<std::size_t>(1, grasps.size()),
-        1e6 * cpu_s(cpu_start) / std::max<std::size_t>(1, grasps.size()),
-        static_cast<unsigned long long>(stats.samples),
-        static_cast<unsigned long long>(stats.antipodal),
-        static_cast<unsigned long long>(stats.collision_rejected));
+  f.candidate_s = seconds_since(start);
+  f.candidates = n;
+  // The bound: mj_step alone, same model, same kind of state (closed on the object).
+  data.reset(held_grasp, 0.04);
+  data.command_close();
+  const std::uint64_t bare_steps = std::max<std::uint64_t>(f.steps, 2000);
+  const mjModel* m = world.model();
+  mjData* d = data.data();
+  const auto bare_start = Clock::now();
+  for (std::uint64_t s = 0; s < bare_steps; ++s) {
+    if (s % 500 == 0) {  // restart the grasp now and then, as trials do
+      data.reset(held_grasp, 0.04);
+      data.command_close();
+    }
+    mj_step(m, d);
   }
+  f.bare_steps_per_s = static_cast<double>(bare_steps) / seconds_since(bare_start);
+  return f;
+}
+
+void run_benchmark(const ObjectSource& source, int per_object, int threads_max) {
+  const std::vector<sim::ObjectModel> objects = load_objects(source);
+  sim::LabelConfig config;
+  config.grasps_per_object = per_object;
+  // One object per category: the first of each.
+  std::map<std::string, const sim::ObjectModel*> first_of;
+  for (const auto& o : objects) first_of.try_emplace(o.category, &o);
+  std::printf("graspflow benchmark label: %d candidates per object, one thread\n", per_object);
+  std::printf("%-12s %-14s %10s %11s %12s %12s %12s %6s\n", "category", "object", "cand/s",
+              "shake/s", "steps/s", "bare steps/s", "ratio", "shakes");
+  std::vector<double> shake_rates, ratios;
+  std::vector<const sim::ObjectModel*> chosen;
+  for (const auto& [category, object] : first_of) {
+    const CategoryFigures f = measure_object(*object, config, per_object);
+    const double steps_per_s = f.steps / std::max(f.shake_s, 1e-9);
+    const double shake_rate = f.shake_tests / std::max(f.shake_s, 1e-9);
+    const double ratio = steps_per_s / f.bare_steps_per_s;
+    shake_rates.push_back(shake_rate);
+    ratios.push_back(ratio);
+    chosen.push_back(object);
+    std::printf("%-12s %-14s %10.0f %11.1f %12.0f %12.0f %12.3f %6d\n", category.c_str(),
+                f.object.c_str(), f.candidates / f.candidate_s, shake_rate, steps_per_s,
+                f.bare_steps_per_s, ratio, f.shake_tests);
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[v.size() / 2];
+  };
+  std::printf("median over categories: %.1f shake tests/s per core, labeler/bare step ratio %.3f\n",
+              median(shake_rates), median(ratios));
+
+  // Thread scaling on the chosen objects: the same grasps on 1 and on threads_max threads.
+  std::vector<sim::ObjectModel> subset;
+  for (const auto* o : chosen) subset.push_back(*o);
+  sim::Labeler labeler(subset, config);
+  labeler.label_range(0, std::min<std::uint64_t>(labeler.total_grasps(), 24));  // compile first
+  double one_thread_s = 0;
+  for (int threads = 1; threads <= threads_max; ++threads) {
+    double elapsed = 0;
+    tbb::task_arena(threads).execute([&] {
+      const auto start = Clock::now();
+      labeler.label_range(0, labeler.total_grasps());
+      elapsed = seconds_since(start);
+    });
+    if (threads == 1) one_thread_s = elapsed;
+    std::printf("%d thread%s: %.0f candidates/s, speed-up %.2f\n", threads, threads > 1 ? "s" : "",
+                labeler.total_grasps() / elapsed, one_thread_s / elapsed);
+  }
+  std::printf("peak memory: %.0f MB\n", peak_memory_mb());
 }
 
 }  // namespace
 
 void add_benchmark_command(CLI::App& app) {
-  auto o = std::make_shared<BenchmarkOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "benchmark", "Time the observation pipeline and the antipodal sampler on one object");
-  cmd->add_option("what", o->what, "render, sample or all")
-      ->check(CLI::IsMember({"all", "render", "sample"}));
-  add_object_source_options(*cmd, o->objects);
-  cmd->add_option("--object", o->object_name, "Object name (default: a generated mug)");
-  cmd->add_option("--repeats", o->repeats, "Observation repeats (median reported)");
-  cmd->add_option("--grasps", o->grasps, "Grasps to sample")->check(CLI::PositiveNumber);
-  cmd->add_option("--threads,-j", o->threads, "Threads (default 1)")->check(CLI::PositiveNumber);
-  cmd->add_option("--views", o->observation.views, "Cameras");
-  cmd->add_option("--width", o->observation.width, "Image width");
-  cmd->add_option("--height", o->observation.height, "Image height");
-  cmd->callback([o] { run_guarded("benchmark", [&] { run_benchmark(*o); }); });
+  CLI::App* bench = app.add_subcommand("benchmark", "Speed benchmarks that print their figures");
+  bench->require_subcommand(1);
+  struct Options {
+    ObjectSource objects;
+    int per_object = 200;
+    int threads_max = 2;
+  };
+  auto options = std::make_shared<Options>();
+  CLI::App* label = bench->add_subcommand(
+      "label", "Labeler vs a bare mj_step loop on the same model, per category; thread scaling");
+  add_object_source_options(*label, options->objects);
+  label->add_option("--grasps-per-object,-n", options->per_object, "Candidates per object")
+      ->check(CLI::PositiveNumber);
+  label->add_option("--threads-max", options->threads_max, "Measure 1..N threads")
+      ->check(CLI::PositiveNumber);
+  label->callback([options] {
+    run_guarded("benchmark label",
+                [&] { run_benchmark(options->objects, options->per_object, options->threads_max); });
+  });
+  add_render_benchmark_commands(*bench);
 }
 
 }  // namespace graspflow::cli

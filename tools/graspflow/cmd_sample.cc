@@ -74,7 +74,8 @@ void run_sample(const SampleOptions& options) {
   file.object = object.name;
   file.sampler = options.sampler;
   file.seed = seed;
-  file.config_yaml = config_to_yaml(config) + "cloud_from: " + options.cloud_from + "\n";
+  file.config_yaml = config_to_yaml(config);
+  file.cloud_from = options.cloud_from;
   bench::write_grasp_file(options.out_file, file);
   std::printf(
       "sampled %zu grasps on %s in %.2f s (%d threads, %.1f us/grasp): %llu samples, %llu "

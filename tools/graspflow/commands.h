@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -31,9 +32,15 @@ sim::ObjectModel load_one_object(const ObjectSource& source, const std::string& 
 
 void add_objects_command(CLI::App& app);
 void add_label_command(CLI::App& app);
+void add_config_command(CLI::App& app);
+void add_export_command(CLI::App& app);
+void add_benchmark_command(CLI::App& app);
 void add_sample_command(CLI::App& app);
 void add_render_command(CLI::App& app);
 void add_observe_command(CLI::App& app);
-void add_benchmark_command(CLI::App& app);
+// 'graspflow benchmark render|sample', under the benchmark command.
+void add_render_benchmark_commands(CLI::App& benchmark);
+// Built-in defaults of each config by name (label, objects, ...), as YAML.
+const std::map<std::string, std::function<std::string()>>& default_configs();
 
 }  // namespace graspflow::cli
