@@ -59,3 +59,16 @@ add_test(NAME slurm_end_to_end
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_e2e_test.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:graspflow>)
 set_tests_properties(fault_inject_kill_resume disk_full_resume slurm_end_to_end
                      PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
+
+add_executable(sim_render_tests sim_render_test.cc)
+target_link_libraries(sim_render_tests PRIVATE graspflow_render GTest::gtest_main)
+target_compile_definitions(sim_render_tests PRIVATE GRASPFLOW_BIN="$<TARGET_FILE:graspflow>")
+add_dependencies(sim_render_tests graspflow)
+graspflow_target_settings(sim_render_tests)
+gtest_discover_tests(sim_render_tests)
+
+add_executable(bench_sampler_tests bench_sampler_test.cc)
+target_link_libraries(bench_sampler_tests PRIVATE graspflow_bench GTest::gtest_main)
+target_compile_definitions(bench_sampler_tests PRIVATE GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+graspflow_target_settings(bench_sampler_tests)
+gtest_discover_tests(bench_sampler_tests)

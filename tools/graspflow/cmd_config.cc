@@ -10,7 +10,9 @@
 #include "graspflow/core/error.h"
 #include "graspflow/refine/config.h"
 #include "graspflow/sim/labeler.h"
+#include "graspflow/bench/antipodal_sampler.h"
 #include "graspflow/sim/object_generator.h"
+#include "graspflow/sim/observation.h"
 
 namespace graspflow::cli {
 
@@ -19,6 +21,8 @@ const std::map<std::string, std::function<std::string()>>& default_configs() {
       {"label", [] { return config_to_yaml(sim::LabelConfig{}); }},
       {"objects", [] { return config_to_yaml(sim::ObjectSetConfig{}); }},
       {"refine", [] { return config_to_yaml(refine::RefineConfig{}); }},
+      {"observation", [] { return config_to_yaml(sim::ObservationConfig{}); }},
+      {"sampler", [] { return config_to_yaml(bench::AntipodalConfig{}); }},
   };
   return configs;
 }

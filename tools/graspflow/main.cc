@@ -29,6 +29,9 @@ int main(int argc, char** argv) {
   graspflow::cli::add_label_command(app);
   graspflow::cli::add_config_command(app);
   graspflow::cli::add_export_command(app);
+  graspflow::cli::add_sample_command(app);
+  graspflow::cli::add_render_command(app);
+  graspflow::cli::add_observe_command(app);
   graspflow::cli::add_benchmark_command(app);
   graspflow::cli::add_refine_command(app);
   graspflow::cli::add_verify_command(app);
