@@ -10,6 +10,7 @@
 #include "graspflow/core/version.h"
 #include "graspflow/refine/execution.h"
 #include "graspflow/sim/grasp_io.h"
+#include "graspflow/sim/provenance.h"
 
 namespace graspflow::refine {
 
@@ -100,9 +101,7 @@ void write_refine_file(const std::filesystem::path& path, const RefineReport& re
     h5::set_attr(root, "gradient_evaluations", r.used.gradient_evaluations);
     h5::set_attr(root, "wall_time_s", r.used.wall_s);
     h5::set_attr(root, "config", rep.config_yaml);
-    h5::set_attr(root, "graspflow_version", project_version());
-    h5::set_attr(root, "graspflow_revision", project_revision());
-    h5::set_attr(root, "versions", core_versions_summary());
+    sim::write_version_attributes(root);
     std::string warnings;
     for (const auto& w : rep.warnings) warnings += w + "\n";
     h5::set_attr(root, "warnings", warnings);

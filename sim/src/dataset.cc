@@ -14,6 +14,7 @@
 #include "graspflow/core/progress.h"
 #include "graspflow/core/version.h"
 #include "graspflow/sim/grasp_io.h"
+#include "graspflow/sim/provenance.h"
 #include "graspflow/sim/shard_tools.h"
 
 namespace graspflow::sim {
@@ -144,10 +145,7 @@ void write_shard(const std::filesystem::path& path, const std::vector<GraspRecor
     h5::set_attr(root, "grasp_count", static_cast<std::int64_t>(n));
     h5::set_attr(root, "outcome_names", names_of_outcomes());
     h5::set_attr(root, "source_names", std::string("antipodal,uniform,given"));
-    h5::set_attr(root, "graspflow_version", project_version());
-    h5::set_attr(root, "project_revision", project_revision());
-    h5::set_attr(root, "mujoco_version", mujoco_version());
-    h5::set_attr(root, "hdf5_version", hdf5_version());
+    write_version_attributes(root);
     file.close();
   }
   out.commit();

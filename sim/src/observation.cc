@@ -12,6 +12,7 @@
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
+#include "graspflow/sim/provenance.h"
 #include "graspflow/core/rng.h"
 #include "graspflow/core/version.h"
 #include "graspflow/sim/point_grid.h"
@@ -219,10 +220,7 @@ void write_observation(const std::filesystem::path& path, const Observation& obs
     h5::set_attr(root, "width", static_cast<std::int64_t>(config.width));
     h5::set_attr(root, "height", static_cast<std::int64_t>(config.height));
     h5::set_attr(root, "fused_points", static_cast<std::int64_t>(obs.fused_points));
-    h5::set_attr(root, "graspflow_version", project_version());
-    h5::set_attr(root, "project_revision", project_revision());
-    h5::set_attr(root, "mujoco_version", mujoco_version());
-    h5::set_attr(root, "hdf5_version", hdf5_version());
+    write_version_attributes(root);
     file.close();
   }
   out.commit();

@@ -14,7 +14,8 @@
 //                                         within the joint limits exists
 // Root attributes: schema ("graspflow.refine"), schema_version, method, seed, threads,
 // iterations_requested, iterations_run, stop_reason, value_evaluations, gradient_evaluations,
-// wall_time_s, config (the full YAML), graspflow_version, graspflow_revision, versions,
+// wall_time_s, config (the full YAML), graspflow_version, project_revision, mujoco_version,
+// hdf5_version,
 // warnings ("" or one per line; e.g. every initial grasp unreachable from the base pose),
 // all_unreachable_initial (0/1, execution classifier only).
 #pragma once
