@@ -1,56 +1,35 @@
-add_executable(core_tests core_config_test.cc)
-target_link_libraries(core_tests PRIVATE graspflow_core GTest::gtest_main)
-graspflow_target_settings(core_tests)
-gtest_discover_tests(core_tests)
+# graspflow_test(NAME SOURCES ... LIBS ... [USES_TOOL]): a gtest executable registered with
+# ctest. Every test knows the source tree (GRASPFLOW_SOURCE_DIR); USES_TOOL also gives it the
+# graspflow binary (GRASPFLOW_BIN) and builds that first.
+function(graspflow_test name)
+  cmake_parse_arguments(ARG "USES_TOOL" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(ARG_USES_TOOL)
+    target_compile_definitions(${name} PRIVATE GRASPFLOW_BIN="$<TARGET_FILE:graspflow>")
+    add_dependencies(${name} graspflow)
+  endif()
+  graspflow_target_settings(${name})
+  gtest_discover_tests(${name})
+endfunction()
 
-add_executable(sim_hand_tests sim_hand_test.cc)
-target_link_libraries(sim_hand_tests PRIVATE graspflow_sim GTest::gtest_main)
-graspflow_target_settings(sim_hand_tests)
-gtest_discover_tests(sim_hand_tests)
+graspflow_test(core_tests SOURCES core_config_test.cc LIBS graspflow_core)
+graspflow_test(sim_hand_tests SOURCES sim_hand_test.cc LIBS graspflow_sim)
+graspflow_test(sim_shake_tests SOURCES sim_shake_test.cc LIBS graspflow_sim)
+graspflow_test(sim_objects_tests SOURCES sim_objects_test.cc LIBS graspflow_sim assimp::assimp
+               USES_TOOL)
+graspflow_test(sim_label_tests SOURCES sim_label_test.cc
+               LIBS graspflow_sim nlohmann_json::nlohmann_json)
+graspflow_test(cli_label_tests SOURCES cli_label_test.cc LIBS graspflow_sim USES_TOOL)
+graspflow_test(sim_shard_tools_tests SOURCES sim_shard_tools_test.cc
+               LIBS graspflow_sim nlohmann_json::nlohmann_json)
+graspflow_test(sim_render_tests SOURCES sim_render_test.cc LIBS graspflow_render USES_TOOL)
+graspflow_test(bench_sampler_tests SOURCES bench_sampler_test.cc LIBS graspflow_bench)
+graspflow_test(refine_tests SOURCES refine_panda_test.cc refine_test.cc refine_cli_test.cc
+               LIBS graspflow_refine USES_TOOL)
 
-add_executable(sim_shake_tests sim_shake_test.cc)
-target_link_libraries(sim_shake_tests PRIVATE graspflow_sim GTest::gtest_main)
-graspflow_target_settings(sim_shake_tests)
-gtest_discover_tests(sim_shake_tests)
-
-add_executable(sim_objects_tests sim_objects_test.cc)
-target_link_libraries(sim_objects_tests PRIVATE graspflow_sim assimp::assimp GTest::gtest_main)
-target_compile_definitions(sim_objects_tests PRIVATE
-  GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GRASPFLOW_BIN="$<TARGET_FILE:graspflow>")
-add_dependencies(sim_objects_tests graspflow)
-graspflow_target_settings(sim_objects_tests)
-gtest_discover_tests(sim_objects_tests)
-
-add_executable(sim_label_tests sim_label_test.cc)
-target_link_libraries(sim_label_tests PRIVATE graspflow_sim nlohmann_json::nlohmann_json
-                                              GTest::gtest_main)
-target_compile_definitions(sim_label_tests PRIVATE GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-graspflow_target_settings(sim_label_tests)
-gtest_discover_tests(sim_label_tests)
-
-add_executable(cli_label_tests cli_label_test.cc)
-target_link_libraries(cli_label_tests PRIVATE graspflow_sim GTest::gtest_main)
-target_compile_definitions(cli_label_tests PRIVATE GRASPFLOW_BIN="$<TARGET_FILE:graspflow>")
-add_dependencies(cli_label_tests graspflow)
-graspflow_target_settings(cli_label_tests)
-gtest_discover_tests(cli_label_tests)
-
-add_executable(refine_tests refine_panda_test.cc refine_test.cc refine_cli_test.cc)
-target_link_libraries(refine_tests PRIVATE graspflow_refine GTest::gtest_main)
-target_compile_definitions(refine_tests PRIVATE
-  GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GRASPFLOW_BIN="$<TARGET_FILE:graspflow>")
-add_dependencies(refine_tests graspflow)
-graspflow_target_settings(refine_tests)
-gtest_discover_tests(refine_tests)
-
-add_executable(sim_shard_tools_tests sim_shard_tools_test.cc)
-target_link_libraries(sim_shard_tools_tests PRIVATE graspflow_sim nlohmann_json::nlohmann_json
-                                                    GTest::gtest_main)
-target_compile_definitions(sim_shard_tools_tests PRIVATE GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-graspflow_target_settings(sim_shard_tools_tests)
-gtest_discover_tests(sim_shard_tools_tests)
-
-# Crash safety and scale-out (issue 8): shell tests driving the graspflow tool.
+# Crash safety and scale-out: shell tests driving the graspflow tool.
 add_test(NAME fault_inject_kill_resume
          COMMAND ${PROJECT_SOURCE_DIR}/tools/fault-inject --points 5 --graspflow $<TARGET_FILE:graspflow>)
 add_test(NAME disk_full_resume
@@ -59,16 +38,3 @@ add_test(NAME slurm_end_to_end
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_e2e_test.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:graspflow>)
 set_tests_properties(fault_inject_kill_resume disk_full_resume slurm_end_to_end
                      PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
-
-add_executable(sim_render_tests sim_render_test.cc)
-target_link_libraries(sim_render_tests PRIVATE graspflow_render GTest::gtest_main)
-target_compile_definitions(sim_render_tests PRIVATE GRASPFLOW_BIN="$<TARGET_FILE:graspflow>")
-add_dependencies(sim_render_tests graspflow)
-graspflow_target_settings(sim_render_tests)
-gtest_discover_tests(sim_render_tests)
-
-add_executable(bench_sampler_tests bench_sampler_test.cc)
-target_link_libraries(bench_sampler_tests PRIVATE graspflow_bench GTest::gtest_main)
-target_compile_definitions(bench_sampler_tests PRIVATE GRASPFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-graspflow_target_settings(bench_sampler_tests)
-gtest_discover_tests(bench_sampler_tests)
