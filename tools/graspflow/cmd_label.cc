@@ -63,24 +63,13 @@ void run_label(const LabelOptions& options) {
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                             static_cast<std::size_t>(threads));
 
-  std::vector<sim::ObjectModel> objects = load_objects(options.objects);
   if (!options.poses_file.empty()) {
     // Given poses on one object.
     if (options.out_file.empty()) fail("label", "--poses needs --out FILE.h5");
-    int index = 0;
-    if (objects.size() > 1) {
-      if (options.object_name.empty())
-        fail("label", "--poses with an object set needs --object NAME");
-      auto it = std::find_if(objects.begin(), objects.end(),
-                             [&](const auto& o) { return o.name == options.object_name; });
-      if (it == objects.end())
-        fail("label", "no object named '{}' in {}", options.object_name, options.objects.dir);
-      index = static_cast<int>(it - objects.begin());
-    }
+    std::vector<sim::ObjectModel> one{load_one_object(options.objects, options.object_name)};
     const std::vector<Pose> poses = sim::read_grasp_poses(options.poses_file);
     if (poses.empty()) fail(options.poses_file, "holds no grasp poses");
     AtomicOutput check(options.out_file);  // fails early on an unwritable destination
-    std::vector<sim::ObjectModel> one{objects[static_cast<std::size_t>(index)]};
     sim::Labeler labeler(one, config);
     Progress progress("label poses", poses.size(), !options.quiet);
     const auto records = labeler.label_poses(0, poses, [&] { progress.add(); });
@@ -94,7 +83,7 @@ void run_label(const LabelOptions& options) {
     return;
   }
   if (options.shards_dir.empty()) fail("label", "give --shards DIR (or --poses FILE --out FILE)");
-  sim::Labeler labeler(std::move(objects), config);
+  sim::Labeler labeler(load_objects(options.objects), config);
   const sim::LabelRunSummary summary = sim::label_dataset(
       labeler, {options.shards_dir, options.shard_index, options.shard_count, !options.quiet});
   print_summary(summary, threads);
