@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <numeric>
 #include <set>
 
 #include "graspflow/core/error.h"
@@ -86,14 +87,16 @@ struct Run {
   std::vector<std::unique_ptr<ClassifierState>> states;
   std::size_t k;
 
-  // Evaluates every classifier on poses[ids[j]], writing logits[ids[j] * k + c] (and gradients).
-  void evaluate(const std::vector<Pose>& poses, std::span<const std::size_t> ids,
+  // Evaluates the classifiers c with classifiers[c]->batched() == batched on poses[ids[j]],
+  // writing logits[ids[j] * k + c] (and gradients).
+  void evaluate(const std::vector<Pose>& poses, std::span<const std::size_t> ids, bool batched,
                 std::vector<double>& logits, std::vector<Tangent>* gradients) const {
     std::vector<Pose> X(ids.size());
     for (std::size_t j = 0; j < ids.size(); ++j) X[j] = poses[ids[j]];
     std::vector<double> d(ids.size());
     std::vector<Tangent> g(gradients ? ids.size() : 0);
     for (std::size_t c = 0; c < k; ++c) {
+      if (classifiers[c]->batched() != batched) continue;
       classifiers[c]->evaluate(X, ids, obs, states[c].get(), d, g);
       for (std::size_t j = 0; j < ids.size(); ++j) {
         if (!std::isfinite(d[j]))
@@ -160,27 +163,41 @@ RefineResult refine(std::span<const Pose> X_OG, std::span<const ClassifierPtr> c
 
   tbb::task_arena arena(o.threads);
   const std::size_t grain = 16;
-  auto parallel = [&](auto&& body) {
+  // body(begin, end) over [0, count) in parallel blocks.
+  auto parallel = [&](std::size_t count, auto&& body) {
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain),
-                        [&](const tbb::blocked_range<std::size_t>& range) { body(range); });
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, grain),
+                        [&](const tbb::blocked_range<std::size_t>& range) {
+                          body(range.begin(), range.end());
+                        });
     });
+  };
+  bool any_batched = false, any_unbatched = false;
+  for (const auto& c : classifiers) (c->batched() ? any_batched : any_unbatched) = true;
+  // Every classifier on poses[ids]: batched ones in one call, the others in parallel blocks.
+  auto evaluate = [&](const std::vector<Pose>& poses, const std::vector<std::size_t>& ids,
+                      std::vector<double>& l, std::vector<Tangent>* g) {
+    if (any_batched) run.evaluate(poses, ids, true, l, g);
+    if (any_unbatched)
+      parallel(ids.size(), [&](std::size_t b, std::size_t e) {
+        run.evaluate(poses, std::span<const std::size_t>(ids).subspan(b, e - b), false, l, g);
+      });
   };
   auto score_of = [&](const std::vector<double>& l, std::size_t i) {
     return composite_log_score(std::span<const double>(l.data() + i * k, k));
   };
 
   // Iteration 0: the initial grasps.
-  parallel([&](const tbb::blocked_range<std::size_t>& range) {
-    std::vector<std::size_t> ids;
-    for (std::size_t i = range.begin(); i < range.end(); ++i) ids.push_back(i);
-    run.evaluate(r.X_OG, ids, logits, uses_gradient ? &grads : nullptr);
-    for (std::size_t i : ids) {
+  {
+    std::vector<std::size_t> all(n);
+    std::iota(all.begin(), all.end(), 0);
+    evaluate(r.X_OG, all, logits, uses_gradient ? &grads : nullptr);
+    for (std::size_t i = 0; i < n; ++i) {
       log_p[i] = score_of(logits, i);
       columns[0][i] = std::exp(log_p[i]);
       if (can_freeze && std::exp(log_p[i]) > o.flow.freeze_above) r.frozen[i] = 1;
     }
-  });
+  }
   (uses_gradient ? r.used.gradient_evaluations : r.used.value_evaluations) +=
       static_cast<std::int64_t>(n);
 
@@ -188,15 +205,18 @@ RefineResult refine(std::span<const Pose> X_OG, std::span<const ClassifierPtr> c
   r.stop_reason = "iterations";
   const double init_s = std::chrono::duration<double>(Clock::now() - start).count();
   std::size_t t = 1;
+  std::vector<std::size_t> active;
   for (; t <= T; ++t) {
-    std::size_t active = 0;
-    for (std::size_t i = 0; i < n; ++i) active += !r.frozen[i];
-    if (active == 0) {
+    active.clear();
+    for (std::size_t i = 0; i < n; ++i)
+      if (!r.frozen[i]) active.push_back(i);
+    if (active.empty()) {
       r.stop_reason = "all frozen";
       break;
     }
     if (o.budget.max_evaluations > 0 &&
-        r.used.total_evaluations() + static_cast<std::int64_t>(active) > o.budget.max_evaluations) {
+        r.used.total_evaluations() + static_cast<std::int64_t>(active.size()) >
+            o.budget.max_evaluations) {
       r.stop_reason = "evaluation budget";
       break;
     }
@@ -212,21 +232,47 @@ RefineResult refine(std::span<const Pose> X_OG, std::span<const ClassifierPtr> c
     const bool want_grad = uses_gradient && t < T;
     columns.emplace_back(n);
     std::vector<double>& column = columns.back();
-    parallel([&](const tbb::blocked_range<std::size_t>& range) {
-      std::vector<std::size_t> ids;
-      for (std::size_t i = range.begin(); i < range.end(); ++i)
-        if (!r.frozen[i]) ids.push_back(i);
-      if (o.method == Method::mh) {
-        for (std::size_t i : ids) {
+    // Moves (MH: proposals), each grasp with its own random stream.
+    parallel(active.size(), [&](std::size_t b, std::size_t e) {
+      for (std::size_t j = b; j < e; ++j) {
+        const std::size_t i = active[j];
+        if (o.method == Method::mh) {
           Tangent xi;
-          for (int j = 0; j < 3; ++j)
-            xi[j] = rngs[i].uniform(-o.mh.translation_step_m, o.mh.translation_step_m);
-          for (int j = 3; j < 6; ++j)
-            xi[j] = rngs[i].uniform(-o.mh.rotation_step_rad, o.mh.rotation_step_rad);
+          for (int q = 0; q < 3; ++q)
+            xi[q] = rngs[i].uniform(-o.mh.translation_step_m, o.mh.translation_step_m);
+          for (int q = 3; q < 6; ++q)
+            xi[q] = rngs[i].uniform(-o.mh.rotation_step_rad, o.mh.rotation_step_rad);
           proposals[i] = retract(r.X_OG[i], xi);
+          continue;
         }
-        run.evaluate(proposals, ids, proposal_logits, nullptr);
-        for (std::size_t i : ids) {
+        const Tangent v = composite_drift(drift, std::span<const double>(logits.data() + i * k, k),
+                                          std::span<const Tangent>(grads.data() + i * k, k));
+        Tangent step;
+        if (flow) {
+          const Tangent xi = noise6(rngs[i]);
+          const double nt = std::sqrt(2 * o.flow.gamma * o.flow.eta_trans);
+          const double nr = std::sqrt(2 * o.flow.gamma * o.flow.eta_rot);
+          step.head<3>() = o.flow.eta_trans * v.head<3>() + nt * xi.head<3>();
+          step.tail<3>() = o.flow.eta_rot * v.tail<3>() + nr * xi.tail<3>();
+        } else {
+          step.head<3>() = o.gradient.eta_trans * v.head<3>();
+          step.tail<3>() = o.gradient.eta_rot * v.tail<3>();
+          const double len = step.head<3>().norm();
+          if (len > o.gradient.max_translation_step_m)
+            step *= o.gradient.max_translation_step_m / len;
+        }
+        r.X_OG[i] = retract(r.X_OG[i], step);
+      }
+    });
+    if (o.method == Method::mh)
+      evaluate(proposals, active, proposal_logits, nullptr);
+    else
+      evaluate(r.X_OG, active, logits, want_grad ? &grads : nullptr);
+    // Acceptance (MH) and scores.
+    parallel(active.size(), [&](std::size_t b, std::size_t e) {
+      for (std::size_t j = b; j < e; ++j) {
+        const std::size_t i = active[j];
+        if (o.method == Method::mh) {
           const double lp = score_of(proposal_logits, i);
           const double u = 1.0 - rngs[i].uniform();  // (0, 1]
           if (std::log(u) <= lp - log_p[i]) {        // accept with probability min(1, P'/P)
@@ -235,38 +281,15 @@ RefineResult refine(std::span<const Pose> X_OG, std::span<const ClassifierPtr> c
             for (std::size_t c = 0; c < k; ++c) logits[i * k + c] = proposal_logits[i * k + c];
             ++r.accepted[i];
           }
+        } else {
+          log_p[i] = score_of(logits, i);
         }
-      } else {
-        for (std::size_t i : ids) {
-          const Tangent v =
-              composite_drift(drift, std::span<const double>(logits.data() + i * k, k),
-                              std::span<const Tangent>(grads.data() + i * k, k));
-          Tangent step;
-          if (flow) {
-            const Tangent xi = noise6(rngs[i]);
-            const double nt = std::sqrt(2 * o.flow.gamma * o.flow.eta_trans);
-            const double nr = std::sqrt(2 * o.flow.gamma * o.flow.eta_rot);
-            step.head<3>() = o.flow.eta_trans * v.head<3>() + nt * xi.head<3>();
-            step.tail<3>() = o.flow.eta_rot * v.tail<3>() + nr * xi.tail<3>();
-          } else {
-            step.head<3>() = o.gradient.eta_trans * v.head<3>();
-            step.tail<3>() = o.gradient.eta_rot * v.tail<3>();
-            const double len = step.head<3>().norm();
-            if (len > o.gradient.max_translation_step_m)
-              step *= o.gradient.max_translation_step_m / len;
-          }
-          r.X_OG[i] = retract(r.X_OG[i], step);
-        }
-        run.evaluate(r.X_OG, ids, logits, want_grad ? &grads : nullptr);
-        for (std::size_t i : ids) log_p[i] = score_of(logits, i);
-      }
-      for (std::size_t i = range.begin(); i < range.end(); ++i) {
-        column[i] = std::exp(log_p[i]);
-        if (can_freeze && !r.frozen[i] && std::exp(log_p[i]) > o.flow.freeze_above) r.frozen[i] = 1;
+        if (can_freeze && std::exp(log_p[i]) > o.flow.freeze_above) r.frozen[i] = 1;
       }
     });
+    for (std::size_t i = 0; i < n; ++i) column[i] = std::exp(log_p[i]);
     (want_grad ? r.used.gradient_evaluations : r.used.value_evaluations) +=
-        static_cast<std::int64_t>(active);
+        static_cast<std::int64_t>(active.size());
   }
   r.iterations = static_cast<int>(t - 1);
   // Keep the columns that were run.

@@ -21,15 +21,7 @@ namespace graspflow::sim {
 AcronymExportSummary export_acronym(const std::filesystem::path& shards_dir,
                                     const std::filesystem::path& objects_dir,
                                     const std::filesystem::path& out_dir) {
-  static const std::regex shard_name(R"(shard-\d{5,}\.h5)");
-  std::vector<std::filesystem::path> shards;
-  if (!std::filesystem::is_directory(shards_dir))
-    fail(shards_dir.string(), "is not a folder of shards");
-  for (const auto& entry : std::filesystem::directory_iterator(shards_dir))
-    if (std::regex_match(entry.path().filename().string(), shard_name))
-      shards.push_back(entry.path());
-  std::sort(shards.begin(), shards.end());
-  if (shards.empty()) fail(shards_dir.string(), "holds no shards (shard-NNNNN.h5)");
+  const std::vector<std::filesystem::path> shards = list_shards(shards_dir);
 
   const std::vector<ObjectModel> objects = read_object_set(objects_dir);
   std::map<std::string, const ObjectModel*> by_name;

@@ -205,6 +205,18 @@ ShardContents read_shard(const std::filesystem::path& path) {
   return contents;
 }
 
+std::vector<std::filesystem::path> list_shards(const std::filesystem::path& dir) {
+  static const std::regex shard_name(R"(shard-\d{5,}\.h5)");
+  if (!std::filesystem::is_directory(dir)) fail(dir.string(), "is not a folder of shards");
+  std::vector<std::filesystem::path> shards;
+  for (const auto& entry : std::filesystem::directory_iterator(dir))
+    if (std::regex_match(entry.path().filename().string(), shard_name))
+      shards.push_back(entry.path());
+  std::sort(shards.begin(), shards.end());
+  if (shards.empty()) fail(dir.string(), "holds no shards (shard-NNNNN.h5)");
+  return shards;
+}
+
 void write_manifest(const std::filesystem::path& dir) {
   static const std::regex shard_name(R"(shard-(\d{5,})\.h5)");
   std::vector<std::pair<std::int64_t, std::string>> shards;

@@ -64,6 +64,10 @@ class Classifier {
                         const Observation& obs, ClassifierState* state, std::span<double> logit,
                         std::span<Tangent> gradient) const = 0;
 
+  // True: evaluate() wants all grasps of an iteration in one call from the refining thread (a
+  // model that runs its own threads, like LibTorch's); false: called on blocks in parallel.
+  virtual bool batched() const { return false; }
+
   // Convenience: one grasp, no state.
   double logit(const Pose& X_OG, const Observation& obs, Tangent* gradient = nullptr) const;
 };

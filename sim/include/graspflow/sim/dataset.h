@@ -49,6 +49,8 @@ struct ShardContents {
 ShardContents read_shard(const std::filesystem::path& path);
 
 std::filesystem::path shard_path(const std::filesystem::path& dir, std::int64_t index);
+// The shard files of a dataset folder, sorted; fails if it is not a folder or holds none.
+std::vector<std::filesystem::path> list_shards(const std::filesystem::path& dir);
 
 struct LabelRunOptions {
   std::filesystem::path dir;

@@ -1,0 +1,206 @@
+// Training the learned models from labeled shards (graspflow train stability|vae).
+//
+// Data: every shard of a folder (streamed one at a time), matched by object name to the object
+// set it was labeled on. Objects of split "unseen" are never trained on; of the "train" objects,
+// the last `validation_per_category` instances of each category are held out for validation
+// (their scores pick the best epoch). Each object's cloud is what the robot sees: `clouds` renders
+// of graspflow observe (observation.h) with different seeds and camera azimuths.
+//
+// Mining (stability, reference section 7): perturbations of every positive, labeled by our own
+// simulator (the same checks and shake test as the shards): small ones (positive mining: many
+// stay stable) and large ones (negative mining: hard negatives near the positives). The
+// auxiliary target of a perturbed grasp is the tangent step back to the positive it came from.
+//
+// Every default is in configs/train.yaml (a test checks it).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "graspflow/core/config.h"
+#include "graspflow/core/pose.h"
+#include "graspflow/refine/classifier.h"
+#include "graspflow/sim/labeler.h"
+#include "graspflow/sim/object.h"
+#include "graspflow/sim/observation.h"
+
+namespace graspflow::learn {
+
+struct CloudConfig {
+  int clouds = 2;                   // observations per object (different seeds and azimuths)
+  double azimuth_step_deg = 22.5;   // cloud c turns the cameras by c times this
+  sim::ObservationConfig observation;  // cloud c uses observation.seed + c
+
+  template <class V>
+  void visit(V& v) {
+    v("clouds", clouds, in_range(1, 64));
+    v("azimuth_step_deg", azimuth_step_deg, in_range(-360, 360));
+    v.section("observation", observation);
+  }
+};
+
+struct MiningConfig {
+  int per_positive = 2;  // perturbations of each positive grasp, 0 = off
+  double sigma_translation_m = 0.01;
+  double sigma_rotation_rad = 0.15;
+
+  template <class V>
+  void visit(V& v) {
+    v("per_positive", per_positive, in_range(0, 1000));
+    v("sigma_translation_m", sigma_translation_m, non_negative());
+    v("sigma_rotation_rad", sigma_rotation_rad, non_negative());
+  }
+};
+
+struct StabilityTrainConfig {
+  // Architecture (grasp-local PointNet): the `neighbours` cloud points nearest the closing
+  // region's centre, in G and divided by coordinate_scale_m, go through a shared per-point MLP
+  // (point_layers), are max-pooled, joined with the cloud centroid in G, and go through the head
+  // MLP (head_layers) to the logit and the 6-vector auxiliary output.
+  int neighbours = 64;
+  std::vector<int> point_layers{64, 128, 128};
+  std::vector<int> head_layers{128, 64};
+  double coordinate_scale_m = 0.1;
+  // Optimisation.
+  int epochs = 12;
+  int batch = 256;
+  double learning_rate = 1e-3;
+  double weight_decay = 0.0;
+  // Loss: bce_weight BCE (positives weighted so the classes balance) + aux_rotation_weight
+  // |phi - phi*|^2 + aux_translation_weight |v - v*|^2 (v in coordinate_scale_m units); the
+  // paper's weights.
+  double bce_weight = 0.85;
+  double aux_rotation_weight = 0.149;
+  double aux_translation_weight = 0.001;
+  // Scene augmentation: every sample's cloud and grasp move together by a uniform random
+  // rotation (if augment_rotation) and a Gaussian translation.
+  bool augment_rotation = true;
+  double augment_translation_m = 0.1;
+  MiningConfig positive_mining;
+  MiningConfig negative_mining{2, 0.04, 0.6};
+  int validation_per_category = 1;
+
+  template <class V>
+  void visit(V& v) {
+    v("neighbours", neighbours, in_range(1, 100000));
+    v("point_layers", point_layers);
+    v("head_layers", head_layers);
+    v("coordinate_scale_m", coordinate_scale_m, positive());
+    v("epochs", epochs, in_range(1, 100000));
+    v("batch", batch, in_range(1, 1000000));
+    v("learning_rate", learning_rate, positive());
+    v("weight_decay", weight_decay, non_negative());
+    v("bce_weight", bce_weight, non_negative());
+    v("aux_rotation_weight", aux_rotation_weight, non_negative());
+    v("aux_translation_weight", aux_translation_weight, non_negative());
+    v("augment_rotation", augment_rotation);
+    v("augment_translation_m", augment_translation_m, non_negative());
+    v.section("positive_mining", positive_mining);
+    v.section("negative_mining", negative_mining);
+    v("validation_per_category", validation_per_category, in_range(0, 100000));
+  }
+};
+
+struct VaeTrainConfig {
+  // GraspNet's VAE on a global cloud code: a PointNet over the mean-centred cloud
+  // (cloud_layers, max-pooled) conditions an MLP encoder of the grasp (9 numbers: translation,
+  // first two rotation columns) and an MLP decoder of z to a unit quaternion and a translation.
+  int latent_size = 2;
+  std::vector<int> cloud_layers{64, 128, 256};
+  std::vector<int> mlp_layers{256, 256};
+  double coordinate_scale_m = 0.1;
+  double kl_weight = 0.01;
+  int epochs = 40;
+  int batch = 128;
+  double learning_rate = 1e-3;
+  bool augment_rotation = true;  // rotates cloud and grasps together about the vertical axis
+  int validation_per_category = 1;
+
+  template <class V>
+  void visit(V& v) {
+    v("latent_size", latent_size, in_range(1, 1024));
+    v("cloud_layers", cloud_layers);
+    v("mlp_layers", mlp_layers);
+    v("coordinate_scale_m", coordinate_scale_m, positive());
+    v("kl_weight", kl_weight, non_negative());
+    v("epochs", epochs, in_range(1, 100000));
+    v("batch", batch, in_range(1, 1000000));
+    v("learning_rate", learning_rate, positive());
+    v("augment_rotation", augment_rotation);
+    v("validation_per_category", validation_per_category, in_range(0, 100000));
+  }
+};
+
+struct TrainConfig {
+  std::uint64_t seed = 1;
+  CloudConfig clouds;
+  StabilityTrainConfig stability;
+  VaeTrainConfig vae;
+
+  template <class V>
+  void visit(V& v) {
+    v("seed", seed);
+    v.section("clouds", clouds);
+    v.section("stability", stability);
+    v.section("vae", vae);
+  }
+};
+
+// One training example.
+struct Sample {
+  Pose X_OG;
+  std::int32_t object = 0;  // index into TrainingData::objects
+  std::int8_t label = 0;    // 1 = held in the shake test
+  bool has_aux = false;     // aux_target is defined (positives and mined perturbations)
+  refine::Tangent aux_target = refine::Tangent::Zero();  // [v in G / scale; phi]
+};
+
+struct TrainingData {
+  std::vector<sim::ObjectModel> objects;
+  std::vector<std::vector<std::vector<Vec3>>> clouds;  // [object][cloud] -> points, O
+  std::vector<Sample> train, validation;
+  std::string shards_description;  // folder and shard count, for the provenance
+};
+
+// Reads the shards of `shards_dir` labeled on `objects` (fails on another schema, unknown object
+// names, no shard, or a training or validation set without both classes when need_both_classes).
+// Renders the clouds. `include_unseen` puts unseen objects into `validation` (for evaluation).
+TrainingData load_training_data(const std::filesystem::path& shards_dir,
+                                std::vector<sim::ObjectModel> objects, const TrainConfig& config,
+                                int validation_per_category, bool positives_only,
+                                bool include_unseen = false);
+
+// Adds the mined perturbations of the training positives, labeled by `labeler` (built on
+// data.objects). Returns the number of grasps simulated.
+std::size_t mine_samples(TrainingData& data, sim::Labeler& labeler, const TrainConfig& config,
+                         bool progress);
+
+struct EpochLog {
+  int epoch = 0;
+  double train_loss = 0, train_bce = 0, train_aux = 0;
+  double validation_auc = 0, validation_ap = 0, validation_loss = 0;
+  double seconds = 0;
+};
+
+struct TrainOptions {
+  std::filesystem::path out;      // the model (TorchScript), written atomically at the end
+  std::filesystem::path log_csv;  // the training log, one row per epoch (empty: out + .log.csv)
+  int threads = 2;
+  bool progress = true;
+};
+
+// Trains, writes the best-validation epoch's model to options.out (the latest epoch goes to
+// out + ".checkpoint.pt" after every epoch) and the log. Deterministic for a seed and thread
+// count.
+std::vector<EpochLog> train_stability(const TrainingData& data, const TrainConfig& config,
+                                      const std::string& provenance, const TrainOptions& options);
+std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& config,
+                                const std::string& provenance, const TrainOptions& options);
+
+// The clouds of one object as TrainingData renders them (cloud c of `config`).
+std::vector<Vec3> observe_cloud(const sim::ObjectModel& object, const CloudConfig& config, int c,
+                                sim::OffscreenRenderer* renderer = nullptr);
+
+}  // namespace graspflow::learn

@@ -1,0 +1,406 @@
+// The TorchScript models: their definitions (TorchScript source compiled in C++, so the saved
+// files are ordinary TorchScript archives), loading and checking, and inference with pose
+// gradients.
+#include <fmt/format.h>
+
+#include <cmath>
+#include <sstream>
+
+#include "graspflow/core/atomic_file.h"
+#include "graspflow/core/error.h"
+#include "graspflow/learn/models.h"
+#include "graspflow/sim/grasp_frame.h"
+#include "torch_support.h"
+
+namespace graspflow::learn {
+
+void set_torch_threads(int threads) {
+  if (threads > 0) at::set_num_threads(threads);
+}
+
+torch::Tensor poses_tensor(std::span<const Pose> X, torch::Dtype dtype) {
+  torch::Tensor t = torch::empty({static_cast<std::int64_t>(X.size()), 4, 4}, torch::kFloat64);
+  double* p = t.data_ptr<double>();
+  for (std::size_t i = 0; i < X.size(); ++i)
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) p[i * 16 + r * 4 + c] = X[i].matrix()(r, c);
+  return t.to(dtype);
+}
+
+std::vector<Pose> tensor_poses(const torch::Tensor& X) {
+  const torch::Tensor t = X.detach().to(torch::kFloat64).contiguous();
+  const double* p = t.data_ptr<double>();
+  std::vector<Pose> poses(static_cast<std::size_t>(t.size(0)));
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    Pose& pose = poses[i];
+    pose.setIdentity();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) pose.matrix()(r, c) = p[i * 16 + r * 4 + c];
+  }
+  return poses;
+}
+
+torch::Tensor cloud_tensor(std::span<const Vec3> cloud, int expected_points,
+                           const std::string& where, torch::Dtype dtype) {
+  if (expected_points > 0 && cloud.size() != static_cast<std::size_t>(expected_points))
+    fail(where, "the cloud has {} points, the model takes {}", cloud.size(), expected_points);
+  torch::Tensor t = torch::empty({static_cast<std::int64_t>(cloud.size()), 3}, torch::kFloat64);
+  double* p = t.data_ptr<double>();
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (!cloud[i].allFinite()) fail(where, "cloud point {} is not finite", i);
+    for (int k = 0; k < 3; ++k) p[i * 3 + k] = cloud[i][k];
+  }
+  return t.to(dtype);
+}
+
+namespace {
+
+// Registers an MLP's weights ("{prefix}{i}_w" (in,out), "{prefix}{i}_b") and returns the
+// TorchScript lines applying it to variable `var` (ReLU after every layer but the last if
+// `last_linear`).
+std::string mlp(torch::jit::Module& m, Rng& rng, const std::string& prefix, const std::string& var,
+                int in, const std::vector<int>& widths, bool last_linear) {
+  std::string code;
+  for (std::size_t i = 0; i < widths.size(); ++i) {
+    const int out = widths[i];
+    if (out <= 0) fail("model", "layer width {} must be positive", out);
+    const double bound = 1.0 / std::sqrt(static_cast<double>(in));
+    torch::Tensor w = torch::empty({in, out}, torch::kFloat64);
+    torch::Tensor b = torch::empty({out}, torch::kFloat64);
+    for (std::int64_t k = 0; k < w.numel(); ++k) w.data_ptr<double>()[k] = rng.uniform(-bound, bound);
+    for (std::int64_t k = 0; k < b.numel(); ++k) b.data_ptr<double>()[k] = rng.uniform(-bound, bound);
+    const std::string name = fmt::format("{}{}", prefix, i);
+    m.register_parameter(name + "_w", w.to(torch::kFloat32).requires_grad_(true), false);
+    m.register_parameter(name + "_b", b.to(torch::kFloat32).requires_grad_(true), false);
+    const bool relu = !(last_linear && i + 1 == widths.size());
+    code += fmt::format("        {v} = {o}torch.matmul({v}, self.{n}_w) + self.{n}_b{c}\n",
+                        fmt::arg("v", var), fmt::arg("n", name), fmt::arg("o", relu ? "torch.relu(" : ""),
+                        fmt::arg("c", relu ? ")" : ""));
+    in = out;
+  }
+  return code;
+}
+
+// TorchScript methods written indented by 4 (to read well here) compiled at column 0.
+void define(torch::jit::Module& m, const std::string& source) {
+  std::string out;
+  std::istringstream lines(source);
+  for (std::string line; std::getline(lines, line);)
+    out += (line.rfind("    ", 0) == 0 ? line.substr(4) : line) + "\n";
+  m.define(out);
+}
+
+void common_attributes(torch::jit::Module& m, const char* kind, int num_points) {
+  m.register_attribute("kind", c10::StringType::get(), std::string(kind));
+  m.register_attribute("contract_version", c10::IntType::get(), kContractVersion);
+  m.register_attribute("num_points", c10::IntType::get(), static_cast<std::int64_t>(num_points));
+  m.register_attribute("provenance", c10::StringType::get(), std::string());
+}
+
+}  // namespace
+
+torch::jit::Module build_stability_module(const StabilityTrainConfig& config, int num_points,
+                                          Rng& rng) {
+  if (config.neighbours > num_points)
+    fail("stability.neighbours", "{} exceeds the cloud's {} points", config.neighbours, num_points);
+  if (config.point_layers.empty() || config.head_layers.empty())
+    fail("stability", "point_layers and head_layers need at least one layer each");
+  torch::jit::Module m("GraspflowStability");
+  common_attributes(m, kStabilityKind, num_points);
+  m.register_attribute("neighbours", c10::IntType::get(),
+                       static_cast<std::int64_t>(config.neighbours));
+  m.register_attribute("scale", c10::FloatType::get(), config.coordinate_scale_m);
+  const auto& c = grasp_frame::kClosingRegionCenter;
+  m.register_buffer("centre", torch::tensor({c.x(), c.y(), c.z()}, torch::kFloat32));
+  const std::string point_mlp = mlp(m, rng, "p", "h", 3, config.point_layers, false);
+  const std::string head_mlp = mlp(m, rng, "h", "x", config.point_layers.back() + 3,
+                                   config.head_layers, false);
+  const int last = config.head_layers.back();
+  const std::string out_mlp = mlp(m, rng, "out", "logit", last, {1}, true);
+  const std::string aux_mlp = mlp(m, rng, "aux", "aux", last, {6}, true);
+  define(m, R"(
+    def score(self, points: Tensor, grasps: Tensor) -> Tuple[Tensor, Tensor]:
+        # points (B,P,3) in O, grasps (B,4,4) X_OG: everything below is in the grasp frame.
+        R = grasps[:, :3, :3]
+        t = grasps[:, :3, 3]
+        local = torch.matmul(points - t.unsqueeze(1), R)
+        dist = ((local - self.centre) ** 2).sum(-1)
+        index = torch.topk(dist, self.neighbours, dim=1, largest=False).indices
+        h = torch.gather(local, 1, index.unsqueeze(-1).expand(-1, -1, 3)) / self.scale
+)" + point_mlp + R"(
+        x = torch.cat([h.amax(dim=1), local.mean(dim=1) / self.scale], dim=1)
+)" + head_mlp + R"(
+        logit = x
+)" + out_mlp + R"(
+        aux = x
+)" + aux_mlp + R"(
+        return logit.squeeze(-1), aux
+
+    def forward(self, points: Tensor, grasps: Tensor) -> Tensor:
+        b = grasps.size(0)
+        return self.score(points.unsqueeze(0).expand(b, -1, -1), grasps)[0]
+)");
+  return m;
+}
+
+torch::jit::Module build_vae_module(const VaeTrainConfig& config, int num_points, Rng& rng) {
+  if (config.cloud_layers.empty() || config.mlp_layers.empty())
+    fail("vae", "cloud_layers and mlp_layers need at least one layer each");
+  torch::jit::Module m("GraspflowVae");
+  common_attributes(m, kVaeKind, num_points);
+  m.register_attribute("latent_size", c10::IntType::get(),
+                       static_cast<std::int64_t>(config.latent_size));
+  m.register_attribute("scale", c10::FloatType::get(), config.coordinate_scale_m);
+  const int code = config.cloud_layers.back();
+  const int latent = config.latent_size;
+  std::vector<int> encoder = config.mlp_layers, decoder = config.mlp_layers;
+  encoder.push_back(2 * latent);
+  decoder.push_back(7);
+  const std::string cloud_mlp = mlp(m, rng, "c", "h", 3, config.cloud_layers, false);
+  const std::string encoder_mlp = mlp(m, rng, "e", "x", code + 9, encoder, true);
+  const std::string decoder_mlp = mlp(m, rng, "d", "x", code + latent, decoder, true);
+  define(m, R"(
+    def cloud_code(self, points: Tensor) -> Tuple[Tensor, Tensor]:
+        mean = points.mean(dim=0)
+        h = (points - mean) / self.scale
+)" + cloud_mlp + R"(
+        return h.amax(dim=0), mean
+
+    def encode_code(self, code: Tensor, mean: Tensor, grasps: Tensor) -> Tensor:
+        b = grasps.size(0)
+        t = (grasps[:, :3, 3] - mean) / self.scale
+        r = grasps[:, :3, :2].reshape(b, 6)
+        x = torch.cat([code.unsqueeze(0).expand(b, -1), t, r], dim=1)
+)" + encoder_mlp + R"(
+        return x
+
+    def decode_code(self, code: Tensor, mean: Tensor, z: Tensor) -> Tensor:
+        b = z.size(0)
+        x = torch.cat([code.unsqueeze(0).expand(b, -1), z], dim=1)
+)" + decoder_mlp + R"(
+        q = x[:, :4]
+        q = q / q.norm(dim=1, keepdim=True).clamp_min(1e-8)
+        t = x[:, 4:] * self.scale + mean
+        w, i, j, k = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+        R = torch.stack([1 - 2 * (j * j + k * k), 2 * (i * j - w * k), 2 * (i * k + w * j),
+                         2 * (i * j + w * k), 1 - 2 * (i * i + k * k), 2 * (j * k - w * i),
+                         2 * (i * k - w * j), 2 * (j * k + w * i), 1 - 2 * (i * i + j * j)],
+                        dim=1).reshape(b, 3, 3)
+        top = torch.cat([R, t.unsqueeze(2)], dim=2)
+        bottom = torch.zeros(b, 1, 4, dtype=top.dtype)
+        bottom[:, 0, 3] = 1.0
+        return torch.cat([top, bottom], dim=1)
+
+    def forward(self, points: Tensor, z: Tensor) -> Tensor:
+        code, mean = self.cloud_code(points)
+        return self.decode_code(code, mean, z)
+
+    def encode(self, points: Tensor, grasps: Tensor) -> Tensor:
+        code, mean = self.cloud_code(points)
+        return self.encode_code(code, mean, grasps)
+)");
+  return m;
+}
+
+torch::jit::Module load_module(const std::filesystem::path& path, const std::string& kind) {
+  if (!std::filesystem::is_regular_file(path)) fail(path.string(), "no such model file");
+  torch::jit::Module m;
+  try {
+    m = torch::jit::load(path.string());
+  } catch (const std::exception& e) {
+    std::string what = e.what();
+    what = what.substr(0, what.find('\n'));
+    fail(path.string(), "not a readable TorchScript model ({})", what);
+  }
+  if (!m.hasattr("kind") || !m.attr("kind").isString())
+    fail(path.string(), "TorchScript model without a 'kind' attribute: not a graspflow model");
+  const std::string found = m.attr("kind").toStringRef();
+  if (found != kind) fail(path.string(), "model kind is '{}', expected '{}'", found, kind);
+  for (const char* name : {"contract_version", "num_points"})
+    if (!m.hasattr(name) || !m.attr(name).isInt())
+      fail(path.string(), "model without the integer attribute '{}'", name);
+  if (m.attr("contract_version").toInt() != kContractVersion)
+    fail(path.string(), "model contract version {} is not the supported version {}",
+         m.attr("contract_version").toInt(), kContractVersion);
+  m.eval();
+  for (torch::Tensor p : m.parameters()) p.requires_grad_(false);
+  return m;
+}
+
+std::string module_bytes(torch::jit::Module& module) {
+  std::ostringstream out;
+  module.save(out);
+  return std::move(out).str();
+}
+
+void write_bytes_atomically(const std::filesystem::path& path, const std::string& bytes) {
+  write_file_atomically(path, bytes);
+}
+
+torch::Tensor control_points(torch::Dtype dtype) {
+  torch::Tensor t = torch::empty({6, 3}, torch::kFloat64);
+  for (int i = 0; i < 6; ++i)
+    for (int k = 0; k < 3; ++k) t[i][k] = grasp_frame::kControlPoints[i][k];
+  return t.to(dtype);
+}
+
+torch::Tensor control_point_l1(const torch::Tensor& predicted, const torch::Tensor& target) {
+  const torch::Tensor c = control_points(predicted.scalar_type());
+  const torch::Tensor mirror = torch::tensor({-1.0, -1.0, 1.0}, predicted.scalar_type());
+  auto apply = [](const torch::Tensor& X, const torch::Tensor& points) {
+    // (n,6,3): R c + t
+    return torch::matmul(points, X.slice(1, 0, 3).slice(2, 0, 3).transpose(1, 2)) +
+           X.slice(1, 0, 3).select(2, 3).unsqueeze(1);
+  };
+  const torch::Tensor p = apply(predicted, c);
+  const torch::Tensor a = (p - apply(target, c)).abs().mean({1, 2});
+  const torch::Tensor b = (p - apply(target, c * mirror)).abs().mean({1, 2});
+  return torch::minimum(a, b);
+}
+
+// ---- StabilityModel ----
+
+struct StabilityModel::Impl {
+  std::filesystem::path path;
+  mutable torch::jit::Module module;
+  int num_points = 0;
+  std::string provenance;
+};
+
+StabilityModel::StabilityModel(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+StabilityModel::StabilityModel(StabilityModel&&) noexcept = default;
+StabilityModel& StabilityModel::operator=(StabilityModel&&) noexcept = default;
+StabilityModel::~StabilityModel() = default;
+int StabilityModel::num_points() const { return impl_->num_points; }
+const std::string& StabilityModel::provenance() const { return impl_->provenance; }
+const std::filesystem::path& StabilityModel::path() const { return impl_->path; }
+
+namespace {
+std::string provenance_of(const torch::jit::Module& m) {
+  return m.hasattr("provenance") && m.attr("provenance").isString()
+             ? m.attr("provenance").toStringRef()
+             : std::string();
+}
+}  // namespace
+
+StabilityModel StabilityModel::load(const std::filesystem::path& path) {
+  auto impl = std::make_unique<Impl>();
+  impl->path = path;
+  impl->module = load_module(path, kStabilityKind);
+  impl->num_points = static_cast<int>(impl->module.attr("num_points").toInt());
+  impl->provenance = provenance_of(impl->module);
+  return StabilityModel(std::move(impl));
+}
+
+void StabilityModel::evaluate(std::span<const Vec3> cloud_O, std::span<const Pose> X_OG,
+                              std::span<double> logit, std::span<refine::Tangent> gradient,
+                              std::size_t batch) const {
+  if (logit.size() != X_OG.size() || (!gradient.empty() && gradient.size() != X_OG.size()))
+    fail("StabilityModel::evaluate", "{} grasps, {} logits, {} gradients", X_OG.size(),
+         logit.size(), gradient.size());
+  const std::string where = impl_->path.string();
+  const torch::Tensor cloud = cloud_tensor(cloud_O, impl_->num_points, where);
+  batch = std::max<std::size_t>(batch, 1);
+  for (std::size_t first = 0; first < X_OG.size(); first += batch) {
+    const std::size_t n = std::min(batch, X_OG.size() - first);
+    const torch::Tensor X = poses_tensor(X_OG.subspan(first, n));
+    torch::Tensor d;
+    if (gradient.empty()) {
+      torch::NoGradGuard no_grad;
+      d = impl_->module.forward({cloud, X}).toTensor();
+    } else {
+      // The tangent step of classifier.h at zero: t + v, R (I + [phi]x) (first order).
+      const torch::Tensor xi = torch::zeros({static_cast<std::int64_t>(n), 6}).requires_grad_(true);
+      const torch::Tensor v = xi.slice(1, 0, 3), phi = xi.slice(1, 3, 6);
+      const torch::Tensor zero = torch::zeros({static_cast<std::int64_t>(n)});
+      const torch::Tensor px = phi.select(1, 0), py = phi.select(1, 1), pz = phi.select(1, 2);
+      const torch::Tensor K =
+          torch::stack({zero, -pz, py, pz, zero, -px, -py, px, zero}, 1).reshape({-1, 3, 3});
+      const torch::Tensor R = X.slice(1, 0, 3).slice(2, 0, 3);
+      const torch::Tensor t = X.slice(1, 0, 3).select(2, 3);
+      const torch::Tensor top =
+          torch::cat({R + torch::bmm(R, K), (t + v).unsqueeze(2)}, 2);
+      const torch::Tensor Xi = torch::cat({top, X.slice(1, 3, 4)}, 1);
+      d = impl_->module.forward({cloud, Xi}).toTensor();
+      d.sum().backward();
+      const torch::Tensor g = xi.grad().to(torch::kFloat64).contiguous();
+      const double* gp = g.data_ptr<double>();
+      for (std::size_t i = 0; i < n; ++i)
+        gradient[first + i] = Eigen::Map<const refine::Tangent>(gp + 6 * i);
+    }
+    const torch::Tensor d64 = d.detach().to(torch::kFloat64).contiguous();
+    if (d64.dim() != 1 || static_cast<std::size_t>(d64.size(0)) != n)
+      fail(where, "forward() returned shape {}, expected ({})", c10::str(d64.sizes()), n);
+    std::copy_n(d64.data_ptr<double>(), n, logit.begin() + static_cast<std::ptrdiff_t>(first));
+  }
+}
+
+void StabilityClassifier::evaluate(std::span<const Pose> X_OG, std::span<const std::size_t> ids,
+                                   const refine::Observation& obs, refine::ClassifierState* state,
+                                   std::span<double> logit,
+                                   std::span<refine::Tangent> gradient) const {
+  (void)ids;
+  (void)state;
+  if (!obs.cloud_O || obs.cloud_O->empty())
+    fail("classifier 'stability'", "needs the object's observed cloud (graspflow observe)");
+  model_->evaluate(*obs.cloud_O, X_OG, logit, gradient);
+}
+
+// ---- VaeModel ----
+
+struct VaeModel::Impl {
+  std::filesystem::path path;
+  mutable torch::jit::Module module;
+  int num_points = 0, latent_size = 0;
+  std::string provenance;
+};
+
+VaeModel::VaeModel(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+VaeModel::VaeModel(VaeModel&&) noexcept = default;
+VaeModel& VaeModel::operator=(VaeModel&&) noexcept = default;
+VaeModel::~VaeModel() = default;
+int VaeModel::num_points() const { return impl_->num_points; }
+int VaeModel::latent_size() const { return impl_->latent_size; }
+const std::string& VaeModel::provenance() const { return impl_->provenance; }
+
+VaeModel VaeModel::load(const std::filesystem::path& path) {
+  auto impl = std::make_unique<Impl>();
+  impl->path = path;
+  impl->module = load_module(path, kVaeKind);
+  if (!impl->module.hasattr("latent_size") || !impl->module.attr("latent_size").isInt())
+    fail(path.string(), "VAE model without the integer attribute 'latent_size'");
+  impl->num_points = static_cast<int>(impl->module.attr("num_points").toInt());
+  impl->latent_size = static_cast<int>(impl->module.attr("latent_size").toInt());
+  impl->provenance = provenance_of(impl->module);
+  return VaeModel(std::move(impl));
+}
+
+std::vector<Pose> VaeModel::decode(std::span<const Vec3> cloud_O, std::span<const double> z) const {
+  const std::string where = impl_->path.string();
+  const auto L = static_cast<std::size_t>(impl_->latent_size);
+  if (z.size() % L != 0) fail(where, "{} latent values is not a multiple of {}", z.size(), L);
+  const torch::Tensor cloud = cloud_tensor(cloud_O, impl_->num_points, where);
+  const torch::Tensor zt =
+      torch::from_blob(const_cast<double*>(z.data()),
+                       {static_cast<std::int64_t>(z.size() / L), static_cast<std::int64_t>(L)},
+                       torch::kFloat64)
+          .to(torch::kFloat32);
+  torch::NoGradGuard no_grad;
+  const torch::Tensor X = impl_->module.forward({cloud, zt}).toTensor();
+  if (X.dim() != 3 || X.size(0) != zt.size(0) || X.size(1) != 4 || X.size(2) != 4)
+    fail(where, "forward() returned shape {}, expected ({},4,4)", c10::str(X.sizes()),
+         zt.size(0));
+  std::vector<Pose> poses = tensor_poses(X);
+  for (Pose& p : poses) p.linear() = refine::reorthonormalize(p.linear());
+  return poses;
+}
+
+std::vector<Pose> VaeModel::sample(std::span<const Vec3> cloud_O, std::size_t n,
+                                   std::uint64_t seed, std::uint64_t stream) const {
+  Rng rng(seed, {0x766165 /* "vae" */, stream});
+  std::vector<double> z(n * static_cast<std::size_t>(impl_->latent_size));
+  for (double& v : z) v = rng.normal();
+  return decode(cloud_O, z);
+}
+
+}  // namespace graspflow::learn

@@ -1,0 +1,171 @@
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <memory>
+
+#include "graspflow/core/error.h"
+#include "graspflow/core/progress.h"
+#include "graspflow/core/rng.h"
+#include "graspflow/learn/train.h"
+#include "graspflow/sim/dataset.h"
+#include "graspflow/sim/grasp_frame.h"
+#include "graspflow/sim/render.h"
+
+namespace graspflow::learn {
+namespace {
+
+// Random stream ids of this file (Rng(seed, {stream, ...})).
+constexpr std::uint64_t kMiningStream = 0x6d696e65;  // "mine"
+
+// Objects held out for validation: the last `per_category` train instances of each category,
+// by name order.
+std::vector<bool> validation_objects(const std::vector<sim::ObjectModel>& objects,
+                                     int per_category) {
+  std::map<std::string, std::vector<std::size_t>> by_category;
+  for (std::size_t i = 0; i < objects.size(); ++i)
+    if (objects[i].split == "train") by_category[objects[i].category].push_back(i);
+  std::vector<bool> held_out(objects.size(), false);
+  for (auto& [category, indices] : by_category) {
+    std::sort(indices.begin(), indices.end(),
+              [&](std::size_t a, std::size_t b) { return objects[a].name < objects[b].name; });
+    const std::size_t n = std::min<std::size_t>(static_cast<std::size_t>(per_category),
+                                                indices.size() > 0 ? indices.size() - 1 : 0);
+    for (std::size_t k = 0; k < n; ++k) held_out[indices[indices.size() - 1 - k]] = true;
+  }
+  return held_out;
+}
+
+void require_both_classes(const std::vector<Sample>& samples, const std::string& what,
+                          const std::filesystem::path& dir) {
+  const auto positives = std::count_if(samples.begin(), samples.end(),
+                                       [](const Sample& s) { return s.label != 0; });
+  if (samples.empty()) fail(dir.string(), "the {} set is empty", what);
+  if (positives == 0 || positives == static_cast<std::ptrdiff_t>(samples.size()))
+    fail(dir.string(), "the {} set has a single class ({} of {} grasps held): cannot train", what,
+         positives, samples.size());
+}
+
+}  // namespace
+
+std::vector<Vec3> observe_cloud(const sim::ObjectModel& object, const CloudConfig& config, int c,
+                                sim::OffscreenRenderer* renderer) {
+  sim::ObservationConfig observation = config.observation;
+  observation.seed += static_cast<std::uint64_t>(c);
+  observation.azimuth_offset_deg =
+      std::fmod(observation.azimuth_offset_deg + c * config.azimuth_step_deg, 360.0);
+  return sim::observe(object, observation, renderer).points;
+}
+
+TrainingData load_training_data(const std::filesystem::path& shards_dir,
+                                std::vector<sim::ObjectModel> objects, const TrainConfig& config,
+                                int validation_per_category, bool positives_only,
+                                bool include_unseen) {
+  validate_config(config);
+  std::map<std::string, std::int32_t> index_of;
+  for (std::size_t i = 0; i < objects.size(); ++i)
+    index_of[objects[i].name] = static_cast<std::int32_t>(i);
+  const std::vector<bool> held_out = validation_objects(objects, validation_per_category);
+
+  TrainingData data;
+  const std::vector<std::filesystem::path> shards = sim::list_shards(shards_dir);
+  data.shards_description = fmt::format("{} ({} shards)", shards_dir.string(), shards.size());
+  std::vector<bool> used(objects.size(), false);
+  for (const auto& path : shards) {
+    const sim::ShardContents shard = sim::read_shard(path);
+    for (const sim::GraspRecord& r : shard.records) {
+      if (r.object_index < 0 || static_cast<std::size_t>(r.object_index) >= shard.object_names.size())
+        fail(path.string(), "object_index {} outside the shard's {} objects", r.object_index,
+             shard.object_names.size());
+      const std::string& name = shard.object_names[static_cast<std::size_t>(r.object_index)];
+      const auto it = index_of.find(name);
+      if (it == index_of.end())
+        fail(path.string(), "object '{}' is not in the object set given (--objects)", name);
+      const sim::ObjectModel& object = objects[static_cast<std::size_t>(it->second)];
+      const bool unseen = object.split == "unseen";
+      if (unseen && !include_unseen) continue;
+      Sample s;
+      s.X_OG = r.X_OG;
+      s.object = it->second;
+      s.label = r.result.outcome == sim::Outcome::kHeld;
+      s.has_aux = s.label != 0;  // a positive's correction is zero
+      if (positives_only && !s.label) continue;
+      used[static_cast<std::size_t>(s.object)] = true;
+      (unseen || held_out[static_cast<std::size_t>(s.object)] ? data.validation : data.train)
+          .push_back(s);
+    }
+  }
+  if (positives_only) {
+    if (data.train.empty()) fail(shards_dir.string(), "no held grasp on a training object");
+  } else {
+    require_both_classes(data.train, "training", shards_dir);
+  }
+
+  // Keep only the objects with data, renumbered, and render their clouds.
+  std::vector<std::int32_t> new_index(objects.size(), -1);
+  for (std::size_t i = 0; i < objects.size(); ++i)
+    if (used[i]) {
+      new_index[i] = static_cast<std::int32_t>(data.objects.size());
+      data.objects.push_back(std::move(objects[i]));
+    }
+  for (auto* set : {&data.train, &data.validation})
+    for (Sample& s : *set) s.object = new_index[static_cast<std::size_t>(s.object)];
+
+  Progress progress("clouds", data.objects.size());
+  for (const sim::ObjectModel& object : data.objects) {
+    sim::RenderSceneOptions scene;
+    scene.max_width = config.clouds.observation.width;
+    scene.max_height = config.clouds.observation.height;
+    sim::OffscreenRenderer renderer(object, scene);
+    auto& clouds = data.clouds.emplace_back();
+    for (int c = 0; c < config.clouds.clouds; ++c)
+      clouds.push_back(observe_cloud(object, config.clouds, c, &renderer));
+    progress.add();
+  }
+  progress.finish();
+  return data;
+}
+
+std::size_t mine_samples(TrainingData& data, sim::Labeler& labeler, const TrainConfig& config,
+                         bool progress_on) {
+  const StabilityTrainConfig& st = config.stability;
+  // Perturbations of every training positive, grouped by object for label_poses().
+  std::vector<std::vector<Sample>> mined(data.objects.size());
+  for (std::size_t i = 0; i < data.train.size(); ++i) {
+    const Sample& source = data.train[i];
+    if (!source.label) continue;
+    Rng rng(config.seed, {kMiningStream, static_cast<std::uint64_t>(i)});
+    for (const MiningConfig* m : {&st.positive_mining, &st.negative_mining})
+      for (int k = 0; k < m->per_positive; ++k) {
+        refine::Tangent xi;
+        xi.head<3>() = rng.normal3() * m->sigma_translation_m;
+        xi.tail<3>() = rng.normal3() * m->sigma_rotation_rad;
+        Sample s;
+        s.object = source.object;
+        s.X_OG = refine::retract(source.X_OG, xi);
+        // The step back: t - v, then R' exp(-phi) = R; v expressed in the new grasp frame.
+        s.has_aux = true;
+        s.aux_target.head<3>() =
+            -(s.X_OG.linear().transpose() * xi.head<3>()) / st.coordinate_scale_m;
+        s.aux_target.tail<3>() = -xi.tail<3>();
+        mined[static_cast<std::size_t>(s.object)].push_back(s);
+      }
+  }
+  std::size_t total = 0;
+  for (const auto& m : mined) total += m.size();
+  Progress progress("mining", total, progress_on);
+  for (std::size_t o = 0; o < mined.size(); ++o) {
+    if (mined[o].empty()) continue;
+    std::vector<Pose> poses;
+    for (const Sample& s : mined[o]) poses.push_back(s.X_OG);
+    const std::vector<sim::GraspRecord> records =
+        labeler.label_poses(static_cast<int>(o), poses, [&] { progress.add(); });
+    for (std::size_t k = 0; k < records.size(); ++k) {
+      mined[o][k].label = records[k].result.outcome == sim::Outcome::kHeld;
+      data.train.push_back(mined[o][k]);
+    }
+  }
+  progress.finish();
+  return total;
+}
+
+}  // namespace graspflow::learn
