@@ -1,0 +1,95 @@
+#!/usr/bin/python3
+"""Box plots of a refinement benchmark: bench_plots.py RESULTS.json OUT_DIR
+
+Writes OUT_DIR/boxplots.png: one panel per classifier set, one box per sampler x method of the
+per-object relative improvement (successes after / before), the objects as points over the boxes
+and a dashed line at 1 (no change). Written under a temporary name and renamed when complete.
+Exit status: 0 done, 2 bad input, 3 matplotlib missing.
+"""
+import json
+import os
+import sys
+
+
+def die(status, message):
+    print(f"bench_plots.py: {message}", file=sys.stderr)
+    sys.exit(status)
+
+
+def load_rows(path):
+    try:
+        with open(path, encoding="utf-8") as f:
+            doc = json.load(f)
+    except OSError as e:
+        die(2, f"{path}: cannot read: {e.strerror}")
+    except ValueError as e:
+        die(2, f"{path}: not valid JSON: {e}")
+    if not isinstance(doc, dict) or doc.get("schema") != "graspflow.bench":
+        die(2, f"{path}: not a graspflow benchmark result (schema is not 'graspflow.bench')")
+    rows = doc.get("rows")
+    if not isinstance(rows, list):
+        die(2, f"{path}: 'rows' is missing or not a list")
+    for i, row in enumerate(rows):
+        for key in ("sampler", "method", "classifiers", "relative_improvement", "skipped"):
+            if not isinstance(row, dict) or key not in row:
+                die(2, f"{path}: rows[{i}] has no '{key}'")
+        value = row["relative_improvement"]
+        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))):
+            die(2, f"{path}: rows[{i}].relative_improvement is not a number or null")
+    return rows
+
+
+def main():
+    if len(sys.argv) != 3:
+        die(2, "usage: bench_plots.py RESULTS.json OUT_DIR")
+    path, out_dir = sys.argv[1], sys.argv[2]
+    rows = load_rows(path)
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        die(3, "matplotlib is missing for /usr/bin/python3: run tools/install-deps")
+
+    # Panels and boxes in order of first appearance, as in the report's tables.
+    panels = {}
+    for row in rows:
+        value = row["relative_improvement"]
+        if row["skipped"] or value is None:
+            continue
+        boxes = panels.setdefault(row["classifiers"], {})
+        boxes.setdefault(f'{row["sampler"]}\n{row["method"]}', []).append(float(value))
+
+    count = max(1, len(panels))
+    fig, axes = plt.subplots(1, count, figsize=(4.5 * count, 4.5), squeeze=False)
+    if not panels:
+        axes[0][0].text(0.5, 0.5, "no object with a relative improvement", ha="center")
+    for ax, (classifiers, boxes) in zip(axes[0], panels.items()):
+        labels = list(boxes)
+        ax.boxplot([boxes[k] for k in labels], labels=labels, showfliers=False)
+        for i, label in enumerate(labels, start=1):
+            values = boxes[label]
+            # Spread the points evenly across the box so overlapping objects stay visible.
+            offsets = [0.0] if len(values) == 1 else [
+                -0.15 + 0.3 * j / (len(values) - 1) for j in range(len(values))]
+            ax.plot([i + o for o in offsets], values, "o", color="black", alpha=0.5, markersize=4)
+        ax.axhline(1.0, linestyle="--", color="gray", linewidth=1)
+        ax.set_title(f"classifiers {classifiers}")
+        ax.set_ylabel("relative improvement (after / before)")
+        ax.tick_params(axis="x", labelsize=8)
+    fig.tight_layout()
+
+    final = os.path.join(out_dir, "boxplots.png")
+    temp = f"{final}.tmp.{os.getpid()}"
+    try:
+        fig.savefig(temp, format="png", dpi=100)
+        os.replace(temp, final)
+    except OSError as e:
+        if os.path.exists(temp):
+            os.remove(temp)
+        die(2, f"{final}: cannot write: {e.strerror}")
+
+
+if __name__ == "__main__":
+    main()
