@@ -243,6 +243,26 @@ TEST(BenchWilcoxon, NormalApproximationWithTiesAboveN25) {
   EXPECT_LT(automatic.p_value, 1);
 }
 
+TEST(BenchWilcoxon, AllTiedReducesToTheSignTest) {
+  // n = 30 differences of size 1, k = 10 positive: every rank is 15.5 and W+ = 15.5 K with
+  // K ~ Binomial(30, 1/2) under the null, so the exact test is the two-sided sign test and the
+  // tie-corrected variance is 15.5^2 * 30 / 4 (without the correction it would be 2363.75 instead
+  // of 1801.875): z = (10 - 15) / sqrt(7.5).
+  std::vector<double> d(30, -1.0), zero(30, 0.0);
+  std::fill(d.begin(), d.begin() + 10, 1.0);
+  const PairedTest normal = wilcoxon_signed_rank(d, zero);
+  EXPECT_EQ(normal.method, "normal");
+  EXPECT_DOUBLE_EQ(normal.statistic, 155);
+  EXPECT_NEAR(normal.p_value, std::erfc(5 / std::sqrt(7.5) / std::sqrt(2.0)), 1e-12);
+  double below = 0, choose = 1;  // P(K <= 10) = sum C(30, k) / 2^30
+  for (int k = 0; k <= 10; ++k) {
+    below += choose;
+    choose = choose * (30 - k) / (k + 1);
+  }
+  EXPECT_NEAR(wilcoxon_signed_rank(d, zero, WilcoxonMethod::exact).p_value,
+              2 * below / std::ldexp(1.0, 30), 1e-12);
+}
+
 TEST(BenchWilcoxon, SwappingSamplesKeepsP) {
   const std::vector<double> x = {1.2, 0.8, 2.5, 1.9, 1.1, 0.4, 3.0, 1.5};
   const std::vector<double> y = {1.0, 1.0, 1.0, 1.2, 1.3, 0.5, 1.0, 1.4};

@@ -359,9 +359,9 @@ void write_markdown_report(const std::filesystem::path& path, const BenchReport&
 
   out +=
       "## Relative improvement\n\n"
-      "Per object: successful grasps after refinement / before. Objects with no success "
-      "before have no ratio and are excluded (listed below); success rates are pooled over "
-      "all objects run (sum of successes / sum of grasps).\n\n"
+      "Per object: successful grasps after refinement / before. Objects left without a ratio "
+      "(no success before) are excluded and listed below; success rates are pooled over all "
+      "objects run (sum of successes / sum of grasps).\n\n"
       "| sampler | classifiers | method | objects | median [q1, q3] | mean ± sd | "
       "success rate before → after | excluded |\n"
       "|---|---|---|---:|---|---|---|---:|\n";
