@@ -511,6 +511,14 @@ TEST(BenchReport, CsvHasHeaderOneLinePerRowAndQuotes) {
       << lines[2];
   EXPECT_NE(lines[5].find(",0,3,,,"), std::string::npos) << lines[5];
   EXPECT_NE(lines[16].find("skipped: no handle part,true"), std::string::npos) << lines[16];
+  // A NaN measurement is an empty cell too.
+  auto with_nan = rows;
+  with_nan[0].wall_s = std::numeric_limits<double>::quiet_NaN();
+  write_results_csv(dir / "nan.csv", with_nan);
+  const std::string text = read_bytes(dir / "nan.csv");
+  EXPECT_NE(text.find("\no1,mug,vae,kl,S,100,10,20,10,20,7,2,0,0,100,0,,0,,false\n"),
+            std::string::npos)
+      << text;
 }
 
 TEST(BenchReport, MarkdownHasTheTables) {
@@ -585,6 +593,20 @@ TEST(BenchReportPlots, BadJsonFailsAndNamesTheFile) {
             0);
   EXPECT_NE(out.find("other.json"), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(dir / "boxplots.png"));
+}
+
+TEST(BenchReportPlots, MissingMatplotlibSaysToInstall) {
+  // python3 -S skips site-packages, where Debian's matplotlib lives: the script must say so.
+  TempDir dir;
+  write_results_json(dir / "results.json", hand_made_report());
+  std::string out;
+  EXPECT_EQ(
+      run(fmt::format("/usr/bin/python3 -S {}/tools/bench_plots.py {} {}", GRASPFLOW_SOURCE_DIR,
+                      (dir / "results.json").string(), dir.path().string()),
+          &out),
+      3);
+  EXPECT_NE(out.find("matplotlib is missing"), std::string::npos) << out;
+  EXPECT_NE(out.find("tools/install-deps"), std::string::npos) << out;
 }
 
 TEST(BenchReportPlots, MissingScriptIsNamed) {

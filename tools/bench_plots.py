@@ -50,7 +50,7 @@ def main():
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
-        die(3, "matplotlib is missing for /usr/bin/python3: run tools/install-deps")
+        die(3, f"matplotlib is missing for {sys.executable}: run tools/install-deps")
 
     # Panels and boxes in order of first appearance, as in the report's tables.
     panels = {}

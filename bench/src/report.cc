@@ -139,6 +139,9 @@ std::string csv_field(const std::string& s) {
   return out + "\"";
 }
 
+// Absent or undefined numbers are empty cells.
+std::string csv_number(double v) { return std::isfinite(v) ? fmt::format("{}", v) : ""; }
+
 std::string md(const std::string& s) {  // a Markdown table cell: a '|' would end the cell
   std::string out;
   for (char c : s) out += (c == '|') ? std::string("\\|") : std::string(1, c);
@@ -337,13 +340,14 @@ void write_results_csv(const std::filesystem::path& path, const std::vector<Benc
   for (const BenchRow& r : rows) {
     const std::string executable =
         r.executable_after < 0 ? "" : fmt::format("{}", r.executable_after);
-    const std::string ri = r.relative_improvement ? fmt::format("{}", *r.relative_improvement) : "";
+    const std::string ri = r.relative_improvement ? csv_number(*r.relative_improvement) : "";
     out += fmt::format(
         "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_field(r.object),
         csv_field(r.category), csv_field(r.sampler), csv_field(r.method), csv_field(r.classifiers),
         r.grasps, r.stable_before, r.stable_after, r.success_before, r.success_after, executable,
-        ri, r.value_evaluations, r.gradient_evaluations, r.cost_units, r.budget_cost_units,
-        r.wall_s, r.budget_wall_s, csv_field(r.note), r.skipped ? "true" : "false");
+        ri, r.value_evaluations, r.gradient_evaluations, csv_number(r.cost_units),
+        csv_number(r.budget_cost_units), csv_number(r.wall_s), csv_number(r.budget_wall_s),
+        csv_field(r.note), r.skipped ? "true" : "false");
   }
   write_file_atomically(path, out);
 }
