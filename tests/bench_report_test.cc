@@ -539,6 +539,14 @@ TEST(BenchReport, MarkdownHasTheTables) {
   EXPECT_NE(md.find("- `o5` (vae, S, kl): excluded"), std::string::npos);
   EXPECT_NE(md.find("- `o1` (vae, S, gradient): skipped: no handle part"), std::string::npos);
   EXPECT_NE(md.find("![boxplots](boxplots.png)"), std::string::npos);
+  // The report's own list of pairs: one comparison, so m = 1.
+  BenchReport one = hand_made_report();
+  one.method_pairs = {{"logd", "mh"}};
+  write_markdown_report(dir / "one.md", one);
+  const std::string one_md = read_bytes(dir / "one.md");
+  EXPECT_NE(one_md.find("m = 1 comparisons"), std::string::npos);
+  EXPECT_NE(one_md.find("| vae | S | logd | mh | 4 | 0.75 (3/4) |"), std::string::npos);
+  EXPECT_EQ(one_md.find("| vae | S | kl | logd |"), std::string::npos);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -324,7 +324,8 @@ void write_results_json(const std::filesystem::path& path, const BenchReport& re
   j["summary"] = Json::array();
   for (const GroupSummary& g : summarize_groups(report.rows)) j["summary"].push_back(to_json(g));
   j["comparisons"] = Json::array();
-  for (const Comparison& c : compare_methods(report.rows)) j["comparisons"].push_back(to_json(c));
+  for (const Comparison& c : compare_methods(report.rows, report.method_pairs))
+    j["comparisons"].push_back(to_json(c));
   j["compute_checks"] = Json::array();
   for (const ComputeCheck& c : compute_checks(report.rows))
     j["compute_checks"].push_back(to_json(c));
@@ -354,7 +355,7 @@ void write_results_csv(const std::filesystem::path& path, const std::vector<Benc
 
 void write_markdown_report(const std::filesystem::path& path, const BenchReport& report) {
   const auto groups = summarize_groups(report.rows);
-  const auto comparisons = compare_methods(report.rows);
+  const auto comparisons = compare_methods(report.rows, report.method_pairs);
   const auto checks = compute_checks(report.rows);
   std::string out = fmt::format("# {}\n\n", report.title);
   for (const auto& [key, value] : report.settings) out += fmt::format("- {}: {}\n", key, value);

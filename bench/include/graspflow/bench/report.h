@@ -45,13 +45,21 @@ struct BenchRow {
 // Sets relative_improvement of every row that is not skipped from its success counts.
 void fill_relative_improvements(std::vector<BenchRow>& rows, ZeroBefore policy);
 
+// A requested comparison; an empty `other` means every other method present.
+struct MethodPair {
+  std::string reference, other;
+};
+// "kl" against every other method, and "logd" against "mh".
+std::vector<MethodPair> default_method_pairs();
+
 struct BenchReport {
   std::string title;
   std::string config_yaml;
   std::uint64_t seed = 0;
   std::vector<std::pair<std::string, std::string>> settings;  // shown at the top of the Markdown
   std::vector<BenchRow> rows;
-  std::vector<std::string> images;  // relative paths of PNGs to embed
+  std::vector<std::string> images;                                // relative paths of PNGs to embed
+  std::vector<MethodPair> method_pairs = default_method_pairs();  // the comparisons reported
 };
 
 // One (sampler, classifiers, method) across objects. Rows that are skipped are ignored; rows
@@ -69,13 +77,6 @@ struct GroupSummary {
 
 // Groups in order of first appearance. Fails on two rows for the same object in one group.
 std::vector<GroupSummary> summarize_groups(const std::vector<BenchRow>& rows);
-
-// A requested comparison; an empty `other` means every other method present.
-struct MethodPair {
-  std::string reference, other;
-};
-// "kl" against every other method, and "logd" against "mh".
-std::vector<MethodPair> default_method_pairs();
 
 // The reference method against another, within one sampler and classifier set, over the objects
 // where both have a relative improvement. x = reference, y = other in both tests.
@@ -110,6 +111,8 @@ std::vector<ComputeCheck> compute_checks(const std::vector<BenchRow>& rows,
 inline constexpr const char* kBenchSchema = "graspflow.bench";
 inline constexpr int kBenchSchemaVersion = 1;
 
+// The writers compute the summary, the comparisons (of report.method_pairs) and the compute
+// checks (against "kl") from report.rows.
 // results.json: schema, schema_version, title, config, seed, settings ([key, value] pairs),
 // versions {graspflow, project_revision, hdf5}, rows, summary, comparisons, compute_checks,
 // images. Field names are those of the structs above; NaN and absent values are null.
