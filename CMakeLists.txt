@@ -10,7 +10,6 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(GRASPFLOW_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
-option(GRASPFLOW_WITH_TORCH "Build the LibTorch models (learned classifier, VAE)" ON)
 option(GRASPFLOW_BUILD_TESTS "Build the test suite" ON)
 
 include(cmake/GraspflowTargets.cmake)
@@ -33,9 +32,7 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 add_subdirectory(core)
 add_subdirectory(sim)
 add_subdirectory(refine)
-if(GRASPFLOW_WITH_TORCH)
-  add_subdirectory(learn)
-endif()
+add_subdirectory(learn)
 add_subdirectory(bench)
 add_subdirectory(tools/graspflow)
 

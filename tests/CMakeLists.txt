@@ -40,3 +40,5 @@ add_test(NAME slurm_end_to_end
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_e2e_test.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:graspflow>)
 set_tests_properties(fault_inject_kill_resume disk_full_resume slurm_end_to_end
                      PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
+
+graspflow_test(learn_tests SOURCES learn_test.cc LIBS graspflow_learn USES_TOOL)

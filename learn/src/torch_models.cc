@@ -179,7 +179,7 @@ torch::jit::Module build_vae_module(const VaeTrainConfig& config, int num_points
         x = torch.cat([code.unsqueeze(0).expand(b, -1), z], dim=1)
 )" + decoder_mlp + R"(
         q = x[:, :4]
-        q = q / q.norm(dim=1, keepdim=True).clamp_min(1e-8)
+        q = q / (q * q).sum(dim=1, keepdim=True).sqrt().clamp_min(1e-8)
         t = x[:, 4:] * self.scale + mean
         w, i, j, k = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
         R = torch.stack([1 - 2 * (j * j + k * k), 2 * (i * j - w * k), 2 * (i * k + w * j),
@@ -253,8 +253,9 @@ torch::Tensor control_point_l1(const torch::Tensor& predicted, const torch::Tens
            X.slice(1, 0, 3).select(2, 3).unsqueeze(1);
   };
   const torch::Tensor p = apply(predicted, c);
-  const torch::Tensor a = (p - apply(target, c)).abs().mean({1, 2});
-  const torch::Tensor b = (p - apply(target, c * mirror)).abs().mean({1, 2});
+  // GraspNet's: L1 over x, y, z, mean over the points.
+  const torch::Tensor a = (p - apply(target, c)).abs().sum(2).mean(1);
+  const torch::Tensor b = (p - apply(target, c * mirror)).abs().sum(2).mean(1);
   return torch::minimum(a, b);
 }
 
@@ -263,6 +264,7 @@ torch::Tensor control_point_l1(const torch::Tensor& predicted, const torch::Tens
 struct StabilityModel::Impl {
   std::filesystem::path path;
   mutable torch::jit::Module module;
+  torch::Dtype dtype = torch::kFloat32;
   int num_points = 0;
   std::string provenance;
 };
@@ -283,13 +285,21 @@ std::string provenance_of(const torch::jit::Module& m) {
 }
 }  // namespace
 
-StabilityModel StabilityModel::load(const std::filesystem::path& path) {
+StabilityModel StabilityModel::load(const std::filesystem::path& path, bool double_precision) {
   auto impl = std::make_unique<Impl>();
   impl->path = path;
   impl->module = load_module(path, kStabilityKind);
+  if (double_precision) {
+    impl->dtype = torch::kFloat64;
+    impl->module.to(torch::kFloat64);
+  }
   impl->num_points = static_cast<int>(impl->module.attr("num_points").toInt());
   impl->provenance = provenance_of(impl->module);
   return StabilityModel(std::move(impl));
+}
+
+void StabilityModel::save(const std::filesystem::path& path) const {
+  write_bytes_atomically(path, module_bytes(impl_->module));
 }
 
 void StabilityModel::evaluate(std::span<const Vec3> cloud_O, std::span<const Pose> X_OG,
@@ -299,20 +309,21 @@ void StabilityModel::evaluate(std::span<const Vec3> cloud_O, std::span<const Pos
     fail("StabilityModel::evaluate", "{} grasps, {} logits, {} gradients", X_OG.size(),
          logit.size(), gradient.size());
   const std::string where = impl_->path.string();
-  const torch::Tensor cloud = cloud_tensor(cloud_O, impl_->num_points, where);
+  const torch::Tensor cloud = cloud_tensor(cloud_O, impl_->num_points, where, impl_->dtype);
   batch = std::max<std::size_t>(batch, 1);
   for (std::size_t first = 0; first < X_OG.size(); first += batch) {
     const std::size_t n = std::min(batch, X_OG.size() - first);
-    const torch::Tensor X = poses_tensor(X_OG.subspan(first, n));
+    const torch::Tensor X = poses_tensor(X_OG.subspan(first, n), impl_->dtype);
+    const auto as = torch::TensorOptions().dtype(impl_->dtype);
     torch::Tensor d;
     if (gradient.empty()) {
       torch::NoGradGuard no_grad;
       d = impl_->module.forward({cloud, X}).toTensor();
     } else {
       // The tangent step of classifier.h at zero: t + v, R (I + [phi]x) (first order).
-      const torch::Tensor xi = torch::zeros({static_cast<std::int64_t>(n), 6}).requires_grad_(true);
+      const torch::Tensor xi = torch::zeros({static_cast<std::int64_t>(n), 6}, as).requires_grad_(true);
       const torch::Tensor v = xi.slice(1, 0, 3), phi = xi.slice(1, 3, 6);
-      const torch::Tensor zero = torch::zeros({static_cast<std::int64_t>(n)});
+      const torch::Tensor zero = torch::zeros({static_cast<std::int64_t>(n)}, as);
       const torch::Tensor px = phi.select(1, 0), py = phi.select(1, 1), pz = phi.select(1, 2);
       const torch::Tensor K =
           torch::stack({zero, -pz, py, pz, zero, -px, -py, px, zero}, 1).reshape({-1, 3, 3});

@@ -36,7 +36,8 @@ void write_bytes_atomically(const std::filesystem::path& path, const std::string
 
 // The gripper control points (6,3) of grasp_frame.h and their mirror about the approach axis.
 torch::Tensor control_points(torch::Dtype dtype = torch::kFloat32);
-// Mean L1 distance of the control points under predicted vs target grasps (n,4,4), the smaller of
+// L1 distance (x+y+z, mean over points) of the control points under predicted vs target grasps
+// (n,4,4), the smaller of
 // the target and its 180-degree turn about the approach axis (the hand is symmetric); (n,).
 torch::Tensor control_point_l1(const torch::Tensor& predicted, const torch::Tensor& target);
 

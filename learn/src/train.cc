@@ -18,6 +18,8 @@
 #include "graspflow/learn/train.h"
 #include "torch_support.h"
 
+#include <Eigen/Eigenvalues>
+
 namespace graspflow::learn {
 namespace {
 
@@ -177,6 +179,33 @@ void report_epoch(const char* what, const EpochLog& e, int epochs) {
                e.validation_auc, e.validation_ap, e.seconds);
 }
 
+// Data-dependent start for the VAE's decoder: its output layer begins at the training grasps'
+// mean (Markley's quaternion average, mean offset from the cloud centre) with small weights, so
+// z only has to modulate it. From a random start the control-point loss has poor local minima
+// (a hand pointing away from the object fits the fingers and gives up the palm).
+void start_at_mean_grasp(torch::jit::Module& m, const TrainingData& data, const VaeTrainConfig& c) {
+  Eigen::Matrix4d M = Eigen::Matrix4d::Zero();
+  Vec3 offset = Vec3::Zero();
+  for (const Sample& s : data.train) {
+    const Eigen::Quaterniond q(s.X_OG.linear());
+    const Eigen::Vector4d v(q.w(), q.x(), q.y(), q.z());
+    M += v * v.transpose();
+    Vec3 mean = Vec3::Zero();
+    for (const Vec3& p : data.clouds[static_cast<std::size_t>(s.object)][0]) mean += p;
+    mean /= static_cast<double>(data.clouds[static_cast<std::size_t>(s.object)][0].size());
+    offset += (s.X_OG.translation() - mean) / c.coordinate_scale_m;
+  }
+  offset /= static_cast<double>(data.train.size());
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(M);
+  const Eigen::Vector4d q = eig.eigenvectors().col(3);
+  const std::string last = fmt::format("d{}", c.mlp_layers.size());
+  torch::NoGradGuard no_grad;
+  torch::Tensor w = m.attr(last + "_w").toTensor(), b = m.attr(last + "_b").toTensor();
+  w.mul_(0.1);
+  for (int k = 0; k < 4; ++k) b[k] = q[k];
+  for (int k = 0; k < 3; ++k) b[4 + k] = offset[k];
+}
+
 }  // namespace
 
 std::vector<EpochLog> train_stability(const TrainingData& data, const TrainConfig& config,
@@ -283,6 +312,7 @@ std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& con
   Rng init(config.seed, {kInitStream});
   torch::jit::Module m = build_vae_module(c, clouds.num_points, init);
   set_provenance(m, provenance);
+  start_at_mean_grasp(m, data, c);
   torch::optim::Adam optimizer(parameters(m), torch::optim::AdamOptions(c.learning_rate));
   const auto L = static_cast<std::int64_t>(c.latent_size);
 

@@ -16,6 +16,7 @@ namespace {
 
 // Random stream ids of this file (Rng(seed, {stream, ...})).
 constexpr std::uint64_t kMiningStream = 0x6d696e65;  // "mine"
+constexpr std::uint64_t kPaddingStream = 0x706164;   // "pad"
 
 // Objects held out for validation: the last `per_category` train instances of each category,
 // by name order.
@@ -53,18 +54,30 @@ std::vector<Vec3> observe_cloud(const sim::ObjectModel& object, const CloudConfi
   observation.seed += static_cast<std::uint64_t>(c);
   observation.azimuth_offset_deg =
       std::fmod(observation.azimuth_offset_deg + c * config.azimuth_step_deg, 360.0);
-  return sim::observe(object, observation, renderer).points;
+  // Thin objects (scissors, forks) can give fewer fused points than the model takes: then every
+  // point is kept and seeded repeats fill the cloud (GraspNet's padding).
+  const sim::Observation fused = sim::observe_fused(object, observation, renderer);
+  const auto count = static_cast<std::size_t>(observation.points);
+  std::vector<Vec3> cloud;
+  if (fused.points.size() >= count) {
+    for (std::size_t i : sim::farthest_point_sample(fused.points, count, observation.seed))
+      cloud.push_back(fused.points[i]);
+  } else {
+    cloud = fused.points;
+    Rng rng(observation.seed, {kPaddingStream});
+    while (cloud.size() < count) cloud.push_back(fused.points[rng.below(fused.points.size())]);
+  }
+  return cloud;
 }
 
 TrainingData load_training_data(const std::filesystem::path& shards_dir,
                                 std::vector<sim::ObjectModel> objects, const TrainConfig& config,
-                                int validation_per_category, bool positives_only,
-                                bool include_unseen) {
+                                const LoadOptions& options) {
   validate_config(config);
   std::map<std::string, std::int32_t> index_of;
   for (std::size_t i = 0; i < objects.size(); ++i)
     index_of[objects[i].name] = static_cast<std::int32_t>(i);
-  const std::vector<bool> held_out = validation_objects(objects, validation_per_category);
+  const std::vector<bool> held_out = validation_objects(objects, options.validation_per_category);
 
   TrainingData data;
   const std::vector<std::filesystem::path> shards = sim::list_shards(shards_dir);
@@ -82,19 +95,21 @@ TrainingData load_training_data(const std::filesystem::path& shards_dir,
         fail(path.string(), "object '{}' is not in the object set given (--objects)", name);
       const sim::ObjectModel& object = objects[static_cast<std::size_t>(it->second)];
       const bool unseen = object.split == "unseen";
-      if (unseen && !include_unseen) continue;
+      if (unseen != options.unseen_only) continue;
       Sample s;
       s.X_OG = r.X_OG;
       s.object = it->second;
       s.label = r.result.outcome == sim::Outcome::kHeld;
       s.has_aux = s.label != 0;  // a positive's correction is zero
-      if (positives_only && !s.label) continue;
+      if (options.positives_only && !s.label) continue;
       used[static_cast<std::size_t>(s.object)] = true;
       (unseen || held_out[static_cast<std::size_t>(s.object)] ? data.validation : data.train)
           .push_back(s);
     }
   }
-  if (positives_only) {
+  if (options.unseen_only) {
+    if (data.validation.empty()) fail(shards_dir.string(), "no grasp on an unseen object");
+  } else if (options.positives_only) {
     if (data.train.empty()) fail(shards_dir.string(), "no held grasp on a training object");
   } else {
     require_both_classes(data.train, "training", shards_dir);
@@ -110,7 +125,7 @@ TrainingData load_training_data(const std::filesystem::path& shards_dir,
   for (auto* set : {&data.train, &data.validation})
     for (Sample& s : *set) s.object = new_index[static_cast<std::size_t>(s.object)];
 
-  Progress progress("clouds", data.objects.size());
+  Progress progress("clouds", data.objects.size(), options.progress);
   for (const sim::ObjectModel& object : data.objects) {
     sim::RenderSceneOptions scene;
     scene.max_width = config.clouds.observation.width;

@@ -8,6 +8,7 @@
 #include "commands.h"
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
+#include "graspflow/learn/train.h"
 #include "graspflow/refine/config.h"
 #include "graspflow/sim/labeler.h"
 #include "graspflow/bench/antipodal_sampler.h"
@@ -23,6 +24,7 @@ const std::map<std::string, std::function<std::string()>>& default_configs() {
       {"refine", [] { return config_to_yaml(refine::RefineConfig{}); }},
       {"observation", [] { return config_to_yaml(sim::ObservationConfig{}); }},
       {"sampler", [] { return config_to_yaml(bench::AntipodalConfig{}); }},
+      {"train", [] { return config_to_yaml(learn::TrainConfig{}); }},
   };
   return configs;
 }

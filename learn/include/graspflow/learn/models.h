@@ -41,7 +41,10 @@ void set_torch_threads(int threads);
 class StabilityModel {
  public:
   // Fails naming the file when it is missing, not TorchScript, of another kind or contract.
-  static StabilityModel load(const std::filesystem::path& path);
+  // `double_precision` runs the model in float64 (for gradient checks; float32 otherwise).
+  static StabilityModel load(const std::filesystem::path& path, bool double_precision = false);
+  // Writes the model (TorchScript) atomically.
+  void save(const std::filesystem::path& path) const;
   StabilityModel(StabilityModel&&) noexcept;
   StabilityModel& operator=(StabilityModel&&) noexcept;
   ~StabilityModel();

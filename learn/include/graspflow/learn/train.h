@@ -164,13 +164,19 @@ struct TrainingData {
   std::string shards_description;  // folder and shard count, for the provenance
 };
 
-// Reads the shards of `shards_dir` labeled on `objects` (fails on another schema, unknown object
-// names, no shard, or a training or validation set without both classes when need_both_classes).
-// Renders the clouds. `include_unseen` puts unseen objects into `validation` (for evaluation).
+struct LoadOptions {
+  int validation_per_category = 1;  // train objects held out for validation
+  bool positives_only = false;      // keep held grasps only (the VAE)
+  bool unseen_only = false;         // evaluation: only the unseen objects, all in `validation`
+  bool progress = true;
+};
+
+// Reads the shards of `shards_dir` labeled on `objects` and renders the clouds of the objects
+// used. Fails on another shard schema, an object name not in `objects`, no shard, or (training)
+// a training set without both classes (positives for the VAE).
 TrainingData load_training_data(const std::filesystem::path& shards_dir,
                                 std::vector<sim::ObjectModel> objects, const TrainConfig& config,
-                                int validation_per_category, bool positives_only,
-                                bool include_unseen = false);
+                                const LoadOptions& options);
 
 // Adds the mined perturbations of the training positives, labeled by `labeler` (built on
 // data.objects). Returns the number of grasps simulated.

@@ -1,0 +1,257 @@
+// graspflow train stability|vae and graspflow evaluate stability|vae: the learned models.
+#include <fmt/format.h>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <thread>
+
+#include "commands.h"
+#include "graspflow/core/config.h"
+#include "graspflow/core/error.h"
+#include "graspflow/core/version.h"
+#include "graspflow/learn/metrics.h"
+#include "graspflow/learn/models.h"
+#include "graspflow/learn/train.h"
+#include "graspflow/sim/dataset.h"
+#include "graspflow/sim/grasp_frame.h"
+
+namespace graspflow::cli {
+namespace {
+
+struct TrainArgs {
+  ObjectSource objects;
+  std::string shards, out, config, log;
+  std::optional<std::uint64_t> seed;
+  std::optional<int> epochs;
+  int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  bool quiet = false;
+};
+
+learn::TrainConfig train_config(const TrainArgs& a) {
+  learn::TrainConfig config;
+  if (!a.config.empty()) config = load_config<learn::TrainConfig>(a.config);
+  if (a.seed) config.seed = *a.seed;
+  if (a.epochs) config.stability.epochs = config.vae.epochs = *a.epochs;
+  validate_config(config);
+  return config;
+}
+
+std::string provenance(const char* model, const learn::TrainConfig& config,
+                       const learn::TrainingData& data, const TrainArgs& a, std::size_t mined) {
+  return fmt::format(
+      "model: {}\nseed: {}\nshards: {}\nobjects: {}\ntraining_grasps: {}\nvalidation_grasps: "
+      "{}\nmined_grasps: {}\nversions: {}\nconfig: |\n  {}\n",
+      model, config.seed, data.shards_description, a.objects.dir, data.train.size(),
+      data.validation.size(), mined, core_versions_summary(),
+      [&] {
+        std::string y = config_to_yaml(config), out;
+        for (char ch : y) out += ch == '\n' ? std::string("\n  ") : std::string(1, ch);
+        return out;
+      }());
+}
+
+void print_summary(const char* model, const std::vector<learn::EpochLog>& log,
+                   const std::string& out, double load_s, double mine_s, double train_s) {
+  const learn::EpochLog& last = log.back();
+  std::printf("trained %s: %zu epochs; last: loss %.4f, validation AUC %.4f, AP %.4f\n", model,
+              log.size(), last.train_loss, last.validation_auc, last.validation_ap);
+  std::printf("time: data and clouds %.1f s, mining (simulation) %.1f s, training %.1f s\n",
+              load_s, mine_s, train_s);
+  std::printf("model: %s (log: %s.log.csv)\n", out.c_str(), out.c_str());
+}
+
+// The labeling protocol a dataset was made with (mined and sampled grasps are judged the same).
+sim::LabelConfig shards_label_config(const std::string& dir) {
+  const auto first = sim::list_shards(dir).front();
+  sim::LabelConfig config;
+  load_config_text(sim::read_shard(first).metadata.config_yaml, first.string() + ":config", config);
+  return config;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+void run_train(const std::string& model, const TrainArgs& a) {
+  const learn::TrainConfig config = train_config(a);
+  if (a.out.empty()) fail("train", "give --out MODEL.pt");
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                            static_cast<std::size_t>(a.threads));
+  auto t0 = std::chrono::steady_clock::now();
+  const bool vae = model == "vae";
+  learn::LoadOptions load;
+  load.validation_per_category =
+      vae ? config.vae.validation_per_category : config.stability.validation_per_category;
+  load.positives_only = vae;
+  load.progress = !a.quiet;
+  learn::TrainingData data =
+      learn::load_training_data(a.shards, load_objects(a.objects), config, load);
+  const double load_s = seconds_since(t0);
+  t0 = std::chrono::steady_clock::now();
+  std::size_t mined = 0;
+  if (!vae) {
+    sim::Labeler labeler(data.objects, shards_label_config(a.shards));
+    mined = learn::mine_samples(data, labeler, config, !a.quiet);
+  }
+  const double mine_s = seconds_since(t0);
+  std::printf("data: %zu objects, %zu training grasps (%zu mined), %zu validation grasps\n",
+              data.objects.size(), data.train.size(), mined, data.validation.size());
+  t0 = std::chrono::steady_clock::now();
+  learn::TrainOptions options;
+  options.out = a.out;
+  options.log_csv = a.log;
+  options.threads = a.threads;
+  options.progress = !a.quiet;
+  const std::string prov = provenance(model.c_str(), config, data, a, mined);
+  const auto log = vae ? learn::train_vae(data, config, prov, options)
+                       : learn::train_stability(data, config, prov, options);
+  print_summary(model.c_str(), log, a.out, load_s, mine_s, seconds_since(t0));
+}
+
+struct EvaluateArgs {
+  ObjectSource objects;
+  std::string shards, model, config;
+  int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::int64_t samples = 200;
+  std::uint64_t seed = 0;
+  double coverage_m = 0.02;
+  bool quiet = false;
+};
+
+void run_evaluate(const std::string& model, const EvaluateArgs& a) {
+  learn::TrainConfig config;
+  if (!a.config.empty()) config = load_config<learn::TrainConfig>(a.config);
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                            static_cast<std::size_t>(a.threads));
+  learn::set_torch_threads(a.threads);
+  learn::LoadOptions load;
+  load.unseen_only = true;
+  load.positives_only = model == "vae";
+  load.progress = !a.quiet;
+  const learn::TrainingData data =
+      learn::load_training_data(a.shards, load_objects(a.objects), config, load);
+  if (model == "stability") {
+    const learn::StabilityModel m = learn::StabilityModel::load(a.model);
+    std::vector<double> all_scores;
+    std::vector<std::int8_t> all_labels;
+    std::printf("%-14s %7s %7s %7s %7s\n", "object", "grasps", "held", "AUC", "AP");
+    for (std::size_t o = 0; o < data.objects.size(); ++o) {
+      std::vector<Pose> X;
+      std::vector<std::int8_t> labels;
+      for (const learn::Sample& s : data.validation)
+        if (static_cast<std::size_t>(s.object) == o) {
+          X.push_back(s.X_OG);
+          labels.push_back(s.label);
+        }
+      std::vector<double> logit(X.size());
+      m.evaluate(data.clouds[o][0], X, logit, {});
+      std::printf("%-14s %7zu %7ld %7.3f %7.3f\n", data.objects[o].name.c_str(), X.size(),
+                  std::count(labels.begin(), labels.end(), 1), learn::roc_auc(logit, labels),
+                  learn::average_precision(logit, labels));
+      all_scores.insert(all_scores.end(), logit.begin(), logit.end());
+      all_labels.insert(all_labels.end(), labels.begin(), labels.end());
+    }
+    std::printf("unseen objects: %zu grasps, ROC-AUC %.4f, average precision %.4f (base rate %.3f)\n",
+                all_scores.size(), learn::roc_auc(all_scores, all_labels),
+                learn::average_precision(all_scores, all_labels),
+                static_cast<double>(std::count(all_labels.begin(), all_labels.end(), 1)) /
+                    static_cast<double>(all_labels.size()));
+    return;
+  }
+  // VAE: samples on each unseen object judged by the shake test, and their coverage of the
+  // object's held grasps (a held grasp is covered when a sample's pad centre is within
+  // coverage_m of its pad centre).
+  const learn::VaeModel m = learn::VaeModel::load(a.model);
+  sim::Labeler labeler(data.objects, shards_label_config(a.shards));
+  auto tcp = [](const Pose& X) { return X * Vec3(0, 0, grasp_frame::kTcpZ); };
+  std::size_t total = 0, held = 0, positives = 0, covered = 0;
+  std::printf("%-14s %7s %7s %9s\n", "object", "samples", "held", "coverage");
+  for (std::size_t o = 0; o < data.objects.size(); ++o) {
+    const std::vector<Pose> X = m.sample(data.clouds[o][0], static_cast<std::size_t>(a.samples),
+                                         a.seed, o);
+    const auto records = labeler.label_poses(static_cast<int>(o), X);
+    const auto h = std::count_if(records.begin(), records.end(), [](const sim::GraspRecord& r) {
+      return r.result.outcome == sim::Outcome::kHeld;
+    });
+    std::size_t pos = 0, cov = 0;
+    for (const learn::Sample& s : data.validation) {
+      if (static_cast<std::size_t>(s.object) != o) continue;
+      ++pos;
+      cov += std::any_of(X.begin(), X.end(), [&](const Pose& x) {
+        return (tcp(x) - tcp(s.X_OG)).norm() <= a.coverage_m;
+      });
+    }
+    std::printf("%-14s %7zu %6.1f%% %8.1f%%\n", data.objects[o].name.c_str(), X.size(),
+                100.0 * h / X.size(), pos ? 100.0 * cov / pos : std::nan(""));
+    total += X.size();
+    held += static_cast<std::size_t>(h);
+    positives += pos;
+    covered += cov;
+  }
+  std::printf("unseen objects: %zu samples, %.1f%% held in the shake test; coverage of %zu held "
+              "grasps within %.3f m: %.1f%%\n",
+              total, 100.0 * held / total, positives, a.coverage_m,
+              100.0 * covered / std::max<std::size_t>(positives, 1));
+}
+
+}  // namespace
+
+void add_train_command(CLI::App& app) {
+  CLI::App* cmd = app.add_subcommand(
+      "train", "Train a learned model (stability classifier or grasp VAE) on labeled shards");
+  cmd->require_subcommand(1);
+  for (const std::string model : {"stability", "vae"}) {
+    auto a = std::make_shared<TrainArgs>();
+    CLI::App* sub = cmd->add_subcommand(
+        model, model == "stability"
+                   ? "The stability classifier (shake-test label from cloud and grasp)"
+                   : "The grasp VAE (samples held grasps from the cloud)");
+    add_object_source_options(*sub, a->objects);
+    sub->add_option("--shards", a->shards, "Labeled dataset folder (graspflow label)")
+        ->required()
+        ->check(CLI::ExistingDirectory);
+    sub->add_option("--out", a->out, "Output model (TorchScript .pt)")->required();
+    sub->add_option("--config", a->config, "Training config YAML (default: configs/train.yaml)")
+        ->check(CLI::ExistingFile);
+    sub->add_option("--seed", a->seed, "Random seed (overrides the config's)");
+    sub->add_option("--epochs", a->epochs, "Epochs (overrides the config's)")
+        ->check(CLI::PositiveNumber);
+    sub->add_option("--log", a->log, "Training log CSV (default: OUT.log.csv)");
+    sub->add_option("--threads,-j", a->threads, "Threads")->check(CLI::PositiveNumber);
+    sub->add_flag("--quiet,-q", a->quiet, "No progress display");
+    sub->callback([model, a] { run_guarded("train " + model, [&] { run_train(model, *a); }); });
+  }
+
+  CLI::App* ev = app.add_subcommand(
+      "evaluate", "Evaluate a learned model on the unseen objects of a labeled dataset");
+  ev->require_subcommand(1);
+  for (const std::string model : {"stability", "vae"}) {
+    auto a = std::make_shared<EvaluateArgs>();
+    CLI::App* sub = ev->add_subcommand(
+        model, model == "stability" ? "ROC-AUC and average precision of the shake-test label"
+                                    : "Share of samples held in the shake test, and coverage");
+    add_object_source_options(*sub, a->objects);
+    sub->add_option("--shards", a->shards, "Labeled dataset folder")
+        ->required()
+        ->check(CLI::ExistingDirectory);
+    sub->add_option("--model", a->model, "Model (TorchScript .pt)")->required();
+    sub->add_option("--config", a->config, "Training config YAML (its cloud settings)")
+        ->check(CLI::ExistingFile);
+    sub->add_option("--threads,-j", a->threads, "Threads")->check(CLI::PositiveNumber);
+    sub->add_flag("--quiet,-q", a->quiet, "No progress display");
+    if (model == "vae") {
+      sub->add_option("-n,--samples", a->samples, "Samples per object")
+          ->check(CLI::PositiveNumber);
+      sub->add_option("--seed", a->seed, "Random seed of the latents");
+      sub->add_option("--coverage-m", a->coverage_m, "Coverage radius (m)")
+          ->check(CLI::PositiveNumber);
+    }
+    sub->callback(
+        [model, a] { run_guarded("evaluate " + model, [&] { run_evaluate(model, *a); }); });
+  }
+}
+
+}  // namespace graspflow::cli
