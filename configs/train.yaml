@@ -19,11 +19,11 @@ clouds:
     points: 1024
     seed: 0
 stability:
-  neighbours: 64
+  neighbours: 128
   point_layers: [64, 128, 128]
   head_layers: [128, 64]
   coordinate_scale_m: 0.1
-  epochs: 12
+  epochs: 8
   batch: 256
   learning_rate: 0.001
   weight_decay: 0

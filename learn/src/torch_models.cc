@@ -110,8 +110,11 @@ torch::jit::Module build_stability_module(const StabilityTrainConfig& config, in
   m.register_attribute("neighbours", c10::IntType::get(),
                        static_cast<std::int64_t>(config.neighbours));
   m.register_attribute("scale", c10::FloatType::get(), config.coordinate_scale_m);
-  const auto& c = grasp_frame::kClosingRegionCenter;
-  m.register_buffer("centre", torch::tensor({c.x(), c.y(), c.z()}, torch::kFloat32));
+  // Neighbours by an ellipsoidal distance covering the whole hand (palm 0.2 m wide, fingers to
+  // z = 0.112 m), so the model sees what the palm and fingers would hit, not only the closing
+  // region.
+  m.register_buffer("centre", torch::tensor({0.0, 0.0, 0.06}, torch::kFloat32));
+  m.register_buffer("axes", torch::tensor({0.11, 0.035, 0.07}, torch::kFloat32));
   const std::string point_mlp = mlp(m, rng, "p", "h", 3, config.point_layers, false);
   const std::string head_mlp = mlp(m, rng, "h", "x", config.point_layers.back() + 3,
                                    config.head_layers, false);
@@ -124,7 +127,7 @@ torch::jit::Module build_stability_module(const StabilityTrainConfig& config, in
         R = grasps[:, :3, :3]
         t = grasps[:, :3, 3]
         local = torch.matmul(points - t.unsqueeze(1), R)
-        dist = ((local - self.centre) ** 2).sum(-1)
+        dist = (((local - self.centre) / self.axes) ** 2).sum(-1)
         index = torch.topk(dist, self.neighbours, dim=1, largest=False).indices
         h = torch.gather(local, 1, index.unsqueeze(-1).expand(-1, -1, 3)) / self.scale
 )" + point_mlp + R"(

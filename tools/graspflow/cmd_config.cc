@@ -12,6 +12,7 @@
 #include "graspflow/refine/config.h"
 #include "graspflow/sim/labeler.h"
 #include "graspflow/bench/antipodal_sampler.h"
+#include "graspflow/bench/benchmark.h"
 #include "graspflow/sim/object_generator.h"
 #include "graspflow/sim/observation.h"
 
@@ -19,6 +20,7 @@ namespace graspflow::cli {
 
 const std::map<std::string, std::function<std::string()>>& default_configs() {
   static const std::map<std::string, std::function<std::string()>> configs{
+      {"bench", [] { return config_to_yaml(bench::BenchConfig{}); }},
       {"label", [] { return config_to_yaml(sim::LabelConfig{}); }},
       {"objects", [] { return config_to_yaml(sim::ObjectSetConfig{}); }},
       {"refine", [] { return config_to_yaml(refine::RefineConfig{}); }},

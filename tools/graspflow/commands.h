@@ -33,6 +33,7 @@ sim::ObjectModel load_one_object(const ObjectSource& source, const std::string& 
 void add_objects_command(CLI::App& app);
 void add_label_command(CLI::App& app);
 void add_train_command(CLI::App& app);
+void add_bench_command(CLI::App& app);
 void add_config_command(CLI::App& app);
 void add_export_command(CLI::App& app);
 void add_benchmark_command(CLI::App& app);

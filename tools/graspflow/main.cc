@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   graspflow::cli::add_benchmark_command(app);
   graspflow::cli::add_refine_command(app);
   graspflow::cli::add_train_command(app);
+  graspflow::cli::add_bench_command(app);
   graspflow::cli::add_verify_command(app);
   graspflow::cli::add_merge_command(app);
   graspflow::cli::add_slurm_command(app);

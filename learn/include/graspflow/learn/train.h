@@ -55,16 +55,16 @@ struct MiningConfig {
 };
 
 struct StabilityTrainConfig {
-  // Architecture (grasp-local PointNet): the `neighbours` cloud points nearest the closing
-  // region's centre, in G and divided by coordinate_scale_m, go through a shared per-point MLP
+  // Architecture (grasp-local PointNet): the `neighbours` cloud points nearest the hand (by an
+  // ellipsoidal distance about the palm and fingers), in G and divided by coordinate_scale_m, go through a shared per-point MLP
   // (point_layers), are max-pooled, joined with the cloud centroid in G, and go through the head
   // MLP (head_layers) to the logit and the 6-vector auxiliary output.
-  int neighbours = 64;
+  int neighbours = 128;
   std::vector<int> point_layers{64, 128, 128};
   std::vector<int> head_layers{128, 64};
   double coordinate_scale_m = 0.1;
   // Optimisation.
-  int epochs = 12;
+  int epochs = 8;
   int batch = 256;
   double learning_rate = 1e-3;
   double weight_decay = 0.0;

@@ -1,0 +1,130 @@
+// The CI smoke benchmark end to end (configs/smoke.yaml): a small object set labeled, small
+// models trained, `graspflow bench` run; the report files parse, the compute is matched, and
+// the thresholds and the output-folder rules hold.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "test_support.h"
+
+namespace graspflow::testing {
+namespace {
+
+class SmokeBench : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir;
+    std::ofstream(*dir_ / "objects.yaml")
+        << "seed: 0\ninstances_per_category: 4\nunseen_per_category: 1\ndensity_kg_m3: 150\n"
+           "friction: 1\ncategories: [box, cylinder]\n";
+    std::ofstream(*dir_ / "train.yaml")
+        << "clouds:\n  clouds: 1\nstability:\n  epochs: 4\nvae:\n  epochs: 15\n";
+    const std::string d = dir_->path().string();
+    for (const std::string& args :
+         {fmt::format("objects --config {0}/objects.yaml --out {0}/objs", d),
+          fmt::format("label --objects {0}/objs --grasps-per-object 200 --shards {0}/shards -q", d),
+          fmt::format("train stability --objects {0}/objs --shards {0}/shards --config "
+                      "{0}/train.yaml --out {0}/stability.pt -q",
+                      d),
+          fmt::format("train vae --objects {0}/objs --shards {0}/shards --config {0}/train.yaml "
+                      "--out {0}/vae.pt -q",
+                      d)}) {
+      std::string err;
+      ASSERT_EQ(run_graspflow(args, &err), 0) << args << "\n" << err;
+    }
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static std::string bench_args(const std::string& out, const std::string& extra = "") {
+    const std::string d = dir_->path().string();
+    return fmt::format(
+        "bench --objects {0}/objs --config {1}/configs/smoke.yaml --stability-model "
+        "{0}/stability.pt --vae-model {0}/vae.pt --out {0}/{2} -q {3}",
+        d, GRASPFLOW_SOURCE_DIR, out, extra);
+  }
+  static TempDir* dir_;
+};
+TempDir* SmokeBench::dir_ = nullptr;
+
+TEST_F(SmokeBench, RunsWritesAParsableReportAndMatchesCompute) {
+  std::string err, out;
+  ASSERT_EQ(run_graspflow(bench_args("report"), &err, &out), 0) << err << out;
+  const fs::path report = *dir_ / "report";
+  for (const char* f : {"results.json", "results.csv", "report.md", "boxplots.png",
+                        "snapshot_before.png", "snapshot_after.png", "config.yaml"})
+    EXPECT_TRUE(fs::exists(report / f)) << f;
+  const auto json = nlohmann::json::parse(read_bytes(report / "results.json"));
+  EXPECT_EQ(json["schema"], "graspflow.bench");
+  ASSERT_TRUE(json["rows"].is_array());
+  std::size_t mh_rows = 0;
+  for (const auto& c : json["compute_checks"]) {
+    if (c["method"] != "mh") continue;
+    ++mh_rows;
+    EXPECT_GE(c["cost_ratio"].get<double>(), 0.9) << c.dump();
+    EXPECT_LE(c["cost_ratio"].get<double>(), 1.1) << c.dump();
+  }
+  EXPECT_GT(mh_rows, 0u);
+  for (const auto& r : json["rows"]) {
+    EXPECT_LE(r["stable_after"].get<std::int64_t>(), r["grasps"].get<std::int64_t>());
+    EXPECT_LE(r["success_before"].get<std::int64_t>(), r["stable_before"].get<std::int64_t>());
+  }
+  const std::string csv = read_bytes(report / "results.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')).find("object,category,sampler,method,classifiers"), 0u)
+      << csv.substr(0, 200);
+  EXPECT_EQ(static_cast<std::size_t>(std::count(csv.begin(), csv.end(), '\n')),
+            json["rows"].size() + 1);
+  const std::string png = read_bytes(report / "boxplots.png");
+  EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+  EXPECT_EQ(std::system(fmt::format("/usr/bin/python3 -c \"import matplotlib.image as m; "
+                                    "assert m.imread('{}').shape[0] > 100\"",
+                                    (report / "snapshot_after.png").string())
+                            .c_str()),
+            0);
+  EXPECT_NE(read_bytes(report / "report.md").find("| vae | S | kl |"), std::string::npos);
+
+  // The same folder again is refused without --force; nothing else is left behind.
+  EXPECT_EQ(run_graspflow(bench_args("report"), &err), 1);
+  EXPECT_NE(err.find("--force"), std::string::npos) << err;
+}
+
+TEST_F(SmokeBench, MissedThresholdFailsAfterWritingTheReport) {
+  std::ofstream(*dir_ / "strict.yaml") << "grasps_per_object: 20\nsamplers: [antipodal]\n"
+                                          "methods: [kl, mh]\nclassifier_sets: [S]\n"
+                                          "snapshots:\n  enabled: false\n"
+                                          "thresholds:\n  min_kl_median_improvement: 1000\n";
+  const std::string d = dir_->path().string();
+  std::string err;
+  EXPECT_EQ(run_graspflow(fmt::format("bench --objects {0}/objs --config {0}/strict.yaml "
+                                      "--stability-model {0}/stability.pt --out {0}/strict -q",
+                                      d),
+                          &err),
+            1);
+  EXPECT_NE(err.find("threshold missed"), std::string::npos) << err;
+  EXPECT_TRUE(fs::exists(*dir_ / "strict" / "report.md"));
+}
+
+TEST_F(SmokeBench, BadInputLeavesNoReport) {
+  std::string err;
+  const std::string d = dir_->path().string();
+  // A stability model that is a VAE.
+  EXPECT_EQ(run_graspflow(fmt::format("bench --objects {0}/objs --config {1}/configs/smoke.yaml "
+                                      "--stability-model {0}/vae.pt --vae-model {0}/vae.pt "
+                                      "--out {0}/bad -q",
+                                      d, GRASPFLOW_SOURCE_DIR),
+                          &err),
+            1);
+  EXPECT_NE(err.find("expected 'graspflow.stability'"), std::string::npos) << err;
+  std::ofstream(*dir_ / "typo.yaml") << "grasps_per_objekt: 3\n";
+  EXPECT_EQ(run_graspflow(fmt::format("bench --objects {0}/objs --config {0}/typo.yaml --out "
+                                      "{0}/bad -q",
+                                      d),
+                          &err),
+            1);
+  EXPECT_NE(err.find("grasps_per_objekt"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(*dir_ / "bad"));
+  for (const auto& e : fs::directory_iterator(dir_->path()))
+    EXPECT_EQ(e.path().filename().string().find(".bad.partial"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace graspflow::testing
