@@ -357,12 +357,17 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
   // Thresholds.
   const BenchThresholds& th = config.thresholds;
   if (th.min_kl_median_improvement > 0)
-    for (const GroupSummary& g : summarize_groups(report.rows))
-      if (g.method == "kl" && g.classifiers == "S" &&
-          !(g.relative_improvement.median >= th.min_kl_median_improvement))
+    for (const GroupSummary& g : summarize_groups(report.rows)) {
+      if (g.method != "kl" || g.classifiers != "S") continue;
+      if (g.relative_improvement.n == 0)  // no object had a success before: nothing to judge
+        notes.push_back(fmt::format("threshold on kl (S) from {} samples not checked: no object "
+                                    "with a successful grasp before refinement",
+                                    g.sampler));
+      else if (!(g.relative_improvement.median >= th.min_kl_median_improvement))
         outcome.threshold_failures.push_back(fmt::format(
             "kl (S) from {} samples: median relative improvement {:.3f} < {:.3f}", g.sampler,
             g.relative_improvement.median, th.min_kl_median_improvement));
+    }
   if (th.max_budget_excess >= 0)
     for (const ComputeCheck& c : compute_checks(report.rows))
       if (c.cost_ratio > 1 + th.max_budget_excess)

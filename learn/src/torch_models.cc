@@ -2,7 +2,10 @@
 // files are ordinary TorchScript archives), loading and checking, and inference with pose
 // gradients.
 #include <fmt/format.h>
+#include <malloc.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <sstream>
 
@@ -14,8 +17,37 @@
 
 namespace graspflow::learn {
 
+namespace {
+// LibTorch allocates and frees tens of megabytes per operation. Above glibc's mmap threshold
+// every such buffer is a fresh mapping, and page faults then cost more than the arithmetic (a
+// 10x slowdown measured here); chunks below 32 MB on a heap that is not trimmed are reused.
+void keep_large_buffers() {
+  static const bool done = [] {
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    mallopt(M_TRIM_THRESHOLD, 512 << 20);
+    return true;
+  }();
+  (void)done;
+}
+}  // namespace
+
 void set_torch_threads(int threads) {
+  keep_large_buffers();
   if (threads > 0) at::set_num_threads(threads);
+}
+
+double matmul_gflops(int repeats) {
+  torch::NoGradGuard no_grad;
+  const torch::Tensor a = torch::ones({1024, 1024}), b = torch::ones({1024, 1024});
+  std::vector<double> rates;
+  for (int i = 0; i < std::max(repeats, 1); ++i) {
+    const auto start = std::chrono::steady_clock::now();
+    const torch::Tensor c = torch::matmul(a, b);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    rates.push_back(2.0 * 1024 * 1024 * 1024 / s / 1e9);
+  }
+  std::sort(rates.begin(), rates.end());
+  return rates[rates.size() / 2];
 }
 
 torch::Tensor poses_tensor(std::span<const Pose> X, torch::Dtype dtype) {
@@ -206,6 +238,7 @@ torch::jit::Module build_vae_module(const VaeTrainConfig& config, int num_points
 }
 
 torch::jit::Module load_module(const std::filesystem::path& path, const std::string& kind) {
+  keep_large_buffers();
   if (!std::filesystem::is_regular_file(path)) fail(path.string(), "no such model file");
   torch::jit::Module m;
   try {

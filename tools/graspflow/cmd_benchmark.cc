@@ -158,6 +158,7 @@ void add_benchmark_command(CLI::App& app) {
                 [&] { run_benchmark(options->objects, options->per_object, options->threads_max); });
   });
   add_render_benchmark_commands(*bench);
+  add_model_benchmark_commands(*bench);
 }
 
 }  // namespace graspflow::cli

@@ -3,6 +3,7 @@
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -10,6 +11,7 @@
 
 #include "commands.h"
 #include "graspflow/core/config.h"
+#include "graspflow/core/rng.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/version.h"
 #include "graspflow/learn/metrics.h"
@@ -197,7 +199,70 @@ void run_evaluate(const std::string& model, const EvaluateArgs& a) {
               100.0 * covered / std::max<std::size_t>(positives, 1));
 }
 
+struct ModelBenchArgs {
+  ObjectSource objects;
+  std::string object, model;
+  std::int64_t grasps = 1000;
+  int repeats = 5, threads_max = 2;
+};
+
+// Stability logits (and pose gradients) for N grasps of one object, per thread count, against
+// LibTorch's own matrix-product rate in the same process.
+void run_model_benchmark(const ModelBenchArgs& a) {
+  const sim::ObjectModel object = load_one_object(a.objects, a.object);
+  const learn::StabilityModel m = learn::StabilityModel::load(a.model);
+  learn::CloudConfig clouds;
+  clouds.observation.points = m.num_points();
+  const std::vector<Vec3> cloud = learn::observe_cloud(object, clouds, 0);
+  // Grasps facing the object from random directions, their pads near its surface.
+  Rng rng(0, {0});
+  const Vec3 centre = object.bounds().center();
+  std::vector<Pose> X(static_cast<std::size_t>(a.grasps));
+  for (Pose& x : X) {
+    x.linear() = rng.rotation().toRotationMatrix();
+    x.translation() = centre - x.linear() * Vec3(0, 0, grasp_frame::kTcpZ) + 0.02 * rng.normal3();
+  }
+  std::vector<double> logit(X.size());
+  std::vector<refine::Tangent> grad(X.size());
+  auto median = [&](auto&& f) {
+    std::vector<double> t;
+    for (int r = 0; r < a.repeats; ++r) {
+      const auto start = std::chrono::steady_clock::now();
+      f();
+      t.push_back(seconds_since(start));
+    }
+    std::sort(t.begin(), t.end());
+    return t[t.size() / 2];
+  };
+  std::printf("stability model %s on %s: %zu grasps, %d cloud points (median of %d)\n",
+              a.model.c_str(), object.name.c_str(), X.size(), m.num_points(), a.repeats);
+  std::printf("%7s %12s %12s %10s %14s %12s\n", "threads", "logits (s)", "+grad (s)",
+              "grad/val", "matmul GFLOP/s", "grasps/s");
+  for (int threads = 1; threads <= a.threads_max; ++threads) {
+    learn::set_torch_threads(threads);
+    m.evaluate(cloud, X, logit, grad);  // warm-up
+    const double tv = median([&] { m.evaluate(cloud, X, logit, {}); });
+    const double tg = median([&] { m.evaluate(cloud, X, logit, grad); });
+    std::printf("%7d %12.4f %12.4f %10.2f %14.1f %12.0f\n", threads, tv, tg, tg / tv,
+                learn::matmul_gflops(), static_cast<double>(X.size()) / tg);
+  }
+}
+
 }  // namespace
+
+void add_model_benchmark_commands(CLI::App& benchmark) {
+  auto a = std::make_shared<ModelBenchArgs>();
+  CLI::App* cmd = benchmark.add_subcommand(
+      "stability", "Stability logits and pose gradients for N grasps, per thread count");
+  add_object_source_options(*cmd, a->objects);
+  cmd->add_option("--object", a->object, "Object name in the --objects set");
+  cmd->add_option("--model", a->model, "Stability model (TorchScript)")->required();
+  cmd->add_option("-n,--grasps", a->grasps, "Grasps")->check(CLI::PositiveNumber);
+  cmd->add_option("--repeats", a->repeats, "Timed repeats")->check(CLI::PositiveNumber);
+  cmd->add_option("--threads-max", a->threads_max, "Measure 1..N threads")
+      ->check(CLI::PositiveNumber);
+  cmd->callback([a] { run_guarded("benchmark stability", [&] { run_model_benchmark(*a); }); });
+}
 
 void add_train_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(

@@ -34,6 +34,8 @@ void add_objects_command(CLI::App& app);
 void add_label_command(CLI::App& app);
 void add_train_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
+// graspflow benchmark stability (cmd_train.cc)
+void add_model_benchmark_commands(CLI::App& benchmark);
 void add_config_command(CLI::App& app);
 void add_export_command(CLI::App& app);
 void add_benchmark_command(CLI::App& app);

@@ -36,6 +36,9 @@ inline constexpr std::int64_t kContractVersion = 1;
 
 // Sets LibTorch's intra-op threads (call once per process before using a model).
 void set_torch_threads(int threads);
+// LibTorch's float32 matrix-product rate here (GFLOP/s, a 1024 x 1024 product, median of
+// `repeats`): the baseline of the model benchmarks, and a check that OpenBLAS is in use.
+double matmul_gflops(int repeats = 10);
 
 // A loaded stability classifier. Thread-compatible: evaluate() from one thread at a time.
 class StabilityModel {
@@ -55,10 +58,11 @@ class StabilityModel {
 
   // Logits for grasps X_OG given the cloud (O, m; exactly num_points() finite points) and,
   // when `gradient` is not empty, their gradients in refine's tangent space (classifier.h).
-  // Grasps go through the model in chunks of `batch` to bound memory.
+  // Grasps go through the model in chunks of `batch` (its tensors then stay under glibc's
+  // mmap threshold and are reused; larger chunks are slower here).
   void evaluate(std::span<const Vec3> cloud_O, std::span<const Pose> X_OG,
                 std::span<double> logit, std::span<refine::Tangent> gradient,
-                std::size_t batch = 2048) const;
+                std::size_t batch = 200) const;
 
   struct Impl;
 

@@ -1,0 +1,123 @@
+# The refinement benchmark (graspflow bench). Holds exactly the defaults of
+# graspflow::bench::BenchConfig (a test checks it); bench/include/graspflow/bench/benchmark.h
+# documents the protocol. The default recipe: 200 grasps per object and sampler on the 20 unseen
+# built-in objects (the paper: 5000, configs/paper.yaml).
+seed: 1
+grasps_per_object: 200
+objects:
+  split: unseen
+  per_category: 0
+samplers: [vae, antipodal]
+methods: [kl, logd, mh, gradient]
+classifier_sets: [S, S+E, S+E+H]
+flow_iterations: 50
+gradient_iterations: 50
+mh_match: cost
+zero_before: exclude
+models:
+  stability: out/models/stability.pt
+  vae: out/models/vae.pt
+flow:
+  eta_trans: 1e-05
+  eta_rot: 0.0001
+  gamma: 0.0001
+  freeze_above: 1
+mh:
+  translation_step_m: 0.02
+  rotation_step_rad: 0.1
+gradient:
+  eta_trans: 1
+  eta_rot: 1
+  max_translation_step_m: 0.01
+execution:
+  C: 100
+  w_th: 0.04
+  q7_samples: 100
+  q7_margin_rad: 0.2
+  refine_q7: true
+  warm_start: true
+  warm_start_window_rad: 0.1
+  warm_start_samples: 3
+  unreachable_gain: 10
+  reach_rad_per_m: 10
+  object_position_in_base_m: [0.5, 0, 0.1]
+  object_rpy_in_base_rad: [0, 0, 0]
+handover:
+  C: 10
+  p_th_m: 0.04
+  form: relative
+  part: handle
+  point_z_m: 0
+antipodal:
+  cloud_points: 8000
+  curvature_radius_m: 0.01
+  orientations: 8
+  finger_placements: 10
+  finger_width_m: 0.025
+  outer_diameter_m: 0.13
+  hand_depth_m: 0.045
+  hand_height_m: 0.02
+  init_bite_m: 0.01
+  deepen_step_m: 0.005
+  friction_cone_deg: 20
+  extremal_threshold_m: 0.003
+  min_contact_points: 6
+  reject_collisions: true
+  batch_samples: 256
+  max_samples: 200000
+clouds:
+  clouds: 2
+  azimuth_step_deg: 22.5
+  observation:
+    views: 4
+    distance_m: 0.5
+    elevation_deg: -30
+    azimuth_offset_deg: 45
+    width: 640
+    height: 480
+    fovy_deg: 45
+    depth_noise_m: 0
+    voxel_m: 0.003
+    normal_radius_m: 0.01
+    points: 1024
+    seed: 0
+judge:
+  world:
+    physics:
+      timestep_s: 0.002
+      cone: elliptic
+      impratio: 10
+      solver_iterations: 50
+      noslip_iterations: 3
+      contact_timeconst_s: 0.004
+      multi_point_contacts: false
+      torsional_friction_m: 0.005
+      rolling_friction_m: 0.0001
+      gravity_m_s2: [0, 0, 0]
+    hand:
+      grip_force_n: 70
+      finger_gain_n_per_m: 5000
+      finger_damping_ns_per_m: 280
+      hand_mass_kg: 0.73
+      pad_friction: 1
+  shake:
+    close_time_s: 0.2
+    settle_time_s: 0.02
+    motions: [forward, pitch_up, pitch_down]
+    translation_m: 0.1
+    translation_time_s: 0.25
+    rotation_deg: 30
+    rotation_time_s: 0.25
+    rotation_axis: [1, 0, 0]
+    hold_translation_m: 0.02
+    hold_rotation_deg: 20
+    lost_distance_m: 0.05
+    stall_speed_m_s: 0.002
+thresholds:
+  min_kl_median_improvement: 0
+  max_budget_excess: 0.1
+snapshots:
+  enabled: true
+  grasps: 12
+  width: 480
+  height: 360
