@@ -42,5 +42,6 @@ set_tests_properties(fault_inject_kill_resume disk_full_resume slurm_end_to_end
                      PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
 
 graspflow_test(learn_tests SOURCES learn_test.cc LIBS graspflow_learn USES_TOOL)
-graspflow_test(bench_smoke_tests SOURCES bench_smoke_test.cc LIBS nlohmann_json::nlohmann_json fmt::fmt
+graspflow_test(bench_smoke_tests SOURCES bench_smoke_test.cc
+               LIBS graspflow_bench nlohmann_json::nlohmann_json fmt::fmt
                USES_TOOL)

@@ -6,10 +6,24 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "graspflow/bench/benchmark.h"
+#include "graspflow/core/error.h"
 #include "test_support.h"
 
 namespace graspflow::testing {
 namespace {
+
+TEST(BenchConfigFiles, ShippedConfigEqualsTheDefaultsAndTheOthersLoad) {
+  const fs::path configs = fs::path(GRASPFLOW_SOURCE_DIR) / "configs";
+  EXPECT_EQ(config_to_yaml(load_config<bench::BenchConfig>(configs / "bench.yaml")),
+            config_to_yaml(bench::BenchConfig{}));
+  for (const char* name : {"smoke.yaml", "paper.yaml", "quick-bench.yaml"})
+    EXPECT_NO_THROW(bench::check_bench_config(load_config<bench::BenchConfig>(configs / name)))
+        << name;
+  bench::BenchConfig no_flow;
+  no_flow.methods = {"mh"};
+  EXPECT_THROW(bench::check_bench_config(no_flow), Error) << "MH needs the flow's budget";
+}
 
 class SmokeBench : public ::testing::Test {
  protected:
