@@ -360,6 +360,30 @@ TEST_F(LearnCli, SmokeRecipeBeatsChanceOnUnseenObjects) {
             0)
       << err;
   EXPECT_NE(out.find("held in the shake test"), std::string::npos) << out;
+
+  // The trained models from the other commands: VAE samples, refined under the classifier.
+  ASSERT_EQ(testing::run_graspflow(fmt::format("sample --sampler vae --model {} --objects {} "
+                                               "--object box_002 -n 30 --seed 4 --out {}",
+                                               path("vae.pt"), path("objs"), path("vae_grasps.h5")),
+                                   &err, &out),
+            0)
+      << err;
+  ASSERT_EQ(testing::run_graspflow(fmt::format("refine --grasps {} --object {}/box_002 "
+                                               "--classifiers stability --stability-model {} "
+                                               "--method gradient --iterations 5 --out {}",
+                                               path("vae_grasps.h5"), path("objs"),
+                                               path("stability.pt"), path("refined.h5")),
+                                   &err, &out),
+            0)
+      << err;
+  EXPECT_NE(out.find("refine: 30 grasps"), std::string::npos) << out;
+  EXPECT_EQ(testing::run_graspflow(fmt::format("refine --grasps {} --object {}/box_002 "
+                                               "--classifiers stability --out {}",
+                                               path("vae_grasps.h5"), path("objs"),
+                                               path("refined2.h5")),
+                                   &err),
+            1);
+  EXPECT_NE(err.find("--stability-model"), std::string::npos) << err;
 }
 
 TEST_F(LearnCli, SingleClassAndWrongSchemaAreRefusedWithoutAModel) {

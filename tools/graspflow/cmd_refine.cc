@@ -8,11 +8,14 @@
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
+#include "graspflow/learn/models.h"
+#include "graspflow/learn/train.h"
 #include "graspflow/refine/execution.h"
 #include "graspflow/refine/output.h"
 #include "graspflow/refine/refine.h"
 #include "graspflow/sim/grasp_io.h"
 #include "graspflow/sim/object_io.h"
+#include "graspflow/sim/observation.h"
 
 namespace graspflow::cli {
 
@@ -20,6 +23,7 @@ namespace {
 
 struct RefineArgs {
   std::string grasps, object, out, config, classifiers, method, budget_from, budget_by = "time";
+  std::string stability_model, cloud;
   std::optional<int> iterations;
   std::uint64_t seed = 0;
   int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -73,10 +77,34 @@ void run_refine(const RefineArgs& a) {
     if (a.handover_point.size() != 3) fail("--handover-point", "expected x,y,z (m)");
     handover_point = Vec3(a.handover_point[0], a.handover_point[1], a.handover_point[2]);
   }
-  const auto classifiers =
-      refine::make_classifiers(cfg.classifiers, cfg, object ? &*object : nullptr, handover_point);
+  // The learned stability classifier lives above refine: built here, the others by refine.
+  std::vector<std::string> analytic = cfg.classifiers;
+  std::erase(analytic, "stability");
+  std::vector<refine::ClassifierPtr> classifiers =
+      analytic.empty() ? std::vector<refine::ClassifierPtr>{}
+                       : refine::make_classifiers(analytic, cfg, object ? &*object : nullptr,
+                                                  handover_point);
+  std::vector<Vec3> cloud;
+  if (analytic.size() != cfg.classifiers.size()) {
+    if (a.stability_model.empty())
+      fail("--classifiers", "'stability' needs --stability-model MODEL.pt");
+    auto model = std::make_shared<const learn::StabilityModel>(
+        learn::StabilityModel::load(a.stability_model));
+    if (!a.cloud.empty()) {
+      cloud = sim::read_observation(a.cloud).points;
+    } else {
+      if (!object) fail("--classifiers", "'stability' needs --cloud C.h5 or --object");
+      learn::CloudConfig clouds;
+      clouds.observation.points = model->num_points();
+      cloud = learn::observe_cloud(*object, clouds, 0);
+    }
+    const auto at = std::find(cfg.classifiers.begin(), cfg.classifiers.end(), "stability");
+    classifiers.insert(classifiers.begin() + (at - cfg.classifiers.begin()),
+                       std::make_shared<learn::StabilityClassifier>(model));
+  }
   refine::Observation obs;
   obs.object = object ? &*object : nullptr;
+  obs.cloud_O = cloud.empty() ? nullptr : &cloud;
   obs.X_OB = refine::base_in_object(cfg.execution);
 
   refine::RefineOptions options = refine::options_from_config(cfg, a.seed, a.threads);
@@ -129,8 +157,15 @@ void add_refine_command(CLI::App& app) {
       ->delimiter(',')
       ->expected(3);
   cmd->add_option("--classifiers", args->classifiers,
-                  "Comma-separated classifiers: execution, handover (default: from the config, "
-                  "execution,handover)");
+                  "Comma-separated classifiers: stability, execution, handover (default: from "
+                  "the config, execution,handover)");
+  cmd->add_option("--stability-model", args->stability_model,
+                  "The stability classifier (TorchScript, graspflow train stability)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--cloud", args->cloud,
+                  "The observed cloud for 'stability' (graspflow observe); default: rendered "
+                  "from --object as in training")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--method", args->method,
                   "kl | logd | js (GraspFlow flows), mh (Metropolis-Hastings), gradient "
                   "(GraspNet gradient ascent); default: from the config (kl)");

@@ -13,6 +13,8 @@
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/progress.h"
+#include "graspflow/learn/models.h"
+#include "graspflow/learn/train.h"
 #include "graspflow/sim/observation.h"
 
 namespace graspflow::cli {
@@ -21,15 +23,39 @@ namespace {
 struct SampleOptions {
   ObjectSource objects;
   std::string object_name, sampler = "antipodal", config_file, cloud_from = "mesh", out_file;
+  std::string model;
   std::int64_t count = 0, seed = 0;
   int threads = 0;
   bool quiet = false;
 };
 
+// The VAE on the object's observed cloud (rendered as in training).
+void run_vae_sample(const SampleOptions& options) {
+  if (options.model.empty()) fail("--sampler vae", "needs --model VAE.pt (graspflow train vae)");
+  { AtomicOutput check(options.out_file); }
+  const learn::VaeModel vae = learn::VaeModel::load(options.model);
+  const sim::ObjectModel object = load_one_object(options.objects, options.object_name);
+  learn::CloudConfig clouds;
+  clouds.observation.points = vae.num_points();
+  const std::vector<Vec3> cloud = learn::observe_cloud(object, clouds, 0);
+  bench::GraspFile file;
+  file.X_OG = vae.sample(cloud, static_cast<std::size_t>(options.count),
+                         static_cast<std::uint64_t>(options.seed));
+  file.object = object.name;
+  file.sampler = "vae";
+  file.seed = static_cast<std::uint64_t>(options.seed);
+  file.config_yaml = "model: " + options.model + "\n" + vae.provenance();
+  file.cloud_from = "observation";
+  bench::write_grasp_file(options.out_file, file);
+  std::printf("sampled %zu grasps on %s with the VAE %s; written to %s\n", file.X_OG.size(),
+              object.name.c_str(), options.model.c_str(), options.out_file.c_str());
+}
+
 void run_sample(const SampleOptions& options) {
   if (options.out_file.empty()) fail("sample", "give --out FILE.h5");
   if (options.count <= 0)
     fail("-n", "the number of grasps must be positive (got {})", options.count);
+  if (options.sampler == "vae") return run_vae_sample(options);
   bench::AntipodalConfig config;
   if (!options.config_file.empty())
     config = load_config<bench::AntipodalConfig>(options.config_file);
@@ -94,10 +120,13 @@ void run_sample(const SampleOptions& options) {
 
 void add_sample_command(CLI::App& app) {
   auto options = std::make_shared<SampleOptions>();
-  CLI::App* cmd = app.add_subcommand("sample", "Sample heuristic grasps on an object");
+  CLI::App* cmd = app.add_subcommand("sample", "Sample grasps on an object (antipodal or VAE)");
   add_object_source_options(*cmd, options->objects);
   cmd->add_option("--object", options->object_name, "Object name in the --objects set");
-  cmd->add_option("--sampler", options->sampler, "Sampler")->check(CLI::IsMember({"antipodal"}));
+  cmd->add_option("--sampler", options->sampler, "Sampler: antipodal (heuristic) or vae (learned)")
+      ->check(CLI::IsMember({"antipodal", "vae"}));
+  cmd->add_option("--model", options->model, "The VAE (TorchScript) for --sampler vae")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--config", options->config_file,
                   "Sampler config YAML (default: built-in, as configs/sampler.yaml)")
       ->check(CLI::ExistingFile);
