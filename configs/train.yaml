@@ -47,7 +47,8 @@ vae:
   mlp_layers: [256, 256]
   coordinate_scale_m: 0.1
   kl_weight: 0.01
-  epochs: 40
+  kl_warmup_epochs: 5
+  epochs: 30
   batch: 128
   learning_rate: 0.001
   augment_rotation: true

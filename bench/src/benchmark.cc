@@ -148,7 +148,9 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
   const std::vector<const sim::ObjectModel*> objects = select_objects(all_objects, config.objects);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                             static_cast<std::size_t>(options.threads));
-  learn::set_torch_threads(options.threads);
+  // One LibTorch thread: on 200-grasp chunks its intra-op threads cost more than they give
+  // (graspflow benchmark stability: 0.39 s per 1000 grasps with gradients on 1, 0.59 s on 2).
+  learn::set_torch_threads(1);
   const auto stability =
       std::make_shared<const learn::StabilityModel>(learn::StabilityModel::load(config.models.stability));
   std::optional<learn::VaeModel> vae;

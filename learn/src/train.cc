@@ -167,6 +167,24 @@ std::vector<torch::Tensor> parameters(const torch::jit::Module& m) {
   return p;
 }
 
+// The samples in blocks of kVaeBlock grasps of one object, blocks shuffled: a batch then spans
+// batch / kVaeBlock objects, and the cloud code (the costly part) runs once per object in it.
+constexpr std::size_t kVaeBlock = 32;
+std::vector<std::size_t> object_blocks(const std::vector<Sample>& samples, Rng& rng) {
+  std::map<std::int32_t, std::vector<std::size_t>> by_object;
+  for (std::size_t i : permutation(samples.size(), rng)) by_object[samples[i].object].push_back(i);
+  std::vector<std::vector<std::size_t>> blocks;
+  for (auto& [object, members] : by_object)
+    for (std::size_t b = 0; b < members.size(); b += kVaeBlock)
+      blocks.emplace_back(members.begin() + static_cast<std::ptrdiff_t>(b),
+                          members.begin() + static_cast<std::ptrdiff_t>(
+                                                std::min(members.size(), b + kVaeBlock)));
+  std::vector<std::size_t> order;
+  for (std::size_t b : permutation(blocks.size(), rng))
+    order.insert(order.end(), blocks[b].begin(), blocks[b].end());
+  return order;
+}
+
 void set_provenance(torch::jit::Module& m, const std::string& provenance) {
   m.setattr("provenance", provenance);
 }
@@ -361,16 +379,20 @@ std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& con
   for (int epoch = 1; epoch <= c.epochs; ++epoch) {
     const auto start = std::chrono::steady_clock::now();
     Rng rng(config.seed, {kEpochStream, static_cast<std::uint64_t>(epoch)});
-    const std::vector<std::size_t> order = permutation(data.train.size(), rng);
+    const std::vector<std::size_t> order = object_blocks(data.train, rng);
     EpochLog e;
     e.epoch = epoch;
+    // KL warm-up: the weight grows linearly to kl_weight over the first kl_warmup_epochs, so
+    // the decoder learns to use z before the prior pulls the posterior onto it.
+    const double kl_weight =
+        c.kl_weight * std::min(1.0, static_cast<double>(epoch) / std::max(1, c.kl_warmup_epochs));
     for (std::size_t first = 0; first < order.size(); first += static_cast<std::size_t>(c.batch)) {
       const std::span<const std::size_t> idx(
           order.data() + first, std::min<std::size_t>(static_cast<std::size_t>(c.batch),
                                                       order.size() - first));
       optimizer.zero_grad();
       const auto [recon, kl] = batch_loss(data.train, idx, &rng);
-      const torch::Tensor loss = recon + c.kl_weight * kl;
+      const torch::Tensor loss = recon + kl_weight * kl;
       loss.backward();
       optimizer.step();
       const double w = static_cast<double>(idx.size()) / static_cast<double>(order.size());

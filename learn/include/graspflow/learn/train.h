@@ -112,8 +112,9 @@ struct VaeTrainConfig {
   std::vector<int> mlp_layers{256, 256};
   double coordinate_scale_m = 0.1;
   double kl_weight = 0.01;
-  int epochs = 40;
-  int batch = 128;
+  int kl_warmup_epochs = 5;  // the KL weight grows linearly to kl_weight over these
+  int epochs = 30;
+  int batch = 128;  // grasps of batch / 32 objects (blocks of 32 grasps of one object)
   double learning_rate = 1e-3;
   bool augment_rotation = true;  // rotates cloud and grasps together about the vertical axis
   int validation_per_category = 1;
@@ -125,6 +126,7 @@ struct VaeTrainConfig {
     v("mlp_layers", mlp_layers);
     v("coordinate_scale_m", coordinate_scale_m, positive());
     v("kl_weight", kl_weight, non_negative());
+    v("kl_warmup_epochs", kl_warmup_epochs, in_range(0, 100000));
     v("epochs", epochs, in_range(1, 100000));
     v("batch", batch, in_range(1, 1000000));
     v("learning_rate", learning_rate, positive());
