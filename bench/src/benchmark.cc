@@ -351,6 +351,12 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
         }
       }
     }
+    if (options.progress) {  // one line per object, for logs (the bar is terminal-only)
+      const double elapsed = seconds_since(start);
+      std::fprintf(stderr, "bench: %zu/%zu objects done (%s), %.0f s, ETA %.0f s\n", oi + 1,
+                   objects.size(), ctx.object->name.c_str(), elapsed,
+                   elapsed / static_cast<double>(oi + 1) * static_cast<double>(objects.size() - oi - 1));
+    }
   }
   progress.finish();
   fill_relative_improvements(report.rows, zero_before);
