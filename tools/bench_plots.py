@@ -52,6 +52,7 @@ def main():
     except ImportError:
         die(3, f"matplotlib is missing for {sys.executable}: run tools/install-deps")
 
+    FLOOR = 1 / 32
     # Panels and boxes in order of first appearance, as in the report's tables.
     panels = {}
     for row in rows:
@@ -59,7 +60,8 @@ def main():
         if row["skipped"] or value is None:
             continue
         boxes = panels.setdefault(row["classifiers"], {})
-        boxes.setdefault(f'{row["sampler"]}\n{row["method"]}', []).append(float(value))
+        # Ratios on a log axis; an object that lost every success (ratio 0) is drawn at FLOOR.
+        boxes.setdefault(f'{row["sampler"]}\n{row["method"]}', []).append(max(float(value), FLOOR))
 
     count = max(1, len(panels))
     fig, axes = plt.subplots(1, count, figsize=(4.5 * count, 4.5), squeeze=False)
@@ -75,8 +77,9 @@ def main():
                 -0.15 + 0.3 * j / (len(values) - 1) for j in range(len(values))]
             ax.plot([i + o for o in offsets], values, "o", color="black", alpha=0.5, markersize=4)
         ax.axhline(1.0, linestyle="--", color="gray", linewidth=1)
+        ax.set_yscale("log", base=2)
         ax.set_title(f"classifiers {classifiers}")
-        ax.set_ylabel("relative improvement (after / before)")
+        ax.set_ylabel(f"relative improvement (after / before; 0 drawn at {FLOOR})")
         ax.tick_params(axis="x", labelsize=8)
     fig.tight_layout()
 

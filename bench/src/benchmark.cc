@@ -278,8 +278,12 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
                           with_gradient ? std::span<refine::Tangent>(grad)
                                         : std::span<refine::Tangent>());
           };
-          const double tv = median_time([&] { eval(false); }, 3);
-          const double tg = median_time([&] { eval(true); }, 3);
+          // Warm-up first: LibTorch's graph executor profiles and optimises a graph on its
+          // first runs (separately with and without gradients), which would inflate either.
+          eval(false);
+          eval(true);
+          const double tv = median_time([&] { eval(false); }, 5);
+          const double tg = median_time([&] { eval(true); }, 5);
           gradient_cost = std::max(1.0, tg / std::max(tv, 1e-9));
         }
         refine::ComputeUsed flow_used;
