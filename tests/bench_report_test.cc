@@ -502,10 +502,10 @@ TEST(BenchReport, CsvHasHeaderOneLinePerRowAndQuotes) {
   ASSERT_EQ(lines.size(), rows.size() + 1);
   EXPECT_EQ(lines[0],
             "object,category,sampler,method,classifiers,grasps,stable_before,stable_after,"
-            "success_before,success_after,executable_after,relative_improvement,"
-            "value_evaluations,gradient_evaluations,cost_units,budget_cost_units,wall_s,"
+            "success_before,success_after,executable_after,stable_executable_after,"
+            "relative_improvement,value_evaluations,gradient_evaluations,cost_units,budget_cost_units,wall_s,"
             "budget_wall_s,note,skipped");
-  EXPECT_EQ(lines[1].rfind("o1,mug,vae,kl,S,100,10,20,10,20,7,2,", 0), 0u) << lines[1];
+  EXPECT_EQ(lines[1].rfind("o1,mug,vae,kl,S,100,10,20,10,20,7,,2,", 0), 0u) << lines[1];
   // -1 and absent relative improvement are empty cells; the note is quoted, quotes doubled.
   EXPECT_NE(lines[2].find(",\"has, comma and \"\"quote\"\"\",false"), std::string::npos)
       << lines[2];
@@ -516,7 +516,7 @@ TEST(BenchReport, CsvHasHeaderOneLinePerRowAndQuotes) {
   with_nan[0].wall_s = std::numeric_limits<double>::quiet_NaN();
   write_results_csv(dir / "nan.csv", with_nan);
   const std::string text = read_bytes(dir / "nan.csv");
-  EXPECT_NE(text.find("\no1,mug,vae,kl,S,100,10,20,10,20,7,2,0,0,100,0,,0,,false\n"),
+  EXPECT_NE(text.find("\no1,mug,vae,kl,S,100,10,20,10,20,7,,2,0,0,100,0,,0,,false\n"),
             std::string::npos)
       << text;
 }

@@ -320,9 +320,11 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
           const Judged after = judge(r.X_OG);
           row.stable_after = successes(after, "S");
           row.success_after = successes(after, set);
-          if (set != "S") {
-            row.executable_after = 0;
-            for (auto e : after.executable) row.executable_after += e;
+          // Executability after refinement for every set, so S can be compared with S+E.
+          row.executable_after = row.stable_executable_after = 0;
+          for (std::size_t i = 0; i < after.executable.size(); ++i) {
+            row.executable_after += after.executable[i];
+            row.stable_executable_after += after.executable[i] && after.stable[i];
           }
           row.value_evaluations = r.used.value_evaluations;
           row.gradient_evaluations = r.used.gradient_evaluations;

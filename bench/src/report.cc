@@ -76,6 +76,8 @@ Json to_json(const BenchRow& r) {
           {"success_before", r.success_before},
           {"success_after", r.success_after},
           {"executable_after", r.executable_after < 0 ? Json(nullptr) : Json(r.executable_after)},
+          {"stable_executable_after",
+           r.stable_executable_after < 0 ? Json(nullptr) : Json(r.stable_executable_after)},
           {"relative_improvement", number(r.relative_improvement)},
           {"value_evaluations", r.value_evaluations},
           {"gradient_evaluations", r.gradient_evaluations},
@@ -336,17 +338,20 @@ void write_results_json(const std::filesystem::path& path, const BenchReport& re
 void write_results_csv(const std::filesystem::path& path, const std::vector<BenchRow>& rows) {
   std::string out =
       "object,category,sampler,method,classifiers,grasps,stable_before,stable_after,"
-      "success_before,success_after,executable_after,relative_improvement,value_evaluations,"
+      "success_before,success_after,executable_after,stable_executable_after,"
+      "relative_improvement,value_evaluations,"
       "gradient_evaluations,cost_units,budget_cost_units,wall_s,budget_wall_s,note,skipped\n";
   for (const BenchRow& r : rows) {
     const std::string executable =
         r.executable_after < 0 ? "" : fmt::format("{}", r.executable_after);
+    const std::string stable_executable =
+        r.stable_executable_after < 0 ? "" : fmt::format("{}", r.stable_executable_after);
     const std::string ri = r.relative_improvement ? csv_number(*r.relative_improvement) : "";
     out += fmt::format(
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_field(r.object),
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_field(r.object),
         csv_field(r.category), csv_field(r.sampler), csv_field(r.method), csv_field(r.classifiers),
         r.grasps, r.stable_before, r.stable_after, r.success_before, r.success_after, executable,
-        ri, r.value_evaluations, r.gradient_evaluations, csv_number(r.cost_units),
+        stable_executable, ri, r.value_evaluations, r.gradient_evaluations, csv_number(r.cost_units),
         csv_number(r.budget_cost_units), csv_number(r.wall_s), csv_number(r.budget_wall_s),
         csv_field(r.note), r.skipped ? "true" : "false");
   }

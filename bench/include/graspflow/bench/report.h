@@ -32,7 +32,8 @@ struct BenchRow {
   std::string object, category, sampler, method, classifiers;
   std::int64_t grasps = 0, stable_before = 0, stable_after = 0, success_before = 0,
                success_after = 0;
-  std::int64_t executable_after = -1;  // -1: not computed
+  std::int64_t executable_after = -1;         // -1: not computed
+  std::int64_t stable_executable_after = -1;  // stable and executable; -1: not computed
   std::optional<double> relative_improvement;
   std::int64_t value_evaluations = 0, gradient_evaluations = 0;
   double cost_units = 0;         // evaluations weighted by their measured cost
