@@ -13,6 +13,7 @@ classifier_sets: [S, S+E, S+E+H]
 flow_iterations: 50
 gradient_iterations: 50
 mh_match: cost
+gradient_cost: 0
 zero_before: exclude
 models:
   stability: out/models/stability.pt

@@ -266,8 +266,8 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
         }
         const auto classifiers = classifier_set(set, stability, config, ctx);
         // r = cost of a value-and-gradient evaluation over a value-only one, measured here.
-        double gradient_cost = 1;
-        {
+        double gradient_cost = config.gradient_cost;
+        if (gradient_cost <= 0) {
           std::vector<double> logit(X0.size());
           std::vector<refine::Tangent> grad(X0.size());
           std::vector<std::size_t> ids(X0.size());

@@ -109,6 +109,10 @@ struct BenchConfig {
   int flow_iterations = 50;
   int gradient_iterations = 50;
   std::string mh_match = "cost";
+  // r, the cost of a value-and-gradient evaluation in value evaluations; 0: measured per object
+  // and classifier set (then MH's iteration count depends on the machine's timing; give r to
+  // make the whole run deterministic).
+  double gradient_cost = 0.0;
   std::string zero_before = "exclude";
   BenchModels models;
   refine::FlowConfig flow;
@@ -133,6 +137,7 @@ struct BenchConfig {
     v("flow_iterations", flow_iterations, in_range(1, 100000));
     v("gradient_iterations", gradient_iterations, in_range(1, 100000));
     v.choice("mh_match", mh_match, {"cost", "time"});
+    v("gradient_cost", gradient_cost, non_negative());
     v.choice("zero_before", zero_before, {"exclude", "add_one"});
     v.section("models", models);
     v.section("flow", flow);
