@@ -23,8 +23,8 @@ namespace {
 using testing::TempDir;
 
 TEST(LearnConfig, ShippedConfigEqualsTheDefaults) {
-  const auto loaded = load_config<TrainConfig>(std::filesystem::path(GRASPFLOW_SOURCE_DIR) /
-                                               "configs/train.yaml");
+  const auto loaded =
+      load_config<TrainConfig>(std::filesystem::path(GRASPFLOW_SOURCE_DIR) / "configs/train.yaml");
   EXPECT_EQ(config_to_yaml(loaded), config_to_yaml(TrainConfig{}));
 }
 
@@ -199,7 +199,8 @@ TEST_F(TrainedTiny, MovingCloudAndGraspsTogetherKeepsTheLogits) {
   for (const Sample& s : set_->data.validation) X.push_back(M * s.X_OG);
   std::vector<double> moved(X.size());
   m.evaluate(cloud, X, moved, {});
-  for (std::size_t i = 0; i < d.size(); ++i) EXPECT_NEAR(moved[i], d[i], 1e-3 * (1 + std::abs(d[i])));
+  for (std::size_t i = 0; i < d.size(); ++i)
+    EXPECT_NEAR(moved[i], d[i], 1e-3 * (1 + std::abs(d[i])));
 }
 
 TEST_F(TrainedTiny, TrainingIsDeterministicBySeed) {
@@ -214,12 +215,14 @@ TEST_F(TrainedTiny, TrainingIsDeterministicBySeed) {
   s.config.seed += 1;
   options.out = dir / "other.pt";
   train_stability(s.data, s.config, "provenance: test", options);
-  EXPECT_NE(logits_of(StabilityModel::load(dir / "other.pt"), s), logits_of(StabilityModel::load(*dir_ / "m.pt"), s));
+  EXPECT_NE(logits_of(StabilityModel::load(dir / "other.pt"), s),
+            logits_of(StabilityModel::load(*dir_ / "m.pt"), s));
 }
 
 TEST_F(TrainedTiny, IsARefineClassifier) {
   auto model = std::make_shared<const StabilityModel>(StabilityModel::load(*dir_ / "m.pt"));
-  const std::vector<refine::ClassifierPtr> classifiers{std::make_shared<StabilityClassifier>(model)};
+  const std::vector<refine::ClassifierPtr> classifiers{
+      std::make_shared<StabilityClassifier>(model)};
   std::vector<Pose> X;
   for (const Sample& s : set_->data.validation) X.push_back(s.X_OG);
   refine::Observation obs;
@@ -245,9 +248,7 @@ TEST_F(TrainedTiny, BadModelsAndCloudsAreRefused) {
   EXPECT_THROW(m.evaluate(cloud, X, d, {}), Error);
   cloud.push_back(Vec3(std::nan(""), 0, 0));
   EXPECT_THROW(m.evaluate(cloud, X, d, {}), Error);
-  {
-    std::ofstream(*dir_ / "corrupt.pt") << "not a zip archive";
-  }
+  { std::ofstream(*dir_ / "corrupt.pt") << "not a zip archive"; }
   EXPECT_THROW(StabilityModel::load(*dir_ / "corrupt.pt"), Error);
   EXPECT_THROW(StabilityModel::load(*dir_ / "missing.pt"), Error);
   EXPECT_THROW(VaeModel::load(*dir_ / "m.pt"), Error) << "a stability model is not a VAE";
@@ -284,8 +285,9 @@ TEST(LearnVae, LearnsAndSamplesDeterministically) {
     EXPECT_TRUE(a[i].isApprox(b[i]));
     EXPECT_LT(orthonormality_error(a[i].linear()), 1e-9);
     EXPECT_LT(a[i].linear().col(2).z(), -0.95) << "approach points down, as in the training set";
-    widest_turn = std::max(widest_turn, std::acos(std::clamp(
-        std::abs(a[i].linear().col(0).dot(a[0].linear().col(0))), 0.0, 1.0)));
+    widest_turn = std::max(
+        widest_turn,
+        std::acos(std::clamp(std::abs(a[i].linear().col(0).dot(a[0].linear().col(0))), 0.0, 1.0)));
     mean_tcp_distance += (a[i] * Vec3(0, 0, grasp_frame::kTcpZ) - top_tcp).norm();
   }
   EXPECT_LT(mean_tcp_distance / 50, 0.01) << "samples put the pads where the training grasps do";
@@ -307,10 +309,10 @@ class LearnCli : public ::testing::Test {
                                              "vae:\n  epochs: 4\n";
     }
     std::string err;
-    ASSERT_EQ(testing::run_graspflow(fmt::format("objects --config {} --out {}",
-                                                 (*dir_ / "objects.yaml").string(),
-                                                 (*dir_ / "objs").string()),
-                                     &err),
+    ASSERT_EQ(testing::run_graspflow(
+                  fmt::format("objects --config {} --out {}", (*dir_ / "objects.yaml").string(),
+                              (*dir_ / "objs").string()),
+                  &err),
               0)
         << err;
     ASSERT_EQ(testing::run_graspflow(
@@ -328,35 +330,35 @@ TempDir* LearnCli::dir_ = nullptr;
 
 TEST_F(LearnCli, SmokeRecipeBeatsChanceOnUnseenObjects) {
   std::string err, out;
-  ASSERT_EQ(testing::run_graspflow(fmt::format("train stability --objects {} --shards {} --config "
-                                               "{} --out {} -q",
-                                               path("objs"), path("shards"), path("train.yaml"),
-                                               path("stability.pt")),
-                                   &err, &out),
+  ASSERT_EQ(testing::run_graspflow(
+                fmt::format("train stability --objects {} --shards {} --config "
+                            "{} --out {} -q",
+                            path("objs"), path("shards"), path("train.yaml"), path("stability.pt")),
+                &err, &out),
             0)
       << err;
-  ASSERT_EQ(testing::run_graspflow(fmt::format("evaluate stability --objects {} --shards {} "
-                                               "--config {} --model {} -q",
-                                               path("objs"), path("shards"), path("train.yaml"),
-                                               path("stability.pt")),
-                                   &err, &out),
+  ASSERT_EQ(testing::run_graspflow(
+                fmt::format("evaluate stability --objects {} --shards {} "
+                            "--config {} --model {} -q",
+                            path("objs"), path("shards"), path("train.yaml"), path("stability.pt")),
+                &err, &out),
             0)
       << err;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(out, m, std::regex(R"(ROC-AUC ([0-9.]+))"))) << out;
   EXPECT_GT(std::stod(m[1]), 0.6) << out;
-  ASSERT_EQ(testing::run_graspflow(fmt::format("train vae --objects {} --shards {} --config {} "
-                                               "--out {} -q",
-                                               path("objs"), path("shards"), path("train.yaml"),
-                                               path("vae.pt")),
-                                   &err, &out),
+  ASSERT_EQ(testing::run_graspflow(
+                fmt::format("train vae --objects {} --shards {} --config {} "
+                            "--out {} -q",
+                            path("objs"), path("shards"), path("train.yaml"), path("vae.pt")),
+                &err, &out),
             0)
       << err;
-  ASSERT_EQ(testing::run_graspflow(fmt::format("evaluate vae --objects {} --shards {} --config {} "
-                                               "--model {} -n 40 -q",
-                                               path("objs"), path("shards"), path("train.yaml"),
-                                               path("vae.pt")),
-                                   &err, &out),
+  ASSERT_EQ(testing::run_graspflow(
+                fmt::format("evaluate vae --objects {} --shards {} --config {} "
+                            "--model {} -n 40 -q",
+                            path("objs"), path("shards"), path("train.yaml"), path("vae.pt")),
+                &err, &out),
             0)
       << err;
   EXPECT_NE(out.find("held in the shake test"), std::string::npos) << out;
@@ -377,12 +379,12 @@ TEST_F(LearnCli, SmokeRecipeBeatsChanceOnUnseenObjects) {
             0)
       << err;
   EXPECT_NE(out.find("refine: 30 grasps"), std::string::npos) << out;
-  EXPECT_EQ(testing::run_graspflow(fmt::format("refine --grasps {} --object {}/box_002 "
-                                               "--classifiers stability --out {}",
-                                               path("vae_grasps.h5"), path("objs"),
-                                               path("refined2.h5")),
-                                   &err),
-            1);
+  EXPECT_EQ(
+      testing::run_graspflow(fmt::format("refine --grasps {} --object {}/box_002 "
+                                         "--classifiers stability --out {}",
+                                         path("vae_grasps.h5"), path("objs"), path("refined2.h5")),
+                             &err),
+      1);
   EXPECT_NE(err.find("--stability-model"), std::string::npos) << err;
 }
 
@@ -399,10 +401,11 @@ TEST_F(LearnCli, SingleClassAndWrongSchemaAreRefusedWithoutAModel) {
       "f.close()\n",
       path("shards"), empty);
   ASSERT_EQ(std::system(fmt::format("/usr/bin/python3 -c \"{}\"", script).c_str()), 0);
-  EXPECT_EQ(testing::run_graspflow(fmt::format("train stability --objects {} --shards {} --out {} -q",
-                                               path("objs"), empty, path("bad.pt")),
-                                   &err),
-            1);
+  EXPECT_EQ(
+      testing::run_graspflow(fmt::format("train stability --objects {} --shards {} --out {} -q",
+                                         path("objs"), empty, path("bad.pt")),
+                             &err),
+      1);
   EXPECT_NE(err.find("single class"), std::string::npos) << err;
   EXPECT_FALSE(std::filesystem::exists(path("bad.pt")));
 

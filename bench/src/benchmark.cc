@@ -151,8 +151,8 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
   // One LibTorch thread: on 200-grasp chunks its intra-op threads cost more than they give
   // (graspflow benchmark stability: 0.39 s per 1000 grasps with gradients on 1, 0.59 s on 2).
   learn::set_torch_threads(1);
-  const auto stability =
-      std::make_shared<const learn::StabilityModel>(learn::StabilityModel::load(config.models.stability));
+  const auto stability = std::make_shared<const learn::StabilityModel>(
+      learn::StabilityModel::load(config.models.stability));
   std::optional<learn::VaeModel> vae;
   if (contains(config.samplers, "vae")) vae = learn::VaeModel::load(config.models.vae);
 
@@ -190,7 +190,7 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
     ctx.handle_O = ctx.object->part_centroid(config.handover.part);
     const std::optional<refine::HandoverClassifier> handover =
         ctx.handle_O ? std::optional<refine::HandoverClassifier>(std::in_place, config.handover,
-                                                                   *ctx.handle_O)
+                                                                 *ctx.handle_O)
                      : std::nullopt;
 
     auto judge = [&](const std::vector<Pose>& X) {
@@ -274,9 +274,9 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
           for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = i;
           auto eval = [&](bool with_gradient) {
             for (const auto& c : classifiers)
-              c->evaluate(X0, ids, ctx.obs, nullptr, logit,
-                          with_gradient ? std::span<refine::Tangent>(grad)
-                                        : std::span<refine::Tangent>());
+              c->evaluate(
+                  X0, ids, ctx.obs, nullptr, logit,
+                  with_gradient ? std::span<refine::Tangent>(grad) : std::span<refine::Tangent>());
           };
           // Warm-up first: LibTorch's graph executor profiles and optimises a graph on its
           // first runs (separately with and without gradients), which would inflate either.
@@ -294,7 +294,8 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
         for (const auto& m : config.methods)
           if (m != "kl") order.push_back(m);
         for (const std::string& method : order) {
-          progress.set_label(fmt::format("bench {} {} {} {}", ctx.object->name, sampler, set, method));
+          progress.set_label(
+              fmt::format("bench {} {} {} {}", ctx.object->name, sampler, set, method));
           refine::RefineOptions ro;
           ro.method = refine::parse_method(method);
           ro.flow = config.flow;
@@ -302,7 +303,8 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
           ro.gradient = config.gradient;
           ro.seed = config.seed + 1000003 * oi + 7919 * si;
           ro.threads = options.threads;
-          ro.iterations = method == "gradient" ? config.gradient_iterations : config.flow_iterations;
+          ro.iterations =
+              method == "gradient" ? config.gradient_iterations : config.flow_iterations;
           BenchRow row = row_base();
           row.method = method;
           if (method == "mh") {
@@ -348,8 +350,8 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
             notes.push_back(fmt::format(
                 "snapshots: {}, {} grasps of the {} sampler before and after kl (S); green = "
                 "stable in the shake test, red = not",
-                ctx.object->name, std::min<int>(config.snapshots.grasps, static_cast<int>(X0.size())),
-                sampler));
+                ctx.object->name,
+                std::min<int>(config.snapshots.grasps, static_cast<int>(X0.size())), sampler));
             snapshot_done = true;
           }
           report.rows.push_back(row);
@@ -359,9 +361,10 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
     }
     if (options.progress) {  // one line per object, for logs (the bar is terminal-only)
       const double elapsed = seconds_since(start);
-      std::fprintf(stderr, "bench: %zu/%zu objects done (%s), %.0f s, ETA %.0f s\n", oi + 1,
-                   objects.size(), ctx.object->name.c_str(), elapsed,
-                   elapsed / static_cast<double>(oi + 1) * static_cast<double>(objects.size() - oi - 1));
+      std::fprintf(
+          stderr, "bench: %zu/%zu objects done (%s), %.0f s, ETA %.0f s\n", oi + 1, objects.size(),
+          ctx.object->name.c_str(), elapsed,
+          elapsed / static_cast<double>(oi + 1) * static_cast<double>(objects.size() - oi - 1));
     }
   }
   progress.finish();
@@ -374,21 +377,22 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
     for (const GroupSummary& g : summarize_groups(report.rows)) {
       if (g.method != "kl" || g.classifiers != "S") continue;
       if (g.relative_improvement.n == 0)  // no object had a success before: nothing to judge
-        notes.push_back(fmt::format("threshold on kl (S) from {} samples not checked: no object "
-                                    "with a successful grasp before refinement",
-                                    g.sampler));
+        notes.push_back(
+            fmt::format("threshold on kl (S) from {} samples not checked: no object "
+                        "with a successful grasp before refinement",
+                        g.sampler));
       else if (!(g.relative_improvement.median >= th.min_kl_median_improvement))
-        outcome.threshold_failures.push_back(fmt::format(
-            "kl (S) from {} samples: median relative improvement {:.3f} < {:.3f}", g.sampler,
-            g.relative_improvement.median, th.min_kl_median_improvement));
+        outcome.threshold_failures.push_back(
+            fmt::format("kl (S) from {} samples: median relative improvement {:.3f} < {:.3f}",
+                        g.sampler, g.relative_improvement.median, th.min_kl_median_improvement));
     }
   if (th.max_budget_excess >= 0)
     for (const ComputeCheck& c : compute_checks(report.rows))
       if (c.cost_ratio > 1 + th.max_budget_excess)
-        outcome.threshold_failures.push_back(fmt::format(
-            "{} on {} ({}, {}): cost {:.4g} is {:.3f} x the flow's (limit {:.2f})", c.method,
-            c.object, c.sampler, c.classifiers, c.cost_units, c.cost_ratio,
-            1 + th.max_budget_excess));
+        outcome.threshold_failures.push_back(
+            fmt::format("{} on {} ({}, {}): cost {:.4g} is {:.3f} x the flow's (limit {:.2f})",
+                        c.method, c.object, c.sampler, c.classifiers, c.cost_units, c.cost_ratio,
+                        1 + th.max_budget_excess));
 
   outcome.wall_s = seconds_since(start);
   report.settings = {
@@ -399,9 +403,9 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
       {"samplers", fmt::format("{}", fmt::join(config.samplers, ", "))},
       {"methods", fmt::format("{}", fmt::join(config.methods, ", "))},
       {"classifier sets", fmt::format("{}", fmt::join(config.classifier_sets, ", "))},
-      {"flow", fmt::format("{} iterations, eta_trans {}, eta_rot {}, gamma {}",
-                           config.flow_iterations, config.flow.eta_trans, config.flow.eta_rot,
-                           config.flow.gamma)},
+      {"flow",
+       fmt::format("{} iterations, eta_trans {}, eta_rot {}, gamma {}", config.flow_iterations,
+                   config.flow.eta_trans, config.flow.eta_rot, config.flow.gamma)},
       {"MH budget", config.mh_match == "cost"
                         ? "the flow's cost in value-evaluation units (gradient evaluations "
                           "weighted by their measured cost)"

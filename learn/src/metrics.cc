@@ -47,8 +47,8 @@ double roc_auc(std::span<const double> scores, std::span<const std::int8_t> labe
 
 double average_precision(std::span<const double> scores, std::span<const std::int8_t> labels) {
   const std::vector<std::size_t> order = by_score(scores, labels);
-  const double total_pos = static_cast<double>(std::count_if(
-      labels.begin(), labels.end(), [](std::int8_t l) { return l != 0; }));
+  const double total_pos = static_cast<double>(
+      std::count_if(labels.begin(), labels.end(), [](std::int8_t l) { return l != 0; }));
   if (total_pos == 0) return std::numeric_limits<double>::quiet_NaN();
   double tp = 0, seen = 0, ap = 0, last_recall = 0;
   for (std::size_t i = 0; i < order.size();) {

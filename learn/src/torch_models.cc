@@ -43,7 +43,8 @@ double matmul_gflops(int repeats) {
   for (int i = 0; i < std::max(repeats, 1); ++i) {
     const auto start = std::chrono::steady_clock::now();
     const torch::Tensor c = torch::matmul(a, b);
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     rates.push_back(2.0 * 1024 * 1024 * 1024 / s / 1e9);
   }
   std::sort(rates.begin(), rates.end());
@@ -99,15 +100,17 @@ std::string mlp(torch::jit::Module& m, Rng& rng, const std::string& prefix, cons
     const double bound = 1.0 / std::sqrt(static_cast<double>(in));
     torch::Tensor w = torch::empty({in, out}, torch::kFloat64);
     torch::Tensor b = torch::empty({out}, torch::kFloat64);
-    for (std::int64_t k = 0; k < w.numel(); ++k) w.data_ptr<double>()[k] = rng.uniform(-bound, bound);
-    for (std::int64_t k = 0; k < b.numel(); ++k) b.data_ptr<double>()[k] = rng.uniform(-bound, bound);
+    for (std::int64_t k = 0; k < w.numel(); ++k)
+      w.data_ptr<double>()[k] = rng.uniform(-bound, bound);
+    for (std::int64_t k = 0; k < b.numel(); ++k)
+      b.data_ptr<double>()[k] = rng.uniform(-bound, bound);
     const std::string name = fmt::format("{}{}", prefix, i);
     m.register_parameter(name + "_w", w.to(torch::kFloat32).requires_grad_(true), false);
     m.register_parameter(name + "_b", b.to(torch::kFloat32).requires_grad_(true), false);
     const bool relu = !(last_linear && i + 1 == widths.size());
     code += fmt::format("        {v} = {o}torch.matmul({v}, self.{n}_w) + self.{n}_b{c}\n",
-                        fmt::arg("v", var), fmt::arg("n", name), fmt::arg("o", relu ? "torch.relu(" : ""),
-                        fmt::arg("c", relu ? ")" : ""));
+                        fmt::arg("v", var), fmt::arg("n", name),
+                        fmt::arg("o", relu ? "torch.relu(" : ""), fmt::arg("c", relu ? ")" : ""));
     in = out;
   }
   return code;
@@ -148,8 +151,8 @@ torch::jit::Module build_stability_module(const StabilityTrainConfig& config, in
   m.register_buffer("centre", torch::tensor({0.0, 0.0, 0.06}, torch::kFloat32));
   m.register_buffer("axes", torch::tensor({0.11, 0.035, 0.07}, torch::kFloat32));
   const std::string point_mlp = mlp(m, rng, "p", "h", 3, config.point_layers, false);
-  const std::string head_mlp = mlp(m, rng, "h", "x", config.point_layers.back() + 3,
-                                   config.head_layers, false);
+  const std::string head_mlp =
+      mlp(m, rng, "h", "x", config.point_layers.back() + 3, config.head_layers, false);
   const int last = config.head_layers.back();
   const std::string out_mlp = mlp(m, rng, "out", "logit", last, {1}, true);
   const std::string aux_mlp = mlp(m, rng, "aux", "aux", last, {6}, true);
@@ -206,13 +209,15 @@ torch::jit::Module build_vae_module(const VaeTrainConfig& config, int num_points
         t = (grasps[:, :3, 3] - mean) / self.scale
         r = grasps[:, :3, :2].reshape(b, 6)
         x = torch.cat([code.unsqueeze(0).expand(b, -1), t, r], dim=1)
-)" + encoder_mlp + R"(
+)" + encoder_mlp +
+                R"(
         return x
 
     def decode_code(self, code: Tensor, mean: Tensor, z: Tensor) -> Tensor:
         b = z.size(0)
         x = torch.cat([code.unsqueeze(0).expand(b, -1), z], dim=1)
-)" + decoder_mlp + R"(
+)" + decoder_mlp +
+                R"(
         q = x[:, :4]
         q = q / (q * q).sum(dim=1, keepdim=True).sqrt().clamp_min(1e-8)
         t = x[:, 4:] * self.scale + mean
@@ -357,7 +362,8 @@ void StabilityModel::evaluate(std::span<const Vec3> cloud_O, std::span<const Pos
       d = impl_->module.forward({cloud, X}).toTensor();
     } else {
       // The tangent step of classifier.h at zero: t + v, R (I + [phi]x) (first order).
-      const torch::Tensor xi = torch::zeros({static_cast<std::int64_t>(n), 6}, as).requires_grad_(true);
+      const torch::Tensor xi =
+          torch::zeros({static_cast<std::int64_t>(n), 6}, as).requires_grad_(true);
       const torch::Tensor v = xi.slice(1, 0, 3), phi = xi.slice(1, 3, 6);
       const torch::Tensor zero = torch::zeros({static_cast<std::int64_t>(n)}, as);
       const torch::Tensor px = phi.select(1, 0), py = phi.select(1, 1), pz = phi.select(1, 2);
@@ -365,8 +371,7 @@ void StabilityModel::evaluate(std::span<const Vec3> cloud_O, std::span<const Pos
           torch::stack({zero, -pz, py, pz, zero, -px, -py, px, zero}, 1).reshape({-1, 3, 3});
       const torch::Tensor R = X.slice(1, 0, 3).slice(2, 0, 3);
       const torch::Tensor t = X.slice(1, 0, 3).select(2, 3);
-      const torch::Tensor top =
-          torch::cat({R + torch::bmm(R, K), (t + v).unsqueeze(2)}, 2);
+      const torch::Tensor top = torch::cat({R + torch::bmm(R, K), (t + v).unsqueeze(2)}, 2);
       const torch::Tensor Xi = torch::cat({top, X.slice(1, 3, 4)}, 1);
       d = impl_->module.forward({cloud, Xi}).toTensor();
       d.sum().backward();
@@ -435,15 +440,14 @@ std::vector<Pose> VaeModel::decode(std::span<const Vec3> cloud_O, std::span<cons
   torch::NoGradGuard no_grad;
   const torch::Tensor X = impl_->module.forward({cloud, zt}).toTensor();
   if (X.dim() != 3 || X.size(0) != zt.size(0) || X.size(1) != 4 || X.size(2) != 4)
-    fail(where, "forward() returned shape {}, expected ({},4,4)", c10::str(X.sizes()),
-         zt.size(0));
+    fail(where, "forward() returned shape {}, expected ({},4,4)", c10::str(X.sizes()), zt.size(0));
   std::vector<Pose> poses = tensor_poses(X);
   for (Pose& p : poses) p.linear() = refine::reorthonormalize(p.linear());
   return poses;
 }
 
-std::vector<Pose> VaeModel::sample(std::span<const Vec3> cloud_O, std::size_t n,
-                                   std::uint64_t seed, std::uint64_t stream) const {
+std::vector<Pose> VaeModel::sample(std::span<const Vec3> cloud_O, std::size_t n, std::uint64_t seed,
+                                   std::uint64_t stream) const {
   Rng rng(seed, {0x766165 /* "vae" */, stream});
   std::vector<double> z(n * static_cast<std::size_t>(impl_->latent_size));
   for (double& v : z) v = rng.normal();

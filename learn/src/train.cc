@@ -1,6 +1,9 @@
 // The training loops of the stability classifier and the grasp VAE.
+#include "graspflow/learn/train.h"
+
 #include <fmt/format.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -15,10 +18,7 @@
 #include "graspflow/core/progress.h"
 #include "graspflow/learn/metrics.h"
 #include "graspflow/learn/models.h"
-#include "graspflow/learn/train.h"
 #include "torch_support.h"
-
-#include <Eigen/Eigenvalues>
 
 namespace graspflow::learn {
 namespace {
@@ -36,8 +36,8 @@ void write_log(const TrainOptions& options, const std::vector<EpochLog>& log) {
       "epoch,train_loss,train_bce,train_aux,validation_loss,validation_auc,validation_ap,seconds\n";
   for (const EpochLog& e : log)
     csv += fmt::format("{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.3f}\n", e.epoch,
-                       e.train_loss, e.train_bce, e.train_aux, e.validation_loss,
-                       e.validation_auc, e.validation_ap, e.seconds);
+                       e.train_loss, e.train_bce, e.train_aux, e.validation_loss, e.validation_auc,
+                       e.validation_ap, e.seconds);
   write_file_atomically(log_path(options), csv);
 }
 
@@ -105,9 +105,9 @@ Batch make_batch(const std::vector<Sample>& samples, std::span<const std::size_t
         rng ? static_cast<std::int64_t>(rng->below(static_cast<std::uint64_t>(clouds.per_object)))
             : 0;
     cloud_rows.push_back(clouds.first[static_cast<std::size_t>(s.object)] + c);
-    motion.push_back(rng ? scene_motion(*rng, config.augment_rotation, false,
-                                        config.augment_translation_m)
-                         : Pose::Identity());
+    motion.push_back(
+        rng ? scene_motion(*rng, config.augment_rotation, false, config.augment_translation_m)
+            : Pose::Identity());
     grasps.push_back(motion.back() * s.X_OG);
     labels[k] = static_cast<float>(s.label);
     weights[k] = s.label ? static_cast<float>(pos_weight) : 1.0f;
@@ -176,9 +176,9 @@ std::vector<std::size_t> object_blocks(const std::vector<Sample>& samples, Rng& 
   std::vector<std::vector<std::size_t>> blocks;
   for (auto& [object, members] : by_object)
     for (std::size_t b = 0; b < members.size(); b += kVaeBlock)
-      blocks.emplace_back(members.begin() + static_cast<std::ptrdiff_t>(b),
-                          members.begin() + static_cast<std::ptrdiff_t>(
-                                                std::min(members.size(), b + kVaeBlock)));
+      blocks.emplace_back(
+          members.begin() + static_cast<std::ptrdiff_t>(b),
+          members.begin() + static_cast<std::ptrdiff_t>(std::min(members.size(), b + kVaeBlock)));
   std::vector<std::size_t> order;
   for (std::size_t b : permutation(blocks.size(), rng))
     order.insert(order.end(), blocks[b].begin(), blocks[b].end());
@@ -245,8 +245,7 @@ std::vector<EpochLog> train_stability(const TrainingData& data, const TrainConfi
   torch::jit::Module m = build_stability_module(c, clouds.num_points, init);
   set_provenance(m, provenance);
   torch::optim::Adam optimizer(
-      parameters(m),
-      torch::optim::AdamOptions(c.learning_rate).weight_decay(c.weight_decay));
+      parameters(m), torch::optim::AdamOptions(c.learning_rate).weight_decay(c.weight_decay));
 
   std::vector<EpochLog> log;
   std::string best_bytes;
@@ -264,8 +263,8 @@ std::vector<EpochLog> train_stability(const TrainingData& data, const TrainConfi
     m.train();
     for (std::size_t first = 0; first < order.size(); first += static_cast<std::size_t>(c.batch)) {
       const std::span<const std::size_t> idx(
-          order.data() + first, std::min<std::size_t>(static_cast<std::size_t>(c.batch),
-                                                      order.size() - first));
+          order.data() + first,
+          std::min<std::size_t>(static_cast<std::size_t>(c.batch), order.size() - first));
       const Batch b = make_batch(data.train, idx, clouds, c, pos_weight, &rng);
       optimizer.zero_grad();
       const LossParts loss = stability_loss(m, b, c);
@@ -291,10 +290,11 @@ std::vector<EpochLog> train_stability(const TrainingData& data, const TrainConfi
         const Batch b = make_batch(data.validation, idx, clouds, c, pos_weight, nullptr);
         const auto out = m.run_method("score", b.points, b.grasps).toTuple();
         const torch::Tensor logit = out->elements()[0].toTensor().to(torch::kFloat64).contiguous();
-        loss_sum += torch::binary_cross_entropy_with_logits(logit.to(torch::kFloat32), b.labels,
-                                                            {}, {}, at::Reduction::Sum)
+        loss_sum += torch::binary_cross_entropy_with_logits(logit.to(torch::kFloat32), b.labels, {},
+                                                            {}, at::Reduction::Sum)
                         .item<double>();
-        scores.insert(scores.end(), logit.data_ptr<double>(), logit.data_ptr<double>() + idx.size());
+        scores.insert(scores.end(), logit.data_ptr<double>(),
+                      logit.data_ptr<double>() + idx.size());
         for (std::size_t i : idx) labels.push_back(data.validation[i].label);
       }
       e.validation_loss = loss_sum / static_cast<double>(data.validation.size());
@@ -341,10 +341,10 @@ std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& con
     for (std::size_t i : idx) by_object[samples[i].object].push_back(i);
     torch::Tensor recon = torch::zeros({}), kl = torch::zeros({});
     for (const auto& [object, members] : by_object) {
-      const std::int64_t row =
-          clouds.first[static_cast<std::size_t>(object)] +
-          (rng ? static_cast<std::int64_t>(rng->below(static_cast<std::uint64_t>(clouds.per_object)))
-               : 0);
+      const std::int64_t row = clouds.first[static_cast<std::size_t>(object)] +
+                               (rng ? static_cast<std::int64_t>(
+                                          rng->below(static_cast<std::uint64_t>(clouds.per_object)))
+                                    : 0);
       const Pose M = rng ? scene_motion(*rng, c.augment_rotation, true, 0.0) : Pose::Identity();
       std::vector<Pose> grasps;
       for (std::size_t i : members) grasps.push_back(M * samples[i].X_OG);
@@ -388,8 +388,8 @@ std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& con
         c.kl_weight * std::min(1.0, static_cast<double>(epoch) / std::max(1, c.kl_warmup_epochs));
     for (std::size_t first = 0; first < order.size(); first += static_cast<std::size_t>(c.batch)) {
       const std::span<const std::size_t> idx(
-          order.data() + first, std::min<std::size_t>(static_cast<std::size_t>(c.batch),
-                                                      order.size() - first));
+          order.data() + first,
+          std::min<std::size_t>(static_cast<std::size_t>(c.batch), order.size() - first));
       optimizer.zero_grad();
       const auto [recon, kl] = batch_loss(data.train, idx, &rng);
       const torch::Tensor loss = recon + kl_weight * kl;

@@ -38,8 +38,8 @@ std::vector<bool> validation_objects(const std::vector<sim::ObjectModel>& object
 
 void require_both_classes(const std::vector<Sample>& samples, const std::string& what,
                           const std::filesystem::path& dir) {
-  const auto positives = std::count_if(samples.begin(), samples.end(),
-                                       [](const Sample& s) { return s.label != 0; });
+  const auto positives =
+      std::count_if(samples.begin(), samples.end(), [](const Sample& s) { return s.label != 0; });
   if (samples.empty()) fail(dir.string(), "the {} set is empty", what);
   if (positives == 0 || positives == static_cast<std::ptrdiff_t>(samples.size()))
     fail(dir.string(), "the {} set has a single class ({} of {} grasps held): cannot train", what,
@@ -86,7 +86,8 @@ TrainingData load_training_data(const std::filesystem::path& shards_dir,
   for (const auto& path : shards) {
     const sim::ShardContents shard = sim::read_shard(path);
     for (const sim::GraspRecord& r : shard.records) {
-      if (r.object_index < 0 || static_cast<std::size_t>(r.object_index) >= shard.object_names.size())
+      if (r.object_index < 0 ||
+          static_cast<std::size_t>(r.object_index) >= shard.object_names.size())
         fail(path.string(), "object_index {} outside the shard's {} objects", r.object_index,
              shard.object_names.size());
       const std::string& name = shard.object_names[static_cast<std::size_t>(r.object_index)];

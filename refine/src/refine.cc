@@ -166,10 +166,9 @@ RefineResult refine(std::span<const Pose> X_OG, std::span<const ClassifierPtr> c
   // body(begin, end) over [0, count) in parallel blocks.
   auto parallel = [&](std::size_t count, auto&& body) {
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, grain),
-                        [&](const tbb::blocked_range<std::size_t>& range) {
-                          body(range.begin(), range.end());
-                        });
+      tbb::parallel_for(
+          tbb::blocked_range<std::size_t>(0, count, grain),
+          [&](const tbb::blocked_range<std::size_t>& range) { body(range.begin(), range.end()); });
     });
   };
   bool any_batched = false, any_unbatched = false;

@@ -42,14 +42,13 @@ void run_bench(const BenchArgs& a) {
   options.config_file = a.config;
   const bench::BenchOutcome outcome = bench::run_benchmark(load_objects(source), config, options);
 
-  std::printf("%-10s %-6s %-9s %8s %8s %8s %8s\n", "sampler", "set", "method", "objects",
-              "median", "q1", "q3");
+  std::printf("%-10s %-6s %-9s %8s %8s %8s %8s\n", "sampler", "set", "method", "objects", "median",
+              "q1", "q3");
   for (const bench::GroupSummary& g : bench::summarize_groups(outcome.report.rows))
     std::printf("%-10s %-6s %-9s %8zu %8.3f %8.3f %8.3f   success %.1f%% -> %.1f%%\n",
                 g.sampler.c_str(), g.classifiers.c_str(), g.method.c_str(),
-                g.relative_improvement.n, g.relative_improvement.median,
-                g.relative_improvement.q1, g.relative_improvement.q3,
-                100 * g.success_rate_before, 100 * g.success_rate_after);
+                g.relative_improvement.n, g.relative_improvement.median, g.relative_improvement.q1,
+                g.relative_improvement.q3, 100 * g.success_rate_before, 100 * g.success_rate_after);
   std::printf("benchmark finished in %.0f s; report: %s/report.md\n", outcome.wall_s,
               options.out.string().c_str());
   if (!outcome.threshold_failures.empty()) {

@@ -81,9 +81,9 @@ void run_refine(const RefineArgs& a) {
   std::vector<std::string> analytic = cfg.classifiers;
   std::erase(analytic, "stability");
   std::vector<refine::ClassifierPtr> classifiers =
-      analytic.empty() ? std::vector<refine::ClassifierPtr>{}
-                       : refine::make_classifiers(analytic, cfg, object ? &*object : nullptr,
-                                                  handover_point);
+      analytic.empty()
+          ? std::vector<refine::ClassifierPtr>{}
+          : refine::make_classifiers(analytic, cfg, object ? &*object : nullptr, handover_point);
   std::vector<Vec3> cloud;
   if (analytic.size() != cfg.classifiers.size()) {
     if (a.stability_model.empty())

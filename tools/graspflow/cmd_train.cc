@@ -11,8 +11,8 @@
 
 #include "commands.h"
 #include "graspflow/core/config.h"
-#include "graspflow/core/rng.h"
 #include "graspflow/core/error.h"
+#include "graspflow/core/rng.h"
 #include "graspflow/core/version.h"
 #include "graspflow/learn/metrics.h"
 #include "graspflow/learn/models.h"
@@ -47,8 +47,7 @@ std::string provenance(const char* model, const learn::TrainConfig& config,
       "model: {}\nseed: {}\nshards: {}\nobjects: {}\ntraining_grasps: {}\nvalidation_grasps: "
       "{}\nmined_grasps: {}\nversions: {}\nconfig: |\n  {}\n",
       model, config.seed, data.shards_description, a.objects.dir, data.train.size(),
-      data.validation.size(), mined, core_versions_summary(),
-      [&] {
+      data.validation.size(), mined, core_versions_summary(), [&] {
         std::string y = config_to_yaml(config), out;
         for (char ch : y) out += ch == '\n' ? std::string("\n  ") : std::string(1, ch);
         return out;
@@ -60,8 +59,8 @@ void print_summary(const char* model, const std::vector<learn::EpochLog>& log,
   const learn::EpochLog& last = log.back();
   std::printf("trained %s: %zu epochs; last: loss %.4f, validation AUC %.4f, AP %.4f\n", model,
               log.size(), last.train_loss, last.validation_auc, last.validation_ap);
-  std::printf("time: data and clouds %.1f s, mining (simulation) %.1f s, training %.1f s\n",
-              load_s, mine_s, train_s);
+  std::printf("time: data and clouds %.1f s, mining (simulation) %.1f s, training %.1f s\n", load_s,
+              mine_s, train_s);
   std::printf("model: %s (log: %s.log.csv)\n", out.c_str(), out.c_str());
 }
 
@@ -156,11 +155,12 @@ void run_evaluate(const std::string& model, const EvaluateArgs& a) {
       all_scores.insert(all_scores.end(), logit.begin(), logit.end());
       all_labels.insert(all_labels.end(), labels.begin(), labels.end());
     }
-    std::printf("unseen objects: %zu grasps, ROC-AUC %.4f, average precision %.4f (base rate %.3f)\n",
-                all_scores.size(), learn::roc_auc(all_scores, all_labels),
-                learn::average_precision(all_scores, all_labels),
-                static_cast<double>(std::count(all_labels.begin(), all_labels.end(), 1)) /
-                    static_cast<double>(all_labels.size()));
+    std::printf(
+        "unseen objects: %zu grasps, ROC-AUC %.4f, average precision %.4f (base rate %.3f)\n",
+        all_scores.size(), learn::roc_auc(all_scores, all_labels),
+        learn::average_precision(all_scores, all_labels),
+        static_cast<double>(std::count(all_labels.begin(), all_labels.end(), 1)) /
+            static_cast<double>(all_labels.size()));
     return;
   }
   // VAE: samples on each unseen object judged by the shake test, and their coverage of the
@@ -172,8 +172,8 @@ void run_evaluate(const std::string& model, const EvaluateArgs& a) {
   std::size_t total = 0, held = 0, positives = 0, covered = 0;
   std::printf("%-14s %7s %7s %9s\n", "object", "samples", "held", "coverage");
   for (std::size_t o = 0; o < data.objects.size(); ++o) {
-    const std::vector<Pose> X = m.sample(data.clouds[o][0], static_cast<std::size_t>(a.samples),
-                                         a.seed, o);
+    const std::vector<Pose> X =
+        m.sample(data.clouds[o][0], static_cast<std::size_t>(a.samples), a.seed, o);
     const auto records = labeler.label_poses(static_cast<int>(o), X);
     const auto h = std::count_if(records.begin(), records.end(), [](const sim::GraspRecord& r) {
       return r.result.outcome == sim::Outcome::kHeld;
@@ -193,10 +193,11 @@ void run_evaluate(const std::string& model, const EvaluateArgs& a) {
     positives += pos;
     covered += cov;
   }
-  std::printf("unseen objects: %zu samples, %.1f%% held in the shake test; coverage of %zu held "
-              "grasps within %.3f m: %.1f%%\n",
-              total, 100.0 * held / total, positives, a.coverage_m,
-              100.0 * covered / std::max<std::size_t>(positives, 1));
+  std::printf(
+      "unseen objects: %zu samples, %.1f%% held in the shake test; coverage of %zu held "
+      "grasps within %.3f m: %.1f%%\n",
+      total, 100.0 * held / total, positives, a.coverage_m,
+      100.0 * covered / std::max<std::size_t>(positives, 1));
 }
 
 struct ModelBenchArgs {
@@ -236,8 +237,8 @@ void run_model_benchmark(const ModelBenchArgs& a) {
   };
   std::printf("stability model %s on %s: %zu grasps, %d cloud points (median of %d)\n",
               a.model.c_str(), object.name.c_str(), X.size(), m.num_points(), a.repeats);
-  std::printf("%7s %12s %12s %10s %14s %12s\n", "threads", "logits (s)", "+grad (s)",
-              "grad/val", "matmul GFLOP/s", "grasps/s");
+  std::printf("%7s %12s %12s %10s %14s %12s\n", "threads", "logits (s)", "+grad (s)", "grad/val",
+              "matmul GFLOP/s", "grasps/s");
   for (int threads = 1; threads <= a.threads_max; ++threads) {
     learn::set_torch_threads(threads);
     m.evaluate(cloud, X, logit, grad);  // warm-up
@@ -308,8 +309,7 @@ void add_train_command(CLI::App& app) {
     sub->add_option("--threads,-j", a->threads, "Threads")->check(CLI::PositiveNumber);
     sub->add_flag("--quiet,-q", a->quiet, "No progress display");
     if (model == "vae") {
-      sub->add_option("-n,--samples", a->samples, "Samples per object")
-          ->check(CLI::PositiveNumber);
+      sub->add_option("-n,--samples", a->samples, "Samples per object")->check(CLI::PositiveNumber);
       sub->add_option("--seed", a->seed, "Random seed of the latents");
       sub->add_option("--coverage-m", a->coverage_m, "Coverage radius (m)")
           ->check(CLI::PositiveNumber);

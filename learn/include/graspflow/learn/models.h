@@ -60,9 +60,8 @@ class StabilityModel {
   // when `gradient` is not empty, their gradients in refine's tangent space (classifier.h).
   // Grasps go through the model in chunks of `batch` (its tensors then stay under glibc's
   // mmap threshold and are reused; larger chunks are slower here).
-  void evaluate(std::span<const Vec3> cloud_O, std::span<const Pose> X_OG,
-                std::span<double> logit, std::span<refine::Tangent> gradient,
-                std::size_t batch = 200) const;
+  void evaluate(std::span<const Vec3> cloud_O, std::span<const Pose> X_OG, std::span<double> logit,
+                std::span<refine::Tangent> gradient, std::size_t batch = 200) const;
 
   struct Impl;
 

@@ -29,8 +29,8 @@
 namespace graspflow::learn {
 
 struct CloudConfig {
-  int clouds = 2;                   // observations per object (different seeds and azimuths)
-  double azimuth_step_deg = 22.5;   // cloud c turns the cameras by c times this
+  int clouds = 2;                      // observations per object (different seeds and azimuths)
+  double azimuth_step_deg = 22.5;      // cloud c turns the cameras by c times this
   sim::ObservationConfig observation;  // cloud c uses observation.seed + c
 
   template <class V>
@@ -56,9 +56,9 @@ struct MiningConfig {
 
 struct StabilityTrainConfig {
   // Architecture (grasp-local PointNet): the `neighbours` cloud points nearest the hand (by an
-  // ellipsoidal distance about the palm and fingers), in G and divided by coordinate_scale_m, go through a shared per-point MLP
-  // (point_layers), are max-pooled, joined with the cloud centroid in G, and go through the head
-  // MLP (head_layers) to the logit and the 6-vector auxiliary output.
+  // ellipsoidal distance about the palm and fingers), in G and divided by coordinate_scale_m, go
+  // through a shared per-point MLP (point_layers), are max-pooled, joined with the cloud centroid
+  // in G, and go through the head MLP (head_layers) to the logit and the 6-vector auxiliary output.
   int neighbours = 128;
   std::vector<int> point_layers{64, 128, 128};
   std::vector<int> head_layers{128, 64};
