@@ -165,11 +165,8 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
   const refine::ExecutionClassifier execution(config.execution);
 
   // The runs to do, for the progress display.
-  std::size_t total_runs = 0;
-  for (const auto* o : objects) {
-    (void)o;
-    total_runs += config.samplers.size() * config.classifier_sets.size() * config.methods.size();
-  }
+  const std::size_t total_runs = objects.size() * config.samplers.size() *
+                                 config.classifier_sets.size() * config.methods.size();
   Progress progress("bench", total_runs, options.progress);
 
   BenchReport report;

@@ -274,10 +274,6 @@ std::string module_bytes(torch::jit::Module& module) {
   return std::move(out).str();
 }
 
-void write_bytes_atomically(const std::filesystem::path& path, const std::string& bytes) {
-  write_file_atomically(path, bytes);
-}
-
 torch::Tensor control_points(torch::Dtype dtype) {
   torch::Tensor t = torch::empty({6, 3}, torch::kFloat64);
   for (int i = 0; i < 6; ++i)
@@ -340,7 +336,7 @@ StabilityModel StabilityModel::load(const std::filesystem::path& path, bool doub
 }
 
 void StabilityModel::save(const std::filesystem::path& path) const {
-  write_bytes_atomically(path, module_bytes(impl_->module));
+  write_file_atomically(path, module_bytes(impl_->module));
 }
 
 void StabilityModel::evaluate(std::span<const Vec3> cloud_O, std::span<const Pose> X_OG,

@@ -30,9 +30,8 @@ torch::jit::Module build_vae_module(const VaeTrainConfig& config, int num_points
 
 // Loads a TorchScript file and checks its kind and contract version (errors name the file).
 torch::jit::Module load_module(const std::filesystem::path& path, const std::string& kind);
-// The module as TorchScript bytes, and those bytes written atomically.
+// The module as TorchScript bytes (written with core's write_file_atomically).
 std::string module_bytes(torch::jit::Module& module);
-void write_bytes_atomically(const std::filesystem::path& path, const std::string& bytes);
 
 // The gripper control points (6,3) of grasp_frame.h and their mirror about the approach axis.
 torch::Tensor control_points(torch::Dtype dtype = torch::kFloat32);

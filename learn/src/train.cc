@@ -305,7 +305,7 @@ std::vector<EpochLog> train_stability(const TrainingData& data, const TrainConfi
     log.push_back(e);
     if (options.progress) report_epoch("stability", e, c.epochs);
     const std::string bytes = module_bytes(m);
-    write_bytes_atomically(options.out.string() + ".checkpoint.pt", bytes);
+    write_file_atomically(options.out.string() + ".checkpoint.pt", bytes);
     write_log(options, log);
     // Best epoch by validation AUC (the last epoch when there is no validation set).
     const double score = std::isnan(e.validation_auc) ? epoch : e.validation_auc;
@@ -315,7 +315,7 @@ std::vector<EpochLog> train_stability(const TrainingData& data, const TrainConfi
     }
   }
   progress.finish();
-  write_bytes_atomically(options.out, best_bytes);
+  write_file_atomically(options.out, best_bytes);
   return log;
 }
 
@@ -414,7 +414,7 @@ std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& con
     log.push_back(e);
     if (options.progress) report_epoch("vae", e, c.epochs);
     const std::string bytes = module_bytes(m);
-    write_bytes_atomically(options.out.string() + ".checkpoint.pt", bytes);
+    write_file_atomically(options.out.string() + ".checkpoint.pt", bytes);
     write_log(options, log);
     const double score = std::isnan(e.validation_loss) ? -epoch : e.validation_loss;
     if (score < best_loss) {
@@ -423,7 +423,7 @@ std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& con
     }
   }
   progress.finish();
-  write_bytes_atomically(options.out, best_bytes);
+  write_file_atomically(options.out, best_bytes);
   return log;
 }
 

@@ -12,6 +12,7 @@
 #include "commands.h"
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
+#include "graspflow/core/h5.h"
 #include "graspflow/core/rng.h"
 #include "graspflow/core/version.h"
 #include "graspflow/learn/metrics.h"
@@ -66,9 +67,11 @@ void print_summary(const char* model, const std::vector<learn::EpochLog>& log,
 
 // The labeling protocol a dataset was made with (mined and sampled grasps are judged the same).
 sim::LabelConfig shards_label_config(const std::string& dir) {
+  // Only the root attribute: reading the whole shard for it would load every record.
   const auto first = sim::list_shards(dir).front();
+  const h5::File file = h5::File::open_read(first);
   sim::LabelConfig config;
-  load_config_text(sim::read_shard(first).metadata.config_yaml, first.string() + ":config", config);
+  load_config_text(h5::attr_string(file.root(), "config"), first.string() + ":config", config);
   return config;
 }
 
