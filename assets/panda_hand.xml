@@ -26,7 +26,7 @@
         <geom condim="4" rgba="0.12 0.12 0.12 1"/>
       </default>
       <default class="finger">
-        <joint type="slide" range="0 0.04" damping="280" armature="0.005" solreflimit="0.004 1"/>
+        <joint type="slide" range="0 0.04" armature="0.005" solreflimit="0.004 1"/>
       </default>
     </default>
   </default>
@@ -54,9 +54,9 @@
     <weld name="hand_weld" body1="hand_target" body2="hand" solref="0.004 1"/>
   </equality>
   <actuator>
-    <general name="left_finger" joint="left_finger" ctrlrange="-0.05 0.04" gaintype="fixed" biastype="affine" gainprm="5000"
-             biasprm="0 -5000 0" forcerange="-70 70"/>
-    <general name="right_finger" joint="right_finger" ctrlrange="-0.05 0.04" gaintype="fixed" biastype="affine" gainprm="5000"
-             biasprm="0 -5000 0" forcerange="-70 70"/>
+    <general name="left_finger" joint="left_finger" ctrlrange="-0.05 0.04" gaintype="fixed" biastype="affine" gainprm="2000"
+             biasprm="0 -2000 -12" forcerange="-70 70"/>
+    <general name="right_finger" joint="right_finger" ctrlrange="-0.05 0.04" gaintype="fixed" biastype="affine" gainprm="2000"
+             biasprm="0 -2000 -12" forcerange="-70 70"/>
   </actuator>
 </mujoco>

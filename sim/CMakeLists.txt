@@ -1,9 +1,9 @@
 graspflow_library(graspflow_sim
-  SOURCES src/acronym.cc src/candidates.cc src/dataset.cc src/grasp_checks.cc src/grasp_io.cc src/labeler.cc
+  SOURCES src/acronym.cc src/candidates.cc src/convex_collision.cc src/dataset.cc src/grasp_checks.cc src/grasp_io.cc src/labeler.cc
           src/mesh.cc src/mesh_import.cc src/object.cc src/object_generator.cc src/object_io.cc
           src/primitives.cc src/provenance.cc src/shake_test.cc src/shard_tools.cc src/world.cc
   PUBLIC_DEPS graspflow_core mujoco::mujoco TBB::tbb
-  PRIVATE_DEPS PkgConfig::QHULL fcl assimp::assimp nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS PkgConfig::QHULL PkgConfig::CCD fcl assimp::assimp nlohmann_json::nlohmann_json)
 
 # The hand asset is compiled into the library so the tool runs from any folder.
 file(READ ${PROJECT_SOURCE_DIR}/assets/panda_hand.xml GRASPFLOW_HAND_XML)

@@ -72,7 +72,7 @@ ShakeTest::ShakeTest(const ShakeConfig& config) : config_(config) {
   }
 }
 
-TrialResult ShakeTest::run(WorldData& data, const Pose& X_OG) const {
+TrialResult ShakeTest::run(WorldData& data, const Pose& X_OG, TrialObserver* observer) const {
   TrialResult result;
   const double dt = data.world().model()->opt.timestep;
   const Pose X_WG0 = X_OG;  // the object starts at the world origin
@@ -83,9 +83,13 @@ TrialResult ShakeTest::run(WorldData& data, const Pose& X_OG) const {
     result.sim_time_s = data.simulated_time();
     return result;
   };
+  TrialPhase phase = TrialPhase::kClosing;
+  int motion = -1;
   auto step = [&] {
     ++result.steps;
-    return data.step();
+    const bool ok = data.step();
+    if (observer) observer->on_step(data, phase, motion);
+    return ok;
   };
 
   // Close until both fingers stall (or the closing time runs out).
@@ -99,6 +103,7 @@ TrialResult ShakeTest::run(WorldData& data, const Pose& X_OG) const {
     still_steps = stopped && data.finger_speed() < config_.stall_speed_m_s ? still_steps + 1 : 0;
     if (still_steps >= 5) break;
   }
+  phase = TrialPhase::kSettling;
   for (double t = 0; t < config_.settle_time_s; t += dt)
     if (!step()) return unstable();
   const Pose X_WO_closed = data.object_pose();
@@ -120,7 +125,9 @@ TrialResult ShakeTest::run(WorldData& data, const Pose& X_OG) const {
   const bool gripped = data.pad_touches_object(0) && data.pad_touches_object(1);
   if (!gripped) return finish(Outcome::kDropped);
 
+  phase = TrialPhase::kMotion;
   for (const Leg& leg : legs_) {
+    ++motion;
     const int steps = std::max(1, static_cast<int>(std::lround(leg.duration_s / dt)));
     for (int k = 1; k <= steps; ++k) {
       const double s = static_cast<double>(k) / steps;
@@ -141,7 +148,7 @@ TrialResult ShakeTest::run(WorldData& data, const Pose& X_OG) const {
 }
 
 TrialResult label_grasp(const GraspChecker& checker, const ShakeTest& test, WorldData& data,
-                        const Pose& X_OG) {
+                        const Pose& X_OG, TrialObserver* observer) {
   switch (checker.check(X_OG)) {
     case GeometricVerdict::kCollision:
       return TrialResult{.outcome = Outcome::kCollision};
@@ -150,7 +157,7 @@ TrialResult label_grasp(const GraspChecker& checker, const ShakeTest& test, Worl
     case GeometricVerdict::kClear:
       break;
   }
-  return test.run(data, X_OG);
+  return test.run(data, X_OG, observer);
 }
 
 }  // namespace graspflow::sim

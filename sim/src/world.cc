@@ -7,6 +7,7 @@
 #include <mutex>
 #include <sstream>
 
+#include "convex_collision.h"
 #include "graspflow/core/error.h"
 
 namespace graspflow::sim {
@@ -111,6 +112,7 @@ World::World(const ObjectModel& object, const WorldConfig& config)
   {
     std::lock_guard lock(mujoco_compile_mutex());
     mju_user_warning = ignore_warning;
+    install_box_mesh_collision();
     auto vfs = std::make_unique<mjVFS>();  // ~2 MB: keep it off the stack
     mj_defaultVFS(vfs.get());
     const char* name = "graspflow_world.xml";
@@ -151,16 +153,20 @@ World::World(const ObjectModel& object, const WorldConfig& config)
     const int a = finger_actuator[i];
     model_->actuator_gainprm[a * mjNGAIN] = hand.finger_gain_n_per_m;
     model_->actuator_biasprm[a * mjNBIAS + 1] = -hand.finger_gain_n_per_m;
+    model_->actuator_biasprm[a * mjNBIAS + 2] = -hand.finger_damping_ns_per_m;
     model_->actuator_forcerange[2 * a] = -hand.grip_force_n;
     model_->actuator_forcerange[2 * a + 1] = hand.grip_force_n;
-    model_->dof_damping[finger_dof[i]] = hand.finger_damping_ns_per_m;
+    model_->dof_damping[finger_dof[i]] = 0;
     model_->geom_friction[3 * pad_geom[i]] = hand.pad_friction;
   }
   const double mass_scale = hand.hand_mass_kg / model_->body_mass[hand_body];
   model_->body_mass[hand_body] *= mass_scale;
   for (int k = 0; k < 3; ++k) model_->body_inertia[3 * hand_body + k] *= mass_scale;
-  for (int g = 0; g < model_->ngeom; ++g)
+  for (int g = 0; g < model_->ngeom; ++g) {
     model_->geom_solref[mjNREF * g] = config_.physics.contact_timeconst_s;
+    for (int k = 0; k < mjNIMP; ++k)
+      model_->geom_solimp[mjNIMP * g + k] = config_.physics.contact_solimp[k];
+  }
   for (int e = 0; e < model_->neq; ++e)
     model_->eq_solref[mjNREF * e] = config_.physics.contact_timeconst_s;
   mjData* scratch = mj_makeData(model_);
@@ -188,16 +194,30 @@ void WorldData::reset(const Pose& X_WG, double finger_opening_m) {
 }
 
 void WorldData::command_finger_opening(double opening_m) {
+  closing_ = false;
   for (int i = 0; i < 2; ++i) data_->ctrl[world_.finger_actuator[i]] = opening_m;
 }
 
 void WorldData::command_close() {
-  // The lower end of ctrlrange lies past fully closed, so the servo saturates at the grip force
-  // whatever the object's width.
+  closing_ = true;
+  squeezing_ = false;
+  for (int i = 0; i < 2; ++i)
+    data_->ctrl[world_.finger_actuator[i]] = data_->qpos[world_.finger_qpos[i]];
+}
+
+void WorldData::update_close_command() {
   const mjModel* m = world_.model();
+  // As Franka's grasp: the fingers move at the closing speed until both pads are on the object,
+  // then squeeze with the grip force. Squeezing on first touch would throw a light object at
+  // the other finger with the full force.
+  if (!squeezing_ && pad_touches_object(0) && pad_touches_object(1)) squeezing_ = true;
+  const double step_m = world_.config().hand.closing_speed_m_s * m->opt.timestep;
   for (int i = 0; i < 2; ++i) {
     const int a = world_.finger_actuator[i];
-    data_->ctrl[a] = m->actuator_ctrlrange[2 * a];
+    // The lower end of ctrlrange lies past fully closed, so a squeezing servo saturates at the
+    // grip force whatever the object's width.
+    const double past_closed = m->actuator_ctrlrange[2 * a];
+    data_->ctrl[a] = squeezing_ ? past_closed : std::max(past_closed, data_->ctrl[a] - step_m);
   }
 }
 
@@ -212,6 +232,7 @@ void WorldData::set_hand_target(const Pose& X_WG) {
 }
 
 bool WorldData::step() {
+  if (closing_) update_close_command();
   const int before = trouble_count(data_);
   mj_step(world_.model(), data_);
   if (trouble_count(data_) != before) return false;

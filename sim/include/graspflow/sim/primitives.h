@@ -16,4 +16,14 @@ ObjectModel make_cylinder_object(const std::string& name, double radius_m, doubl
                                  int sides = 32, double density_kg_m3 = 150.0,
                                  double friction = 1.0);
 
+// An open cup about z: a bottom disc of thickness `bottom_m` and a wall of `sides` segments and
+// thickness `wall_m` up to `height_m`, outer radius `outer_radius_m`; bottom at z = 0. Parts
+// "bottom" and "wall_K". `mass_kg` sets the density (> 0), otherwise `density_kg_m3` is used.
+ObjectModel make_cup_object(const std::string& name, double outer_radius_m, double height_m,
+                            double wall_m, double bottom_m, int sides = 24, double mass_kg = 0,
+                            double density_kg_m3 = 150.0, double friction = 1.0);
+
+// Sets the density so that the object weighs `mass_kg`, and its mass properties.
+void set_object_mass(ObjectModel& object, double mass_kg);
+
 }  // namespace graspflow::sim

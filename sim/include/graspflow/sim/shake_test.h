@@ -79,12 +79,24 @@ struct TrialResult {
   bool held() const { return outcome == Outcome::kHeld; }
 };
 
+// Phases of a trial, as reported to a TrialObserver.
+enum class TrialPhase : std::int8_t { kClosing = 0, kSettling = 1, kMotion = 2 };
+
+// Sees every step of a trial (for traces and diagnostics); `motion` is the index into
+// ShakeConfig::motions during kMotion, -1 otherwise.
+class TrialObserver {
+ public:
+  virtual ~TrialObserver() = default;
+  virtual void on_step(const WorldData& data, TrialPhase phase, int motion) = 0;
+};
+
 class ShakeTest {
  public:
   explicit ShakeTest(const ShakeConfig& config);
   // Simulates the grasp X_OG (object frame = world frame at the start). Physics trouble is an
   // outcome (kSimUnstable), never an exception.
-  TrialResult run(WorldData& data, const Pose& X_OG) const;
+  // An observer, if given, sees the state after every step.
+  TrialResult run(WorldData& data, const Pose& X_OG, TrialObserver* observer = nullptr) const;
   const ShakeConfig& config() const { return config_; }
 
  private:
@@ -100,6 +112,6 @@ class ShakeTest {
 
 // The whole label of one candidate: geometric checks, then the shake test if they pass.
 TrialResult label_grasp(const GraspChecker& checker, const ShakeTest& test, WorldData& data,
-                        const Pose& X_OG);
+                        const Pose& X_OG, TrialObserver* observer = nullptr);
 
 }  // namespace graspflow::sim

@@ -28,6 +28,8 @@ struct PhysicsConfig {
   int solver_iterations = 50;
   int noslip_iterations = 3;  // removes the slow slip of soft friction (REFERENCE.md section 4)
   double contact_timeconst_s = 0.004;  // contact and weld stiffness (>= 2 timesteps)
+  // MuJoCo's solimp (dmin, dmax, width m, midpoint, power) for hand-object contacts.
+  std::array<double, 5> contact_solimp{0.9, 0.95, 0.001, 0.5, 2.0};
   // Several contact points per pair of convex geoms (MuJoCo's multiccd): a pad on a flat face
   // then touches over a patch, not at one point that jumps around.
   bool multi_point_contacts = false;
@@ -43,6 +45,7 @@ struct PhysicsConfig {
     v("solver_iterations", solver_iterations, in_range(1, 1000));
     v("noslip_iterations", noslip_iterations, in_range(0, 100));
     v("contact_timeconst_s", contact_timeconst_s, positive());
+    v("contact_solimp", contact_solimp);
     v("multi_point_contacts", multi_point_contacts);
     v("torsional_friction_m", torsional_friction_m, non_negative());
     v("rolling_friction_m", rolling_friction_m, non_negative());
@@ -50,21 +53,27 @@ struct PhysicsConfig {
   }
 };
 
-// The hand's drive. Each finger is a position servo whose force saturates at grip_force_n;
-// closing commands a target past fully closed, so a finger in contact squeezes with exactly
-// that force.
+// The hand's drive, as Franka's gripper grasps: each finger is a position servo (stiffness
+// finger_gain, damping finger_damping, force limited to grip_force_n) whose set point moves at
+// closing_speed; once both pads touch the object the set points jump past fully closed, so
+// each finger squeezes with exactly the grip force whatever the object's width.
+// The damping is the servo's own (explicit), not joint damping: MuJoCo 2.2's Euler integrator
+// applies joint damping implicitly, after the constraint solver, which absorbed most of each
+// contact impulse on the light fingers and let the pads sink through thin walls.
 struct HandConfig {
-  double grip_force_n = 70.0;              // per finger (Franka: 70 N continuous)
-  double finger_gain_n_per_m = 5000.0;     // servo stiffness
-  double finger_damping_ns_per_m = 280.0;  // closing speed = grip_force / damping (0.25 m/s)
+  double grip_force_n = 70.0;             // per finger (Franka: 70 N continuous)
+  double closing_speed_m_s = 0.2;         // per finger (Franka's URDF velocity limit)
+  double finger_gain_n_per_m = 2000.0;    // servo stiffness
+  double finger_damping_ns_per_m = 12.0;  // servo damping, about critical for the finger's mass
   double hand_mass_kg = 0.73;
   double pad_friction = 1.0;  // hand-object contacts use the object's friction (priority)
 
   template <class V>
   void visit(V& v) {
     v("grip_force_n", grip_force_n, positive());
+    v("closing_speed_m_s", closing_speed_m_s, positive());
     v("finger_gain_n_per_m", finger_gain_n_per_m, positive());
-    v("finger_damping_ns_per_m", finger_damping_ns_per_m, positive());
+    v("finger_damping_ns_per_m", finger_damping_ns_per_m, non_negative());
     v("hand_mass_kg", hand_mass_kg, positive());
     v("pad_friction", pad_friction, positive());
   }
@@ -136,7 +145,9 @@ class WorldData {
   void reset(const Pose& X_WG, double finger_opening_m);
 
   void command_finger_opening(double opening_m);  // per finger, 0..0.04
-  void command_close();                           // squeeze with the grip force
+  // Closes at the closing speed until both pads touch the object, then squeezes with the grip
+  // force (step() moves the set points).
+  void command_close();
   void set_hand_target(const Pose& X_WG);         // moves the mocap body
   // One mj_step. Returns false when MuJoCo warned (bad qacc, NaN...) during the step.
   bool step();
@@ -151,8 +162,12 @@ class WorldData {
   double simulated_time() const { return data_->time; }
 
  private:
+  void update_close_command();
+
   const World& world_;
   mjData* data_ = nullptr;
+  bool closing_ = false;
+  bool squeezing_ = false;
 };
 
 }  // namespace graspflow::sim
