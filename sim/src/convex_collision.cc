@@ -3,9 +3,12 @@
 #include <ccd/ccd.h>
 #include <mujoco/mujoco.h>
 
-#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <limits>
 #include <mutex>
+#include <optional>
+#include <utility>
+#include <vector>
 
 namespace graspflow::sim {
 namespace {
@@ -60,6 +63,61 @@ void mesh_support(const void* object, const ccd_vec3_t* direction, ccd_vec3_t* o
   to_ccd(mesh.pose.p_W + mesh.pose.R_W * Vec3(v[0], v[1], v[2]), out);
 }
 
+// The polygon part of `polygon` inside the convex mesh (Sutherland-Hodgman against each face's
+// plane; the geom frame's origin is the mesh's centroid, inside it).
+std::vector<Vec3> clip_to_mesh(std::vector<Vec3> polygon, const mjModel* m, int mesh_id,
+                               const Mesh& mesh) {
+  const int* faces = m->mesh_face + 3 * m->mesh_faceadr[mesh_id];
+  std::vector<Vec3> kept;
+  for (int f = 0; f < m->mesh_facenum[mesh_id] && !polygon.empty(); ++f) {
+    auto vertex = [&](int k) {
+      const float* v = mesh.vertices + 3 * faces[3 * f + k];
+      return Vec3(v[0], v[1], v[2]);
+    };
+    const Vec3 a = vertex(0);
+    Vec3 n_M = (vertex(1) - a).cross(vertex(2) - a);
+    if (!(n_M.norm() > 0)) continue;
+    if (n_M.dot(a) < 0) n_M = -n_M;
+    const Vec3 n_W = mesh.pose.R_W * n_M.normalized();
+    const double offset = n_W.dot(mesh.pose.p_W + mesh.pose.R_W * a);
+    kept.clear();
+    for (std::size_t i = 0; i < polygon.size(); ++i) {
+      const Vec3& p = polygon[i];
+      const Vec3& q = polygon[(i + 1) % polygon.size()];
+      const double dp = n_W.dot(p) - offset, dq = n_W.dot(q) - offset;
+      if (dp <= 0) kept.push_back(p);
+      if ((dp < 0) != (dq < 0) && dp != dq) kept.push_back(p + (dp / (dp - dq)) * (q - p));
+    }
+    polygon.swap(kept);
+  }
+  return polygon;
+}
+
+// Where a single contact should act: the centre of the patch where the box face facing the
+// mesh lies inside it. EPA's own point is an average of simplex vertices, which for a pad
+// on a long part can sit centimetres away from the pad and lets the part spin out of the grip.
+std::optional<Vec3> patch_centre(const mjModel* m, int mesh_id, const Box& box, const Mesh& mesh,
+                                 const Vec3& normal_W) {
+  const Vec3 n_B = box.pose.R_W.transpose() * normal_W;
+  int axis = 0;
+  n_B.cwiseAbs().maxCoeff(&axis);
+  const double side = n_B[axis] >= 0 ? 1.0 : -1.0;
+  const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+  std::vector<Vec3> face;
+  for (const auto& [su, sv] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) {
+    Vec3 corner_B;
+    corner_B[axis] = side * box.half[axis];
+    corner_B[u] = su * box.half[u];
+    corner_B[v] = sv * box.half[v];
+    face.push_back(box.pose.p_W + box.pose.R_W * corner_B);
+  }
+  const std::vector<Vec3> patch = clip_to_mesh(std::move(face), m, mesh_id, mesh);
+  if (patch.empty()) return std::nullopt;
+  Vec3 centre = Vec3::Zero();
+  for (const Vec3& p : patch) centre += p;
+  return centre / static_cast<double>(patch.size());
+}
+
 mjfCollision mujoco_box_mesh = nullptr;
 
 // MuJoCo orders a pair by geom type, so g1 is the box and g2 the mesh; the normal points from
@@ -86,8 +144,11 @@ int collide_box_mesh(const mjModel* m, const mjData* d, mjContact* contact, int 
   if (!(normal.norm() > 0) || !std::isfinite(depth)) return 0;
   normal.normalize();
   contact->dist = -depth;
+  // MuJoCo's contact point lies midway between the surfaces; the box face is `depth` inside.
+  const std::optional<Vec3> centre = patch_centre(m, mesh_id, box, mesh, normal);
+  const Vec3 pos = centre ? *centre - 0.5 * depth * normal : from_ccd(&position);
   for (int k = 0; k < 3; ++k) {
-    contact->pos[k] = position.v[k];
+    contact->pos[k] = pos[k];
     contact->frame[k] = normal[k];
   }
   mju_zero(contact->frame + 3, 6);  // MuJoCo completes the tangent frame from the normal

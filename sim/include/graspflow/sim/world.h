@@ -28,8 +28,11 @@ struct PhysicsConfig {
   int solver_iterations = 50;
   int noslip_iterations = 3;  // removes the slow slip of soft friction (REFERENCE.md section 4)
   double contact_timeconst_s = 0.004;  // contact and weld stiffness (>= 2 timesteps)
-  // MuJoCo's solimp (dmin, dmax, width m, midpoint, power) for hand-object contacts.
-  std::array<double, 5> contact_solimp{0.9, 0.95, 0.001, 0.5, 2.0};
+  // MuJoCo's solimp (dmin, dmax, width m, midpoint, power) of hand-object contacts. A contact
+  // settles at a penetration of about (1 - d) / d * A * F / k (A: inverse effective mass, k from
+  // the time constant), so light objects (large A) under a 70 N squeeze need d close to 1:
+  // MuJoCo's default 0.9-0.95 let the pads sink 2-4 mm into a 13 g cup's 3 mm wall.
+  std::array<double, 5> contact_solimp{0.995, 0.9995, 0.0005, 0.5, 2.0};
   // Several contact points per pair of convex geoms (MuJoCo's multiccd): a pad on a flat face
   // then touches over a patch, not at one point that jumps around.
   bool multi_point_contacts = false;
