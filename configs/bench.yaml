@@ -87,22 +87,24 @@ judge:
     physics:
       timestep_s: 0.002
       cone: elliptic
-      impratio: 10
+      impratio: 30
       solver_iterations: 50
-      noslip_iterations: 3
+      noslip_iterations: 10
       contact_timeconst_s: 0.004
+      contact_solimp: [0.995, 0.9995, 0.0005, 0.5, 2]
       multi_point_contacts: false
       torsional_friction_m: 0.005
       rolling_friction_m: 0.0001
       gravity_m_s2: [0, 0, 0]
     hand:
       grip_force_n: 70
-      finger_gain_n_per_m: 5000
-      finger_damping_ns_per_m: 280
+      closing_speed_m_s: 0.2
+      finger_gain_n_per_m: 2000
+      finger_damping_ns_per_m: 12
       hand_mass_kg: 0.73
       pad_friction: 1
   shake:
-    close_time_s: 0.2
+    close_time_s: 0.25
     settle_time_s: 0.02
     motions: [forward, pitch_up, pitch_down]
     translation_m: 0.1

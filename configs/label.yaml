@@ -6,19 +6,21 @@ grasps_per_object: 2000        # ACRONYM's count per object
 world:
   physics:
     timestep_s: 0.002
-    cone: elliptic             # elliptic cones + impratio 10 keep a held object from creeping
-    impratio: 10
+    cone: elliptic             # elliptic cones + a high impratio keep a held object from creeping
+    impratio: 30
     solver_iterations: 50
-    noslip_iterations: 3
+    noslip_iterations: 10
     contact_timeconst_s: 0.004 # contact and weld stiffness, >= 2 timesteps
+    contact_solimp: [0.995, 0.9995, 0.0005, 0.5, 2]  # stiff: a light object under 70 N must not let the pads sink in
     multi_point_contacts: false
     torsional_friction_m: 0.005
     rolling_friction_m: 0.0001
     gravity_m_s2: [0, 0, 0]    # the paper's free-floating setup
   hand:
     grip_force_n: 70           # per finger, Franka's continuous force
-    finger_gain_n_per_m: 5000
-    finger_damping_ns_per_m: 280  # closing speed = grip force / damping = 0.25 m/s
+    closing_speed_m_s: 0.2        # Franka URDF velocity limit; squeeze once both pads touch
+    finger_gain_n_per_m: 2000
+    finger_damping_ns_per_m: 12    # servo damping (explicit), about critical
     hand_mass_kg: 0.73
     pad_friction: 1
 candidates:
@@ -28,7 +30,7 @@ candidates:
   uniform_margin_m: 0.02
   max_attempts: 200
 shake:
-  close_time_s: 0.2
+  close_time_s: 0.25
   settle_time_s: 0.02
   motions: [forward, pitch_up, pitch_down]
   translation_m: 0.1

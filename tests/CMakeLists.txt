@@ -17,6 +17,7 @@ endfunction()
 graspflow_test(core_tests SOURCES core_config_test.cc LIBS graspflow_core)
 graspflow_test(sim_hand_tests SOURCES sim_hand_test.cc LIBS graspflow_sim)
 graspflow_test(sim_shake_tests SOURCES sim_shake_test.cc LIBS graspflow_sim)
+graspflow_test(sim_physics_tests SOURCES sim_physics_test.cc LIBS graspflow_sim)
 graspflow_test(sim_objects_tests SOURCES sim_objects_test.cc LIBS graspflow_sim assimp::assimp
                USES_TOOL)
 graspflow_test(sim_label_tests SOURCES sim_label_test.cc

@@ -103,9 +103,8 @@ TEST(PandaHand, SqueezesWithTheConfiguredGripForce) {
       ASSERT_TRUE(data.pad_touches_object(pad, &force));
       EXPECT_NEAR(force, grip_force, 0.03 * grip_force) << "pad " << pad;
     }
-    // Soft contacts: the pads sink in by about 1-2.5 mm at 70-120 N, like Franka's rubber tips.
-    EXPECT_LT(data.finger_width(), 0.04);
-    EXPECT_GT(data.finger_width(), 0.04 - 0.006);
+    // Stiff contacts: the pads stop within half a millimetre of the box's faces.
+    EXPECT_NEAR(data.finger_width(), 0.04, 5e-4);
   }
 }
 

@@ -35,9 +35,8 @@ TEST(ShakeTest, BoxCentredBetweenTheFingersIsHeld) {
   const TrialResult result = labeler.label(top_down_grasp(Vec3::Zero()));
   EXPECT_EQ(result.outcome, Outcome::kHeld) << outcome_name(result.outcome);
   EXPECT_LT(result.shaking_linear_m, 0.005);
-  // Soft contacts: a light object lets the pads sink in by up to a few millimetres.
-  EXPECT_LT(result.final_width_m, 0.05);
-  EXPECT_GT(result.final_width_m, 0.05 - 0.01);
+  // The pads stop on the faces: the final width is the box's within a millimetre.
+  EXPECT_NEAR(result.final_width_m, 0.05, 1e-3);
   EXPECT_GT(result.steps, 100);
   EXPECT_NEAR(result.sim_time_s, result.steps * labeler.world.model()->opt.timestep, 1e-9);
 }

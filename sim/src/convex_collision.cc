@@ -7,6 +7,7 @@
 #include <limits>
 #include <mutex>
 #include <optional>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -118,6 +119,46 @@ std::optional<Vec3> patch_centre(const mjModel* m, int mesh_id, const Box& box, 
   return centre / static_cast<double>(patch.size());
 }
 
+// Overlap of the two shapes along unit `n` (pointing from the box to the mesh): > 0 when their
+// projections overlap, and the penetration depth if `n` is the separating direction.
+double overlap_along(const Box& box, const Mesh& mesh, const Vec3& n) {
+  ccd_vec3_t direction, on_box, on_mesh;
+  to_ccd(n, &direction);
+  box_support(&box, &direction, &on_box);
+  to_ccd(-n, &direction);
+  mesh_support(&mesh, &direction, &on_mesh);
+  return n.dot(from_ccd(&on_box) - from_ccd(&on_mesh));
+}
+
+// Separating-axis search over the box's axes and the mesh's face normals: the least overlap
+// and its axis. A check on EPA, whose polytope degenerates when the shapes barely touch
+// (measured: a pad 0.2 mm into a box face got a normal 60 degrees off).
+std::pair<double, Vec3> least_overlap_axis(const mjModel* m, int mesh_id, const Box& box,
+                                           const Mesh& mesh) {
+  std::pair<double, Vec3> best{std::numeric_limits<double>::infinity(), Vec3::UnitZ()};
+  auto consider = [&](const Vec3& n) {
+    const double overlap = overlap_along(box, mesh, n);
+    if (overlap < best.first) best = {overlap, n};
+  };
+  for (int k = 0; k < 3; ++k) {
+    consider(box.pose.R_W.col(k));
+    consider(-box.pose.R_W.col(k));
+  }
+  const int* faces = m->mesh_face + 3 * m->mesh_faceadr[mesh_id];
+  for (int f = 0; f < m->mesh_facenum[mesh_id]; ++f) {
+    auto vertex = [&](int k) {
+      const float* v = mesh.vertices + 3 * faces[3 * f + k];
+      return Vec3(v[0], v[1], v[2]);
+    };
+    const Vec3 a = vertex(0);
+    Vec3 n_M = (vertex(1) - a).cross(vertex(2) - a);
+    if (!(n_M.norm() > 0)) continue;
+    if (n_M.dot(a) < 0) n_M = -n_M;
+    consider(-(mesh.pose.R_W * n_M.normalized()));  // the mesh's outward normal, reversed
+  }
+  return best;
+}
+
 mjfCollision mujoco_box_mesh = nullptr;
 
 // MuJoCo orders a pair by geom type, so g1 is the box and g2 the mesh; the normal points from
@@ -130,6 +171,13 @@ int collide_box_mesh(const mjModel* m, const mjData* d, mjContact* contact, int 
   const int mesh_id = m->geom_dataid[g2];
   const Mesh mesh{Placed(d, g2), m->mesh_vert + 3 * m->mesh_vertadr[mesh_id],
                   m->mesh_vertnum[mesh_id]};
+  // Face normals first: exact whenever one of them separates the shapes or is the contact
+  // normal (a pad on a face), and robust where GJK alone missed shallow face contacts
+  // (measured: a pad 0.2 mm into a cup wall reported as separate, then pushed through it).
+  auto [depth, normal] = least_overlap_axis(m, mesh_id, box, mesh);
+  if (!(depth > 0)) return 0;
+  // An edge-edge contact can penetrate less than any face normal says: EPA finds it. Its
+  // answer counts only when the shapes really overlap by its depth along its normal.
   ccd_t ccd;
   CCD_INIT(&ccd);
   ccd.support1 = box_support;
@@ -137,16 +185,30 @@ int collide_box_mesh(const mjModel* m, const mjData* d, mjContact* contact, int 
   ccd.max_iterations = 100;
   ccd.epa_tolerance = 1e-7;  // m: far below the penetrations that matter (~0.1 mm)
   ccd.dist_tolerance = 1e-9;
-  ccd_real_t depth = 0;
-  ccd_vec3_t direction, position;
-  if (ccdGJKPenetration(&box, &mesh, &ccd, &depth, &direction, &position) != 0) return 0;
-  Vec3 normal = from_ccd(&direction);
-  if (!(normal.norm() > 0) || !std::isfinite(depth)) return 0;
-  normal.normalize();
+  ccd_real_t epa_depth = 0;
+  ccd_vec3_t direction, position;  // EPA's position is an average of simplex points: unused
+  if (ccdGJKPenetration(&box, &mesh, &ccd, &epa_depth, &direction, &position) == 0) {
+    Vec3 epa_normal = from_ccd(&direction);
+    if (epa_normal.norm() > 0 && std::isfinite(epa_depth) && epa_depth < depth) {
+      epa_normal.normalize();
+      if (std::abs(overlap_along(box, mesh, epa_normal) - epa_depth) <= 1e-6 + 0.01 * epa_depth) {
+        depth = epa_depth;
+        normal = epa_normal;
+      }
+    }
+  }
   contact->dist = -depth;
   // MuJoCo's contact point lies midway between the surfaces; the box face is `depth` inside.
   const std::optional<Vec3> centre = patch_centre(m, mesh_id, box, mesh, normal);
-  const Vec3 pos = centre ? *centre - 0.5 * depth * normal : from_ccd(&position);
+  Vec3 pos;
+  if (centre) {
+    pos = *centre - 0.5 * depth * normal;
+  } else {  // no face patch (an edge or corner contact): the box's deepest point
+    ccd_vec3_t n, deepest;
+    to_ccd(normal, &n);
+    box_support(&box, &n, &deepest);
+    pos = from_ccd(&deepest) - 0.5 * depth * normal;
+  }
   for (int k = 0; k < 3; ++k) {
     contact->pos[k] = pos[k];
     contact->frame[k] = normal[k];

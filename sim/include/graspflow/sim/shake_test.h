@@ -37,7 +37,7 @@ inline constexpr int kOutcomeCount = 5;
 const char* outcome_name(Outcome outcome);
 
 struct ShakeConfig {
-  double close_time_s = 0.2;    // longest closing phase; ends earlier once the fingers stall
+  double close_time_s = 0.25;   // longest closing phase; ends earlier once the fingers stall
   double settle_time_s = 0.02;  // after closing, before the motions
   std::vector<std::string> motions{"forward", "pitch_up", "pitch_down"};  // run in this order
   double translation_m = 0.10;       // forward/backward amplitude

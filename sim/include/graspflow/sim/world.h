@@ -24,9 +24,13 @@ namespace graspflow::sim {
 struct PhysicsConfig {
   double timestep_s = 0.002;
   std::string cone = "elliptic";
-  double impratio = 10.0;
+  // Friction impedance over normal impedance: 10 (REFERENCE section 4) still let a 13 g cup held at
+  // its rim creep out of the pads during pitch (the normal force hops between wall facets); 30 holds.
+  double impratio = 30.0;
   int solver_iterations = 50;
-  int noslip_iterations = 3;  // removes the slow slip of soft friction (REFERENCE.md section 4)
+  // Removes the slow slip of soft friction (REFERENCE.md section 4); 3 let a 13 g cup held at its
+  // rim creep 5 cm out of the pads under the pitch motion, 10 hold it.
+  int noslip_iterations = 10;
   double contact_timeconst_s = 0.004;  // contact and weld stiffness (>= 2 timesteps)
   // MuJoCo's solimp (dmin, dmax, width m, midpoint, power) of hand-object contacts. A contact
   // settles at a penetration of about (1 - d) / d * A * F / k (A: inverse effective mass, k from

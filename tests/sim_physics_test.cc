@@ -1,0 +1,207 @@
+// Physics acceptance: cases whose answer follows from statics by hand, on objects built for the
+// purpose (a 13 g thin-walled cup, a 5 mm plate, a light box, friction wedges), at the default
+// protocol. Each must-hold grasp has the pads fully on parallel faces and needs at least 10x
+// less friction than the grip gives; each must-drop grasp cannot be held by any friction the
+// object has. Nothing here is tuned to the simulator: the thresholds are the physics'.
+#include <gtest/gtest.h>
+
+#include <numbers>
+
+#include "graspflow/sim/candidates.h"
+#include "graspflow/sim/grasp_frame.h"
+#include "graspflow/sim/mesh.h"
+#include "graspflow/sim/mesh_import.h"
+#include "graspflow/sim/object_generator.h"
+#include "graspflow/sim/primitives.h"
+#include "graspflow/sim/shake_test.h"
+
+namespace graspflow::sim {
+namespace {
+
+namespace gf = grasp_frame;
+constexpr double kPi = std::numbers::pi;
+
+// Grasp frame with closing axis `x_O`, approach `z_O` and the pad centre (TCP) at `tcp_O`.
+Pose grasp(const Vec3& x_O, const Vec3& z_O, const Vec3& tcp_O) {
+  Pose X_OG = Pose::Identity();
+  X_OG.linear().col(0) = x_O.normalized();
+  X_OG.linear().col(2) = z_O.normalized();
+  X_OG.linear().col(1) = X_OG.linear().col(2).cross(X_OG.linear().col(0));
+  X_OG.translation() = tcp_O - gf::kTcpZ * X_OG.linear().col(2);
+  return X_OG;
+}
+
+// The deepest pad penetration over a trial, from MuJoCo's contact distances.
+struct PenetrationProbe : TrialObserver {
+  double max_penetration_m = 0;
+  void on_step(const WorldData& data, TrialPhase, int) override {
+    const mjData* d = data.data();
+    for (int c = 0; c < d->ncon; ++c)
+      max_penetration_m = std::max(max_penetration_m, -d->contact[c].dist);
+  }
+};
+
+struct Trial {
+  TrialResult result;
+  double max_penetration_m = 0;
+};
+
+Trial label(const ObjectModel& object, const Pose& X_OG) {
+  const World world(object, WorldConfig{});
+  const GraspChecker checker(world);
+  const ShakeTest test(ShakeConfig{});
+  WorldData data(world);
+  PenetrationProbe probe;
+  Trial trial;
+  trial.result = label_grasp(checker, test, data, X_OG, &probe);
+  trial.max_penetration_m = probe.max_penetration_m;
+  return trial;
+}
+
+// The cup of the label-fidelity case: ShapeNet-mug-like, 13 g at a 3 mm wall.
+constexpr double kCupRadius = 0.04, kCupHeight = 0.09, kWall = 0.003;
+constexpr int kCupSides = 32;
+ObjectModel thin_cup(double mass_kg) {
+  return make_cup_object("cup", kCupRadius, kCupHeight, kWall, kWall, kCupSides, mass_kg);
+}
+
+// Top-down rim grasp on the wall segment centred at `azimuth`, pads `depth_m` below the rim:
+// one pad inside the cup, one outside, both flat on the wall's faces.
+Pose rim_grasp(double azimuth, double depth_m) {
+  const double apothem = kCupRadius * std::cos(kPi / kCupSides);
+  const Vec3 radial(std::cos(azimuth), std::sin(azimuth), 0);
+  return grasp(radial, -Vec3::UnitZ(),
+               (apothem - kWall / 2) * radial + Vec3(0, 0, kCupHeight - depth_m));
+}
+
+void expect_held_cleanly(const Trial& trial, double thickness_m, const std::string& what) {
+  EXPECT_EQ(trial.result.outcome, Outcome::kHeld) << what << ": " << outcome_name(trial.result.outcome);
+  EXPECT_LT(trial.max_penetration_m, 1e-3) << what << ": pads sink into the object";
+  EXPECT_NEAR(trial.result.final_width_m, thickness_m, 1e-3) << what << ": width != thickness";
+}
+
+// Friction needed (forward shake: 2 pi^2 A / T^2 ~ 3.2 g on 13 g = 0.4 N; pitch: ~0.01 N m)
+// is 100x below what two pads at 70 N with friction 1 give (140 N, 0.7 N m of torsion).
+TEST(PhysicsAcceptance, ThinCupHeldAtItsRimAtEveryAzimuth) {
+  for (double mass_kg : {0.013, 0.13}) {
+    const ObjectModel cup = thin_cup(mass_kg);
+    for (int k = 0; k < 4; ++k)
+      for (double depth : {0.012, 0.03}) {
+        const Trial trial = label(cup, rim_grasp(k * kPi / 2, depth));
+        const std::string what =
+            fmt::format("{} g cup, azimuth {} deg, {} mm deep", mass_kg * 1e3, k * 90, depth * 1e3);
+        expect_held_cleanly(trial, kWall, what);
+        EXPECT_LT(trial.result.closing_linear_m, 0.01) << what << ": moved while closing";
+      }
+  }
+}
+
+TEST(PhysicsAcceptance, CentredGraspAcrossALightCupBarelyMovesIt) {
+  const double radius = 0.03;
+  const ObjectModel cup = make_cup_object("cup", radius, kCupHeight, kWall, kWall, kCupSides, 0.013);
+  const double apothem = radius * std::cos(kPi / kCupSides);
+  // From the side at half height, closing across the body along y (flat faces at +-90 deg).
+  const Trial trial = label(cup, grasp(Vec3::UnitY(), -Vec3::UnitX(), Vec3(0, 0, kCupHeight / 2)));
+  expect_held_cleanly(trial, 2 * apothem, "cup body");
+  EXPECT_LT(trial.result.closing_linear_m, 0.01);
+  EXPECT_LT(trial.result.closing_angular_rad, 0.05);
+}
+
+TEST(PhysicsAcceptance, PlateHeldAtItsEdge) {
+  ObjectModel plate = make_box_object("plate", Vec3(0.15, 0.15, 0.005));
+  set_object_mass(plate, 0.1);
+  // Approaching the edge at x = 0.075 along -x, closing across the 5 mm thickness, pads 12 mm
+  // onto the plate. Pitch about the plate's normal through the pads: I ~ 9e-4 kg m^2 at
+  // 165 rad/s^2 = 0.15 N m, against 0.7 N m of torsional friction.
+  const Trial trial = label(plate, grasp(Vec3::UnitZ(), -Vec3::UnitX(), Vec3(0.075 - 0.012, 0, 0)));
+  expect_held_cleanly(trial, 0.005, "plate edge");
+}
+
+TEST(PhysicsAcceptance, LightBoxHeldWithItsWidth) {
+  for (double mass_kg : {0.019, 0.2}) {
+    ObjectModel box = make_box_object("box", Vec3(0.05, 0.05, 0.05));
+    set_object_mass(box, mass_kg);
+    const Trial trial = label(box, grasp(Vec3::UnitX(), -Vec3::UnitZ(), Vec3(0, 0, 0.01)));
+    expect_held_cleanly(trial, 0.05, fmt::format("{} g box", mass_kg * 1e3));
+    EXPECT_LT(trial.result.closing_linear_m, 0.001);
+  }
+}
+
+// A prism whose two faces meet the closing axis at 45 degrees, narrowing towards the palm.
+// Squeezed, each face pushes the object towards the fingertips with the same force it presses
+// on the pad: it stays only if the friction coefficient exceeds tan 45 = 1.
+ObjectModel wedge(double friction) {
+  ObjectModel object;
+  object.name = "wedge";
+  object.friction = friction;
+  std::vector<Vec3> points;
+  // In the object frame, seen by a top-down grasp: base 0.04 wide at z = -0.0095 (towards the
+  // fingertips), 2 mm wide top at z = +0.0095 (towards the palm): faces at 45 degrees, all
+  // within the pads' height.
+  for (double y : {-0.02, 0.02}) {
+    points.push_back(round_to_file_precision(Vec3(-0.02, y, -0.0095)));
+    points.push_back(round_to_file_precision(Vec3(0.02, y, -0.0095)));
+    points.push_back(round_to_file_precision(Vec3(-0.001, y, 0.0095)));
+    points.push_back(round_to_file_precision(Vec3(0.001, y, 0.0095)));
+  }
+  object.parts.push_back({"body_0", "body", convex_hull(points)});
+  set_object_mass(object, 0.05);
+  return object;
+}
+
+TEST(PhysicsAcceptance, WedgeSqueezedOutBelowTheFrictionItNeedsAndHeldAbove) {
+  // Pads centred on the two 45-degree faces.
+  const Pose X_OG = grasp(Vec3::UnitX(), -Vec3::UnitZ(), Vec3::Zero());
+  const Trial slippery = label(wedge(0.5), X_OG);
+  EXPECT_EQ(slippery.result.outcome, Outcome::kDropped) << outcome_name(slippery.result.outcome);
+  const Trial grippy = label(wedge(1.5), X_OG);
+  EXPECT_EQ(grippy.result.outcome, Outcome::kHeld) << outcome_name(grippy.result.outcome);
+}
+
+TEST(PhysicsAcceptance, PadsBeyondTheEdgeHoldNothing) {
+  // The fingertips end 3 mm above the rim: the pads cannot squeeze it.
+  const ObjectModel cup = thin_cup(0.013);
+  const double tip_below_tcp = gf::kPadBottomZ + gf::kPadSize.z() - gf::kTcpZ;
+  const Trial above_rim = label(cup, rim_grasp(0, -tip_below_tcp - 0.003));
+  EXPECT_FALSE(above_rim.result.held()) << outcome_name(above_rim.result.outcome);
+  // The plate's edge likewise, 3 mm short of the pads.
+  ObjectModel plate = make_box_object("plate", Vec3(0.15, 0.15, 0.005));
+  set_object_mass(plate, 0.1);
+  const double tcp_x = 0.075 + tip_below_tcp + 0.003;
+  const Trial beyond = label(plate, grasp(Vec3::UnitZ(), -Vec3::UnitX(), Vec3(tcp_x, 0, 0)));
+  EXPECT_FALSE(beyond.result.held()) << outcome_name(beyond.result.outcome);
+}
+
+// At these loads friction, not inertia, decides: a tenfold heavier mug must keep its labels.
+TEST(PhysicsAcceptance, TenfoldMassFlipsFewLabelsOnBuiltInMugs) {
+  int trials = 0, flips = 0, held = 0;
+  CandidateConfig candidates;
+  for (int instance = 0; instance < 3; ++instance) {
+    ObjectModel light = generate_object("mug", instance, 1);
+    set_object_mass(light, 0.013);
+    ObjectModel heavy = light;
+    set_object_mass(heavy, 0.13);
+    const World light_world(light, WorldConfig{}), heavy_world(heavy, WorldConfig{});
+    const GraspChecker checker(light_world);
+    const ShakeTest test(ShakeConfig{});
+    WorldData light_data(light_world), heavy_data(heavy_world);
+    const CandidateGenerator generator(light, candidates);
+    for (std::uint64_t i = 0; trials < 60 * (instance + 1) && i < 2000; ++i) {
+      const Pose X_OG = generator.candidate(7, instance, i).X_OG;
+      if (checker.check(X_OG) != GeometricVerdict::kClear) continue;
+      const bool a = test.run(light_data, X_OG).held(), b = test.run(heavy_data, X_OG).held();
+      ++trials;
+      held += a;
+      flips += a != b;
+    }
+  }
+  RecordProperty("flips", flips);
+  RecordProperty("trials", trials);
+  RecordProperty("held_13g", held);
+  EXPECT_EQ(trials, 180);
+  EXPECT_LE(flips, 0.05 * trials) << flips << " of " << trials << " labels flip";
+  EXPECT_GT(held, 0.2 * trials) << "too few held grasps for the comparison to mean anything";
+}
+
+}  // namespace
+}  // namespace graspflow::sim
