@@ -1,6 +1,7 @@
 graspflow_library(graspflow_sim
-  SOURCES src/acronym.cc src/candidates.cc src/dataset.cc src/grasp_checks.cc src/grasp_io.cc src/labeler.cc
-          src/mesh.cc src/mesh_import.cc src/object.cc src/object_generator.cc src/object_io.cc
+  SOURCES src/acronym.cc src/candidates.cc src/dataset.cc src/grasp_checks.cc src/grasp_io.cc
+          src/label_compare.cc src/labeler.cc src/mesh.cc src/mesh_import.cc src/object.cc
+          src/object_generator.cc src/object_io.cc
           src/primitives.cc src/provenance.cc src/shake_test.cc src/shard_tools.cc src/world.cc
   PUBLIC_DEPS graspflow_core mujoco::mujoco TBB::tbb
   PRIVATE_DEPS PkgConfig::QHULL fcl assimp::assimp nlohmann_json::nlohmann_json)

@@ -50,5 +50,6 @@ void add_refine_command(CLI::App& app);
 void add_verify_command(CLI::App& app);
 void add_merge_command(CLI::App& app);
 void add_slurm_command(CLI::App& app);
+void add_compare_command(CLI::App& app);
 
 }  // namespace graspflow::cli

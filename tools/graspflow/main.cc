@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   graspflow::cli::add_verify_command(app);
   graspflow::cli::add_merge_command(app);
   graspflow::cli::add_slurm_command(app);
+  graspflow::cli::add_compare_command(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }
