@@ -21,6 +21,7 @@ namespace {
 using json = nlohmann::json;
 
 constexpr const char* kQualities = "grasps/qualities";
+static_assert(kOutcomeCount == 5, "CompareReport's outcome counts are sized for 5 outcomes");
 
 std::string join(const std::vector<std::string>& items) {
   std::string out;
