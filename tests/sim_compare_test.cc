@@ -160,6 +160,9 @@ TEST(CompareBins, EdgesAndBreakdowns) {
   EXPECT_NEAR(approach_angle_deg(grasp_at(0, 0), {0, 0, -1}), 0, 1e-9);
   EXPECT_NEAR(approach_angle_deg(grasp_at(45, 0), {0, 0, -1}), 45, 1e-9);
   EXPECT_NEAR(approach_angle_deg(grasp_at(180, 0), {0, 0, -1}), 180, 1e-9);
+  // Horizontal approaches are exactly 90 (the [90, 180] bin) despite cos(pi/2) != 0.
+  EXPECT_EQ(approach_angle_deg(grasp_at(90, 0), {0, 0, -1}), 90.0);
+  EXPECT_EQ(approach_angle_deg(grasp_at(90, 0), {0, 0, 1}), 90.0);
   EXPECT_NEAR(approach_angle_deg(grasp_at(0, 0), {0, 0, 1}), 180, 1e-9);  // other down axis
   const Vec3 com(0.01, -0.02, 0.03);
   EXPECT_NEAR(pad_to_com_distance_m(grasp_at(70, 0.035, com), com), 0.035, 1e-12);

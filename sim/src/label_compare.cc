@@ -331,8 +331,10 @@ void add_to_bins(std::vector<AgreementBin>& bins, double value, bool a_held, boo
 double approach_angle_deg(const Pose& X_OG, const Vec3& down_O) {
   const Vec3 approach_O = X_OG.linear().col(2).normalized();
   const double cosine = std::clamp(approach_O.dot(down_O.normalized()), -1.0, 1.0);
-  // Clamped so that antiparallel axes land in the closed last bin, not just past 180.
-  return std::min(180.0, std::acos(cosine) * 180.0 / std::numbers::pi);
+  const double angle_deg = std::acos(cosine) * 180.0 / std::numbers::pi;
+  // Rounded to 1e-9 degrees: exactly horizontal approaches (most antipodal grasps on a box) must
+  // not straddle the 90-degree edge by rounding; clamped so antiparallel axes land in the last bin.
+  return std::min(180.0, std::round(angle_deg * 1e9) / 1e9);
 }
 
 double pad_to_com_distance_m(const Pose& X_OG, const Vec3& com_O) {

@@ -112,7 +112,8 @@ struct CompareReport {
 // Checks the poses (fails as check_same_poses) and computes every figure.
 CompareReport compare_labels(const LabelSet& a, const LabelSet& b, const CompareOptions& options);
 
-// Angle between the grasp's approach axis (z of G) and `down_O`, degrees in [0, 180].
+// Angle between the grasp's approach axis (z of G) and `down_O`, degrees in [0, 180], rounded to
+// 1e-9 degrees (so a horizontal approach is 90, not 90 - 1e-14, whatever the rounding).
 double approach_angle_deg(const Pose& X_OG, const Vec3& down_O);
 // Distance from the pad centre (TCP, z = grasp_frame::kTcpZ in G) to `com_O`, m.
 double pad_to_com_distance_m(const Pose& X_OG, const Vec3& com_O);
