@@ -228,6 +228,19 @@ TEST(CompareRead, AcronymQualityGroupsAndFormats) {
   const std::string bad_value = error_of([&] { read_labels(one); });
   EXPECT_NE(bad_value.find("row 2: 2 is not 0 or 1"), std::string::npos) << bad_value;
 
+  // A float copy of the labels (0.0 / 1.0) reads the same.
+  {
+    h5::File f = h5::File::create(tmp / "float.h5");
+    write_grasp_poses(h5::group(f.root(), "grasps"), poses);
+    const std::vector<double> labels{0.0, 1.0, 0.0};
+    h5::write<double>(h5::group(f.root(), "grasps/qualities/flex"), "object_in_gripper", labels,
+                      {3});
+    f.close();
+  }
+  const LabelSet floats = read_labels(tmp / "float.h5");
+  EXPECT_EQ(floats.held, (std::vector<std::int8_t>{0, 1, 0}));
+  EXPECT_FALSE(floats.com_O.has_value());
+
   EXPECT_NE(error_of([&] { read_labels(tmp / "nothere.h5"); }).find("does not exist"),
             std::string::npos);
   {
