@@ -18,6 +18,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(mujoco REQUIRED)
 find_package(fcl REQUIRED)
 find_package(assimp REQUIRED)
+find_package(CGAL REQUIRED)  # header-only; used by sim/src/surface_distance.cc alone
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(TBB REQUIRED)
 find_package(CLI11 REQUIRED)

@@ -1,9 +1,17 @@
+# CGAL (AABB tree distances) in an object library of its own: its headers are slow to compile
+# and its target adds -frounding-math, which the rest of sim should not get.
+add_library(graspflow_surface_distance OBJECT src/surface_distance.cc)
+target_include_directories(graspflow_surface_distance PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(graspflow_surface_distance PRIVATE graspflow_core CGAL::CGAL)
+graspflow_target_settings(graspflow_surface_distance)
+
 graspflow_library(graspflow_sim
   SOURCES src/acronym.cc src/candidates.cc src/dataset.cc src/grasp_checks.cc src/grasp_io.cc src/labeler.cc
           src/mesh.cc src/mesh_import.cc src/object.cc src/object_generator.cc src/object_io.cc
           src/primitives.cc src/provenance.cc src/shake_test.cc src/shard_tools.cc src/world.cc
   PUBLIC_DEPS graspflow_core mujoco::mujoco TBB::tbb
-  PRIVATE_DEPS PkgConfig::QHULL fcl assimp::assimp nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS PkgConfig::QHULL fcl assimp::assimp nlohmann_json::nlohmann_json
+               graspflow_surface_distance)
 
 # The hand asset is compiled into the library so the tool runs from any folder.
 file(READ ${PROJECT_SOURCE_DIR}/assets/panda_hand.xml GRASPFLOW_HAND_XML)

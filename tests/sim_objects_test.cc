@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 #include <assimp/Exporter.hpp>
 #include <assimp/Importer.hpp>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -34,6 +35,7 @@ constexpr double kPi = std::numbers::pi;
 // --- helpers ------------------------------------------------------------------------------------
 
 using graspflow::testing::read_bytes;
+using graspflow::testing::run_graspflow;
 using graspflow::testing::TempDir;
 
 void write_text(const fs::path& p, const std::string& text) {
@@ -139,6 +141,19 @@ TriangleMesh revolved_cup(double r, double h, double wall, double bottom, int n)
   }
   if (mass_properties(mesh, 1).volume_m3 < 0)
     for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
+  return mesh;
+}
+
+// A thin-walled cup like a real scan: the revolved profile of `revolved_cup` (inner radius
+// r_in, wall, height h, bottom thickness) in n steps, every vertex moved by up to `jitter_m`
+// along each axis by a seeded Rng (closed and consistently oriented still).
+TriangleMesh irregular_cup(double r_in, double wall, double h, double bottom, int n,
+                           double jitter_m, std::uint64_t seed) {
+  TriangleMesh mesh = revolved_cup(r_in + wall, h, wall, bottom, n);
+  Rng rng(seed, {});
+  for (Vec3& v : mesh.vertices)
+    v += Vec3(rng.uniform(-jitter_m, jitter_m), rng.uniform(-jitter_m, jitter_m),
+              rng.uniform(-jitter_m, jitter_m));
   return mesh;
 }
 
@@ -558,6 +573,101 @@ TEST(MeshImport, ImportedObjectSurvivesTheObjectFiles) {
   EXPECT_EQ(back.geometry_hash(), imported.object.geometry_hash());
 }
 
+TEST(MeshImport, FilePrecisionRoundingIsStableUnderWritingAndReading) {
+  // Measured cause of the irregular cup's hash mismatch: assimp's parser read some rounded
+  // coordinates (~1e-4 m) back one float ulp away. A rounded value must survive the file.
+  Rng rng(21, {});
+  std::vector<Vec3> points;
+  for (int i = 0; i < 3999; ++i) {  // 1333 triangles use them all
+    const double magnitude = std::pow(10.0, rng.uniform(-8.5, 0.3));
+    points.push_back(round_to_file_precision(
+        Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)) * magnitude));
+  }
+  int unstable = 0;
+  for (const Vec3& p : points) unstable += round_to_file_precision(p) != p;
+  EXPECT_EQ(unstable, 0);
+  // Through a real OBJ file: one triangle per three points, read back by value.
+  TriangleMesh soup;
+  soup.vertices = points;
+  for (int i = 0; i + 2 < int(points.size()); i += 3) soup.triangles.emplace_back(i, i + 1, i + 2);
+  TempDir dir;
+  write_mesh_file(std::vector<NamedMesh>{{"soup", soup}}, dir / "soup.obj", "objnomtl");
+  const std::vector<NamedMesh> back = read_mesh_file(dir / "soup.obj");
+  ASSERT_EQ(back.size(), 1u);
+  std::set<std::array<double, 3>> written, read;
+  for (const Vec3& p : points) written.insert({p.x(), p.y(), p.z()});
+  for (const Vec3& p : back[0].mesh.vertices) read.insert({p.x(), p.y(), p.z()});
+  EXPECT_EQ(read, written);
+}
+
+TEST(MeshImport, IrregularThinCupSurvivesTheObjectFiles) {
+  // 3 mm wall, jittered: its parts' hulls used to hash differently once written and read back.
+  TempDir dir;
+  for (std::uint64_t seed : {1, 2, 3}) {
+    SCOPED_TRACE(seed);
+    const TriangleMesh cup = irregular_cup(0.035, 0.003, 0.08, 0.003, 48, 0.0003, seed);
+    ASSERT_EQ(cup.open_edge_count(), 0u);
+    const fs::path mesh_file = dir / fmt::format("cup{}.obj", seed);
+    write_mesh_file(std::vector<NamedMesh>{{"cup", cup}}, mesh_file, "objnomtl");
+    const ImportedObject imported = import_mesh(mesh_file, {});
+    EXPECT_EQ(imported.report.method, "decomposed");
+    const fs::path out = dir / fmt::format("out{}", seed);
+    write_object_set({imported.object}, out);
+    const std::vector<ObjectModel> back = read_object_set(out);
+    ASSERT_EQ(back.size(), 1u);
+    EXPECT_EQ(back[0].geometry_hash(), imported.object.geometry_hash());
+    ASSERT_EQ(back[0].parts.size(), imported.object.parts.size());
+    for (std::size_t i = 0; i < back[0].parts.size(); ++i)
+      EXPECT_EQ(back[0].parts[i].hull.vertices.size(),
+                imported.object.parts[i].hull.vertices.size())
+          << "part " << i;
+  }
+}
+
+// The whole round trip as a user runs it: an irregular, non-convex mesh imported by
+// `graspflow objects --mesh`, then every command that reads `--objects DIR`. (`graspflow bench`
+// reads the set too but needs trained models: left to the benchmark's own tests.)
+TEST(MeshImport, ImportedIrregularCupWorksWithEveryObjectsCommand) {
+  TempDir dir;
+  const TriangleMesh cup = irregular_cup(0.035, 0.003, 0.08, 0.003, 48, 0.0003, 7);
+  const fs::path mesh_file = dir / "scan_cup.obj";
+  write_mesh_file(std::vector<NamedMesh>{{"cup", cup}}, mesh_file, "objnomtl");
+  const std::string objects = (dir / "objects").string();
+  std::string err, out;
+  ASSERT_EQ(run_graspflow(fmt::format("objects --mesh {} --out {}", mesh_file.string(), objects),
+                          &err, &out),
+            0)
+      << err;
+  EXPECT_NE(out.find("method decomposed"), std::string::npos) << out;
+  EXPECT_NE(out.find("max surface deviation"), std::string::npos) << out;
+  auto expect_runs = [&](const std::string& args, const fs::path& output) {
+    SCOPED_TRACE(args);
+    std::string e, o;
+    EXPECT_EQ(run_graspflow(args, &e, &o), 0) << e;
+    EXPECT_TRUE(fs::exists(output)) << output;
+  };
+  const fs::path shards = dir / "shards";
+  expect_runs(fmt::format("label --objects {} --object scan_cup -n 24 --shards {} -q", objects,
+                          shards.string()),
+              shards / "manifest.json");
+  expect_runs(fmt::format("export --acronym --shards {} --objects {} --out {}", shards.string(),
+                          objects, (dir / "acronym").string()),
+              dir / "acronym" / "scan_cup.h5");
+  expect_runs(fmt::format("sample --sampler antipodal --objects {} --object scan_cup -n 16 "
+                          "--out {} -q",
+                          objects, (dir / "grasps.h5").string()),
+              dir / "grasps.h5");
+  expect_runs(fmt::format("observe --objects {} --object scan_cup --width 160 --height 120 "
+                          "--points 256 --out {}",
+                          objects, (dir / "cloud.h5").string()),
+              dir / "cloud.h5");
+  expect_runs(fmt::format("render --objects {} --object scan_cup --grasps {} --top 4 --cloud {} "
+                          "--width 160 --height 120 --out {}",
+                          objects, (dir / "grasps.h5").string(), (dir / "cloud.h5").string(),
+                          (dir / "snap.png").string()),
+              dir / "snap.png");
+}
+
 // Fraction of the sampled points of `empty` (inside the box, outside the solid by a margin) that
 // the parts cover.
 double covered_fraction(const std::vector<TriangleMesh>& parts,
@@ -679,6 +789,81 @@ TEST(Decomposition, RoundMugShellKeepsItsCavityEmpty) {
   EXPECT_LT(fraction, 0.01);
 }
 
+TEST(Decomposition, ConvexBoxHasNoSurfaceDeviationAndTheJsonKeepsIt) {
+  TempDir dir;
+  write_mesh_file(
+      std::vector<NamedMesh>{{"box", box_mesh({-0.03, -0.02, -0.05}, {0.03, 0.02, 0.05})}},
+      dir / "box.obj", "objnomtl");
+  const ImportedObject imported = import_mesh(dir / "box.obj", {});
+  EXPECT_EQ(imported.report.method, "convex");
+  EXPECT_LT(imported.report.max_surface_deviation_m, 1e-6);
+  EXPECT_EQ(imported.report.deviation_samples, 20000u);  // one part: nothing shared
+  ASSERT_TRUE(imported.object.approximation);
+  write_object_set({imported.object}, dir / "out");
+  const ObjectModel back = read_object(dir / "out" / "box.json");
+  ASSERT_TRUE(back.approximation);
+  EXPECT_EQ(back.approximation->method, "convex");
+  EXPECT_EQ(back.approximation->max_surface_deviation_m, imported.report.max_surface_deviation_m);
+  EXPECT_EQ(back.approximation->volume_error, imported.report.volume_error);
+  EXPECT_EQ(back.approximation->deviation_samples, 20000u);
+  // Files written before the field existed still read.
+  std::string json = read_bytes(dir / "out" / "box.json");
+  const std::size_t at = json.find("  \"decomposition\"");
+  ASSERT_NE(at, std::string::npos);
+  json.erase(at, json.find('}', at) + 3 - at);  // the block and its ",\n"
+  write_text(dir / "out" / "box.json", json);
+  const ObjectModel old = read_object(dir / "out" / "box.json");
+  EXPECT_FALSE(old.approximation);
+  EXPECT_EQ(old.geometry_hash(), imported.object.geometry_hash());
+}
+
+TEST(Decomposition, ThinCupStaysWithinTwoMillimetresAndKeepsItsCavityEmpty) {
+  // A 3 mm wall, inner radius 3.5 cm, 8 cm tall, with a 3 mm bottom, jittered like a scan.
+  TempDir dir;
+  const double r_in = 0.035, wall = 0.003, h = 0.08, bottom = 0.003;
+  const TriangleMesh cup = irregular_cup(r_in, wall, h, bottom, 48, 0.0003, 11);
+  write_mesh_file(std::vector<NamedMesh>{{"cup", cup}}, dir / "cup.obj", "objnomtl");
+  const auto start = std::chrono::steady_clock::now();
+  const ImportedObject imported = import_mesh(dir / "cup.obj", {});
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const DecompositionReport& r = imported.report;
+  std::printf(
+      "thin cup: %zu parts, volume error %.2f %%, max surface deviation %.3f mm "
+      "(%zu samples), %.2f s\n",
+      r.part_count, 100 * r.volume_error, 1000 * r.max_surface_deviation_m, r.deviation_samples,
+      seconds);
+  {
+    // For comparison, the same decomposition without the deviation target (volume alone).
+    DecompositionOptions volume_only;
+    volume_only.target_surface_deviation_m = 1.0;
+    DecompositionReport v;
+    const auto t0 = std::chrono::steady_clock::now();
+    decompose_convex(read_mesh_file(dir / "cup.obj")[0].mesh, volume_only, &v);
+    std::printf(
+        "  volume target alone: %zu parts, volume error %.2f %%, max surface deviation "
+        "%.3f mm, %.2f s\n",
+        v.part_count, 100 * v.volume_error, 1000 * v.max_surface_deviation_m,
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  EXPECT_EQ(r.method, "decomposed");
+  EXPECT_LT(r.max_surface_deviation_m, 0.002);
+  EXPECT_GT(r.deviation_samples, 5000u);  // of 20000: faces shared between parts are skipped
+  EXPECT_GE(r.volume_error, -1e-6);
+  // The cavity: on the axis from just above the bottom to just below the rim, and a ring 5 mm
+  // inside the wall at mid height, outside every part.
+  const ObjectModel& object = imported.object;
+  EXPECT_FALSE(object.inside(Vec3(0, 0, h / 2)));
+  for (double z = bottom + 0.005; z < h - 0.005; z += 0.005)
+    EXPECT_FALSE(object.inside(Vec3(0, 0, z))) << "z " << z;
+  for (int k = 0; k < 16; ++k) {
+    const double a = 2 * kPi * k / 16;
+    EXPECT_FALSE(
+        object.inside(Vec3((r_in - 0.005) * std::cos(a), (r_in - 0.005) * std::sin(a), h / 2)))
+        << "angle " << a;
+  }
+}
+
 // --- bad input ----------------------------------------------------------------------------------
 
 // Runs `graspflow objects ... --out DIR/out` and checks the failure: status 1, every expected
@@ -731,7 +916,14 @@ TEST(BadInput, EachMeshProblemIsOneClearMessageAndNoOutput) {
   open.triangles.pop_back();
   open.triangles.pop_back();
   write_mesh_file(std::vector<NamedMesh>{{"open", open}}, dir / "open.stl", "stl");
-  expect_cli_failure(dir, "--mesh " + (dir / "open.stl").string(), {"open.stl", "open"});
+  expect_cli_failure(dir, "--mesh " + (dir / "open.stl").string(),
+                     {"open.stl", "not watertight", "1 hole(s) (4 edges with one triangle)"});
+  // Two triangles of the cube flipped: closed, but not consistently oriented.
+  TriangleMesh flipped = cube;
+  std::swap(flipped.triangles[0][1], flipped.triangles[0][2]);
+  write_mesh_file(std::vector<NamedMesh>{{"flipped", flipped}}, dir / "flipped.obj", "objnomtl");
+  expect_cli_failure(dir, "--mesh " + (dir / "flipped.obj").string(),
+                     {"flipped.obj", "mesh 'flipped' is not watertight", "opposite orientation"});
 
   write_mesh_file(std::vector<NamedMesh>{{"cube", cube}}, dir / "cube.obj", "objnomtl");
   expect_cli_failure(dir, "--mesh " + (dir / "cube.obj").string() + " --scale 100",

@@ -10,6 +10,7 @@
 #include <assimp/Exporter.hpp>
 #include <assimp/Importer.hpp>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <memory>
 #include <set>
@@ -17,6 +18,8 @@
 
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/error.h"
+#include "graspflow/core/rng.h"
+#include "graspflow/sim/surface_distance.h"
 
 namespace graspflow::sim {
 namespace {
@@ -72,18 +75,44 @@ struct ParseError : std::runtime_error {
 };
 }  // namespace
 
+namespace {
+// x as assimp's OBJ exporter prints it (classic locale, precision 9) and its parser reads it.
+float written_and_read(float x) {
+  std::ostringstream text;
+  text.imbue(std::locale::classic());
+  text.precision(9);
+  text << x;
+  float parsed = 0;
+  Assimp::fast_atoreal_move<float, ParseError>(text.str().c_str(), parsed);
+  return parsed;
+}
+}  // namespace
+
 double round_to_file_precision(double x) {
   if (!std::isfinite(x)) return x;
   // Below a nanometre is zero: assimp's parser does not read such tiny values back exactly.
   if (std::abs(x) < 1e-9) return 0.0;
-  // As assimp's OBJ exporter prints (classic locale, precision 9) and its parser reads.
-  std::ostringstream text;
-  text.imbue(std::locale::classic());
-  text.precision(9);
-  text << static_cast<float>(x);
-  float parsed = 0;
-  Assimp::fast_atoreal_move<float, ParseError>(text.str().c_str(), parsed);
-  return parsed;
+  // The parser is not correctly rounded: some floats (measured: coordinates of 1e-5 to 1e-4 m)
+  // read back one ulp away, so a value rounded once changed again when its object was written
+  // and read, and the geometry hash with it. The result must read back as itself: follow
+  // write-and-read to its fixed point (the first step is the old rounding, so values that were
+  // already stable do not change)...
+  float v = written_and_read(float(x));
+  for (int step = 0; step < 8; ++step) {
+    const float again = written_and_read(v);
+    if (again == v) return v;
+    v = again;
+  }
+  // ... or, should it cycle, the stable float nearest to x.
+  const float start = float(x);
+  float below = start, above = start;
+  for (int ulps = 0; ulps < 64; ++ulps) {
+    if (written_and_read(below) == below) return below;
+    if (written_and_read(above) == above) return above;
+    below = std::nextafter(below, -std::numeric_limits<float>::infinity());
+    above = std::nextafter(above, std::numeric_limits<float>::infinity());
+  }
+  fail("round_to_file_precision", "no float near {} reads back as itself", x);
 }
 
 Vec3 round_to_file_precision(const Vec3& v) {
@@ -323,14 +352,53 @@ double polygon_area(const std::vector<Vec3>& poly) {
 class Decomposer {
  public:
   Decomposer(const TriangleMesh& mesh, const DecompositionOptions& options)
-      : mesh_(mesh), options_(options), rays_(mesh), scan_(mesh, rays_, options.resolution) {}
+      : mesh_(mesh),
+        options_(options),
+        rays_(mesh),
+        scan_(mesh, rays_, options.resolution),
+        surface_(mesh) {}
 
   struct Piece {
     Cell cell;
     std::optional<TriangleMesh> hull;
     double hull_volume = 0, solid_volume = 0;
+    double deviation = 0;  // m, of the hull's faces off the cell's cuts from the mesh's surface
     double excess() const { return hull_volume - solid_volume; }
   };
+
+  // Largest distance from the mesh's surface of sampled points of the piece's hull, faces lying
+  // in one of the cell's cut planes left out (a neighbour's hull covers them, or they are
+  // counted by the volume error). A long hull across a bend can hide a bulge of several
+  // millimetres in a small volume: this catches it.
+  double deviation_of(const Piece& piece) {
+    if (!piece.hull) return 0;
+    const TriangleMesh& hull = *piece.hull;
+    const Cell& c = piece.cell;
+    const double eps = 1e-7 * scan_.box().sizes().maxCoeff();
+    std::vector<std::pair<int, double>> cuts;  // (axis, coordinate) of the cell's cut planes
+    if (c.x0 > root_.x0) cuts.push_back({0, c.x0});
+    if (c.x1 < root_.x1) cuts.push_back({0, c.x1});
+    if (c.j0 > root_.j0) cuts.push_back({1, scan_.y_bound(c.j0)});
+    if (c.j1 < root_.j1) cuts.push_back({1, scan_.y_bound(c.j1)});
+    if (c.k0 > root_.k0) cuts.push_back({2, scan_.z_bound(c.k0)});
+    if (c.k1 < root_.k1) cuts.push_back({2, scan_.z_bound(c.k1)});
+    TriangleMesh outer;
+    outer.vertices = hull.vertices;
+    for (const auto& t : hull.triangles) {
+      const bool on_cut = std::any_of(cuts.begin(), cuts.end(), [&](const auto& cut) {
+        for (int k = 0; k < 3; ++k)
+          if (std::abs(hull.vertices[t[k]][cut.first] - cut.second) > eps) return false;
+        return true;
+      });
+      if (!on_cut) outer.triangles.push_back(t);
+    }
+    Rng rng(0, {deviation_stream_++});
+    double worst = 0;
+    for (const SurfaceSample& s :
+         sample_surface(outer, std::size_t(options_.deviation_samples_per_part), rng))
+      worst = std::max(worst, surface_.distance(s.point));
+    return worst;
+  }
 
   Eigen::AlignedBox3d cell_box(const Cell& c) const {
     return {Vec3(c.x0, scan_.y_bound(c.j0), scan_.z_bound(c.k0)),
@@ -468,8 +536,9 @@ class Decomposer {
     const Eigen::AlignedBox3d& b = scan_.box();
     // The x range is widened slightly so the mesh's extreme faces lie strictly inside.
     const double pad = 1e-9 * b.sizes().maxCoeff();
-    std::vector<Piece> pieces{
-        make_piece({b.min().x() - pad, b.max().x() + pad, 0, scan_.ny(), 0, scan_.nz()})};
+    root_ = {b.min().x() - pad, b.max().x() + pad, 0, scan_.ny(), 0, scan_.nz()};
+    std::vector<Piece> pieces{make_piece(root_)};
+    pieces[0].deviation = deviation_of(pieces[0]);
     std::vector<bool> final_piece{false};
     auto part_count = [&] {
       return std::count_if(pieces.begin(), pieces.end(), [](const Piece& p) { return p.hull; });
@@ -477,15 +546,25 @@ class Decomposer {
     // Bounded: a cut may leave the part count unchanged (one side empty).
     for (int iteration = 0; iteration < 8 * options_.max_parts && part_count() < options_.max_parts;
          ++iteration) {
+      // The piece farthest from the surface while some piece is above the deviation target
+      // (a grasp touches the surface: that error matters first), then the one with the largest
+      // excess volume while the total is above target.
       double total_excess = 0;
-      int worst = -1;
+      int worst = -1, farthest = -1;
       for (std::size_t i = 0; i < pieces.size(); ++i) {
         if (!pieces[i].hull) continue;
         total_excess += std::max(0.0, pieces[i].excess());
-        if (!final_piece[i] && (worst < 0 || pieces[i].excess() > pieces[worst].excess()))
-          worst = int(i);
+        if (final_piece[i]) continue;
+        if (worst < 0 || pieces[i].excess() > pieces[worst].excess()) worst = int(i);
+        if (pieces[i].deviation > options_.target_surface_deviation_m &&
+            (farthest < 0 || pieces[i].deviation > pieces[farthest].deviation))
+          farthest = int(i);
       }
-      if (worst < 0 || total_excess <= options_.target_volume_error * mesh_volume) break;
+      if (farthest >= 0)
+        worst = farthest;
+      else if (total_excess <= options_.target_volume_error * mesh_volume)
+        break;
+      if (worst < 0) break;
       const Piece parent = pieces[worst];
       std::optional<std::pair<Piece, Piece>> best;
       double best_excess = 0;
@@ -502,6 +581,8 @@ class Decomposer {
         final_piece[worst] = true;  // too small to cut further
         continue;
       }
+      best->first.deviation = deviation_of(best->first);
+      best->second.deviation = deviation_of(best->second);
       pieces[worst] = std::move(best->first);
       final_piece[worst] = false;
       pieces.push_back(std::move(best->second));
@@ -518,6 +599,9 @@ class Decomposer {
   DecompositionOptions options_;
   AxisRays rays_;
   Scanlines scan_;
+  SurfaceDistance surface_;
+  Cell root_{};
+  std::uint64_t deviation_stream_ = 0;
 };
 
 }  // namespace
@@ -525,8 +609,11 @@ class Decomposer {
 std::vector<TriangleMesh> decompose_convex(const TriangleMesh& mesh,
                                            const DecompositionOptions& options,
                                            DecompositionReport* report) {
-  if (options.resolution < 4 || options.max_parts < 1 || !(options.target_volume_error >= 0))
-    fail("decompose_convex", "resolution >= 4, max_parts >= 1, target_volume_error >= 0 needed");
+  if (options.resolution < 4 || options.max_parts < 1 || !(options.target_volume_error >= 0) ||
+      !(options.target_surface_deviation_m > 0) || options.deviation_samples_per_part < 1)
+    fail("decompose_convex",
+         "resolution >= 4, max_parts >= 1, target_volume_error >= 0, "
+         "target_surface_deviation_m > 0, deviation_samples_per_part >= 1 needed");
   const double volume = mass_properties(mesh, 1.0).volume_m3;
   if (!(volume > 0)) fail("decompose_convex", "the mesh encloses no volume");
   Decomposer decomposer(mesh, options);
@@ -540,11 +627,101 @@ std::vector<TriangleMesh> decompose_convex(const TriangleMesh& mesh,
     report->parts_volume_m3 = 0;
     for (const auto& p : parts) report->parts_volume_m3 += mass_properties(p, 1.0).volume_m3;
     report->volume_error = (report->parts_volume_m3 - volume) / volume;
+    const SurfaceDeviation deviation =
+        surface_deviation(parts, mesh, MeshImportOptions{}.deviation_samples, 0);
+    report->max_surface_deviation_m = deviation.max_m;
+    report->deviation_samples = deviation.samples;
   }
   return parts;
 }
 
+SurfaceDeviation surface_deviation(std::span<const TriangleMesh> parts, const TriangleMesh& source,
+                                   std::size_t samples, std::uint64_t seed) {
+  TriangleMesh all;
+  std::vector<std::size_t> part_of;  // per triangle of `all`
+  // Outward planes (n, d: n.p <= d inside) of each part, for the shared-face test.
+  std::vector<std::vector<std::pair<Vec3, double>>> planes(parts.size());
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    all.append(parts[i]);
+    part_of.insert(part_of.end(), parts[i].triangles.size(), i);
+    for (std::size_t t = 0; t < parts[i].triangles.size(); ++t) {
+      const Vec3 n = triangle_normal(parts[i], int(t));
+      planes[i].push_back({n, n.dot(parts[i].vertices[parts[i].triangles[t][0]])});
+    }
+  }
+  // A point of a face two parts share lies on or in the other part: within this of its planes
+  // (the parts' vertices are rounded to float, ~1e-7 relative).
+  const double shared_tolerance_m = 1e-6;
+  const SurfaceDistance distance(source);
+  Rng rng(seed, {0x5d});
+  SurfaceDeviation out;
+  double sum = 0;
+  for (const SurfaceSample& s : sample_surface(all, samples, rng)) {
+    const std::size_t part = part_of[std::size_t(s.triangle)];
+    bool shared = false;
+    for (std::size_t j = 0; j < parts.size() && !shared; ++j) {
+      if (j == part) continue;
+      double outside = -std::numeric_limits<double>::infinity();
+      for (const auto& [n, d] : planes[j]) outside = std::max(outside, n.dot(s.point) - d);
+      shared = outside < shared_tolerance_m;
+    }
+    if (shared) continue;
+    const double d = distance.distance(s.point);
+    out.max_m = std::max(out.max_m, d);
+    sum += d;
+    ++out.samples;
+  }
+  if (out.samples > 0) out.mean_m = sum / double(out.samples);
+  return out;
+}
+
 // --- import -----------------------------------------------------------------------------------
+
+namespace {
+
+struct EdgeDefects {
+  std::size_t boundary = 0;      // edges of one triangle
+  std::size_t holes = 0;         // loops (connected sets) of boundary edges
+  std::size_t non_manifold = 0;  // edges of three or more triangles
+  std::size_t misoriented = 0;   // two triangles, both using the edge in the same direction
+};
+
+EdgeDefects edge_defects(const TriangleMesh& mesh) {
+  std::map<std::pair<int, int>, std::array<int, 2>> uses;  // (lo, hi) -> uses lo->hi, hi->lo
+  for (const auto& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3];
+      ++uses[{std::min(a, b), std::max(a, b)}][a < b ? 0 : 1];
+    }
+  EdgeDefects d;
+  std::vector<int> parent(mesh.vertices.size());
+  for (std::size_t i = 0; i < parent.size(); ++i) parent[i] = int(i);
+  auto root = [&](int v) {
+    while (parent[std::size_t(v)] != v)
+      v = parent[std::size_t(v)] = parent[std::size_t(parent[std::size_t(v)])];
+    return v;
+  };
+  std::set<int> boundary_vertices;
+  for (const auto& [edge, n] : uses) {
+    const int total = n[0] + n[1];
+    if (total == 1) {
+      ++d.boundary;
+      parent[std::size_t(root(edge.first))] = root(edge.second);
+      boundary_vertices.insert(edge.first);
+      boundary_vertices.insert(edge.second);
+    } else if (total > 2) {
+      ++d.non_manifold;
+    } else if (n[0] != 1) {
+      ++d.misoriented;
+    }
+  }
+  std::set<int> loops;
+  for (int v : boundary_vertices) loops.insert(root(v));
+  d.holes = loops.size();
+  return d;
+}
+
+}  // namespace
 
 ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOptions& options) {
   const std::string where = file.string();
@@ -588,23 +765,53 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
     return true;
   };
 
+  // The parts against the surface they stand for: the report and the object's JSON keep it.
+  auto measure = [&](const TriangleMesh& source) {
+    std::vector<TriangleMesh> hulls;
+    for (const auto& p : object.parts) hulls.push_back(p.hull);
+    const SurfaceDeviation deviation =
+        surface_deviation(hulls, source, options.deviation_samples, 0);
+    report.max_surface_deviation_m = deviation.max_m;
+    report.deviation_samples = deviation.samples;
+    object.approximation = MeshApproximation{
+        report.method,
+        report.method == "given" ? std::numeric_limits<double>::quiet_NaN() : report.volume_error,
+        deviation.max_m, deviation.samples};
+  };
+
   if (meshes.size() > 1) {
-    for (const auto& m : meshes)
+    TriangleMesh given;  // the file's meshes, each standing for its hull
+    for (const auto& m : meshes) {
       if (!add_part(m.name, m.mesh.vertices))
         fail(where, "mesh '{}' is flat or degenerate (zero volume)", m.name);
+      given.append(m.mesh);
+    }
     object.update_mass();
     report.method = "given";
     report.parts_volume_m3 = object.mass.volume_m3;
     report.part_count = object.parts.size();
+    measure(given);
     return result;
   }
 
   TriangleMesh mesh = meshes[0].mesh;
-  if (const std::size_t open = mesh.open_edge_count(); open > 0)
+  if (mesh.open_edge_count() > 0) {
+    // Not watertight: say how, so the user knows what to repair.
+    const EdgeDefects d = edge_defects(mesh);
+    std::vector<std::string> what;
+    if (d.boundary > 0)
+      what.push_back(fmt::format("{} hole(s) ({} edges with one triangle)", d.holes, d.boundary));
+    if (d.non_manifold > 0)
+      what.push_back(fmt::format("{} edges shared by more than two triangles", d.non_manifold));
+    if (d.misoriented > 0)
+      what.push_back(
+          fmt::format("{} edges between triangles of opposite orientation", d.misoriented));
     fail(where,
-         "mesh is open or inconsistently oriented ({} edges not shared by exactly two "
-         "triangles): a closed surface is needed for its volume and decomposition",
-         open);
+         "mesh '{}' is not watertight: {}; a closed, consistently oriented surface is needed for "
+         "its volume and decomposition (close it in a mesh editor, or give its convex parts as "
+         "separate meshes)",
+         meshes[0].name, fmt::join(what, ", "));
+  }
   MassProperties props = mass_properties(mesh, options.density_kg_m3);
   const double box_volume = bounds.sizes().prod();
   if (!(std::abs(props.volume_m3) > 1e-9 * std::max(box_volume, 1e-30)))
@@ -632,6 +839,7 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
   for (const auto& p : object.parts)
     report.parts_volume_m3 += mass_properties(p.hull, 1.0).volume_m3;
   report.volume_error = (report.parts_volume_m3 - report.mesh_volume_m3) / report.mesh_volume_m3;
+  measure(mesh);
   return result;
 }
 

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -109,6 +110,31 @@ json parse_json_file(const std::filesystem::path& path) {
   }
 }
 
+// Why a mesh read from an object file is not a closed convex hull, or "" if it is one.
+std::string convex_part_problem(const TriangleMesh& mesh) {
+  if (mesh.vertices.size() < 4 || mesh.triangles.size() < 4)
+    return fmt::format("{} vertices and {} triangles do not bound a solid", mesh.vertices.size(),
+                       mesh.triangles.size());
+  if (const std::size_t open = mesh.open_edge_count(); open > 0)
+    return fmt::format("not closed ({} edges not shared by exactly two triangles)", open);
+  if (!(mass_properties(mesh, 1.0).volume_m3 > 0)) return "encloses no volume (or inside out)";
+  // Every vertex on or behind every face's plane, up to rounding (qhull merges facets that are
+  // coplanar within its precision, ~1e-15 relative; vertices are floats).
+  const double tolerance = 1e-7 * mesh.bounds().sizes().maxCoeff();
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const auto& tri = mesh.triangles[t];
+    const Vec3 n = (mesh.vertices[tri[1]] - mesh.vertices[tri[0]])
+                       .cross(mesh.vertices[tri[2]] - mesh.vertices[tri[0]]);
+    if (n.norm() == 0) continue;  // a zero-area sliver of a triangulated facet
+    const Vec3 unit = n.normalized();
+    for (const Vec3& v : mesh.vertices)
+      if (unit.dot(v - mesh.vertices[tri[0]]) > tolerance)
+        return fmt::format("not convex (a vertex lies {:.3g} m outside face {})",
+                           unit.dot(v - mesh.vertices[tri[0]]), t);
+  }
+  return "";
+}
+
 bool close(double a, double b, double scale) {
   return std::abs(a - b) <= kMatchTolerance * std::max(scale, 1e-300);
 }
@@ -126,22 +152,29 @@ void write_object(const ObjectModel& object, const std::filesystem::path& dir) {
                      {"volume_m3", mass_properties(part.hull, 1.0).volume_m3}});
   }
   const Eigen::AlignedBox3d bounds = object.bounds();
-  const json j = {{"format_version", kFormatVersion},
-                  {"name", object.name},
-                  {"category", object.category},
-                  {"instance_seed", object.instance_seed},
-                  {"split", object.split},
-                  {"source", object.source},
-                  {"scale", object.scale},
-                  {"density_kg_m3", object.density_kg_m3},
-                  {"friction", object.friction},
-                  {"mesh_file", object.name + ".obj"},
-                  {"frame", "object frame O, metres; parts are convex, non-overlapping"},
-                  {"parts", parts},
-                  {"mass_from", object.mass_from_mesh ? "mesh" : "parts"},
-                  {"mass", mass_json(object.mass)},
-                  {"bounds_m", {{"min", vec_json(bounds.min())}, {"max", vec_json(bounds.max())}}},
-                  {"geometry_hash", object.geometry_hash()}};
+  json j = {{"format_version", kFormatVersion},
+            {"name", object.name},
+            {"category", object.category},
+            {"instance_seed", object.instance_seed},
+            {"split", object.split},
+            {"source", object.source},
+            {"scale", object.scale},
+            {"density_kg_m3", object.density_kg_m3},
+            {"friction", object.friction},
+            {"mesh_file", object.name + ".obj"},
+            {"frame", "object frame O, metres; parts are convex, non-overlapping"},
+            {"parts", parts},
+            {"mass_from", object.mass_from_mesh ? "mesh" : "parts"},
+            {"mass", mass_json(object.mass)},
+            {"bounds_m", {{"min", vec_json(bounds.min())}, {"max", vec_json(bounds.max())}}},
+            {"geometry_hash", object.geometry_hash()}};
+  if (const auto& a = object.approximation) {
+    json d = {{"method", a->method},
+              {"max_surface_deviation_m", a->max_surface_deviation_m},
+              {"surface_deviation_samples", a->deviation_samples}};
+    if (std::isfinite(a->volume_error)) d["volume_error"] = a->volume_error;
+    j["decomposition"] = d;
+  }
   // The mesh first: a reader starts from the .json, which then always finds its .obj.
   write_mesh_file(meshes, dir / (object.name + ".obj"), "objnomtl");
   write_file_atomically(dir / (object.name + ".json"), j.dump(2) + "\n");
@@ -170,7 +203,7 @@ ObjectModel read_object(const std::filesystem::path& json_path) {
   if (mass_from != "parts" && mass_from != "mesh")
     fail(file, "field 'mass_from' must be \"parts\" or \"mesh\", got \"{}\"", mass_from);
 
-  // Geometry: one mesh per part, matched by name, re-hulled.
+  // Geometry: one mesh per part, matched by name.
   const std::filesystem::path obj = json_path.parent_path() / r.get<std::string>("mesh_file");
   std::vector<NamedMesh> meshes = read_mesh_file(obj);
   std::map<std::string, const NamedMesh*> by_name;
@@ -183,11 +216,12 @@ ObjectModel read_object(const std::filesystem::path& json_path) {
     auto it = by_name.find(part.name);
     if (it == by_name.end())
       fail(obj.string(), "no mesh named '{}' (part {} of {})", part.name, i, file);
-    try {
-      part.hull = convex_hull(it->second->mesh.vertices);
-    } catch (const Error& e) {
-      fail(obj.string(), "mesh '{}' is not a valid convex part: {}", part.name, e.what());
-    }
+    // The part is the file's mesh as written, checked, not re-hulled: qhull keeps or drops
+    // nearly coplanar points depending on the point set it is given, so the hull of a hull's
+    // vertices can lose some, and the geometry would no longer be the one the hash recorded.
+    part.hull = it->second->mesh;
+    if (const std::string problem = convex_part_problem(part.hull); !problem.empty())
+      fail(obj.string(), "mesh '{}' is not a valid convex part: {}", part.name, problem);
     const double stored = p.get<double>("volume_m3");
     const double volume = mass_properties(part.hull, 1.0).volume_m3;
     if (!close(stored, volume, stored)) p.mismatch("volume_m3", stored, volume, obj.string());
@@ -220,6 +254,19 @@ ObjectModel read_object(const std::filesystem::path& json_path) {
           m.mismatch(fmt::format("inertia_about_com_kg_m2[{}][{}]", a, b),
                      stored.inertia_about_com(a, b), now.inertia_about_com(a, b), obj.string());
   }
+  if (j.contains("decomposition")) {  // imported objects; files before it lack it
+    const Reader d = r.sub("decomposition");
+    MeshApproximation a;
+    a.method = d.get<std::string>("method");
+    a.volume_error = j["decomposition"].contains("volume_error")
+                         ? d.get<double>("volume_error")
+                         : std::numeric_limits<double>::quiet_NaN();
+    a.max_surface_deviation_m = d.get<double>("max_surface_deviation_m");
+    if (!(a.max_surface_deviation_m >= 0))
+      d.invalid("max_surface_deviation_m", "must not be negative");
+    a.deviation_samples = d.get<std::size_t>("surface_deviation_samples");
+    object.approximation = a;
+  }
   const std::string hash = r.get<std::string>("geometry_hash");
   if (hash != object.geometry_hash())
     fail(file, "field 'geometry_hash' is {} but the geometry in {} hashes to {}", hash,
@@ -247,7 +294,7 @@ void write_object_set(const std::vector<ObjectModel>& objects, const std::filesy
                      {"file", object.name + ".json"}});
   }
   // Last: a set is complete once its index exists.
-  const json j = {{"format_version", kFormatVersion}, {"objects", index}};
+  json j = {{"format_version", kFormatVersion}, {"objects", index}};
   write_file_atomically(dir / "index.json", j.dump(2) + "\n");
   for (const auto& object : objects) previous.erase(object.name);
   for (const std::string& name : previous)

@@ -83,7 +83,11 @@ void run_label(const LabelOptions& options) {
     return;
   }
   if (options.shards_dir.empty()) fail("label", "give --shards DIR (or --poses FILE --out FILE)");
-  sim::Labeler labeler(load_objects(options.objects), config);
+  // --object NAME labels that one object of the set (as with --poses); otherwise all of them.
+  sim::Labeler labeler(options.object_name.empty()
+                           ? load_objects(options.objects)
+                           : std::vector{load_one_object(options.objects, options.object_name)},
+                       config);
   const sim::LabelRunSummary summary = sim::label_dataset(
       labeler, {options.shards_dir, options.shard_index, options.shard_count, !options.quiet});
   print_summary(summary, threads);
@@ -121,7 +125,8 @@ void add_label_command(CLI::App& app) {
   cmd->add_option("--poses", options->poses_file,
                   "Label these poses instead (graspflow grasp file, shard or ACRONYM file)")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--object", options->object_name, "With --poses and --objects: which object");
+  cmd->add_option("--object", options->object_name,
+                  "With --objects: label only this object of the set (with --poses: which object)");
   cmd->add_option("--out", options->out_file, "With --poses: output file (shard layout)");
   cmd->add_flag("--quiet,-q", options->quiet, "No progress display");
   cmd->callback([options] { run_guarded("label", [&] { run_label(*options); }); });

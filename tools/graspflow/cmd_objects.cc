@@ -91,6 +91,8 @@ void run_objects(const ObjectsOptions& opt, bool seed_given) {
     if (r.method != "given")
       std::printf(", mesh volume %.6g m^3, volume error %+.2f %%", r.mesh_volume_m3,
                   100 * r.volume_error);
+    std::printf(", max surface deviation %.3f mm (%zu samples)", 1000 * r.max_surface_deviation_m,
+                r.deviation_samples);
     std::printf("\nsize %.1f cm, mass %.1f g (density %g kg/m^3, from the %s)\n",
                 o.bounds().sizes().maxCoeff() * 100, o.mass.mass_kg * 1000, o.density_kg_m3,
                 o.mass_from_mesh ? "mesh" : "parts");
@@ -134,6 +136,11 @@ void add_objects_command(CLI::App& app) {
       ->needs(mesh);
   cmd->add_option("--target-error", opt->decomposition.target_volume_error,
                   "Decomposition: stop once the parts exceed the mesh volume by this fraction")
+      ->capture_default_str()
+      ->needs(mesh);
+  cmd->add_option(
+         "--target-deviation", opt->decomposition.target_surface_deviation_m,
+         "Decomposition: and once no part's surface is farther than this from the mesh's, m")
       ->capture_default_str()
       ->needs(mesh);
   seed->excludes(mesh);

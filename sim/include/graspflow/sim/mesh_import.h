@@ -9,6 +9,7 @@
 // (scaled): grasps stored against it stay valid.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <span>
 #include <string>
@@ -46,8 +47,12 @@ struct DecompositionOptions {
   // Scanlines along x across the largest extent of the mesh: sets the size (extent/resolution)
   // of the smallest cut and of the volume estimates.
   int resolution = 64;
-  // Stop splitting once the parts' hulls exceed the mesh volume by at most this fraction.
+  // Stop splitting once the parts' hulls exceed the mesh volume by at most this fraction...
   double target_volume_error = 0.02;
+  // ... and no part's surface lies farther than this from the mesh's surface (estimated on
+  // `deviation_samples_per_part` points of each part's surface off its cut faces).
+  double target_surface_deviation_m = 0.002;
+  int deviation_samples_per_part = 400;
   int max_parts = 64;
 };
 
@@ -60,7 +65,22 @@ struct DecompositionReport {
   double parts_volume_m3 = 0;  // sum of the convex parts
   // (parts - mesh) / mesh: > 0 where the parts' hulls cover the mesh's empty space.
   double volume_error = 0;
+  // Largest distance of the parts' outer surface from the source mesh's surface (one-sided
+  // Hausdorff, estimated on `deviation_samples` points; see surface_deviation()).
+  double max_surface_deviation_m = 0;
+  std::size_t deviation_samples = 0;
 };
+
+// One-sided Hausdorff estimate from the parts to `source`: `samples` points drawn area-weighted
+// over the parts' surfaces (Rng(seed)), those on faces shared by touching parts dropped (they
+// lie inside the union), and the largest distance of the rest from the source's surface.
+struct SurfaceDeviation {
+  double max_m = 0;
+  double mean_m = 0;
+  std::size_t samples = 0;  // points measured (on the parts' outer surface)
+};
+SurfaceDeviation surface_deviation(std::span<const TriangleMesh> parts, const TriangleMesh& source,
+                                   std::size_t samples, std::uint64_t seed = 0);
 
 // Splits a closed, outward-oriented mesh into convex parts: recursive axis-aligned cuts (the cut
 // that most reduces the hulls' excess volume, among candidates at the mesh's vertex coordinates
@@ -77,6 +97,8 @@ struct MeshImportOptions {
   // A single mesh whose hull exceeds its volume by at most this fraction is used as one part.
   double convex_tolerance = 0.01;
   DecompositionOptions decomposition;
+  // Surface samples of the reported deviation (DecompositionReport::max_surface_deviation_m).
+  std::size_t deviation_samples = 20000;
   // Sizes allowed after scaling (largest bounding-box extent), m.
   double min_size_m = 0.005;
   double max_size_m = 2.0;

@@ -21,6 +21,18 @@ struct ConvexPart {
   TriangleMesh hull;  // closed, convex, outward oriented, in O
 };
 
+// How well an imported object's convex parts approximate its source mesh (written in the
+// object's JSON as "decomposition"; absent for generated objects and for files written before).
+struct MeshApproximation {
+  std::string method;  // "convex", "decomposed" or "given"
+  // (parts - mesh) / mesh volume; not defined (NaN) for "given" (no single closed mesh).
+  double volume_error = 0;
+  // One-sided Hausdorff estimate: the largest distance of a point of the parts' outer surface
+  // from the source mesh's surface, over `deviation_samples` seeded, area-weighted samples.
+  double max_surface_deviation_m = 0;
+  std::size_t deviation_samples = 0;
+};
+
 struct ObjectModel {
   std::string name;      // unique in a set, e.g. "mug_003"
   std::string category;  // "mug", "hammer", ... or "mesh" for an imported file
@@ -35,6 +47,7 @@ struct ObjectModel {
   // True when `mass` was computed from an imported closed mesh rather than from the parts
   // (which only approximate a non-convex mesh); update_mass() resets it.
   bool mass_from_mesh = false;
+  std::optional<MeshApproximation> approximation;  // imported objects only
 
   // The surface used for sampling, FCL and rendering: the union of the parts' closed hulls,
   // kept as separate closed shells (where parts touch, their shared faces lie inside the
