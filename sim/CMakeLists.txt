@@ -1,7 +1,8 @@
 graspflow_library(graspflow_sim
   SOURCES src/acronym.cc src/candidates.cc src/convex_collision.cc src/dataset.cc src/grasp_checks.cc src/grasp_io.cc src/labeler.cc
           src/mesh.cc src/mesh_import.cc src/object.cc src/object_generator.cc src/object_io.cc
-          src/primitives.cc src/provenance.cc src/shake_test.cc src/shard_tools.cc src/world.cc
+          src/primitives.cc src/provenance.cc src/shake_test.cc src/shard_tools.cc src/trial_trace.cc
+          src/world.cc
   PUBLIC_DEPS graspflow_core mujoco::mujoco TBB::tbb
   PRIVATE_DEPS PkgConfig::QHULL PkgConfig::CCD fcl assimp::assimp nlohmann_json::nlohmann_json)
 
@@ -14,6 +15,6 @@ target_sources(graspflow_sim PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/hand_asset.cc)
 # Off-screen rendering and observations (OSMesa): a library of its own so the labeler does not
 # depend on GL.
 graspflow_library(graspflow_render
-  SOURCES src/render.cc src/observation.cc
+  SOURCES src/render.cc src/observation.cc src/trace_sheet.cc
   PUBLIC_DEPS graspflow_sim
   PRIVATE_DEPS PkgConfig::OSMESA)

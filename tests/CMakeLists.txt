@@ -25,6 +25,7 @@ graspflow_test(cli_label_tests SOURCES cli_label_test.cc LIBS graspflow_sim USES
 graspflow_test(sim_shard_tools_tests SOURCES sim_shard_tools_test.cc
                LIBS graspflow_sim nlohmann_json::nlohmann_json)
 graspflow_test(sim_render_tests SOURCES sim_render_test.cc LIBS graspflow_render USES_TOOL)
+graspflow_test(sim_trace_tests SOURCES sim_trace_test.cc LIBS graspflow_render USES_TOOL)
 graspflow_test(bench_sampler_tests SOURCES bench_sampler_test.cc LIBS graspflow_bench)
 graspflow_test(bench_report_tests SOURCES bench_report_test.cc
                LIBS graspflow_bench nlohmann_json::nlohmann_json)

@@ -13,6 +13,7 @@
 
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/error.h"
+#include "graspflow/sim/grasp_frame.h"
 #include "graspflow/sim/primitives.h"
 #include "graspflow/sim/world.h"
 
@@ -74,11 +75,13 @@ std::string render_scene_mjcf(const ObjectModel& object, const RenderSceneOption
   xml << "  </asset>\n  <worldbody>\n"
       << "    <light directional=\"true\" pos=\"0 0 1\" dir=\"-0.3 0.2 -1\" diffuse=\"0.35 0.35 "
          "0.35\" castshadow=\"false\"/>\n";
+  if (o.movable_object) xml << "    <body name=\"object\" mocap=\"true\">\n";
   for (std::size_t p = 0; p < object.parts.size(); ++p)
     xml << fmt::format(
         "    <geom name=\"part_{0}\" type=\"mesh\" mesh=\"part_{0}\" group=\"0\" "
         "rgba=\"{1} {2} {3} {4}\"/>\n",
         p, c.r, c.g, c.b, c.a);
+  if (o.movable_object) xml << "    </body>\n";
   xml << "  </worldbody>\n</mujoco>\n";
   return xml.str();
 }
@@ -103,6 +106,12 @@ const std::vector<HandBox>& open_hand_boxes() {
       box.X_GB.linear() =
           Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>>(d->geom_xmat + 9 * g);
       box.half_size_m = Eigen::Map<const Eigen::Vector3d>(m->geom_size + 3 * g);
+      for (int f = 0; f < 2; ++f) {
+        const int joint = m->dof_jntid[world.finger_dof[f]];
+        if (m->jnt_bodyid[joint] != body) continue;
+        box.finger = f;
+        box.slide_axis_G = Eigen::Map<const Eigen::Vector3d>(d->xaxis + 3 * joint);
+      }
       out.push_back(box);
     }
     if (out.empty()) fail("open_hand_boxes", "panda_hand.xml has no box geoms");
@@ -187,7 +196,7 @@ void OffscreenRenderer::render_view(const CameraSpec& spec, bool skybox, bool dr
                                     std::span<const HandOverlay> hands,
                                     std::span<const PointOverlay> points, double point_radius_m,
                                     std::vector<std::uint8_t>* rgb, std::vector<float>* depth,
-                                    CameraModel* camera) {
+                                    CameraModel* camera, const std::string& caption) {
   if (std::this_thread::get_id() != owner_)
     fail("OffscreenRenderer", "used on another thread than the one that created its GL context");
   if (spec.width <= 0 || spec.height <= 0)
@@ -226,8 +235,15 @@ void OffscreenRenderer::render_view(const CameraSpec& spec, bool skybox, bool dr
     g->specular = 0.1f;
   };
   for (const HandOverlay& hand : hands)
-    for (const HandBox& box : open_hand_boxes())
-      add_geom(mjGEOM_BOX, box.half_size_m, hand.X_OG * box.X_GB, hand.color);
+    for (const HandBox& box : open_hand_boxes()) {
+      // The boxes were read fully open (0.04 m per finger): slide the fingers in.
+      Pose X_GB = box.X_GB;
+      if (box.finger >= 0)
+        X_GB.translation() += (hand.finger_opening_m[static_cast<std::size_t>(box.finger)] -
+                               grasp_frame::kMaxFingerOpening) *
+                              box.slide_axis_G;
+      add_geom(mjGEOM_BOX, box.half_size_m, hand.X_OG * X_GB, hand.color);
+    }
   for (const PointOverlay& point : points) {
     Pose X = Pose::Identity();
     X.translation() = point.p_O;
@@ -237,6 +253,8 @@ void OffscreenRenderer::render_view(const CameraSpec& spec, bool skybox, bool dr
   const mjvGLCamera gl = mjv_averageCamera(&s.scene.camera[0], &s.scene.camera[1]);
   const mjrRect viewport{0, 0, spec.width, spec.height};
   mjr_render(viewport, &s.scene, &s.context);
+  if (!caption.empty())
+    mjr_overlay(mjFONT_NORMAL, mjGRID_TOPLEFT, viewport, caption.c_str(), "", &s.context);
 
   // Camera model of what mjr_render drew: the frustum at the near plane, with the horizontal
   // extent set from the aspect ratio about frustum_center.
@@ -301,6 +319,28 @@ Image OffscreenRenderer::render(const CameraSpec& spec, std::span<const HandOver
   image.width = spec.width;
   image.height = spec.height;
   return image;
+}
+
+Image OffscreenRenderer::render(const CameraSpec& spec, std::span<const HandOverlay> hands,
+                                const std::string& caption) {
+  Image image;
+  render_view(spec, true, true, hands, {}, 0, &image.rgb, nullptr, nullptr, caption);
+  image.width = spec.width;
+  image.height = spec.height;
+  return image;
+}
+
+void OffscreenRenderer::set_object_pose(const Pose& X_WO) {
+  if (!options_.movable_object)
+    fail("OffscreenRenderer::set_object_pose", "the scene was made without movable_object");
+  State& s = *state_;
+  const Eigen::Quaterniond q(X_WO.linear());
+  for (int i = 0; i < 3; ++i) s.data->mocap_pos[i] = X_WO.translation()[i];
+  s.data->mocap_quat[0] = q.w();
+  s.data->mocap_quat[1] = q.x();
+  s.data->mocap_quat[2] = q.y();
+  s.data->mocap_quat[3] = q.z();
+  mj_kinematics(s.model, s.data);
 }
 
 DepthImage OffscreenRenderer::render_depth(const CameraSpec& spec) {

@@ -4,7 +4,9 @@
 #include <tbb/info.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <memory>
+#include <numbers>
 
 #include "commands.h"
 #include "graspflow/core/atomic_file.h"
@@ -12,8 +14,11 @@
 #include "graspflow/core/error.h"
 #include "graspflow/core/progress.h"
 #include "graspflow/sim/dataset.h"
+#include "graspflow/sim/grasp_checks.h"
 #include "graspflow/sim/grasp_io.h"
 #include "graspflow/sim/object_io.h"
+#include "graspflow/sim/trace_sheet.h"
+#include "graspflow/sim/trial_trace.h"
 
 namespace graspflow::cli {
 namespace {
@@ -28,8 +33,49 @@ struct LabelOptions {
   int threads = 0;
   int shard_index = 0, shard_count = 1;
   std::string poses_file, object_name, out_file;
+  std::vector<int> trace;  // pose indices to trace
+  std::string trace_dir;   // default: the folder of out_file
   bool quiet = false;
 };
+
+// Re-runs the labeled trial of pose `k` with a recorder and writes DIR/trace-K.h5 and .png. The
+// trial is deterministic, so the re-run must reproduce the label; anything else is a bug.
+void trace_grasp(const sim::ObjectModel& object, const sim::LabelConfig& config,
+                 const std::string& poses_file, int k, const sim::GraspRecord& record,
+                 const std::filesystem::path& dir) {
+  const sim::World world(object, config.world);
+  const sim::GraspChecker checker(world);
+  const sim::ShakeTest test(config.shake);
+  sim::WorldData data(world);
+  sim::TrialRecorder recorder;
+  const sim::TrialResult result = sim::label_grasp(checker, test, data, record.X_OG, &recorder);
+  if (result.outcome != record.result.outcome || result.steps != record.result.steps)
+    fail(fmt::format("{} pose {}", poses_file, k),
+         "the traced re-run gave {} in {} steps, the label {} in {} steps (the trial is not "
+         "deterministic: a bug)",
+         sim::outcome_name(result.outcome), result.steps, sim::outcome_name(record.result.outcome),
+         record.result.steps);
+  const sim::TrialTrace& trace = recorder.trace();
+  const std::filesystem::path h5_path = dir / fmt::format("trace-{}.h5", k);
+  const std::filesystem::path png_path = dir / fmt::format("trace-{}.png", k);
+  sim::TraceMetadata meta;
+  meta.grasp_index = k;
+  meta.object_name = object.name;
+  meta.result = result;
+  meta.X_OG = record.X_OG;
+  meta.motions = config.shake.motions;
+  meta.config_yaml = config_to_yaml(config);
+  meta.seed = config.seed;
+  sim::write_trial_trace(h5_path, trace, meta);
+  sim::write_png(png_path,
+                 sim::render_trace_sheet(object, trace, record.X_OG, result, config.shake.motions));
+  std::printf(
+      "trace %d: %s; object moved %.1f mm / %.1f deg while closing; max penetration %.2f mm; "
+      "final width %.1f mm; %zu steps -> %s, %s\n",
+      k, sim::outcome_name(result.outcome), 1000 * result.closing_linear_m,
+      result.closing_angular_rad * 180 / std::numbers::pi, 1000 * trace.max_penetration_m(),
+      1000 * result.final_width_m, trace.steps(), h5_path.c_str(), png_path.c_str());
+}
 
 void print_summary(const sim::LabelRunSummary& s, int threads) {
   std::printf("labeled %llu grasps in %.1f s (%d threads): %.0f grasps/s, %.0f shake tests/s\n",
@@ -63,13 +109,23 @@ void run_label(const LabelOptions& options) {
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                             static_cast<std::size_t>(threads));
 
+  if (options.poses_file.empty() && !options.trace.empty())
+    fail("--trace", "needs --poses FILE (traces are of given poses)");
   if (!options.poses_file.empty()) {
     // Given poses on one object.
     if (options.out_file.empty()) fail("label", "--poses needs --out FILE.h5");
     std::vector<sim::ObjectModel> one{load_one_object(options.objects, options.object_name)};
     const std::vector<Pose> poses = sim::read_grasp_poses(options.poses_file);
     if (poses.empty()) fail(options.poses_file, "holds no grasp poses");
+    for (int k : options.trace)
+      if (k < 0 || k >= static_cast<int>(poses.size()))
+        fail("--trace", "pose index {} is out of range: {} holds {} poses (indices 0..{})", k,
+             options.poses_file, poses.size(), poses.size() - 1);
     AtomicOutput check(options.out_file);  // fails early on an unwritable destination
+    const std::filesystem::path trace_dir =
+        !options.trace_dir.empty() ? std::filesystem::path(options.trace_dir)
+                                   : std::filesystem::absolute(options.out_file).parent_path();
+    if (!options.trace.empty()) require_writable_dir(trace_dir, true);
     sim::Labeler labeler(one, config);
     Progress progress("label poses", poses.size(), !options.quiet);
     const auto records = labeler.label_poses(0, poses, [&] { progress.add(); });
@@ -80,6 +136,9 @@ void run_label(const LabelOptions& options) {
     for (const auto& r : records) held += r.result.held();
     std::printf("labeled %zu given poses on %s: %zu held (%.1f%%), written to %s\n", records.size(),
                 one[0].name.c_str(), held, 100.0 * held / records.size(), options.out_file.c_str());
+    for (int k : options.trace)
+      trace_grasp(one[0], config, options.poses_file, k, records[static_cast<std::size_t>(k)],
+                  trace_dir);
     return;
   }
   if (options.shards_dir.empty()) fail("label", "give --shards DIR (or --poses FILE --out FILE)");
@@ -123,6 +182,12 @@ void add_label_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--object", options->object_name, "With --poses and --objects: which object");
   cmd->add_option("--out", options->out_file, "With --poses: output file (shard layout)");
+  cmd->add_option("--trace", options->trace,
+                  "With --poses: also write a trial trace (HDF5) and contact sheet (PNG) of "
+                  "these pose indices")
+      ->expected(1, -1);
+  cmd->add_option("--trace-dir", options->trace_dir,
+                  "Folder of trace-K.h5 / trace-K.png (default: the folder of --out)");
   cmd->add_flag("--quiet,-q", options->quiet, "No progress display");
   cmd->callback([options] { run_guarded("label", [&] { run_label(*options); }); });
 }

@@ -14,6 +14,7 @@
 // that created it (checked). Make one per thread for parallel rendering.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -72,10 +73,12 @@ struct Rgba {
   float r = 1, g = 1, b = 1, a = 1;
 };
 
-// Hands drawn at grasp poses: the open Panda hand's boxes (palm, finger links, pads) at X_OG.
+// Hands drawn at grasp poses: the Panda hand's boxes (palm, finger links, pads) at X_OG, each
+// finger at its opening (default fully open).
 struct HandOverlay {
   Pose X_OG = Pose::Identity();
   Rgba color{0.2f, 0.8f, 0.2f, 0.35f};
+  std::array<double, 2> finger_opening_m{0.04, 0.04};  // per finger, 0..0.04 (0 left, 1 right)
 };
 
 // Points drawn as small spheres.
@@ -90,6 +93,8 @@ struct RenderSceneOptions {
   Rgba object_color{0.85f, 0.35f, 0.2f, 1.0f};
   Rgba background{0.82f, 0.82f, 0.82f, 1.0f};  // neutral grey
   int max_overlay_geoms = 4096;
+  // The object's geoms on a mocap body, so set_object_pose() can move them (trial traces).
+  bool movable_object = false;
 };
 
 // MJCF text of the render scene for `object`.
@@ -99,6 +104,8 @@ std::string render_scene_mjcf(const ObjectModel& object, const RenderSceneOption
 struct HandBox {
   Pose X_GB = Pose::Identity();
   Vec3 half_size_m = Vec3::Zero();
+  int finger = -1;                   // the finger it moves with (0 left, 1 right), -1 the palm
+  Vec3 slide_axis_G = Vec3::Zero();  // the finger joint's opening direction
 };
 // The boxes of the simulated hand (assets/panda_hand.xml), fully open, read from a compiled
 // World so the picture matches what is simulated.
@@ -116,8 +123,14 @@ class OffscreenRenderer {
   Image render(const CameraSpec& spec, std::span<const HandOverlay> hands = {},
                std::span<const PointOverlay> points = {}, double point_radius_m = 0.002,
                bool draw_object = true);
+  // With `caption`: that text (lines split at '\n') drawn at the top left.
+  Image render(const CameraSpec& spec, std::span<const HandOverlay> hands,
+               const std::string& caption);
   // Depth of the object alone (no overlays, no skybox).
   DepthImage render_depth(const CameraSpec& spec);
+  // Moves the object (RenderSceneOptions::movable_object only): its frame O at X_WO in the
+  // scene's frame, which is O otherwise.
+  void set_object_pose(const Pose& X_WO);
 
   struct State;  // MuJoCo model, scene and GL context, defined in render.cc
 
@@ -125,7 +138,7 @@ class OffscreenRenderer {
   void render_view(const CameraSpec& spec, bool skybox, bool draw_object,
                    std::span<const HandOverlay> hands, std::span<const PointOverlay> points,
                    double point_radius_m, std::vector<std::uint8_t>* rgb, std::vector<float>* depth,
-                   CameraModel* camera);
+                   CameraModel* camera, const std::string& caption = {});
   std::unique_ptr<State> state_;
   RenderSceneOptions options_;
   std::thread::id owner_;

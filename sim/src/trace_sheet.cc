@@ -1,0 +1,157 @@
+#include "graspflow/sim/trace_sheet.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "graspflow/core/error.h"
+#include "graspflow/sim/grasp_frame.h"
+
+namespace graspflow::sim {
+namespace {
+
+const char* phase_name(std::int8_t phase) {
+  switch (static_cast<TrialPhase>(phase)) {
+    case TrialPhase::kClosing:
+      return "closing";
+    case TrialPhase::kSettling:
+      return "settling";
+    case TrialPhase::kMotion:
+      return "motion";
+  }
+  return "?";
+}
+
+// How far the hand is from a reference pose: metres plus 0.1 m per radian, to find a leg's peak
+// whether it translates or turns.
+double hand_offset(const Pose& a, const Pose& b) {
+  const Pose delta = a.inverse() * b;
+  return delta.translation().norm() + 0.1 * Eigen::AngleAxisd(delta.linear()).angle();
+}
+
+// The camera: looks along the grasp's y axis (the side whose view shows both pads and the gap),
+// from above rather than below, at the box around the hand and the object over the frames.
+CameraSpec sheet_camera(const ObjectModel& object, const TrialTrace& trace,
+                        const std::vector<int>& steps, const Pose& X_OG,
+                        const TraceSheetOptions& o) {
+  Vec3 forward = X_OG.linear().col(1);
+  if (forward.z() > 0) forward = -forward;
+  Eigen::AlignedBox3d box;
+  const Eigen::AlignedBox3d object_box = object.bounds();
+  // The palm's corners and the fingertips bound the hand.
+  const std::vector<Vec3> hand_points{{0.1, 0, 0},
+                                      {-0.1, 0, 0},
+                                      {0.1, 0, grasp_frame::kFingerMountZ},
+                                      {-0.1, 0, grasp_frame::kFingerMountZ},
+                                      {0.04, 0, grasp_frame::kFingertipZ},
+                                      {-0.04, 0, grasp_frame::kFingertipZ}};
+  auto add_state = [&](const Pose& X_WG, const Pose& X_WO) {
+    for (const Vec3& p : hand_points) box.extend(X_WG * p);
+    for (int c = 0; c < 8; ++c)
+      box.extend(X_WO * object_box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
+  };
+  if (steps.empty()) add_state(X_OG, Pose::Identity());
+  for (int s : steps)
+    add_state(trace.X_WG[static_cast<std::size_t>(s)], trace.X_WO[static_cast<std::size_t>(s)]);
+  CameraSpec camera;
+  camera.lookat = box.center();
+  camera.azimuth_deg = std::atan2(forward.y(), forward.x()) * 180 / std::numbers::pi;
+  camera.elevation_deg = std::asin(std::clamp(forward.z(), -1.0, 1.0)) * 180 / std::numbers::pi;
+  camera.fovy_deg = o.fovy_deg;
+  camera.width = o.frame_width;
+  camera.height = o.frame_height;
+  const double radius = 0.5 * box.diagonal().norm();
+  camera.distance_m = 1.05 * radius / std::sin(0.5 * o.fovy_deg * std::numbers::pi / 180);
+  return camera;
+}
+
+}  // namespace
+
+std::vector<SheetFrame> trace_sheet_frames(const TrialTrace& trace,
+                                           const std::vector<std::string>& motions) {
+  std::vector<SheetFrame> frames;
+  const int n = static_cast<int>(trace.steps());
+  if (n == 0) return frames;
+  auto add = [&](int step, std::string label) {
+    if (step < 0 || step >= n) return;
+    if (!frames.empty() && frames.back().step >= step) return;  // keeps them distinct, in order
+    frames.push_back({step, std::move(label)});
+  };
+  const int closed = trace.last_step_of(TrialPhase::kClosing);
+  const int settled = trace.last_step_of(TrialPhase::kSettling);
+  add(0, "start");
+  add(closed / 2, "closing");
+  add(closed, "closed");
+  add(settled, "settled");
+  const int reference = settled >= 0 ? settled : closed;
+  for (std::size_t m = 0; m < motions.size(); ++m) {
+    int peak = -1;
+    double farthest = -1;
+    for (int s = 0; s < n; ++s) {
+      if (trace.motion[static_cast<std::size_t>(s)] != static_cast<int>(m)) continue;
+      const double offset = hand_offset(trace.X_WG[static_cast<std::size_t>(reference)],
+                                        trace.X_WG[static_cast<std::size_t>(s)]);
+      if (offset > farthest) {
+        farthest = offset;
+        peak = s;
+      }
+    }
+    add(peak, motions[m] + " peak");
+  }
+  if (frames.back().step == n - 1)
+    frames.back().label += ", end";
+  else
+    add(n - 1, "end");
+  return frames;
+}
+
+Image render_trace_sheet(const ObjectModel& object, const TrialTrace& trace, const Pose& X_OG,
+                         const TrialResult& result, const std::vector<std::string>& motions,
+                         const TraceSheetOptions& o) {
+  if (o.frame_width <= 0 || o.frame_height <= 0 || o.columns <= 0)
+    fail("render_trace_sheet", "frame size {}x{} and columns {} must be positive", o.frame_width,
+         o.frame_height, o.columns);
+  const std::vector<SheetFrame> frames = trace_sheet_frames(trace, motions);
+  std::vector<int> steps;
+  for (const SheetFrame& f : frames) steps.push_back(f.step);
+  RenderSceneOptions scene;
+  scene.max_width = o.frame_width;
+  scene.max_height = o.frame_height;
+  scene.movable_object = true;
+  scene.max_overlay_geoms = static_cast<int>(open_hand_boxes().size()) + 16;
+  OffscreenRenderer renderer(object, scene);
+  const CameraSpec camera = sheet_camera(object, trace, steps, X_OG, o);
+  const Rgba neutral{0.3f, 0.55f, 0.95f, 0.5f};
+  const Rgba verdict = result.held() ? Rgba{0.1f, 0.8f, 0.1f, 0.5f} : Rgba{0.9f, 0.1f, 0.1f, 0.5f};
+  const std::string outcome = outcome_name(result.outcome);
+
+  std::vector<Image> images;
+  if (frames.empty()) {
+    HandOverlay hand;
+    hand.X_OG = X_OG;
+    hand.color = verdict;
+    renderer.set_object_pose(Pose::Identity());
+    images.push_back(renderer.render(camera, std::span(&hand, 1),
+                                     fmt::format("{}: not simulated\n(geometric check)", outcome)));
+  }
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const auto s = static_cast<std::size_t>(frames[i].step);
+    const bool last = i + 1 == frames.size();
+    HandOverlay hand;
+    hand.X_OG = trace.X_WG[s];
+    hand.finger_opening_m = trace.finger_opening_m[s];
+    hand.color = last ? verdict : neutral;
+    renderer.set_object_pose(trace.X_WO[s]);
+    std::string caption =
+        fmt::format("{} ({})\nt {:.3f} s, width {:.1f} mm\npads {:.0f} / {:.0f} N", frames[i].label,
+                    phase_name(trace.phase[s]), trace.time_s[s], 1000 * trace.finger_width_m(s),
+                    trace.pad_normal_force_n[s][0], trace.pad_normal_force_n[s][1]);
+    if (last) caption += "\noutcome: " + outcome;
+    images.push_back(renderer.render(camera, std::span(&hand, 1), caption));
+  }
+  return tile_images(images, std::min<int>(o.columns, static_cast<int>(images.size())));
+}
+
+}  // namespace graspflow::sim

@@ -1,0 +1,198 @@
+// Trial traces: what the recorder sees of a known grasp, the trace file and contact sheet, and
+// graspflow label --trace as a user runs it.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <numbers>
+
+#include "graspflow/core/error.h"
+#include "graspflow/core/h5.h"
+#include "graspflow/sim/grasp_checks.h"
+#include "graspflow/sim/grasp_frame.h"
+#include "graspflow/sim/grasp_io.h"
+#include "graspflow/sim/object_io.h"
+#include "graspflow/sim/primitives.h"
+#include "graspflow/sim/trace_sheet.h"
+#include "graspflow/sim/trial_trace.h"
+#include "test_support.h"
+
+namespace graspflow::sim {
+namespace {
+
+using graspflow::testing::run_graspflow;
+using graspflow::testing::TempDir;
+namespace fs = std::filesystem;
+
+// A grasp whose pad centre (TCP) sits at `tcp_O`, approaching along -z_O from above.
+Pose top_down_grasp(const Vec3& tcp_O) {
+  Pose X_OG = Pose::Identity();
+  X_OG.linear() = Eigen::AngleAxisd(std::numbers::pi, Vec3::UnitX()).toRotationMatrix();
+  X_OG.translation() = tcp_O - grasp_frame::kTcpZ * X_OG.linear().col(2);
+  return X_OG;
+}
+
+struct TracedBox {
+  TracedBox() : world(box, WorldConfig{}), checker(world), test(ShakeConfig{}), data(world) {
+    result = label_grasp(checker, test, data, X_OG, &recorder);
+  }
+  // Not a cube: a 50 mm cube turns about the closing axis under pitch and is dropped.
+  ObjectModel box = make_box_object("box", Vec3(0.05, 0.04, 0.06));
+  Pose X_OG = top_down_grasp(Vec3::Zero());
+  World world;
+  GraspChecker checker;
+  ShakeTest test;
+  WorldData data;
+  TrialRecorder recorder;
+  TrialResult result;
+};
+
+TEST(TrialTrace, RecordsABoxHeldBetweenThePads) {
+  TracedBox run;
+  const TrialTrace& trace = run.recorder.trace();
+  ASSERT_EQ(run.result.outcome, Outcome::kHeld) << outcome_name(run.result.outcome);
+  ASSERT_EQ(trace.steps(), static_cast<std::size_t>(run.result.steps));
+  EXPECT_EQ(trace.phase.size(), trace.steps());
+  EXPECT_EQ(trace.X_WO.size(), trace.steps());
+  EXPECT_EQ(trace.contact_count.size(), trace.steps());
+  EXPECT_NEAR(trace.finger_width_m(trace.steps() - 1), run.result.final_width_m, 1e-12);
+  EXPECT_NEAR(trace.time_s.back(), run.result.sim_time_s, 1e-12);
+  // Phases in order, motions numbered 0..2 in the motion phase only.
+  for (std::size_t s = 1; s < trace.steps(); ++s) EXPECT_GE(trace.phase[s], trace.phase[s - 1]);
+  EXPECT_EQ(trace.motion.front(), -1);
+  EXPECT_EQ(trace.motion.back(), 2);
+  // At the end of closing both pads squeeze with the grip force.
+  const int closed = trace.last_step_of(TrialPhase::kClosing);
+  ASSERT_GE(closed, 0);
+  const double grip = run.world.config().hand.grip_force_n;
+  for (int pad = 0; pad < 2; ++pad)
+    EXPECT_NEAR(trace.pad_normal_force_n[static_cast<std::size_t>(closed)][pad], grip, 0.05 * grip)
+        << "pad " << pad;
+  EXPECT_GT(trace.contact_count[static_cast<std::size_t>(closed)], 0);
+  EXPECT_LT(trace.max_penetration_m(), 0.001);
+  EXPECT_GT(trace.max_penetration_m(), 0.0);
+  // Contacts are named hand geom / object part; the forces are the pads' sums.
+  double left = 0;
+  for (const TraceContact& c : trace.contacts) {
+    EXPECT_EQ(c.object_part.rfind("object_part_", 0), 0u) << c.object_part;
+    if (c.step == closed && c.hand_geom == "left_pad") left += c.normal_force_n;
+  }
+  EXPECT_NEAR(left, trace.pad_normal_force_n[static_cast<std::size_t>(closed)][0], 1e-9);
+  // Held: the object in the hand barely moves over the shaking.
+  EXPECT_LT((trace.X_GO(static_cast<std::size_t>(closed)).translation() -
+             trace.X_GO(trace.steps() - 1).translation())
+                .norm(),
+            0.005);
+}
+
+TEST(TrialTrace, FileAndContactSheet) {
+  TracedBox run;
+  const TrialTrace& trace = run.recorder.trace();
+  TempDir tmp;
+  TraceMetadata meta;
+  meta.grasp_index = 7;
+  meta.object_name = "box";
+  meta.result = run.result;
+  meta.X_OG = run.X_OG;
+  meta.motions = run.test.config().motions;
+  meta.config_yaml = "seed: 1\n";
+  write_trial_trace(tmp / "trace.h5", trace, meta);
+  {
+    const h5::File file = h5::File::open_read(tmp / "trace.h5");
+    const h5::Location root = file.root();
+    EXPECT_EQ(h5::attr_string(root, "schema"), kTraceSchema);
+    EXPECT_EQ(h5::attr_int(root, "schema_version"), kTraceSchemaVersion);
+    EXPECT_EQ(h5::attr_int(root, "grasp_index"), 7);
+    EXPECT_EQ(h5::attr_string(root, "outcome"), "held");
+    EXPECT_TRUE(h5::has_attr(root, "X_OG"));
+    EXPECT_TRUE(h5::has_attr(root, "mujoco_version"));
+    const auto n = static_cast<hsize_t>(trace.steps());
+    const auto k = static_cast<hsize_t>(trace.contacts.size());
+    EXPECT_EQ(h5::dims(root, "steps/time_s"), std::vector<hsize_t>{n});
+    EXPECT_EQ(h5::dims(root, "steps/X_GO"), (std::vector<hsize_t>{n, 4, 4}));
+    EXPECT_EQ(h5::dims(root, "steps/pad_normal_force_n"), (std::vector<hsize_t>{n, 2}));
+    EXPECT_EQ(h5::dims(root, "contacts/normal"), (std::vector<hsize_t>{k, 3}));
+    EXPECT_EQ(h5::read_strings(root, "contacts/hand_geom").size(), k);
+    const std::vector<double> width = h5::read<double>(root, "steps/finger_width_m");
+    EXPECT_NEAR(width.back(), run.result.final_width_m, 1e-12);
+  }
+  // 8 frames: start, closing, closed, settled, three motion peaks, end.
+  const std::vector<SheetFrame> frames = trace_sheet_frames(trace, meta.motions);
+  ASSERT_EQ(frames.size(), 8u);
+  EXPECT_EQ(frames.front().step, 0);
+  EXPECT_EQ(frames.back().step, run.result.steps - 1);
+  TraceSheetOptions options;
+  options.frame_width = 160;
+  options.frame_height = 120;
+  const Image sheet =
+      render_trace_sheet(run.box, trace, run.X_OG, run.result, meta.motions, options);
+  EXPECT_EQ(sheet.width, 4 * 160);
+  EXPECT_EQ(sheet.height, 2 * 120);
+}
+
+void write_box_set_and_poses(const fs::path& dir, int count) {
+  ObjectModel box = make_box_object("box_a", Vec3(0.05, 0.04, 0.06));
+  box.category = "box";
+  write_object_set({box}, dir / "objects");
+  std::vector<Pose> poses;
+  for (int i = 0; i < count; ++i) poses.push_back(top_down_grasp(Vec3(0.002 * i, 0, 0)));
+  h5::File file = h5::File::create(dir / "poses.h5");
+  write_grasp_poses(file.root(), poses);
+  file.close();
+}
+
+TEST(LabelTrace, WritesTraceAndSheet) {
+  TempDir tmp;
+  write_box_set_and_poses(tmp.path(), 10);
+  std::string err, out;
+  ASSERT_EQ(run_graspflow(fmt::format("label --objects {} --object box_a --poses {} --out {} "
+                                      "--trace 0 3 --trace-dir {} -q",
+                                      (tmp / "objects").string(), (tmp / "poses.h5").string(),
+                                      (tmp / "labels.h5").string(), (tmp / "traces").string()),
+                          &err, &out),
+            0)
+      << err;
+  EXPECT_NE(out.find("trace 0: held;"), std::string::npos) << out;
+  EXPECT_NE(out.find("trace 3: "), std::string::npos) << out;
+  EXPECT_NE(out.find("max penetration"), std::string::npos) << out;
+  for (const char* name : {"trace-0.h5", "trace-0.png", "trace-3.h5", "trace-3.png"})
+    EXPECT_TRUE(fs::exists(tmp / "traces" / name)) << name;
+  const Image sheet = read_png(tmp / "traces" / "trace-0.png");
+  EXPECT_EQ(sheet.width, 4 * 320);
+  EXPECT_EQ(sheet.height, 2 * 240);
+  // The file as Python users read it.
+  const std::string script = fmt::format(
+      "import h5py, sys\n"
+      "f = h5py.File('{}', 'r')\n"
+      "assert f.attrs['schema'] == 'graspflow.trace', f.attrs['schema']\n"
+      "assert f.attrs['outcome'] == 'held'\n"
+      "for d in ['time_s', 'phase', 'motion', 'finger_opening_m', 'finger_force_n',\n"
+      "          'pad_normal_force_n', 'X_WG', 'X_WO', 'X_GO']:\n"
+      "    assert 'steps/' + d in f, d\n"
+      "for d in ['step', 'geom', 'hand_geom', 'object_part', 'penetration_m',\n"
+      "          'normal_force_n', 'normal', 'position_m']:\n"
+      "    assert 'contacts/' + d in f, d\n"
+      "assert f['steps/X_GO'].shape[1:] == (4, 4)\n"
+      "assert f.attrs['X_OG'].shape == (4, 4)\n",
+      (tmp / "traces" / "trace-0.h5").string());
+  std::ofstream(tmp / "check.py") << script;
+  EXPECT_EQ(std::system(("/usr/bin/python3 " + (tmp / "check.py").string()).c_str()), 0);
+}
+
+TEST(LabelTrace, IndexOutOfRangeIsOneClearError) {
+  TempDir tmp;
+  write_box_set_and_poses(tmp.path(), 10);
+  std::string err;
+  EXPECT_EQ(run_graspflow(fmt::format("label --objects {} --object box_a --poses {} --out {} "
+                                      "--trace 99 -q",
+                                      (tmp / "objects").string(), (tmp / "poses.h5").string(),
+                                      (tmp / "labels.h5").string()),
+                          &err),
+            1);
+  EXPECT_NE(err.find("pose index 99 is out of range"), std::string::npos) << err;
+  EXPECT_NE(err.find("holds 10 poses"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << "one line: " << err;
+  EXPECT_FALSE(fs::exists(tmp / "labels.h5"));
+}
+
+}  // namespace
+}  // namespace graspflow::sim
