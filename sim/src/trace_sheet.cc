@@ -32,13 +32,13 @@ double hand_offset(const Pose& a, const Pose& b) {
 }
 
 // The camera: looks along the grasp's y axis (the side whose view shows both pads and the gap),
-// from above rather than below, at the box around the hand and the object over the frames.
+// from above rather than below, at the hand and the object over the frames, fitted to their
+// extent across the view and leaving the top for the caption.
 CameraSpec sheet_camera(const ObjectModel& object, const TrialTrace& trace,
                         const std::vector<int>& steps, const Pose& X_OG,
                         const TraceSheetOptions& o) {
   Vec3 forward = X_OG.linear().col(1);
   if (forward.z() > 0) forward = -forward;
-  Eigen::AlignedBox3d box;
   const Eigen::AlignedBox3d object_box = object.bounds();
   // The palm's corners and the fingertips bound the hand.
   const std::vector<Vec3> hand_points{{0.1, 0, 0},
@@ -47,23 +47,41 @@ CameraSpec sheet_camera(const ObjectModel& object, const TrialTrace& trace,
                                       {-0.1, 0, grasp_frame::kFingerMountZ},
                                       {0.04, 0, grasp_frame::kFingertipZ},
                                       {-0.04, 0, grasp_frame::kFingertipZ}};
+  std::vector<Vec3> points;
+  Eigen::AlignedBox3d box;
   auto add_state = [&](const Pose& X_WG, const Pose& X_WO) {
-    for (const Vec3& p : hand_points) box.extend(X_WG * p);
+    for (const Vec3& p : hand_points) points.push_back(X_WG * p);
     for (int c = 0; c < 8; ++c)
-      box.extend(X_WO * object_box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
+      points.push_back(X_WO * object_box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
   };
   if (steps.empty()) add_state(X_OG, Pose::Identity());
   for (int s : steps)
     add_state(trace.X_WG[static_cast<std::size_t>(s)], trace.X_WO[static_cast<std::size_t>(s)]);
+  for (const Vec3& p : points) box.extend(p);
+  // MuJoCo's free camera keeps world z up; looking straight down any up will do.
+  Vec3 up = Vec3::UnitZ() - forward.z() * forward;
+  up = up.norm() > 1e-3 ? up.normalized() : Vec3::UnitX();
+  const Vec3 right = forward.cross(up);
+  const Vec3 centre = box.center();
+  double half_right = 1e-3, half_up = 1e-3, half_depth = 0;
+  for (const Vec3& p : points) {
+    half_right = std::max(half_right, std::abs((p - centre).dot(right)));
+    half_up = std::max(half_up, std::abs((p - centre).dot(up)));
+    half_depth = std::max(half_depth, std::abs((p - centre).dot(forward)));
+  }
+  const double tan_half = std::tan(0.5 * o.fovy_deg * std::numbers::pi / 180);
+  const double aspect = static_cast<double>(o.frame_width) / o.frame_height;
+  constexpr double kCaptionShare = 0.3;  // of the frame's height, at the top
+  const double view_half_up = std::max(half_up / (1 - kCaptionShare), half_right / aspect) * 1.08;
   CameraSpec camera;
-  camera.lookat = box.center();
+  camera.lookat = centre + kCaptionShare * view_half_up * up;
   camera.azimuth_deg = std::atan2(forward.y(), forward.x()) * 180 / std::numbers::pi;
   camera.elevation_deg = std::asin(std::clamp(forward.z(), -1.0, 1.0)) * 180 / std::numbers::pi;
   camera.fovy_deg = o.fovy_deg;
   camera.width = o.frame_width;
   camera.height = o.frame_height;
-  const double radius = 0.5 * box.diagonal().norm();
-  camera.distance_m = 1.05 * radius / std::sin(0.5 * o.fovy_deg * std::numbers::pi / 180);
+  // Perspective: the nearest points must fit too.
+  camera.distance_m = view_half_up / tan_half + half_depth;
   return camera;
 }
 
