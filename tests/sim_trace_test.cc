@@ -73,7 +73,9 @@ TEST(TrialTrace, RecordsABoxHeldBetweenThePads) {
   // Contacts are named hand geom / object part; the forces are the pads' sums.
   double left = 0;
   for (const TraceContact& c : trace.contacts) {
-    EXPECT_EQ(c.object_part.rfind("object_part_", 0), 0u) << c.object_part;
+    EXPECT_EQ(c.object_part, run.box.parts[0].name);
+    EXPECT_EQ(c.object_label, run.box.parts[0].label);
+    EXPECT_TRUE(c.hand_geom == "left_pad" || c.hand_geom == "right_pad") << c.hand_geom;
     if (c.step == closed && c.hand_geom == "left_pad") left += c.normal_force_n;
   }
   EXPECT_NEAR(left, trace.pad_normal_force_n[static_cast<std::size_t>(closed)][0], 1e-9);
@@ -168,7 +170,7 @@ TEST(LabelTrace, WritesTraceAndSheet) {
       "for d in ['time_s', 'phase', 'motion', 'finger_opening_m', 'finger_force_n',\n"
       "          'pad_normal_force_n', 'X_WG', 'X_WO', 'X_GO']:\n"
       "    assert 'steps/' + d in f, d\n"
-      "for d in ['step', 'geom', 'hand_geom', 'object_part', 'penetration_m',\n"
+      "for d in ['step', 'geom', 'hand_geom', 'object_part', 'object_label', 'penetration_m',\n"
       "          'normal_force_n', 'normal', 'position_m']:\n"
       "    assert 'contacts/' + d in f, d\n"
       "assert f['steps/X_GO'].shape[1:] == (4, 4)\n"

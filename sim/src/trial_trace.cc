@@ -88,7 +88,12 @@ void TrialRecorder::on_step(const WorldData& data, TrialPhase phase, int motion)
     c.geom1 = contact.geom1;
     c.geom2 = contact.geom2;
     c.hand_geom = geom_name(m, object1 ? contact.geom2 : contact.geom1);
-    c.object_part = geom_name(m, object1 ? contact.geom1 : contact.geom2);
+    // The object's geoms are its convex parts, in order (world_mjcf).
+    const int geom = object1 ? contact.geom1 : contact.geom2;
+    const auto part = static_cast<std::size_t>(geom - first);
+    const auto& parts = world.object().parts;
+    c.object_part = part < parts.size() ? parts[part].name : geom_name(m, geom);
+    c.object_label = part < parts.size() ? parts[part].label : "";
     c.penetration_m = -contact.dist;
     mjtNum wrench[6];
     mj_contactForce(m, d, i, wrench);
@@ -134,12 +139,13 @@ void write_trial_trace(const std::filesystem::path& path, const TrialTrace& t,
     const h5::Location contacts = h5::group(root, "contacts");
     std::vector<std::int32_t> step, geom;
     std::vector<double> penetration, force, normal, position;
-    std::vector<std::string> hand, part;
+    std::vector<std::string> hand, part, label;
     for (const TraceContact& c : t.contacts) {
       step.push_back(c.step);
       geom.insert(geom.end(), {c.geom1, c.geom2});
       hand.push_back(c.hand_geom);
       part.push_back(c.object_part);
+      label.push_back(c.object_label);
       penetration.push_back(c.penetration_m);
       force.push_back(c.normal_force_n);
       normal.insert(normal.end(), c.normal.data(), c.normal.data() + 3);
@@ -149,6 +155,7 @@ void write_trial_trace(const std::filesystem::path& path, const TrialTrace& t,
     h5::write<std::int32_t>(contacts, "geom", geom, {k, 2}, options);
     h5::write_strings(contacts, "hand_geom", hand);
     h5::write_strings(contacts, "object_part", part);
+    h5::write_strings(contacts, "object_label", label);
     h5::write<double>(contacts, "penetration_m", penetration, {k}, options);
     h5::write<double>(contacts, "normal_force_n", force, {k}, options);
     h5::write<double>(contacts, "normal", normal, {k, 3}, options);
