@@ -194,6 +194,13 @@ TEST(LabelTrace, IndexOutOfRangeIsOneClearError) {
   EXPECT_NE(err.find("holds 10 poses"), std::string::npos) << err;
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << "one line: " << err;
   EXPECT_FALSE(fs::exists(tmp / "labels.h5"));
+  // Traces are of given poses.
+  EXPECT_EQ(run_graspflow(fmt::format("label --objects {} --shards {} --trace 0 -q",
+                                      (tmp / "objects").string(), (tmp / "shards").string()),
+                          &err),
+            1);
+  EXPECT_NE(err.find("--trace: needs --poses FILE"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(tmp / "shards"));
 }
 
 }  // namespace
