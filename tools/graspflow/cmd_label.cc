@@ -69,6 +69,11 @@ void trace_grasp(const sim::ObjectModel& object, const sim::LabelConfig& config,
   sim::write_trial_trace(h5_path, trace, meta);
   sim::write_png(png_path,
                  sim::render_trace_sheet(object, trace, record.X_OG, result, config.shake.motions));
+  if (trace.steps() == 0) {
+    std::printf("trace %d: %s (the geometric checks rejected the pose; not simulated) -> %s, %s\n",
+                k, sim::outcome_name(result.outcome), h5_path.c_str(), png_path.c_str());
+    return;
+  }
   std::printf(
       "trace %d: %s; object moved %.1f mm / %.1f deg while closing; max penetration %.2f mm; "
       "final width %.1f mm; %zu steps -> %s, %s\n",
