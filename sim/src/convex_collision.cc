@@ -136,14 +136,15 @@ double overlap_along(const Box& box, const Mesh& mesh, const Vec3& n) {
 std::pair<double, Vec3> least_overlap_axis(const mjModel* m, int mesh_id, const Box& box,
                                            const Mesh& mesh) {
   std::pair<double, Vec3> best{std::numeric_limits<double>::infinity(), Vec3::UnitZ()};
+  // False once an axis separates the shapes: most pairs the midphase passes are apart, and
+  // stopping at the first separating axis keeps them cheap.
   auto consider = [&](const Vec3& n) {
     const double overlap = overlap_along(box, mesh, n);
     if (overlap < best.first) best = {overlap, n};
+    return overlap > 0;
   };
-  for (int k = 0; k < 3; ++k) {
-    consider(box.pose.R_W.col(k));
-    consider(-box.pose.R_W.col(k));
-  }
+  for (int k = 0; k < 3; ++k)
+    if (!consider(box.pose.R_W.col(k)) || !consider(-box.pose.R_W.col(k))) return best;
   const int* faces = m->mesh_face + 3 * m->mesh_faceadr[mesh_id];
   for (int f = 0; f < m->mesh_facenum[mesh_id]; ++f) {
     auto vertex = [&](int k) {
@@ -154,7 +155,8 @@ std::pair<double, Vec3> least_overlap_axis(const mjModel* m, int mesh_id, const 
     Vec3 n_M = (vertex(1) - a).cross(vertex(2) - a);
     if (!(n_M.norm() > 0)) continue;
     if (n_M.dot(a) < 0) n_M = -n_M;
-    consider(-(mesh.pose.R_W * n_M.normalized()));  // the mesh's outward normal, reversed
+    // The mesh's outward normal, reversed: the direction from the box into the mesh.
+    if (!consider(-(mesh.pose.R_W * n_M.normalized()))) return best;
   }
   return best;
 }
