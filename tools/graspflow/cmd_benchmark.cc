@@ -66,21 +66,29 @@ CategoryFigures measure_object(const sim::ObjectModel& object, const sim::LabelC
   }
   f.candidate_s = seconds_since(start);
   f.candidates = n;
-  // The bound: mj_step alone, same model, same kind of state (closed on the object).
-  data.reset(held_grasp, 0.04);
-  data.command_close();
-  const std::uint64_t bare_steps = std::max<std::uint64_t>(f.steps, 2000);
+  // The bound: mj_step alone, same model, same kind of state (closed on the object). The
+  // grasp closes through WorldData (its drive moves the set points) before each bare run, and
+  // those closing steps are not timed.
   const mjModel* m = world.model();
   mjData* d = data.data();
-  const auto bare_start = Clock::now();
-  for (std::uint64_t s = 0; s < bare_steps; ++s) {
-    if (s % 500 == 0) {  // restart the grasp now and then, as trials do
-      data.reset(held_grasp, 0.04);
-      data.command_close();
-    }
-    mj_step(m, d);
+  auto close_on_object = [&] {
+    data.reset(held_grasp, 0.04);
+    data.command_close();
+    for (int s = 0; s < 200 && !(data.pad_touches_object(0) && data.pad_touches_object(1)); ++s)
+      data.step();
+    data.step();  // the step that switches the drive to squeezing
+  };
+  const std::uint64_t bare_steps = std::max<std::uint64_t>(f.steps, 2000);
+  double bare_s = 0;
+  for (std::uint64_t done = 0; done < bare_steps;) {
+    close_on_object();  // restart the grasp now and then, as trials do
+    const std::uint64_t run = std::min<std::uint64_t>(500, bare_steps - done);
+    const auto bare_start = Clock::now();
+    for (std::uint64_t s = 0; s < run; ++s) mj_step(m, d);
+    bare_s += seconds_since(bare_start);
+    done += run;
   }
-  f.bare_steps_per_s = static_cast<double>(bare_steps) / seconds_since(bare_start);
+  f.bare_steps_per_s = static_cast<double>(bare_steps) / bare_s;
   return f;
 }
 
