@@ -62,10 +62,13 @@ TEST(ShakeTest, HandSwallowedByALargeObjectIsCollision) {
   EXPECT_EQ(labeler.label(top_down_grasp(Vec3::Zero())).outcome, Outcome::kCollision);
 }
 
-TEST(ShakeTest, GraspAtTheTipOfASlipperyRodUnderALargeShakeIsDropped) {
-  // A 40 cm rod of friction 0.5 held 5 cm from its end: pitching about the closing axis needs
-  // more torque than the pads' torsional friction gives, and the rod turns out of the hand.
-  // Held at its middle, the same shake needs a fraction of that torque and the rod stays.
+TEST(ShakeTest, RodHeldAtItsTipSlipsAsCoulombTorsionPredicts) {
+  // A 40 cm, 216 g rod of friction 0.5 held 5 cm from its end. Pitching about the closing axis
+  // only torsional friction holds it: 2 pads x 70 N x 0.005 m = 0.7 N m, against the 1.28 N m
+  // the peak 165 rad/s^2 needs about the pads (I = 7.7e-3 kg m^2). A stick-slip integration of
+  // the two pitch legs by hand: the rod lags by up to 11 degrees and ends 2.5 degrees off, so
+  // the protocol (20 degrees) holds it. Held at its middle, I = 2.9e-3 kg m^2 needs 0.48 N m:
+  // it sticks and ends where it was.
   const double length = 0.4;
   ObjectModel rod = make_box_object("rod", Vec3(0.03, 0.03, length), 600.0, 0.5);
   Labeler labeler(rod);
@@ -78,11 +81,13 @@ TEST(ShakeTest, GraspAtTheTipOfASlipperyRodUnderALargeShakeIsDropped) {
     X_OG.translation() = Vec3(-gf::kTcpZ, 0, z);
     return X_OG;
   };
+  const double degree = std::numbers::pi / 180;
   const TrialResult tip = labeler.label(side_grasp(length / 2 - 0.05));
-  EXPECT_EQ(tip.outcome, Outcome::kDropped) << outcome_name(tip.outcome);
-  EXPECT_GT(tip.shaking_angular_rad, 15 * std::numbers::pi / 180) << "lost while shaking";
+  EXPECT_EQ(tip.outcome, Outcome::kHeld) << outcome_name(tip.outcome);
+  EXPECT_NEAR(tip.shaking_angular_rad, 2.5 * degree, 2.5 * degree);
   const TrialResult middle = labeler.label(side_grasp(0.0));
   EXPECT_EQ(middle.outcome, Outcome::kHeld) << outcome_name(middle.outcome);
+  EXPECT_LT(middle.shaking_angular_rad, 0.5 * degree);
   EXPECT_LT(middle.shaking_linear_m, 0.005);
 }
 
