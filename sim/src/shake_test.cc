@@ -139,8 +139,12 @@ TrialResult ShakeTest::run(WorldData& data, const Pose& X_OG, TrialObserver* obs
     }
   }
   TrialResult final_result = finish(Outcome::kDropped);
+  // Pads that passed each other (width <= 0) touch the object from inside it, not around it:
+  // a contact resolution failure, never a hold (they were 100 % of fork and scissors holds
+  // under MuJoCo's MPR contacts).
   const bool held =
-      data.pad_touches_object(0) && data.pad_touches_object(1) &&
+      final_result.final_width_m > 0 && data.pad_touches_object(0) &&
+      data.pad_touches_object(1) &&
       final_result.shaking_linear_m <= config_.hold_translation_m &&
       final_result.shaking_angular_rad <= config_.hold_rotation_deg * std::numbers::pi / 180.0;
   final_result.outcome = held ? Outcome::kHeld : Outcome::kDropped;

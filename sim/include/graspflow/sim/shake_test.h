@@ -10,8 +10,9 @@
 //               by +rotation_deg and back
 //   pitch_down  the same by -rotation_deg
 // Gravity is off, so the load is inertial: peak acceleration 2 pi^2 A / T^2 (the defaults give
-// about 3 g and 160 rad/s^2). The grasp is held when, at the end, both pads touch the object and
-// the object has moved in the hand by at most the hold tolerances since the fingers closed.
+// about 3 g and 160 rad/s^2). The grasp is held when, at the end, both pads touch the object
+// with a positive opening between them and the object has moved in the hand by at most the hold
+// tolerances since the fingers closed.
 #pragma once
 
 #include <array>
