@@ -64,23 +64,32 @@ void mesh_support(const void* object, const ccd_vec3_t* direction, ccd_vec3_t* o
   to_ccd(mesh.pose.p_W + mesh.pose.R_W * Vec3(v[0], v[1], v[2]), out);
 }
 
+// Face f of the mesh: a vertex on it and its unit outward normal, both in the geom frame
+// (whose origin, the mesh's centroid, lies inside it); nothing for a degenerate face.
+std::optional<std::pair<Vec3, Vec3>> face_plane_M(const mjModel* m, int mesh_id,
+                                                  const Mesh& mesh, int f) {
+  const int* face = m->mesh_face + 3 * (m->mesh_faceadr[mesh_id] + f);
+  auto vertex = [&](int k) {
+    const float* v = mesh.vertices + 3 * face[k];
+    return Vec3(v[0], v[1], v[2]);
+  };
+  const Vec3 a = vertex(0);
+  Vec3 n_M = (vertex(1) - a).cross(vertex(2) - a);
+  if (!(n_M.norm() > 0)) return std::nullopt;
+  if (n_M.dot(a) < 0) n_M = -n_M;
+  return std::pair{a, Vec3(n_M.normalized())};
+}
+
 // The polygon part of `polygon` inside the convex mesh (Sutherland-Hodgman against each face's
-// plane; the geom frame's origin is the mesh's centroid, inside it).
+// plane).
 std::vector<Vec3> clip_to_mesh(std::vector<Vec3> polygon, const mjModel* m, int mesh_id,
                                const Mesh& mesh) {
-  const int* faces = m->mesh_face + 3 * m->mesh_faceadr[mesh_id];
   std::vector<Vec3> kept;
   for (int f = 0; f < m->mesh_facenum[mesh_id] && !polygon.empty(); ++f) {
-    auto vertex = [&](int k) {
-      const float* v = mesh.vertices + 3 * faces[3 * f + k];
-      return Vec3(v[0], v[1], v[2]);
-    };
-    const Vec3 a = vertex(0);
-    Vec3 n_M = (vertex(1) - a).cross(vertex(2) - a);
-    if (!(n_M.norm() > 0)) continue;
-    if (n_M.dot(a) < 0) n_M = -n_M;
-    const Vec3 n_W = mesh.pose.R_W * n_M.normalized();
-    const double offset = n_W.dot(mesh.pose.p_W + mesh.pose.R_W * a);
+    const auto plane = face_plane_M(m, mesh_id, mesh, f);
+    if (!plane) continue;
+    const Vec3 n_W = mesh.pose.R_W * plane->second;
+    const double offset = n_W.dot(mesh.pose.p_W + mesh.pose.R_W * plane->first);
     kept.clear();
     for (std::size_t i = 0; i < polygon.size(); ++i) {
       const Vec3& p = polygon[i];
@@ -145,18 +154,11 @@ std::pair<double, Vec3> least_overlap_axis(const mjModel* m, int mesh_id, const 
   };
   for (int k = 0; k < 3; ++k)
     if (!consider(box.pose.R_W.col(k)) || !consider(-box.pose.R_W.col(k))) return best;
-  const int* faces = m->mesh_face + 3 * m->mesh_faceadr[mesh_id];
   for (int f = 0; f < m->mesh_facenum[mesh_id]; ++f) {
-    auto vertex = [&](int k) {
-      const float* v = mesh.vertices + 3 * faces[3 * f + k];
-      return Vec3(v[0], v[1], v[2]);
-    };
-    const Vec3 a = vertex(0);
-    Vec3 n_M = (vertex(1) - a).cross(vertex(2) - a);
-    if (!(n_M.norm() > 0)) continue;
-    if (n_M.dot(a) < 0) n_M = -n_M;
+    const auto plane = face_plane_M(m, mesh_id, mesh, f);
+    if (!plane) continue;
     // The mesh's outward normal, reversed: the direction from the box into the mesh.
-    if (!consider(-(mesh.pose.R_W * n_M.normalized()))) return best;
+    if (!consider(-(mesh.pose.R_W * plane->second))) return best;
   }
   return best;
 }
