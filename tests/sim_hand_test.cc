@@ -4,6 +4,7 @@
 
 #include <numbers>
 
+#include "graspflow/core/error.h"
 #include "graspflow/sim/grasp_frame.h"
 #include "graspflow/sim/primitives.h"
 #include "graspflow/sim/world.h"
@@ -61,6 +62,17 @@ TEST(PandaHand, PadsSitWhereTheGraspFrameSays) {
     EXPECT_NEAR(m->body_pos[3 * body + 2], gf::kFingerMountZ, 1e-12);
   }
   EXPECT_NEAR(m->body_mass[world.hand_body], 0.73, 1e-12);
+}
+
+TEST(PandaHand, ContactImpedanceOutsideMuJoCosRangeIsRefused) {
+  WorldConfig config;
+  config.physics.contact_solimp = {0.995, 1.5, 0.0005, 0.5, 2.0};
+  try {
+    const World world(distant_box(), config);
+    FAIL() << "a dmax of 1.5 was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("contact_solimp"), std::string::npos) << e.what();
+  }
 }
 
 TEST(PandaHand, FingersGoToTheCommandedWidthAndClose) {

@@ -1,6 +1,7 @@
 #include "graspflow/sim/world.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <cmath>
 #include <cstring>
@@ -105,6 +106,13 @@ std::string world_mjcf(const ObjectModel& object, const WorldConfig& config) {
 World::World(const ObjectModel& object, const WorldConfig& config)
     : object_(object), config_(config) {
   validate_config(config_);
+  const auto& solimp = config_.physics.contact_solimp;
+  if (!(solimp[0] > 0 && solimp[0] < 1 && solimp[1] > 0 && solimp[1] < 1 && solimp[2] > 0 &&
+        solimp[3] > 0 && solimp[3] < 1 && solimp[4] >= 1))
+    fail("world.physics.contact_solimp",
+         "must be [dmin, dmax, width, midpoint, power] with dmin, dmax, midpoint in (0, 1), "
+         "width > 0 (m), power >= 1; got [{}]",
+         fmt::join(solimp, ", "));
   if (object_.parts.empty()) fail("World", "object '{}' has no convex parts", object_.name);
   if (!(object_.mass.mass_kg > 0))
     fail("World", "object '{}' has no mass (mass properties not computed?)", object_.name);
