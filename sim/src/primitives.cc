@@ -10,16 +10,27 @@
 namespace graspflow::sim {
 namespace {
 
-ObjectModel single_part_object(const std::string& name, std::vector<Vec3> points,
-                               double density_kg_m3, double friction) {
+// An object with no parts yet.
+ObjectModel empty_object(const std::string& name, double density_kg_m3, double friction) {
   ObjectModel object;
   object.name = name;
   object.category = "primitive";
   object.density_kg_m3 = density_kg_m3;
   object.friction = friction;
-  // Rounded as object files store coordinates, so a written object reads back bit for bit.
+  return object;
+}
+
+// Rounded as object files store coordinates, so a written object reads back bit for bit.
+ConvexPart rounded_part(const std::string& name, const std::string& label,
+                        std::vector<Vec3> points) {
   for (Vec3& p : points) p = round_to_file_precision(p);
-  object.parts.push_back({"body_0", "body", convex_hull(points)});
+  return {name, label, convex_hull(points)};
+}
+
+ObjectModel single_part_object(const std::string& name, std::vector<Vec3> points,
+                               double density_kg_m3, double friction) {
+  ObjectModel object = empty_object(name, density_kg_m3, friction);
+  object.parts.push_back(rounded_part("body_0", "body", std::move(points)));
   object.update_mass();
   return object;
 }
@@ -49,17 +60,13 @@ ObjectModel make_cylinder_object(const std::string& name, double radius_m, doubl
 ObjectModel make_cup_object(const std::string& name, double outer_radius_m, double height_m,
                             double wall_m, double bottom_m, int sides, double mass_kg,
                             double density_kg_m3, double friction) {
-  ObjectModel object;
-  object.name = name;
-  object.category = "primitive";
-  object.density_kg_m3 = density_kg_m3;
-  object.friction = friction;
+  ObjectModel object = empty_object(name, density_kg_m3, friction);
   const double ro = outer_radius_m, ri = outer_radius_m - wall_m;
   // Vertices at half-step angles, so the flat faces of neighbouring segments meet exactly.
   auto angle = [&](int k) { return (2 * k + 1) * std::numbers::pi / sides; };
   auto add_part = [&](const std::string& part, std::vector<Vec3> points) {
-    for (Vec3& p : points) p = round_to_file_precision(p);
-    object.parts.push_back({part, part == "bottom" ? "bottom" : "wall", convex_hull(points)});
+    object.parts.push_back(
+        rounded_part(part, part == "bottom" ? "bottom" : "wall", std::move(points)));
   };
   std::vector<Vec3> disc;
   for (int k = 0; k < sides; ++k)
