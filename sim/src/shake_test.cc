@@ -51,6 +51,18 @@ const char* outcome_name(Outcome outcome) {
   return "unknown";
 }
 
+const char* trial_phase_name(TrialPhase phase) {
+  switch (phase) {
+    case TrialPhase::kClosing:
+      return "closing";
+    case TrialPhase::kSettling:
+      return "settling";
+    case TrialPhase::kMotion:
+      return "motion";
+  }
+  return "unknown";
+}
+
 ShakeTest::ShakeTest(const ShakeConfig& config) : config_(config) {
   validate_config(config_);
   axis_G_ = Vec3(config_.rotation_axis[0], config_.rotation_axis[1], config_.rotation_axis[2]);
@@ -143,8 +155,7 @@ TrialResult ShakeTest::run(WorldData& data, const Pose& X_OG, TrialObserver* obs
   // a contact resolution failure, never a hold (they were 100 % of fork and scissors holds
   // under MuJoCo's MPR contacts).
   const bool held =
-      final_result.final_width_m > 0 && data.pad_touches_object(0) &&
-      data.pad_touches_object(1) &&
+      final_result.final_width_m > 0 && data.pad_touches_object(0) && data.pad_touches_object(1) &&
       final_result.shaking_linear_m <= config_.hold_translation_m &&
       final_result.shaking_angular_rad <= config_.hold_rotation_deg * std::numbers::pi / 180.0;
   final_result.outcome = held ? Outcome::kHeld : Outcome::kDropped;

@@ -12,18 +12,6 @@
 namespace graspflow::sim {
 namespace {
 
-const char* phase_name(std::int8_t phase) {
-  switch (static_cast<TrialPhase>(phase)) {
-    case TrialPhase::kClosing:
-      return "closing";
-    case TrialPhase::kSettling:
-      return "settling";
-    case TrialPhase::kMotion:
-      return "motion";
-  }
-  return "?";
-}
-
 // How far the hand is from a reference pose: metres plus 0.1 m per radian, to find a leg's peak
 // whether it translates or turns.
 double hand_offset(const Pose& a, const Pose& b) {
@@ -164,8 +152,9 @@ Image render_trace_sheet(const ObjectModel& object, const TrialTrace& trace, con
     renderer.set_object_pose(trace.X_WO[s]);
     std::string caption =
         fmt::format("{} ({})\nt {:.3f} s, width {:.1f} mm\npads {:.0f} / {:.0f} N", frames[i].label,
-                    phase_name(trace.phase[s]), trace.time_s[s], 1000 * trace.finger_width_m(s),
-                    trace.pad_normal_force_n[s][0], trace.pad_normal_force_n[s][1]);
+                    trial_phase_name(static_cast<TrialPhase>(trace.phase[s])), trace.time_s[s],
+                    1000 * trace.finger_width_m(s), trace.pad_normal_force_n[s][0],
+                    trace.pad_normal_force_n[s][1]);
     if (last) caption += "\noutcome: " + outcome;
     images.push_back(renderer.render(camera, std::span(&hand, 1), caption));
   }

@@ -175,7 +175,10 @@ void write_trial_trace(const std::filesystem::path& path, const TrialTrace& t,
     std::string motions;
     for (const std::string& name : meta.motions) motions += (motions.empty() ? "" : ",") + name;
     h5::set_attr(root, "motion_names", motions);
-    h5::set_attr(root, "phase_names", std::string("closing,settling,motion"));
+    std::string phases;
+    for (int p = 0; p < kTrialPhaseCount; ++p)
+      phases += std::string(p ? "," : "") + trial_phase_name(static_cast<TrialPhase>(p));
+    h5::set_attr(root, "phase_names", phases);
     set_matrix_attr(root, "X_OG", meta.X_OG);
     h5::set_attr(root, "config", meta.config_yaml);
     h5::set_attr(root, "seed", static_cast<std::int64_t>(meta.seed));

@@ -82,6 +82,8 @@ struct TrialResult {
 
 // Phases of a trial, as reported to a TrialObserver.
 enum class TrialPhase : std::int8_t { kClosing = 0, kSettling = 1, kMotion = 2 };
+inline constexpr int kTrialPhaseCount = 3;
+const char* trial_phase_name(TrialPhase phase);  // "closing", "settling", "motion"
 
 // Sees every step of a trial (for traces and diagnostics); `motion` is the index into
 // ShakeConfig::motions during kMotion, -1 otherwise.
