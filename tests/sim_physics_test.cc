@@ -80,7 +80,8 @@ Pose rim_grasp(double azimuth, double depth_m) {
 }
 
 void expect_held_cleanly(const Trial& trial, double thickness_m, const std::string& what) {
-  EXPECT_EQ(trial.result.outcome, Outcome::kHeld) << what << ": " << outcome_name(trial.result.outcome);
+  EXPECT_EQ(trial.result.outcome, Outcome::kHeld)
+      << what << ": " << outcome_name(trial.result.outcome);
   EXPECT_LT(trial.max_penetration_m, 1e-3) << what << ": pads sink into the object";
   EXPECT_NEAR(trial.result.final_width_m, thickness_m, 1e-3) << what << ": width != thickness";
 }
@@ -103,7 +104,8 @@ TEST(PhysicsAcceptance, ThinCupHeldAtItsRimAtEveryAzimuth) {
 
 TEST(PhysicsAcceptance, CentredGraspAcrossALightCupBarelyMovesIt) {
   const double radius = 0.03;
-  const ObjectModel cup = make_cup_object("cup", radius, kCupHeight, kWall, kWall, kCupSides, 0.013);
+  const ObjectModel cup =
+      make_cup_object("cup", radius, kCupHeight, kWall, kWall, kCupSides, 0.013);
   const double apothem = radius * std::cos(kPi / kCupSides);
   // From the side at half height, closing across the body along y (flat faces at +-90 deg).
   const Trial trial = label(cup, grasp(Vec3::UnitY(), -Vec3::UnitX(), Vec3(0, 0, kCupHeight / 2)));

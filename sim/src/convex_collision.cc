@@ -66,8 +66,8 @@ void mesh_support(const void* object, const ccd_vec3_t* direction, ccd_vec3_t* o
 
 // Face f of the mesh: a vertex on it and its unit outward normal, both in the geom frame
 // (whose origin, the mesh's centroid, lies inside it); nothing for a degenerate face.
-std::optional<std::pair<Vec3, Vec3>> face_plane_M(const mjModel* m, int mesh_id,
-                                                  const Mesh& mesh, int f) {
+std::optional<std::pair<Vec3, Vec3>> face_plane_M(const mjModel* m, int mesh_id, const Mesh& mesh,
+                                                  int f) {
   const int* face = m->mesh_face + 3 * (m->mesh_faceadr[mesh_id] + f);
   auto vertex = [&](int k) {
     const float* v = mesh.vertices + 3 * face[k];
@@ -170,8 +170,8 @@ mjfCollision mujoco_box_mesh = nullptr;
 int collide_box_mesh(const mjModel* m, const mjData* d, mjContact* contact, int g1, int g2,
                      mjtNum margin) {
   if (margin > 0) return mujoco_box_mesh(m, d, contact, g1, g2, margin);
-  const Box box{Placed(d, g1), Vec3(m->geom_size[3 * g1], m->geom_size[3 * g1 + 1],
-                                    m->geom_size[3 * g1 + 2])};
+  const Box box{Placed(d, g1),
+                Vec3(m->geom_size[3 * g1], m->geom_size[3 * g1 + 1], m->geom_size[3 * g1 + 2])};
   const int mesh_id = m->geom_dataid[g2];
   const Mesh mesh{Placed(d, g2), m->mesh_vert + 3 * m->mesh_vertadr[mesh_id],
                   m->mesh_vertnum[mesh_id]};

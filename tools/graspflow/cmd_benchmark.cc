@@ -162,8 +162,9 @@ void add_benchmark_command(CLI::App& app) {
   label->add_option("--threads-max", options->threads_max, "Measure 1..N threads")
       ->check(CLI::PositiveNumber);
   label->callback([options] {
-    run_guarded("benchmark label",
-                [&] { run_benchmark(options->objects, options->per_object, options->threads_max); });
+    run_guarded("benchmark label", [&] {
+      run_benchmark(options->objects, options->per_object, options->threads_max);
+    });
   });
   add_render_benchmark_commands(*bench);
   add_model_benchmark_commands(*bench);

@@ -25,7 +25,8 @@ struct PhysicsConfig {
   double timestep_s = 0.002;
   std::string cone = "elliptic";
   // Friction impedance over normal impedance: 10 (REFERENCE section 4) still let a 13 g cup held at
-  // its rim creep out of the pads during pitch (the normal force hops between wall facets); 30 holds.
+  // its rim creep out of the pads during pitch (the normal force hops between wall facets); 30
+  // holds.
   double impratio = 30.0;
   int solver_iterations = 50;
   // Removes the slow slip of soft friction (REFERENCE.md section 4); 3 let a 13 g cup held at its
@@ -155,7 +156,7 @@ class WorldData {
   // Closes at the closing speed until both pads touch the object, then squeezes with the grip
   // force (step() moves the set points).
   void command_close();
-  void set_hand_target(const Pose& X_WG);         // moves the mocap body
+  void set_hand_target(const Pose& X_WG);  // moves the mocap body
   // One mj_step. Returns false when MuJoCo warned (bad qacc, NaN...) during the step.
   bool step();
 
