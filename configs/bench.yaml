@@ -91,6 +91,7 @@ judge:
       solver_iterations: 50
       noslip_iterations: 10
       contact_timeconst_s: 0.004
+      contact_margin_m: 0         # MuJoCo margin: contacts act (and rest) this far apart
       contact_solimp: [0.995, 0.9995, 0.0005, 0.5, 2]
       multi_point_contacts: false
       torsional_friction_m: 0.005
@@ -100,7 +101,10 @@ judge:
       grip_force_n: 70
       closing_speed_m_s: 0.2
       finger_gain_n_per_m: 2000
-      finger_damping_ns_per_m: 12
+      finger_damping_ns_per_m: 40    # servo damping (explicit), about critical with the drive inertia
+      finger_drive_inertia_kg: 0.2   # reflected inertia of the finger drive (MuJoCo armature)
+      squeeze_no_load_speed_m_s: 1   # squeeze force falls linearly with closing speed, to 0 here
+      squeeze_ramp_time_s: 0.03      # squeeze force rises to the grip force over this
       hand_mass_kg: 0.73
       pad_friction: 1
   shake:

@@ -11,6 +11,7 @@ world:
     solver_iterations: 50
     noslip_iterations: 10
     contact_timeconst_s: 0.004 # contact and weld stiffness, >= 2 timesteps
+    contact_margin_m: 0         # MuJoCo margin: contacts act (and rest) this far apart
     contact_solimp: [0.995, 0.9995, 0.0005, 0.5, 2]  # stiff: a light object under 70 N must not let the pads sink in
     multi_point_contacts: false
     torsional_friction_m: 0.005
@@ -20,7 +21,10 @@ world:
     grip_force_n: 70           # per finger, Franka's continuous force
     closing_speed_m_s: 0.2        # Franka URDF velocity limit; squeeze once both pads touch
     finger_gain_n_per_m: 2000
-    finger_damping_ns_per_m: 12    # servo damping (explicit), about critical
+    finger_damping_ns_per_m: 40    # servo damping (explicit), about critical with the drive inertia
+    finger_drive_inertia_kg: 0.2   # reflected inertia of the finger drive (MuJoCo armature)
+    squeeze_no_load_speed_m_s: 1   # squeeze force falls linearly with closing speed, to 0 here
+    squeeze_ramp_time_s: 0.03      # squeeze force rises to the grip force over this
     hand_mass_kg: 0.73
     pad_friction: 1
 candidates:

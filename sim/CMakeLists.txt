@@ -12,7 +12,7 @@ graspflow_library(graspflow_sim
           src/primitives.cc src/provenance.cc src/shake_test.cc src/shard_tools.cc
           src/trial_trace.cc src/world.cc
   PUBLIC_DEPS graspflow_core mujoco::mujoco TBB::tbb
-  PRIVATE_DEPS PkgConfig::QHULL PkgConfig::CCD fcl assimp::assimp nlohmann_json::nlohmann_json
+  PRIVATE_DEPS PkgConfig::QHULL fcl assimp::assimp nlohmann_json::nlohmann_json
                graspflow_surface_distance)
 
 # The hand asset is compiled into the library so the tool runs from any folder.

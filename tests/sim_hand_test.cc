@@ -2,7 +2,9 @@
 // commanded width, squeeze with the configured force, and hold a box under gravity.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <numbers>
+#include <vector>
 
 #include "graspflow/core/error.h"
 #include "graspflow/sim/grasp_frame.h"
@@ -62,6 +64,69 @@ TEST(PandaHand, PadsSitWhereTheGraspFrameSays) {
     EXPECT_NEAR(m->body_pos[3 * body + 2], gf::kFingerMountZ, 1e-12);
   }
   EXPECT_NEAR(m->body_mass[world.hand_body], 0.73, 1e-12);
+}
+
+// Contacts (within a 0.2 mm margin) between the pad and a cube whose edge crosses the pad's
+// vertical edge at `gap_m` (negative: overlapping), the cube tilted so that no face of either
+// separates them: only the cross product of the two edges does. The left pad's inner face lies
+// at x = 0.04 (open hand at the origin); the crossing point is the pad edge's midpoint, and the
+// cube's edge runs across it at 45 degrees in the horizontal plane.
+std::vector<mjContact> pad_contacts_with_crossed_cube(double gap_m, Vec3* normal_W) {
+  const double a = 0.02;  // m, the cube's side
+  WorldConfig config;
+  config.physics.contact_margin_m = 0.0002;
+  const World world(make_box_object("cube", Vec3(a, a, a)), config);
+  WorldData data(world);
+  data.reset(Pose::Identity(), 0.04);
+  const mjModel* m = world.model();
+  const int pad = world.pad_geom[0];
+  const Vec3 centre = geom_position(data, pad);
+  const Vec3 corner(centre.x() - m->geom_size[3 * pad], centre.y() + m->geom_size[3 * pad + 1],
+                    centre.z());
+  const Vec3 n = Vec3(-1, 1, 0).normalized();  // out of the pad's edge, between its two faces
+  const Vec3 d = Vec3::UnitZ().cross(n);       // the cube's edge
+  Eigen::Matrix3d R_WO;
+  R_WO << d, (n + Vec3::UnitZ()).normalized(), (n - Vec3::UnitZ()).normalized();
+  const Vec3 p_WO = corner + (gap_m + a / std::sqrt(2.0)) * n;  // the cube's edge at the gap
+  mjData* raw = data.data();
+  const Eigen::Quaterniond q(R_WO);
+  for (int k = 0; k < 3; ++k) raw->qpos[world.object_qpos + k] = p_WO[k];
+  raw->qpos[world.object_qpos + 3] = q.w();
+  raw->qpos[world.object_qpos + 4] = q.x();
+  raw->qpos[world.object_qpos + 5] = q.y();
+  raw->qpos[world.object_qpos + 6] = q.z();
+  mj_forward(m, raw);
+  // No face normal of either box separates them (else this tests nothing new).
+  const Vec3 half_pad(m->geom_size[3 * pad], m->geom_size[3 * pad + 1], m->geom_size[3 * pad + 2]);
+  for (const Vec3& axis : {Vec3(Vec3::UnitX()), Vec3(Vec3::UnitY()), Vec3(Vec3::UnitZ()),
+                           Vec3(R_WO.col(0)), Vec3(R_WO.col(1)), Vec3(R_WO.col(2))}) {
+    const double pad_radius = half_pad.dot(axis.cwiseAbs());
+    const double cube_radius = 0.5 * a * (R_WO.transpose() * axis).cwiseAbs().sum();
+    EXPECT_LT(std::abs(axis.dot(p_WO - centre)), pad_radius + cube_radius - 1e-3)
+        << "a face axis separates the shapes";
+  }
+  *normal_W = n;
+  std::vector<mjContact> contacts;
+  for (int c = 0; c < raw->ncon; ++c) {
+    EXPECT_TRUE(raw->contact[c].geom1 == pad || raw->contact[c].geom2 == pad)
+        << "only the pad is near the cube";
+    contacts.push_back(raw->contact[c]);
+  }
+  return contacts;
+}
+
+TEST(PandaHand, CrossedEdgesTouchOnlyWhenTheyMeet) {
+  // Separating axes over face normals alone called this pair 1 mm apart a contact, which took
+  // the squeeze and vanished the next step (measured on mug walls).
+  Vec3 n;
+  EXPECT_TRUE(pad_contacts_with_crossed_cube(0.001, &n).empty());
+  for (double gap : {1e-4, -3e-4}) {  // inside the 0.2 mm contact margin; overlapping
+    const std::vector<mjContact> contacts = pad_contacts_with_crossed_cube(gap, &n);
+    ASSERT_EQ(contacts.size(), 1u) << "gap " << gap;
+    EXPECT_NEAR(contacts[0].dist, gap, 1e-6);
+    // From the pad (MuJoCo's geom1, the box) towards the cube, along the crossing's normal.
+    EXPECT_NEAR(Eigen::Map<const Vec3>(contacts[0].frame).dot(n), 1.0, 1e-6);
+  }
 }
 
 TEST(PandaHand, ContactImpedanceOutsideMuJoCosRangeIsRefused) {

@@ -5,6 +5,7 @@
 // object has. Nothing here is tuned to the simulator: the thresholds are the physics'.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <numbers>
 
 #include "graspflow/sim/candidates.h"
@@ -185,6 +186,44 @@ TEST(PhysicsAcceptance, PadsBeyondTheEdgeHoldNothing) {
 // resolution, not the physics. Measured: 0 flips in 93 clean trials; 87 of 180 mug trials
 // are not clean (pads closing on part edges and seams), which the bound below guards against
 // getting worse; the goal is all of them.
+TEST(PhysicsAcceptance, TopDownAntipodalGraspsOnLightBuiltInMugsHold) {
+  // ACRONYM's FleX shake test holds 82 % of the top-down antipodal grasps (approach within 60
+  // degrees of straight down) on a 13 g ShapeNet mug; those grasps pinch the rim or a wall with
+  // the pads on opposite faces. Before the exact separating axes and the finger drive, we held
+  // 11 % here: the fingers went through the wall and crossed.
+  CandidateConfig antipodal;
+  antipodal.antipodal_fraction = 1.0;
+  int trials = 0, held = 0, crossed = 0, deep = 0;
+  for (int instance = 0; instance < 3; ++instance) {
+    ObjectModel mug = generate_object("mug", instance, 1);
+    set_object_mass(mug, 0.013);
+    const World world(mug, WorldConfig{});
+    const GraspChecker checker(world);
+    const ShakeTest test(ShakeConfig{});
+    WorldData data(world);
+    const CandidateGenerator generator(mug, antipodal);
+    int taken = 0;
+    for (std::uint64_t i = 0; taken < 20 && i < 2000; ++i) {
+      const Pose X_OG = generator.candidate(11, instance, i).X_OG;
+      if (X_OG.linear().col(2).dot(-Vec3::UnitZ()) < std::cos(kPi / 3)) continue;
+      if (checker.check(X_OG) != GeometricVerdict::kClear) continue;
+      PenetrationProbe probe;
+      const TrialResult result = test.run(data, X_OG, &probe);
+      ++taken;
+      held += result.held();
+      crossed += result.final_width_m <= 0;
+      deep += probe.max_penetration_m > 1.5e-3;
+    }
+    trials += taken;
+  }
+  RecordProperty("trials", trials);
+  RecordProperty("held", held);
+  EXPECT_EQ(trials, 60);
+  EXPECT_GE(held, 0.7 * trials) << held << " of " << trials << " held";
+  EXPECT_EQ(crossed, 0) << "fingers ended past each other";
+  EXPECT_LE(deep, 0.1 * trials) << "pads more than 1.5 mm inside the wall";
+}
+
 TEST(PhysicsAcceptance, TenfoldMassFlipsFewLabelsOnBuiltInMugs) {
   int trials = 0, clean = 0, flips = 0, held = 0;
   CandidateConfig candidates;

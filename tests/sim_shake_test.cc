@@ -67,8 +67,9 @@ TEST(ShakeTest, RodHeldAtItsTipSlipsAsCoulombTorsionPredicts) {
   // only torsional friction holds it: 2 pads x 70 N x 0.005 m = 0.7 N m, against the 1.28 N m
   // the peak 165 rad/s^2 needs about the pads (I = 7.7e-3 kg m^2). A stick-slip integration of
   // the two pitch legs by hand: the rod lags by up to 11 degrees and ends 2.5 degrees off, so
-  // the protocol (20 degrees) holds it. Held at its middle, I = 2.9e-3 kg m^2 needs 0.48 N m:
-  // it sticks and ends where it was.
+  // the protocol (20 degrees) holds it; where it ends within the lag depends on when it sticks
+  // again. Held at its middle, I = 2.9e-3 kg m^2 needs 0.48 N m: it sticks and ends where it
+  // was.
   const double length = 0.4;
   ObjectModel rod = make_box_object("rod", Vec3(0.03, 0.03, length), 600.0, 0.5);
   Labeler labeler(rod);
@@ -84,7 +85,8 @@ TEST(ShakeTest, RodHeldAtItsTipSlipsAsCoulombTorsionPredicts) {
   const double degree = std::numbers::pi / 180;
   const TrialResult tip = labeler.label(side_grasp(length / 2 - 0.05));
   EXPECT_EQ(tip.outcome, Outcome::kHeld) << outcome_name(tip.outcome);
-  EXPECT_NEAR(tip.shaking_angular_rad, 2.5 * degree, 2.5 * degree);
+  EXPECT_GT(tip.shaking_angular_rad, 1.0 * degree) << "torsional friction cannot hold it still";
+  EXPECT_LT(tip.shaking_angular_rad, 11.0 * degree) << "it slips no further than the lag";
   const TrialResult middle = labeler.label(side_grasp(0.0));
   EXPECT_EQ(middle.outcome, Outcome::kHeld) << outcome_name(middle.outcome);
   EXPECT_LT(middle.shaking_angular_rad, 0.5 * degree);

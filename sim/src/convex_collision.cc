@@ -1,13 +1,14 @@
 #include "convex_collision.h"
 
-#include <ccd/ccd.h>
 #include <mujoco/mujoco.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <limits>
 #include <mutex>
 #include <optional>
-#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -27,69 +28,115 @@ struct Placed {
 struct Box {
   Placed pose;
   Vec3 half;
+
+  Vec3 corner_W(int k) const {  // bit i of k picks the sign along axis i
+    const Vec3 c_B((k & 1) ? half.x() : -half.x(), (k & 2) ? half.y() : -half.y(),
+                   (k & 4) ? half.z() : -half.z());
+    return pose.p_W + pose.R_W * c_B;
+  }
+  // The box's extent along unit n: [lo, hi].
+  std::pair<double, double> interval(const Vec3& n) const {
+    const double centre = n.dot(pose.p_W);
+    const double radius = (pose.R_W.transpose() * n).cwiseAbs().dot(half);
+    return {centre - radius, centre + radius};
+  }
 };
 
+// A convex mesh geom (MuJoCo collides a mesh as the convex hull of its vertices; our objects'
+// parts are convex hulls already, so their faces are the hull's).
 struct Mesh {
+  const mjModel* m;
+  int id;
   Placed pose;
-  const float* vertices;  // in the geom frame
-  int count;
+
+  int vertex_count() const { return m->mesh_vertnum[id]; }
+  int face_count() const { return m->mesh_facenum[id]; }
+  Vec3 vertex_M(int i) const {
+    const float* v = m->mesh_vert + 3 * (m->mesh_vertadr[id] + i);
+    return {v[0], v[1], v[2]};
+  }
+  const int* face(int f) const { return m->mesh_face + 3 * (m->mesh_faceadr[id] + f); }
+  Vec3 vertex_W(int i) const { return pose.p_W + pose.R_W * vertex_M(i); }
+  // The mesh's extent along unit n: [lo, hi].
+  std::pair<double, double> interval(const Vec3& n) const {
+    const Vec3 n_M = pose.R_W.transpose() * n;
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (int i = 0; i < vertex_count(); ++i) {
+      const double s = n_M.dot(vertex_M(i));
+      lo = std::min(lo, s);
+      hi = std::max(hi, s);
+    }
+    const double offset = n.dot(pose.p_W);
+    return {lo + offset, hi + offset};
+  }
+  // Face f's plane in the world: unit outward normal and offset (n . x = offset on it); nothing
+  // for a degenerate face. The geom frame's origin (the mesh's centroid) lies inside the hull.
+  std::optional<std::pair<Vec3, double>> face_plane_W(int f) const {
+    const int* v = face(f);
+    const Vec3 a = vertex_M(v[0]);
+    Vec3 n_M = (vertex_M(v[1]) - a).cross(vertex_M(v[2]) - a);
+    if (!(n_M.norm() > 0)) return std::nullopt;
+    if (n_M.dot(a) < 0) n_M = -n_M;
+    const Vec3 n_W = pose.R_W * n_M.normalized();
+    return std::pair{n_W, n_W.dot(pose.p_W + pose.R_W * a)};
+  }
 };
 
-void to_ccd(const Vec3& v, ccd_vec3_t* out) { ccdVec3Set(out, v.x(), v.y(), v.z()); }
-Vec3 from_ccd(const ccd_vec3_t* v) { return {ccdVec3X(v), ccdVec3Y(v), ccdVec3Z(v)}; }
-
-void box_support(const void* object, const ccd_vec3_t* direction, ccd_vec3_t* out) {
-  const Box& box = *static_cast<const Box*>(object);
-  const Vec3 d_B = box.pose.R_W.transpose() * from_ccd(direction);
-  const Vec3 corner_B(d_B.x() >= 0 ? box.half.x() : -box.half.x(),
-                      d_B.y() >= 0 ? box.half.y() : -box.half.y(),
-                      d_B.z() >= 0 ? box.half.z() : -box.half.z());
-  to_ccd(box.pose.p_W + box.pose.R_W * corner_B, out);
-}
-
-void mesh_support(const void* object, const ccd_vec3_t* direction, ccd_vec3_t* out) {
-  const Mesh& mesh = *static_cast<const Mesh*>(object);
-  const Vec3 d_M = mesh.pose.R_W.transpose() * from_ccd(direction);
-  int best = 0;
-  double best_dot = -std::numeric_limits<double>::infinity();
-  for (int i = 0; i < mesh.count; ++i) {
-    const float* v = mesh.vertices + 3 * i;
-    const double dot = d_M.x() * v[0] + d_M.y() * v[1] + d_M.z() * v[2];
-    if (dot > best_dot) {
-      best_dot = dot;
-      best = i;
+// The least overlap of the two shapes over the separating-axis candidates and its direction
+// (unit, from the box into the mesh): the penetration depth if positive, and if negative a
+// lower bound on their distance (exact when a face or edge pair is nearest). Nothing if an
+// axis separates them by more than `margin`.
+//
+// For two convex polyhedra the candidates are the box's face normals, the mesh's face normals
+// and the cross products of a box edge with a mesh edge. Leaving out the edge-edge axes (as this
+// function once did) reports phantom contacts where a mesh edge passes beside a box edge:
+// measured on a mug wall, a phantom 0.5 mm contact took the full 70 N squeeze, vanished the next
+// step, and the finger jumped 14 mm through the wall.
+std::optional<std::pair<double, Vec3>> least_overlap(const Box& box, const Mesh& mesh,
+                                                     double margin) {
+  std::pair<double, Vec3> best{std::numeric_limits<double>::infinity(), Vec3::UnitZ()};
+  // False once the axis separates the shapes by more than the margin: most pairs the midphase
+  // passes are apart, and stopping at the first such axis keeps them cheap.
+  auto consider = [&](const Vec3& axis) {
+    const auto [box_lo, box_hi] = box.interval(axis);
+    const auto [mesh_lo, mesh_hi] = mesh.interval(axis);
+    const double along = box_hi - mesh_lo;    // mesh on the +axis side of the box
+    const double against = mesh_hi - box_lo;  // mesh on the -axis side
+    if (along < best.first) best = {along, axis};
+    if (against < best.first) best = {against, -axis};
+    return best.first > -margin;
+  };
+  for (int k = 0; k < 3; ++k)
+    if (!consider(box.pose.R_W.col(k))) return std::nullopt;
+  for (int f = 0; f < mesh.face_count(); ++f) {
+    const auto plane = mesh.face_plane_W(f);
+    if (plane && !consider(plane->first)) return std::nullopt;
+  }
+  for (int f = 0; f < mesh.face_count(); ++f) {
+    const int* v = mesh.face(f);
+    for (int e = 0; e < 3; ++e) {
+      const int i = v[e], j = v[(e + 1) % 3];
+      if (i > j) continue;  // each edge of a closed triangle mesh appears twice
+      const Vec3 edge_W = mesh.pose.R_W * (mesh.vertex_M(j) - mesh.vertex_M(i));
+      for (int k = 0; k < 3; ++k) {
+        const Vec3 axis = box.pose.R_W.col(k).cross(edge_W);
+        const double norm = axis.norm();
+        if (norm <= 1e-9 * edge_W.norm()) continue;  // parallel edges: covered by face axes
+        if (!consider(axis / norm)) return std::nullopt;
+      }
     }
   }
-  const float* v = mesh.vertices + 3 * best;
-  to_ccd(mesh.pose.p_W + mesh.pose.R_W * Vec3(v[0], v[1], v[2]), out);
-}
-
-// Face f of the mesh: a vertex on it and its unit outward normal, both in the geom frame
-// (whose origin, the mesh's centroid, lies inside it); nothing for a degenerate face.
-std::optional<std::pair<Vec3, Vec3>> face_plane_M(const mjModel* m, int mesh_id, const Mesh& mesh,
-                                                  int f) {
-  const int* face = m->mesh_face + 3 * (m->mesh_faceadr[mesh_id] + f);
-  auto vertex = [&](int k) {
-    const float* v = mesh.vertices + 3 * face[k];
-    return Vec3(v[0], v[1], v[2]);
-  };
-  const Vec3 a = vertex(0);
-  Vec3 n_M = (vertex(1) - a).cross(vertex(2) - a);
-  if (!(n_M.norm() > 0)) return std::nullopt;
-  if (n_M.dot(a) < 0) n_M = -n_M;
-  return std::pair{a, Vec3(n_M.normalized())};
+  return best;
 }
 
 // The polygon part of `polygon` inside the convex mesh (Sutherland-Hodgman against each face's
 // plane).
-std::vector<Vec3> clip_to_mesh(std::vector<Vec3> polygon, const mjModel* m, int mesh_id,
-                               const Mesh& mesh) {
+std::vector<Vec3> clip_to_mesh(std::vector<Vec3> polygon, const Mesh& mesh) {
   std::vector<Vec3> kept;
-  for (int f = 0; f < m->mesh_facenum[mesh_id] && !polygon.empty(); ++f) {
-    const auto plane = face_plane_M(m, mesh_id, mesh, f);
+  for (int f = 0; f < mesh.face_count() && !polygon.empty(); ++f) {
+    const auto plane = mesh.face_plane_W(f);
     if (!plane) continue;
-    const Vec3 n_W = mesh.pose.R_W * plane->second;
-    const double offset = n_W.dot(mesh.pose.p_W + mesh.pose.R_W * plane->first);
+    const auto& [n_W, offset] = *plane;
     kept.clear();
     for (std::size_t i = 0; i < polygon.size(); ++i) {
       const Vec3& p = polygon[i];
@@ -103,121 +150,143 @@ std::vector<Vec3> clip_to_mesh(std::vector<Vec3> polygon, const mjModel* m, int 
   return polygon;
 }
 
-// Where a single contact should act: the centre of the patch where the box face facing the
-// mesh lies inside it. EPA's own point is an average of simplex vertices, which for a pad
-// on a long part can sit centimetres away from the pad and lets the part spin out of the grip.
-std::optional<Vec3> patch_centre(const mjModel* m, int mesh_id, const Box& box, const Mesh& mesh,
-                                 const Vec3& normal_W) {
+// The patch where the box face facing the mesh (along `normal_W`), moved `shift` along it, lies
+// inside the mesh: a convex polygon in the world frame, empty when no box face reaches into the
+// mesh (an edge contact).
+std::vector<Vec3> contact_patch(const Box& box, const Mesh& mesh, const Vec3& normal_W,
+                                double shift) {
   const Vec3 n_B = box.pose.R_W.transpose() * normal_W;
   int axis = 0;
   n_B.cwiseAbs().maxCoeff(&axis);
-  const double side = n_B[axis] >= 0 ? 1.0 : -1.0;
+  const int side = n_B[axis] >= 0 ? 1 : 0;
   const int u = (axis + 1) % 3, v = (axis + 2) % 3;
   std::vector<Vec3> face;
-  for (const auto& [su, sv] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) {
-    Vec3 corner_B;
-    corner_B[axis] = side * box.half[axis];
-    corner_B[u] = su * box.half[u];
-    corner_B[v] = sv * box.half[v];
-    face.push_back(box.pose.p_W + box.pose.R_W * corner_B);
-  }
-  const std::vector<Vec3> patch = clip_to_mesh(std::move(face), m, mesh_id, mesh);
-  if (patch.empty()) return std::nullopt;
-  Vec3 centre = Vec3::Zero();
-  for (const Vec3& p : patch) centre += p;
-  return centre / static_cast<double>(patch.size());
+  for (const auto& [su, sv] : {std::pair{0, 0}, {1, 0}, {1, 1}, {0, 1}})
+    face.push_back(box.corner_W((side << axis) | (su << u) | (sv << v)) + shift * normal_W);
+  return clip_to_mesh(std::move(face), mesh);
 }
 
-// Overlap of the two shapes along unit `n` (pointing from the box to the mesh): > 0 when their
-// projections overlap, and the penetration depth if `n` is the separating direction.
-double overlap_along(const Box& box, const Mesh& mesh, const Vec3& n) {
-  ccd_vec3_t direction, on_box, on_mesh;
-  to_ccd(n, &direction);
-  box_support(&box, &direction, &on_box);
-  to_ccd(-n, &direction);
-  mesh_support(&mesh, &direction, &on_mesh);
-  return n.dot(from_ccd(&on_box) - from_ccd(&on_mesh));
-}
-
-// Separating-axis search over the box's axes and the mesh's face normals: the least overlap
-// and its axis. A check on EPA, whose polytope degenerates when the shapes barely touch
-// (measured: a pad 0.2 mm into a box face got a normal 60 degrees off).
-std::pair<double, Vec3> least_overlap_axis(const mjModel* m, int mesh_id, const Box& box,
-                                           const Mesh& mesh) {
-  std::pair<double, Vec3> best{std::numeric_limits<double>::infinity(), Vec3::UnitZ()};
-  // False once an axis separates the shapes: most pairs the midphase passes are apart, and
-  // stopping at the first separating axis keeps them cheap.
-  auto consider = [&](const Vec3& n) {
-    const double overlap = overlap_along(box, mesh, n);
-    if (overlap < best.first) best = {overlap, n};
-    return overlap > 0;
+// At most four of a convex polygon's vertices that span it: the one farthest from the centroid,
+// the one farthest from that, and the farthest on either side of the line through both.
+std::vector<Vec3> spanning_points(const std::vector<Vec3>& polygon, const Vec3& normal_W) {
+  if (polygon.size() <= 4) return polygon;
+  Vec3 centroid = Vec3::Zero();
+  for (const Vec3& p : polygon) centroid += p;
+  centroid /= static_cast<double>(polygon.size());
+  auto farthest = [&](auto score) {
+    return *std::max_element(polygon.begin(), polygon.end(),
+                             [&](const Vec3& a, const Vec3& b) { return score(a) < score(b); });
   };
-  for (int k = 0; k < 3; ++k)
-    if (!consider(box.pose.R_W.col(k)) || !consider(-box.pose.R_W.col(k))) return best;
-  for (int f = 0; f < m->mesh_facenum[mesh_id]; ++f) {
-    const auto plane = face_plane_M(m, mesh_id, mesh, f);
-    if (!plane) continue;
-    // The mesh's outward normal, reversed: the direction from the box into the mesh.
-    if (!consider(-(mesh.pose.R_W * plane->second))) return best;
-  }
-  return best;
+  const Vec3 a = farthest([&](const Vec3& p) { return (p - centroid).squaredNorm(); });
+  const Vec3 b = farthest([&](const Vec3& p) { return (p - a).squaredNorm(); });
+  const Vec3 across = normal_W.cross(b - a);  // in the patch's plane, normal to ab
+  const Vec3 c = farthest([&](const Vec3& p) { return across.dot(p - a); });
+  const Vec3 d = farthest([&](const Vec3& p) { return -across.dot(p - a); });
+  return {a, c, b, d};
 }
 
-mjfCollision mujoco_box_mesh = nullptr;
+// How deep point p (inside the mesh) lies along the contact normal: the distance from p back
+// along -normal_W to where that ray leaves the mesh.
+double depth_at(const Mesh& mesh, const Vec3& p_W, const Vec3& normal_W) {
+  double depth = std::numeric_limits<double>::infinity();
+  for (int f = 0; f < mesh.face_count(); ++f) {
+    const auto plane = mesh.face_plane_W(f);
+    if (!plane) continue;
+    const auto& [n_W, offset] = *plane;
+    const double towards = -n_W.dot(normal_W);
+    if (towards > 1e-9) depth = std::min(depth, (offset - n_W.dot(p_W)) / towards);
+  }
+  return std::isfinite(depth) ? std::max(depth, 0.0) : 0.0;
+}
+
+// Closest points of segments [p0, p1] and [q0, q1]: their midpoint.
+Vec3 segments_midpoint(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1) {
+  const Vec3 d1 = p1 - p0, d2 = q1 - q0, r = p0 - q0;
+  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  const double c = d1.dot(r), b = d1.dot(d2), denom = a * e - b * b;
+  double s = denom > 1e-18 ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+  double t = e > 1e-18 ? (b * s + f) / e : 0.0;
+  if (t < 0 || t > 1) {
+    t = std::clamp(t, 0.0, 1.0);
+    s = a > 1e-18 ? std::clamp((t * b - c) / a, 0.0, 1.0) : 0.0;
+  }
+  return 0.5 * ((p0 + s * d1) + (q0 + t * d2));
+}
+
+// Where an edge or vertex contact acts, midway between the surfaces as MuJoCo places contacts:
+// between the box's and the mesh's deepest features along the normal (each a vertex or an edge,
+// to within 10 um).
+Vec3 edge_contact_point(const Box& box, const Mesh& mesh, const Vec3& normal_W, double depth) {
+  constexpr double kFeatureTolerance = 1e-5;  // m
+  std::vector<Vec3> box_feature, mesh_feature;
+  const double box_hi = box.interval(normal_W).second;
+  for (int k = 0; k < 8; ++k)
+    if (normal_W.dot(box.corner_W(k)) >= box_hi - kFeatureTolerance)
+      box_feature.push_back(box.corner_W(k));
+  const double mesh_lo = mesh.interval(normal_W).first;
+  for (int i = 0; i < mesh.vertex_count(); ++i)
+    if (normal_W.dot(mesh.vertex_W(i)) <= mesh_lo + kFeatureTolerance)
+      mesh_feature.push_back(mesh.vertex_W(i));
+  if (box_feature.size() == 2 && mesh_feature.size() == 2)
+    return segments_midpoint(box_feature[0], box_feature[1], mesh_feature[0], mesh_feature[1]);
+  // A vertex against anything: that vertex; otherwise the midpoint of the features' centres.
+  auto centre = [](const std::vector<Vec3>& points) {
+    Vec3 sum = Vec3::Zero();
+    for (const Vec3& p : points) sum += p;
+    return Vec3(sum / static_cast<double>(points.size()));
+  };
+  if (box_feature.size() == 1) return box_feature[0] - 0.5 * depth * normal_W;
+  if (mesh_feature.size() == 1) return mesh_feature[0] + 0.5 * depth * normal_W;
+  return 0.5 * (centre(box_feature) + centre(mesh_feature));
+}
 
 // MuJoCo orders a pair by geom type, so g1 is the box and g2 the mesh; the normal points from
-// g1 to g2 and a negative dist is a penetration.
+// g1 to g2, dist is negative for a penetration, and pairs closer than the margin count.
 int collide_box_mesh(const mjModel* m, const mjData* d, mjContact* contact, int g1, int g2,
                      mjtNum margin) {
-  if (margin > 0) return mujoco_box_mesh(m, d, contact, g1, g2, margin);
   const Box box{Placed(d, g1),
                 Vec3(m->geom_size[3 * g1], m->geom_size[3 * g1 + 1], m->geom_size[3 * g1 + 2])};
-  const int mesh_id = m->geom_dataid[g2];
-  const Mesh mesh{Placed(d, g2), m->mesh_vert + 3 * m->mesh_vertadr[mesh_id],
-                  m->mesh_vertnum[mesh_id]};
-  // Face normals first: exact whenever one of them separates the shapes or is the contact
-  // normal (a pad on a face), and robust where GJK alone missed shallow face contacts
-  // (measured: a pad 0.2 mm into a cup wall reported as separate, then pushed through it).
-  auto [depth, normal] = least_overlap_axis(m, mesh_id, box, mesh);
-  if (!(depth > 0)) return 0;
-  // An edge-edge contact can penetrate less than any face normal says: EPA finds it. Its
-  // answer counts only when the shapes really overlap by its depth along its normal.
-  ccd_t ccd;
-  CCD_INIT(&ccd);
-  ccd.support1 = box_support;
-  ccd.support2 = mesh_support;
-  ccd.max_iterations = 100;
-  ccd.epa_tolerance = 1e-7;  // m: far below the penetrations that matter (~0.1 mm)
-  ccd.dist_tolerance = 1e-9;
-  ccd_real_t epa_depth = 0;
-  ccd_vec3_t direction, position;  // EPA's position is an average of simplex points: unused
-  if (ccdGJKPenetration(&box, &mesh, &ccd, &epa_depth, &direction, &position) == 0) {
-    Vec3 epa_normal = from_ccd(&direction);
-    if (epa_normal.norm() > 0 && std::isfinite(epa_depth) && epa_depth < depth) {
-      epa_normal.normalize();
-      if (std::abs(overlap_along(box, mesh, epa_normal) - epa_depth) <= 1e-6 + 0.01 * epa_depth) {
-        depth = epa_depth;
-        normal = epa_normal;
-      }
+  const Mesh mesh{m, m->geom_dataid[g2], Placed(d, g2)};
+  const auto found = least_overlap(box, mesh, margin);
+  if (!found) return 0;
+  const auto [depth, normal] = *found;
+
+  auto emit = [&](mjContact& out, const Vec3& pos, double point_depth) {
+    out.dist = -point_depth;
+    for (int k = 0; k < 3; ++k) {
+      out.pos[k] = pos[k];
+      out.frame[k] = normal[k];
     }
+    mju_zero(out.frame + 3, 6);  // MuJoCo completes the tangent frame from the normal
+  };
+  // The box face, moved at least 1 um into the mesh, finds the patch: a face on the mesh's face
+  // plane (a pad apart within the margin, or barely touching) clips by rounding, and its
+  // patch, hence the contact point, jumped by centimetres from step to step.
+  constexpr double kInside = 1e-6;  // m
+  const double shift = std::max(0.0, kInside - depth);
+  const std::vector<Vec3> patch = contact_patch(box, mesh, normal, shift);
+  if (patch.empty()) {
+    emit(contact[0], edge_contact_point(box, mesh, normal, depth), depth);
+    return 1;
   }
-  contact->dist = -depth;
-  // MuJoCo's contact point lies midway between the surfaces; the box face is `depth` inside.
-  const std::optional<Vec3> centre = patch_centre(m, mesh_id, box, mesh, normal);
-  Vec3 pos;
-  if (centre) {
-    pos = *centre - 0.5 * depth * normal;
-  } else {  // no face patch (an edge or corner contact): the box's deepest point
-    ccd_vec3_t n, deepest;
-    to_ccd(normal, &n);
-    box_support(&box, &n, &deepest);
-    pos = from_ccd(&deepest) - 0.5 * depth * normal;
+  // A pad on a face touches over a patch. One contact at the patch's centre puts up no torque
+  // against tilting: two pads squeezing a thin wall from either side with patches offset tip it
+  // until one pad loses contact. With multiccd each of the patch's corners gets a contact at its
+  // own depth, as MuJoCo's box-box contacts do.
+  auto emit_at = [&](mjContact& out, const Vec3& on_mesh, double point_depth) {
+    emit(out, on_mesh - (shift + 0.5 * point_depth) * normal, point_depth);
+  };
+  if (mjENABLED(mjENBL_MULTICCD) && patch.size() >= 3) {
+    int count = 0;
+    for (const Vec3& corner : spanning_points(patch, normal))
+      emit_at(contact[count++], corner, depth_at(mesh, corner, normal) - shift);
+    return count;
   }
-  for (int k = 0; k < 3; ++k) {
-    contact->pos[k] = pos[k];
-    contact->frame[k] = normal[k];
-  }
-  mju_zero(contact->frame + 3, 6);  // MuJoCo completes the tangent frame from the normal
+  // The patch's centre, not a vertex of either shape: a single point elsewhere on a long part
+  // lets the part spin out of the grip.
+  Vec3 centre = Vec3::Zero();
+  for (const Vec3& p : patch) centre += p;
+  emit_at(contact[0], centre / static_cast<double>(patch.size()), depth);
   return 1;
 }
 
@@ -225,10 +294,7 @@ int collide_box_mesh(const mjModel* m, const mjData* d, mjContact* contact, int 
 
 void install_box_mesh_collision() {
   static std::once_flag once;
-  std::call_once(once, [] {
-    mujoco_box_mesh = mjCOLLISIONFUNC[mjGEOM_BOX][mjGEOM_MESH];
-    mjCOLLISIONFUNC[mjGEOM_BOX][mjGEOM_MESH] = collide_box_mesh;
-  });
+  std::call_once(once, [] { mjCOLLISIONFUNC[mjGEOM_BOX][mjGEOM_MESH] = collide_box_mesh; });
 }
 
 }  // namespace graspflow::sim

@@ -1,7 +1,9 @@
 // Box-versus-convex-mesh contacts for MuJoCo 2.2 (pads, finger links and palm against an
-// object's convex parts): separating axes over the box's axes and the part's face normals, refined
-// by libccd's EPA for edge contacts, one contact at the centre of the box face's patch, instead of
-// MuJoCo's MPR.
+// object's convex parts), instead of MuJoCo's MPR: the exact separating-axis test (the box's
+// axes, the part's face normals and every box-edge x part-edge cross product), whose least
+// overlap is the penetration depth and its direction, within MuJoCo's contact margin; one contact
+// at the centre of the patch where the box face lies in the part, or, with multiccd, one at each
+// of up to four corners of that patch.
 //
 // MPR measures penetration along the line between the two geoms' centres. For a finger pad on a
 // thin part (a 3 mm cup wall, a plate, a rod) whose centre lies far along the part, that line is
@@ -13,7 +15,6 @@
 namespace graspflow::sim {
 
 // Installs the box-mesh entry of MuJoCo's process-wide collision table (idempotent, thread-safe).
-// Pairs with a positive margin keep MuJoCo's own function.
 void install_box_mesh_collision();
 
 }  // namespace graspflow::sim

@@ -165,6 +165,7 @@ World::World(const ObjectModel& object, const WorldConfig& config)
     model_->actuator_forcerange[2 * a] = -hand.grip_force_n;
     model_->actuator_forcerange[2 * a + 1] = hand.grip_force_n;
     model_->dof_damping[finger_dof[i]] = 0;
+    model_->dof_armature[finger_dof[i]] = hand.finger_drive_inertia_kg;
     model_->geom_friction[3 * pad_geom[i]] = hand.pad_friction;
   }
   const double mass_scale = hand.hand_mass_kg / model_->body_mass[hand_body];
@@ -172,6 +173,7 @@ World::World(const ObjectModel& object, const WorldConfig& config)
   for (int k = 0; k < 3; ++k) model_->body_inertia[3 * hand_body + k] *= mass_scale;
   for (int g = 0; g < model_->ngeom; ++g) {
     model_->geom_solref[mjNREF * g] = config_.physics.contact_timeconst_s;
+    model_->geom_margin[g] = config_.physics.contact_margin_m;
     for (int k = 0; k < mjNIMP; ++k)
       model_->geom_solimp[mjNIMP * g + k] = config_.physics.contact_solimp[k];
   }
@@ -218,14 +220,29 @@ void WorldData::update_close_command() {
   // As Franka's grasp: the fingers move at the closing speed until both pads are on the object,
   // then squeeze with the grip force. Squeezing on first touch would throw a light object at
   // the other finger with the full force.
-  if (!squeezing_ && pad_touches_object(0) && pad_touches_object(1)) squeezing_ = true;
-  const double step_m = world_.config().hand.closing_speed_m_s * m->opt.timestep;
+  if (!squeezing_ && pad_touches_object(0) && pad_touches_object(1)) {
+    squeezing_ = true;
+    squeeze_start_s_ = data_->time;
+  }
+  const HandConfig& hand = world_.config().hand;
+  const double step_m = hand.closing_speed_m_s * m->opt.timestep;
+  const double squeezed_s = data_->time + m->opt.timestep - squeeze_start_s_;  // by step's end
+  const double squeeze_rise =
+      hand.squeeze_ramp_time_s > 0 ? std::min(1.0, squeezed_s / hand.squeeze_ramp_time_s) : 1.0;
   for (int i = 0; i < 2; ++i) {
     const int a = world_.finger_actuator[i];
-    // The lower end of ctrlrange lies past fully closed, so a squeezing servo saturates at the
-    // grip force whatever the object's width.
-    const double past_closed = m->actuator_ctrlrange[2 * a];
-    data_->ctrl[a] = squeezing_ ? past_closed : std::max(past_closed, data_->ctrl[a] - step_m);
+    if (!squeezing_) {
+      const double past_closed = m->actuator_ctrlrange[2 * a];
+      data_->ctrl[a] = std::max(past_closed, data_->ctrl[a] - step_m);
+    } else {
+      // The servo's set point sits force/gain past the finger, so it pushes with `force`: the
+      // grip force once ramped up, less as the finger speeds up (a motor's force-speed line).
+      const double closing_speed = -data_->qvel[world_.finger_dof[i]];
+      const double force =
+          hand.grip_force_n * squeeze_rise *
+          std::clamp(1.0 - closing_speed / hand.squeeze_no_load_speed_m_s, 0.0, 1.0);
+      data_->ctrl[a] = data_->qpos[world_.finger_qpos[i]] - force / hand.finger_gain_n_per_m;
+    }
   }
 }
 

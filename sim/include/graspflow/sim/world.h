@@ -33,6 +33,9 @@ struct PhysicsConfig {
   // rim creep 5 cm out of the pads under the pitch motion, 10 hold it.
   int noslip_iterations = 10;
   double contact_timeconst_s = 0.004;  // contact and weld stiffness (>= 2 timesteps)
+  // Contacts act from this distance on and hold the surfaces that far apart (MuJoCo's margin);
+  // 0 keeps the fingers' final width equal to the object's thickness.
+  double contact_margin_m = 0.0;
   // MuJoCo's solimp (dmin, dmax, width m, midpoint, power) of hand-object contacts. A contact
   // settles at a penetration of about (1 - d) / d * A * F / k (A: inverse effective mass, k from
   // the time constant), so light objects (large A) under a 70 N squeeze need d close to 1:
@@ -53,6 +56,7 @@ struct PhysicsConfig {
     v("solver_iterations", solver_iterations, in_range(1, 1000));
     v("noslip_iterations", noslip_iterations, in_range(0, 100));
     v("contact_timeconst_s", contact_timeconst_s, positive());
+    v("contact_margin_m", contact_margin_m, in_range(0.0, 0.005));
     v("contact_solimp", contact_solimp);
     v("multi_point_contacts", multi_point_contacts);
     v("torsional_friction_m", torsional_friction_m, non_negative());
@@ -63,16 +67,23 @@ struct PhysicsConfig {
 
 // The hand's drive, as Franka's gripper grasps: each finger is a position servo (stiffness
 // finger_gain, damping finger_damping, force limited to grip_force_n) whose set point moves at
-// closing_speed; once both pads touch the object the set points jump past fully closed, so
-// each finger squeezes with exactly the grip force whatever the object's width.
+// closing_speed; once both pads touch the object each finger squeezes with the grip force
+// whatever the object's width.
 // The damping is the servo's own (explicit), not joint damping: MuJoCo 2.2's Euler integrator
 // applies joint damping implicitly, after the constraint solver, which absorbed most of each
 // contact impulse on the light fingers and let the pads sink through thin walls.
+// A finger is driven through a motor and spindle: the drive's inertia (MuJoCo's armature), a
+// squeeze force that falls with the finger's speed (a motor's force-speed line) and rises over
+// a short ramp keep a finger from doing what a bare 20 g finger under 70 N does when a pad slips
+// off an edge: jump 14 mm in one 2 ms step, through a mug's wall.
 struct HandConfig {
-  double grip_force_n = 70.0;             // per finger (Franka: 70 N continuous)
-  double closing_speed_m_s = 0.2;         // per finger (Franka's URDF velocity limit)
-  double finger_gain_n_per_m = 2000.0;    // servo stiffness
-  double finger_damping_ns_per_m = 12.0;  // servo damping, about critical for the finger's mass
+  double grip_force_n = 70.0;              // per finger (Franka: 70 N continuous)
+  double closing_speed_m_s = 0.2;          // per finger (Franka's URDF velocity limit)
+  double finger_gain_n_per_m = 2000.0;     // servo stiffness
+  double finger_damping_ns_per_m = 40.0;   // servo damping, about critical with the drive inertia
+  double finger_drive_inertia_kg = 0.2;    // reflected inertia of the drive, along each finger
+  double squeeze_no_load_speed_m_s = 1.0;  // closing speed at which the squeeze force is 0
+  double squeeze_ramp_time_s = 0.03;       // the squeeze force rises to the grip force over this
   double hand_mass_kg = 0.73;
   double pad_friction = 1.0;  // hand-object contacts use the object's friction (priority)
 
@@ -82,6 +93,9 @@ struct HandConfig {
     v("closing_speed_m_s", closing_speed_m_s, positive());
     v("finger_gain_n_per_m", finger_gain_n_per_m, positive());
     v("finger_damping_ns_per_m", finger_damping_ns_per_m, non_negative());
+    v("finger_drive_inertia_kg", finger_drive_inertia_kg, non_negative());
+    v("squeeze_no_load_speed_m_s", squeeze_no_load_speed_m_s, positive());
+    v("squeeze_ramp_time_s", squeeze_ramp_time_s, non_negative());
     v("hand_mass_kg", hand_mass_kg, positive());
     v("pad_friction", pad_friction, positive());
   }
@@ -176,6 +190,7 @@ class WorldData {
   mjData* data_ = nullptr;
   bool closing_ = false;
   bool squeezing_ = false;
+  double squeeze_start_s_ = 0;
 };
 
 }  // namespace graspflow::sim
