@@ -1,6 +1,9 @@
 // graspflow label and export as a user runs them: bad input is one clear message, a non-zero
 // exit and no shard; a run's summary and resume.
 #include <gtest/gtest.h>
+#include <signal.h>
+
+#include <cstdio>
 
 #include "graspflow/sim/object_io.h"
 #include "graspflow/sim/primitives.h"
@@ -48,12 +51,12 @@ TEST(LabelCommand, LabelsResumesAndSummarises) {
                           &err, &out),
             0)
       << err;
-  ASSERT_EQ(run_graspflow(fmt::format("label --objects {} --object box_a --poses {} --out {} -q",
-                                      (tmp / "objects").string(),
-                                      (tmp / "acronym" / "box_a.h5").string(),
-                                      (tmp / "relabeled.h5").string()),
-                          &err, &out),
-            0)
+  ASSERT_EQ(
+      run_graspflow(fmt::format("label --objects {} --object box_a --poses {} --out {} -q",
+                                (tmp / "objects").string(), (tmp / "acronym" / "box_a.h5").string(),
+                                (tmp / "relabeled.h5").string()),
+                    &err, &out),
+      0)
       << err;
   EXPECT_NE(out.find("labeled 24 given poses on box_a"), std::string::npos) << out;
 }
@@ -92,9 +95,9 @@ TEST(LabelCommand, BadInputIsOneClearErrorAndNoShard) {
        "--shard-count 9 is larger than the dataset's 1 shards"},
   };
   if (!root)
-    cases.push_back({"label --objects " + objects + " -n 4 --shards " +
-                         (tmp / "readonly" / "s").string(),
-                     "readonly"});
+    cases.push_back(
+        {"label --objects " + objects + " -n 4 --shards " + (tmp / "readonly" / "s").string(),
+         "readonly"});
   for (const Case& c : cases) {
     std::string err;
     const int status = run_graspflow(c.args, &err);
@@ -109,5 +112,52 @@ TEST(LabelCommand, BadInputIsOneClearErrorAndNoShard) {
   for (const char* dir : {"s1", "s2", "s3", "s4", "s5", "s6"}) EXPECT_FALSE(has_shards(tmp / dir));
 }
 
+// Issue 14, item 1: a second run into a folder in use is refused naming the first run's host
+// and pid; a kill -9 of the first releases its lock (the kernel drops it).
+TEST(LabelCommand, SecondRunIntoAFolderInUseIsRefusedAndAKillReleasesTheLock) {
+  TempDir tmp;
+  write_small_set(tmp / "objects");
+  const fs::path shards = tmp / "shards";
+  const std::string long_run =
+      fmt::format("label --objects {} -n 100000 --shard-size 50 --threads 1 -q --shards {}",
+                  (tmp / "objects").string(), shards.string());
+  const std::string start = fmt::format("{} {} >/dev/null 2>&1 & echo $!", GRASPFLOW_BIN, long_run);
+  FILE* pipe = ::popen(start.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  int pid = 0;
+  ASSERT_EQ(std::fscanf(pipe, "%d", &pid), 1);
+  ::pclose(pipe);
+  const std::string pid_line = fmt::format("pid={}", pid);
+  for (int i = 0;
+       i < 600 && read_bytes(shards / "dataset.lock").find(pid_line) == std::string::npos; ++i)
+    ::usleep(50'000);
+  ASSERT_NE(read_bytes(shards / "dataset.lock").find(pid_line), std::string::npos)
+      << "the first run did not take the lock";
+  char host[256] = {};
+  ::gethostname(host, sizeof(host) - 1);
+
+  for (const std::string& args : {long_run,
+                                  fmt::format("label --objects {} -n 24 --seed 9 -q --shards {}",
+                                              (tmp / "objects").string(), shards.string()),
+                                  fmt::format("verify --shards {} --repair", shards.string())}) {
+    std::string err;
+    EXPECT_EQ(run_graspflow(args, &err), 1) << args;
+    EXPECT_NE(err.find("is in use by graspflow label"), std::string::npos) << args << "\n" << err;
+    EXPECT_NE(err.find(fmt::format("pid {} on host {}", pid, host)), std::string::npos) << err;
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << "one line: " << err;
+  }
+
+  ::kill(pid, SIGKILL);
+  std::string err;
+  int status = 1;
+  for (int i = 0; i < 200 && status != 0; ++i) {
+    ::usleep(50'000);
+    status = run_graspflow(
+        fmt::format("verify --shards {} --repair --allow-missing -q", shards.string()), &err);
+  }
+  EXPECT_EQ(status, 0) << "the lock outlived its run: " << err;
+  for (const auto& e : fs::directory_iterator(shards))
+    EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
+}
 }  // namespace
 }  // namespace graspflow::sim

@@ -4,6 +4,7 @@
 // back as the concatenated shards (in C++ and in h5py, from another folder).
 #include <gtest/gtest.h>
 #include <hdf5.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <fstream>
@@ -13,6 +14,7 @@
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
 #include "graspflow/sim/dataset.h"
+#include "graspflow/sim/dataset_lock.h"
 #include "graspflow/sim/labeler.h"
 #include "graspflow/sim/object_generator.h"
 #include "graspflow/sim/shard_tools.h"
@@ -38,9 +40,26 @@ LabelConfig small_config(std::uint64_t seed) {
   return config;
 }
 
-LabelRunSummary label(const fs::path& dir, std::uint64_t seed) {
+LabelRunSummary label(const fs::path& dir, std::uint64_t seed, int task = 0, int tasks = 1) {
   Labeler labeler(small_objects(), small_config(seed));
-  return label_dataset(labeler, {dir, 0, 1, false});
+  return label_dataset(labeler, {dir, task, tasks, false});
+}
+
+std::string host_name() {
+  char host[256] = {};
+  ::gethostname(host, sizeof(host) - 1);
+  return host;
+}
+
+// The message of the Error `f` throws ("" if it throws none).
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
 }
 
 std::string bytes_of(const fs::path& file) {
@@ -170,9 +189,22 @@ TEST_F(ShardToolsTest, ForeignMisplacedAndMissingShardsAreNamed) {
   EXPECT_NE(bad_reason(verify_dataset(dir_ / "a", false), "shard-00003.h5").find("shard_index"),
             std::string::npos);
 
-  // Repair removes the bad files and the stale temporary; resume restores the dataset.
-  verify_dataset(dir_ / "a", true);
+  // Repair removes the bad files and the stale temporary, but never the shard of another
+  // dataset: resume refuses to overwrite it, naming it, until it is moved away.
+  const std::string foreign_bytes = bytes_of(shard(0));
+  const VerifyReport repaired = verify_dataset(dir_ / "a", true);
+  EXPECT_EQ(repaired.foreign, std::vector<std::string>{"shard-00000.h5"});
   EXPECT_FALSE(fs::exists(dir_ / "a" / "shard-00003.h5.tmp.123.0"));
+  EXPECT_EQ(bytes_of(shard(0)), foreign_bytes);
+  try {
+    label(dir_ / "a", 1);
+    FAIL() << "resume overwrote a shard of another dataset";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("shard-00000.h5"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("another dataset"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(bytes_of(shard(0)), foreign_bytes);
+  fs::remove(shard(0));
   EXPECT_EQ(label(dir_ / "a", 1).shards_written, 2);
   for (int s = 0; s < 4; ++s) EXPECT_EQ(bytes_of(shard(s)), reference(s)) << s;
   EXPECT_TRUE(verify_dataset(dir_ / "a", false).complete());
@@ -269,6 +301,176 @@ TEST_F(ShardToolsTest, VirtualAndCopiedMergesEqualTheConcatenatedShards) {
   expect_same_records(read_shard(dir_ / "copy.h5"), parts);
   fs::copy(root_ / "a", dir_ / "a");
   EXPECT_EQ(run_python_check(dir_ / "copy.h5", dir_ / "a", "copy"), 0);
+}
+
+// Issue 14, item 1: a folder in use is refused, naming the run that holds it.
+TEST_F(ShardToolsTest, RunIntoAFolderInUseIsRefusedNamingHostAndPid) {
+  const fs::path dir = dir_ / "a";
+  fs::remove(shard(2));
+  const DatasetLock other = DatasetLock::whole_folder(dir, "graspflow label (the other run)");
+  const std::string pid = fmt::format("pid {}", ::getpid());
+  for (std::uint64_t seed : {1, 2}) {  // the same config, and another one
+    const std::string message = error_of([&] { label(dir, seed); });
+    EXPECT_NE(message.find("is in use by graspflow label (the other run)"), std::string::npos)
+        << message;
+    EXPECT_NE(message.find(pid), std::string::npos) << message;
+    EXPECT_NE(message.find("on host " + host_name()), std::string::npos) << message;
+  }
+  EXPECT_FALSE(fs::exists(shard(2)));  // nothing labeled
+  EXPECT_NE(error_of([&] { label(dir, 1, 0, 2); }).find("in use"), std::string::npos);
+  EXPECT_NE(error_of([&] { verify_dataset(dir, true); }).find("in use"), std::string::npos);
+  EXPECT_NE(error_of([&] { merge_dataset(dir, dir_ / "merged.h5", {}); }).find("in use"),
+            std::string::npos);
+  // A plain verify reads, and leaves manifest.json to the run.
+  const std::string manifest = bytes_of(dir / "manifest.json");
+  const VerifyReport report = verify_dataset(dir, false);
+  EXPECT_EQ(report.missing, std::vector<std::int64_t>{2});
+  EXPECT_NE(report.manifest_problem.find("in use"), std::string::npos) << report.manifest_problem;
+  EXPECT_EQ(bytes_of(dir / "manifest.json"), manifest);
+}
+
+TEST_F(ShardToolsTest, LockIsReleasedWithItsHolder) {
+  const fs::path dir = dir_ / "a";
+  fs::remove(shard(2));
+  { const DatasetLock other = DatasetLock::whole_folder(dir, "graspflow label"); }
+  EXPECT_EQ(dataset_folder_users(dir), "");
+  EXPECT_EQ(label(dir, 1).shards_written, 1);
+  EXPECT_EQ(bytes_of(shard(2)), reference(2));
+}
+
+// Cluster tasks of one dataset share the folder; each locks only its own shards.
+TEST_F(ShardToolsTest, ClusterTasksShareTheFolderButNotATask) {
+  const fs::path dir = dir_ / "a";
+  for (int s = 0; s < 4; ++s) fs::remove(shard(s));
+  const DatasetLock task0 = DatasetLock::task(dir, 0, 2, "graspflow label task 0 (live)");
+  const LabelRunSummary summary = label(dir, 1, 1, 2);  // beside the live task 0
+  EXPECT_EQ(summary.shards_written, 2);
+  EXPECT_EQ(bytes_of(shard(1)), reference(1));
+  EXPECT_EQ(bytes_of(shard(3)), reference(3));
+  const std::string twice = error_of([&] { label(dir, 1, 0, 2); });
+  EXPECT_NE(twice.find("task 0 of 2 is already running: graspflow label task 0 (live)"),
+            std::string::npos)
+      << twice;
+  EXPECT_NE(twice.find(fmt::format("pid {} on host {}", ::getpid(), host_name())),
+            std::string::npos)
+      << twice;
+  const std::string whole = error_of([&] { label(dir, 1); });
+  EXPECT_NE(whole.find("in use by graspflow label task 0 (live)"), std::string::npos) << whole;
+  EXPECT_FALSE(fs::exists(shard(0)));
+}
+
+// verify --repair never deletes a live run's in-flight temporary shard.
+TEST_F(ShardToolsTest, RepairLeavesALiveTasksFilesAlone) {
+  const fs::path dir = dir_ / "a";
+  const std::string in_flight = "shard-00003.h5.tmp.node7.123.0";
+  const std::string stale = "shard-00002.h5.tmp.node7.99.0";
+  fs::rename(shard(3), dir / in_flight);
+  fs::copy_file(shard(2), dir / stale);
+  {
+    const DatasetLock task = DatasetLock::task(dir, 1, 2, "graspflow label task 1 (live)");
+    const std::optional<FileLock> writing = task.try_lock_shard(3, nullptr);
+    ASSERT_TRUE(writing);
+    const VerifyReport report = verify_dataset(dir, true);
+    EXPECT_TRUE(fs::exists(dir / in_flight));
+    EXPECT_FALSE(fs::exists(dir / stale));
+    ASSERT_EQ(report.live.size(), 1u);
+    EXPECT_EQ(report.live[0].first, in_flight);
+    EXPECT_NE(report.live[0].second.find("graspflow label task 1 (live)"), std::string::npos);
+    EXPECT_EQ(report.removed, std::vector<std::string>{stale});
+  }
+  // Once that run is gone, its leftovers are stale.
+  EXPECT_EQ(verify_dataset(dir, true).removed, std::vector<std::string>{in_flight});
+}
+
+// Issue 14, item 2: every shard says which dataset it belongs to.
+TEST_F(ShardToolsTest, EveryShardCarriesTheDatasetIdentity) {
+  const std::string description = bytes_of(dir_ / "a" / "dataset.json");
+  for (int s = 0; s < 4; ++s) {
+    const h5::File file = h5::File::open_read(shard(s));
+    EXPECT_EQ(h5::attr_string(file.root(), "dataset_identity") + "\n", description) << s;
+  }
+}
+
+TEST_F(ShardToolsTest, LostDatasetJsonIsRebuiltOrAnotherConfigRefused) {
+  const fs::path dir = dir_ / "a";
+  const std::string description = bytes_of(dir / "dataset.json");
+  fs::remove(dir / "dataset.json");
+  // Another config: refused, naming a shard; nothing is overwritten.
+  const std::string message = error_of([&] { label(dir, 2); });
+  EXPECT_NE(message.find("has no dataset.json and holds shards of another dataset"),
+            std::string::npos)
+      << message;
+  EXPECT_NE(message.find("shard-00000.h5"), std::string::npos) << message;
+  EXPECT_NE(message.find("different config"), std::string::npos) << message;
+  for (int s = 0; s < 4; ++s) EXPECT_EQ(bytes_of(shard(s)), reference(s)) << s;
+  EXPECT_FALSE(fs::exists(dir / "dataset.json"));
+  // The same config: dataset.json is back, nothing relabeled.
+  const LabelRunSummary summary = label(dir, 1);
+  EXPECT_EQ(summary.shards_written, 0);
+  EXPECT_EQ(bytes_of(dir / "dataset.json"), description);
+  // verify --repair rebuilds it from the shards alone.
+  fs::remove(dir / "dataset.json");
+  EXPECT_NE(error_of([&] { verify_dataset(dir, false); }).find("--repair"), std::string::npos);
+  const VerifyReport report = verify_dataset(dir, true);
+  EXPECT_TRUE(report.rebuilt_description);
+  EXPECT_TRUE(report.complete());
+  EXPECT_EQ(bytes_of(dir / "dataset.json"), description);
+}
+
+// Flips one byte of the first occurrence of `text` in the file that is not inside a JSON string
+// (the dataset_identity attribute quotes object names): the string table's copy.
+void flip_string_table_byte(const fs::path& file, const std::string& text) {
+  std::string bytes = bytes_of(file);
+  std::size_t at = bytes.find(text);
+  while (at != std::string::npos && at > 0 && bytes[at - 1] == '"') at = bytes.find(text, at + 1);
+  ASSERT_NE(at, std::string::npos) << text;
+  std::fstream out(file, std::ios::in | std::ios::out | std::ios::binary);
+  out.seekp(static_cast<std::streamoff>(at));
+  const char flipped = static_cast<char>(bytes[at] ^ 0x01);
+  out.write(&flipped, 1);
+}
+
+// Issue 14, item 5: what fletcher32 does not cover (string tables, attributes, dataset names).
+TEST_F(ShardToolsTest, FlippedByteInAStringTableIsCaughtAndNotMerged) {
+  const std::string name = read_shard(shard(1)).object_names.at(0);
+  flip_string_table_byte(shard(1), name);
+  ASSERT_NE(read_shard(shard(1)).object_names.at(0), name);  // the reader sees a wrong name
+  const VerifyReport report = verify_dataset(dir_ / "a", false);
+  const std::string reason = bad_reason(report, "shard-00001.h5");
+  EXPECT_NE(reason.find("dataset 'objects/name' differs from its stored digest"), std::string::npos)
+      << reason;
+  const std::string merge = error_of([&] { merge_dataset(dir_ / "a", dir_ / "merged.h5", {}); });
+  EXPECT_NE(merge.find("shard-00001.h5"), std::string::npos) << merge;
+  EXPECT_FALSE(fs::exists(dir_ / "merged.h5"));
+  // Damage, not another dataset: resume relabels it.
+  EXPECT_EQ(label(dir_ / "a", 1).shards_written, 1);
+  EXPECT_EQ(bytes_of(shard(1)), reference(1));
+}
+
+TEST_F(ShardToolsTest, RenamedDatasetAndChangedAttributeAreCaught) {
+  {
+    const hid_t file = H5Fopen(shard(1).c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(file, 0);
+    ASSERT_GE(H5Lmove(file, "objects/category", file, "objects/kind", H5P_DEFAULT, H5P_DEFAULT), 0);
+    H5Fclose(file);
+  }
+  {
+    const hid_t file = H5Fopen(shard(2).c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(file, 0);
+    h5::set_attr({file, shard(2).string(), nullptr}, "source_names",
+                 std::string("uniform,antipodal,given"));
+    H5Fclose(file);
+  }
+  const VerifyReport report = verify_dataset(dir_ / "a", false);
+  const std::string renamed = bad_reason(report, "shard-00001.h5");
+  EXPECT_NE(renamed.find("dataset 'objects/category' is missing and dataset 'objects/kind' is "
+                         "unexpected (renamed?)"),
+            std::string::npos)
+      << renamed;
+  const std::string changed = bad_reason(report, "shard-00002.h5");
+  EXPECT_NE(changed.find("attribute 'source_names' differs"), std::string::npos) << changed;
+  EXPECT_EQ(report.good, (std::vector<std::int64_t>{0, 3}));
+  EXPECT_THROW(merge_dataset(dir_ / "a", dir_ / "merged.h5", {}), Error);
 }
 
 }  // namespace

@@ -22,6 +22,26 @@ void fsync_path(const std::filesystem::path& path, int flags) {
   ::close(fd);
 }
 
+// This machine's name, as a file name part (cluster tasks on several machines share folders).
+const std::string& host_name() {
+  static const std::string name = [] {
+    char host[256] = {};
+    if (::gethostname(host, sizeof(host) - 1) != 0 || host[0] == 0) return std::string("host");
+    std::string text = host;
+    for (char& c : text)
+      if (c == '/') c = '_';
+    return text;
+  }();
+  return name;
+}
+
+void write_content(const AtomicOutput& out, std::string_view content) {
+  std::ofstream file(out.temp_path(), std::ios::binary);
+  file.write(content.data(), static_cast<std::streamsize>(content.size()));
+  file.flush();
+  if (!file) fail(out.final_path().string(), "write failed (disk full?)");
+}
+
 }  // namespace
 
 void require_writable_dir(const std::filesystem::path& dir, bool create) {
@@ -37,8 +57,8 @@ AtomicOutput::AtomicOutput(std::filesystem::path final_path) : final_path_(std::
   std::filesystem::path dir = final_path_.parent_path();
   if (dir.empty()) dir = ".";
   require_writable_dir(dir, false);
-  temp_path_ = dir / fmt::format("{}.tmp.{}.{}", final_path_.filename().string(), ::getpid(),
-                                 temp_counter.fetch_add(1));
+  temp_path_ = dir / fmt::format("{}.tmp.{}.{}.{}", final_path_.filename().string(), host_name(),
+                                 ::getpid(), temp_counter.fetch_add(1));
 }
 
 AtomicOutput::~AtomicOutput() {
@@ -62,13 +82,21 @@ void AtomicOutput::commit() {
 
 void write_file_atomically(const std::filesystem::path& path, std::string_view content) {
   AtomicOutput out(path);
-  {
-    std::ofstream file(out.temp_path(), std::ios::binary);
-    file.write(content.data(), static_cast<std::streamsize>(content.size()));
-    file.flush();
-    if (!file) fail(path.string(), "write failed (disk full?)");
-  }
+  write_content(out, content);
   out.commit();
+}
+
+bool write_file_if_absent(const std::filesystem::path& path, std::string_view content) {
+  AtomicOutput out(path);  // never committed: its destructor removes the temporary name
+  write_content(out, content);
+  fsync_path(out.temp_path(), O_RDONLY);
+  if (::link(out.temp_path().c_str(), path.c_str()) != 0) {
+    if (errno == EEXIST) return false;
+    fail(path.string(), "cannot create it from {}: {}", out.temp_path().string(),
+         std::strerror(errno));
+  }
+  fsync_path(path.parent_path().empty() ? "." : path.parent_path(), O_RDONLY | O_DIRECTORY);
+  return true;
 }
 
 }  // namespace graspflow

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <mutex>
+#include <sstream>
 
 #include "graspflow/core/error.h"
+#include "graspflow/core/hash.h"
 
 namespace graspflow::h5 {
 namespace {
@@ -478,6 +480,171 @@ bool is_virtual(const Location& loc, const std::string& name) {
   Id dataset = open_dataset(loc, name);
   Id props(H5Dget_create_plist(dataset.get()), H5Pclose);
   return H5Pget_layout(props.get()) == H5D_VIRTUAL;
+}
+
+}  // namespace graspflow::h5
+
+namespace graspflow::h5 {
+namespace {
+
+struct Visited {
+  std::vector<std::string> objects;  // every group and dataset, "." for the start
+  std::vector<std::string> datasets;
+};
+herr_t collect_object(hid_t, const char* name, const H5O_info_t* info, void* data) {
+  auto* visited = static_cast<Visited*>(data);
+  if (info->type == H5O_TYPE_DATASET || info->type == H5O_TYPE_GROUP)
+    visited->objects.push_back(name);
+  if (info->type == H5O_TYPE_DATASET) visited->datasets.push_back(name);
+  return 0;
+}
+
+// The element type as a reader sees it: class, size, sign; strings are hashed as text.
+void mix_type(Fnv1a& hash, hid_t type) {
+  hash.mix_value(static_cast<std::int32_t>(H5Tget_class(type)));
+  if (H5Tget_class(type) == H5T_STRING) return;
+  hash.mix_value(static_cast<std::uint64_t>(H5Tget_size(type)));
+  if (H5Tget_class(type) == H5T_INTEGER)
+    hash.mix_value(static_cast<std::int32_t>(H5Tget_sign(type)));
+}
+
+// Reads `count` elements of a dataset or attribute (through `read(memory_type, buffer)`) into
+// the hash. Variable-length strings are read as text; everything else in its native type.
+template <class Read>
+void mix_values(Fnv1a& hash, hid_t file_type, hsize_t count, const Location& loc,
+                const std::string& what, Read&& read) {
+  if (count == 0) return;
+  if (H5Tis_variable_str(file_type) > 0) {
+    Id type = string_type();
+    std::vector<char*> pointers(count, nullptr);
+    const herr_t status = read(type.get(), pointers.data());
+    for (char* p : pointers) {
+      hash.mix_string(p ? std::string_view(p) : std::string_view());
+      H5free_memory(p);
+    }
+    check(status, loc, "read " + what + " (corrupt data?)", 0);
+    return;
+  }
+  Id memory_type(
+      check(H5Tget_native_type(file_type, H5T_DIR_ASCEND), loc, "get the memory type of " + what),
+      H5Tclose);
+  std::vector<unsigned char> buffer(count * H5Tget_size(memory_type.get()));
+  check(read(memory_type.get(), buffer.data()), loc,
+        "read " + what + " (corrupt data? checksum mismatch?)", 0);
+  hash.mix(buffer.data(), buffer.size());
+}
+
+hsize_t element_count(hid_t space) {
+  const hssize_t n = H5Sget_simple_extent_npoints(space);
+  return n < 0 ? 0 : static_cast<hsize_t>(n);
+}
+
+struct AttributeWalk {
+  const Location* loc;
+  std::string prefix;  // "PATH@" or "@"
+  bool skip_digests;
+  std::map<std::string, std::string>* out;
+};
+herr_t digest_attribute(hid_t object, const char* name, const H5A_info_t*, void* data) {
+  auto* walk = static_cast<AttributeWalk*>(data);
+  if (walk->skip_digests && std::string_view(name) == kDigestsAttribute) return 0;
+  const std::string what = "attribute " + walk->prefix + name;
+  Id attr(check(H5Aopen(object, name, H5P_DEFAULT), *walk->loc, "open " + what), H5Aclose);
+  Id type(check(H5Aget_type(attr.get()), *walk->loc, "get the type of " + what), H5Tclose);
+  Id space(check(H5Aget_space(attr.get()), *walk->loc, "get the shape of " + what), H5Sclose);
+  Fnv1a hash;
+  mix_type(hash, type.get());
+  const hsize_t count = element_count(space.get());
+  hash.mix_value(static_cast<std::uint64_t>(count));
+  mix_values(hash, type.get(), count, *walk->loc, what,
+             [&](hid_t memory, void* buffer) { return H5Aread(attr.get(), memory, buffer); });
+  (*walk->out)[walk->prefix + name] = hash.hex();
+  return 0;
+}
+
+}  // namespace
+
+std::map<std::string, std::string> content_digests(const Location& loc) {
+  Visited visited;
+  check(H5Ovisit(loc.id, H5_INDEX_NAME, H5_ITER_INC, collect_object, &visited), loc,
+        "list the objects", 0);
+  std::map<std::string, std::string> digests;
+  for (const std::string& name : visited.objects) {
+    const bool self = name == ".";
+    Id object(check(H5Oopen(loc.id, name.c_str(), H5P_DEFAULT), loc, "open " + name), H5Oclose);
+    AttributeWalk walk{&loc, self ? "@" : name + "@", self, &digests};
+    hsize_t index = 0;
+    check(H5Aiterate2(object.get(), H5_INDEX_NAME, H5_ITER_INC, &index, digest_attribute, &walk),
+          loc, "read the attributes of " + name, 0);
+  }
+  for (const std::string& name : visited.datasets) {
+    Id dataset = open_dataset(loc, name);
+    Id type(check(H5Dget_type(dataset.get()), loc, "get the type of " + name), H5Tclose);
+    Fnv1a hash;
+    mix_type(hash, type.get());
+    const std::vector<hsize_t> shape = dims(loc, name);
+    hash.mix_value(static_cast<std::uint64_t>(shape.size()));
+    hsize_t count = 1;
+    for (hsize_t d : shape) {
+      hash.mix_value(static_cast<std::uint64_t>(d));
+      count *= d;
+    }
+    mix_values(hash, type.get(), count, loc, "dataset " + name, [&](hid_t memory, void* buffer) {
+      return H5Dread(dataset.get(), memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer);
+    });
+    digests[name] = hash.hex();
+  }
+  return digests;
+}
+
+void set_content_digests(const Location& loc) {
+  std::string text;
+  for (const auto& [key, digest] : content_digests(loc)) text += key + "\t" + digest + "\n";
+  set_attr(loc, kDigestsAttribute, text);
+}
+
+bool has_content_digests(const Location& loc) { return has_attr(loc, kDigestsAttribute); }
+
+std::string digest_problem(const Location& loc) {
+  const std::map<std::string, std::string> actual = content_digests(loc);
+  if (!has_content_digests(loc)) return fmt::format("no attribute '{}'", kDigestsAttribute);
+  std::map<std::string, std::string> stored;
+  std::istringstream text(attr_string(loc, kDigestsAttribute));
+  for (std::string line; std::getline(text, line);) {
+    const std::size_t tab = line.rfind('\t');
+    if (tab == std::string::npos)
+      return fmt::format("attribute '{}' is unreadable (line '{}')", kDigestsAttribute, line);
+    stored[line.substr(0, tab)] = line.substr(tab + 1);
+  }
+  auto describe = [](const std::string& key) {
+    const std::size_t at = key.find('@');
+    if (at == std::string::npos) return fmt::format("dataset '{}'", key);
+    return at == 0 ? fmt::format("attribute '{}'", key.substr(1))
+                   : fmt::format("attribute '{}' of '{}'", key.substr(at + 1), key.substr(0, at));
+  };
+  std::string missing, unexpected;
+  for (const auto& [key, digest] : stored) {
+    const auto it = actual.find(key);
+    if (it == actual.end()) {
+      if (missing.empty()) missing = key;
+    } else if (it->second != digest) {
+      return fmt::format("{} differs from its stored digest (changed since it was written)",
+                         describe(key));
+    }
+  }
+  for (const auto& [key, digest] : actual)
+    if (!stored.count(key)) {
+      unexpected = key;
+      break;
+    }
+  if (!missing.empty() && !unexpected.empty())
+    return fmt::format("{} is missing and {} is unexpected (renamed?)", describe(missing),
+                       describe(unexpected));
+  if (!missing.empty())
+    return fmt::format("{} is missing (renamed or deleted?)", describe(missing));
+  if (!unexpected.empty())
+    return fmt::format("{} is unexpected (not in the stored digests)", describe(unexpected));
+  return "";
 }
 
 }  // namespace graspflow::h5

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <regex>
 
 #include "graspflow/core/atomic_file.h"
@@ -13,6 +14,7 @@
 #include "graspflow/core/h5.h"
 #include "graspflow/core/progress.h"
 #include "graspflow/core/version.h"
+#include "graspflow/sim/dataset_lock.h"
 #include "graspflow/sim/grasp_io.h"
 #include "graspflow/sim/provenance.h"
 #include "graspflow/sim/shard_tools.h"
@@ -52,15 +54,47 @@ json dataset_description(const Labeler& labeler) {
           {"objects", objects}};
 }
 
+// The shard files in `dir` (shard-NNNNN.h5), sorted.
+std::vector<std::filesystem::path> shard_files_in(const std::filesystem::path& dir) {
+  static const std::regex shard_name(R"(shard-\d{5,}\.h5)");
+  std::vector<std::filesystem::path> shards;
+  for (const auto& entry : std::filesystem::directory_iterator(dir))
+    if (std::regex_match(entry.path().filename().string(), shard_name))
+      shards.push_back(entry.path());
+  std::sort(shards.begin(), shards.end());
+  return shards;
+}
+
 }  // namespace
+
+std::string dataset_identity(const Labeler& labeler) {
+  return dataset_description(labeler).dump(2);
+}
 
 void claim_folder(const std::filesystem::path& dir, const Labeler& labeler) {
   require_writable_dir(dir, true);
   const json wanted = dataset_description(labeler);
+  const std::string identity = wanted.dump(2);
   const std::filesystem::path file = dir / "dataset.json";
   if (!std::filesystem::exists(file)) {
-    write_file_atomically(file, wanted.dump(2) + "\n");
-    return;
+    // A lost dataset.json: the shards say whose folder this is.
+    const std::vector<std::filesystem::path> shards = shard_files_in(dir);
+    const std::string config = config_to_yaml(labeler.config());
+    for (const auto& shard : shards)
+      if (const std::string foreign = foreign_shard(shard, identity, config); !foreign.empty())
+        fail(dir.string(),
+             "has no dataset.json and holds shards of another dataset ({}: {}); refusing to "
+             "overwrite them: use another folder, or the config they were made with",
+             shard.filename().string(), foreign);
+    if (write_file_if_absent(file, identity + "\n")) {
+      if (!shards.empty())
+        std::fprintf(stderr,
+                     "label: %s: dataset.json was missing; rewrote it (the %zu shards there are "
+                     "of this dataset or damaged)\n",
+                     dir.c_str(), shards.size());
+      return;
+    }
+    // Another run created it meanwhile: compare with that one.
   }
   json existing;
   try {
@@ -70,8 +104,9 @@ void claim_folder(const std::filesystem::path& dir, const Labeler& labeler) {
   }
   if (existing != wanted)
     fail(dir.string(),
-         "holds shards of another dataset (its dataset.json differs in config, objects or shard "
-         "plan); use an empty folder or the same config");
+         "holds shards of another dataset (its dataset.json differs: {}); use an empty folder or "
+         "the same config",
+         dataset_difference(existing.dump(2), identity));
 }
 
 std::filesystem::path shard_path(const std::filesystem::path& dir, std::int64_t index) {
@@ -145,7 +180,10 @@ void write_shard(const std::filesystem::path& path, const std::vector<GraspRecor
     h5::set_attr(root, "grasp_count", static_cast<std::int64_t>(n));
     h5::set_attr(root, "outcome_names", names_of_outcomes());
     h5::set_attr(root, "source_names", std::string("antipodal,uniform,given"));
+    if (!metadata.dataset_identity.empty())
+      h5::set_attr(root, "dataset_identity", metadata.dataset_identity);
     write_version_attributes(root);
+    h5::set_content_digests(root);  // last: covers everything above
     file.close();
   }
   out.commit();
@@ -206,13 +244,8 @@ ShardContents read_shard(const std::filesystem::path& path) {
 }
 
 std::vector<std::filesystem::path> list_shards(const std::filesystem::path& dir) {
-  static const std::regex shard_name(R"(shard-\d{5,}\.h5)");
   if (!std::filesystem::is_directory(dir)) fail(dir.string(), "is not a folder of shards");
-  std::vector<std::filesystem::path> shards;
-  for (const auto& entry : std::filesystem::directory_iterator(dir))
-    if (std::regex_match(entry.path().filename().string(), shard_name))
-      shards.push_back(entry.path());
-  std::sort(shards.begin(), shards.end());
+  std::vector<std::filesystem::path> shards = shard_files_in(dir);
   if (shards.empty()) fail(dir.string(), "holds no shards (shard-NNNNN.h5)");
   return shards;
 }
@@ -241,6 +274,13 @@ LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) 
   if (options.task_count < 1 || options.task_index < 0 || options.task_index >= options.task_count)
     fail("label", "--shard-index {} must be in [0, --shard-count {})", options.task_index,
          options.task_count);
+  require_writable_dir(options.dir, true);
+  const DatasetLock lock =
+      options.task_count == 1
+          ? DatasetLock::whole_folder(options.dir, "graspflow label")
+          : DatasetLock::task(options.dir, options.task_index, options.task_count,
+                              fmt::format("graspflow label --shard-index {} --shard-count {}",
+                                          options.task_index, options.task_count));
   claim_folder(options.dir, labeler);
   const auto start = std::chrono::steady_clock::now();
   const std::uint64_t total = labeler.total_grasps();
@@ -252,21 +292,47 @@ LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) 
          summary.shard_count);
 
   const DatasetPlan plan = read_dataset_plan(options.dir);
+  // Complete by construction (written under a temporary name), unless damaged since: a
+  // truncated or corrupt shard is removed and relabeled; one of another dataset is never
+  // touched. Returns whether shard s needs labeling (false: complete).
+  auto refuse_foreign = [](const std::filesystem::path& path, const ShardCheck& check) {
+    if (check.state == ShardState::foreign)
+      fail(path.string(),
+           "{}; refusing to overwrite it (move it out of the folder, or label into another one)",
+           check.problem);
+  };
+  auto needs_labeling = [&](std::int64_t s) {
+    const std::filesystem::path path = shard_path(options.dir, s);
+    if (!std::filesystem::exists(path)) return true;
+    const ShardCheck check = check_shard(path, expected_shard(plan, s));
+    if (check.state == ShardState::good) return false;
+    refuse_foreign(path, check);
+    std::fprintf(stderr, "label: %s: %s; relabeling it\n", path.c_str(), check.problem.c_str());
+    std::filesystem::remove(path);
+    return true;
+  };
   std::vector<std::int64_t> todo;
   for (std::int64_t s = options.task_index; s < summary.shard_count; s += options.task_count) {
-    // Complete by construction (written under a temporary name), unless damaged since:
-    // a truncated or corrupt shard is removed and relabeled.
-    const std::filesystem::path path = shard_path(options.dir, s);
-    if (std::filesystem::exists(path)) {
-      const std::string problem = shard_problem(path, expected_shard(plan, s));
-      if (problem.empty()) {
+    if (lock.owns_whole_folder()) {
+      if (needs_labeling(s))
+        todo.push_back(s);
+      else
         ++summary.shards_skipped;
-        continue;
-      }
-      std::fprintf(stderr, "label: %s: %s; relabeling it\n", path.c_str(), problem.c_str());
-      std::filesystem::remove(path);
+      continue;
     }
-    todo.push_back(s);
+    // A cluster task looks again under the shard's lock (another task may be at it); here it
+    // only refuses early a shard of another dataset.
+    const std::filesystem::path path = shard_path(options.dir, s);
+    if (!std::filesystem::exists(path)) {
+      todo.push_back(s);
+      continue;
+    }
+    const ShardCheck check = check_shard(path, expected_shard(plan, s));
+    refuse_foreign(path, check);
+    if (check.state == ShardState::good)
+      ++summary.shards_skipped;
+    else
+      todo.push_back(s);
   }
   std::uint64_t todo_grasps = 0;
   for (std::int64_t s : todo)
@@ -275,6 +341,11 @@ LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) 
   Progress progress("label", todo_grasps, options.progress);
   const std::string config_yaml = config_to_yaml(labeler.config());
   for (std::int64_t s : todo) {
+    const std::optional<FileLock> shard_lock = lock.lock_shard(s);
+    if (shard_lock && !needs_labeling(s)) {  // completed by another task meanwhile
+      ++summary.shards_skipped;
+      continue;
+    }
     progress.set_label(fmt::format("label shard {}/{}", s + 1, summary.shard_count));
     const std::uint64_t first = static_cast<std::uint64_t>(s) * shard_size;
     const std::uint64_t last = std::min(total, first + shard_size);
@@ -282,7 +353,7 @@ LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) 
         labeler.label_range(first, last, [&progress] { progress.add(); });
     write_shard(shard_path(options.dir, s), records, labeler.objects(),
                 {config_yaml, labeler.config().seed, s, summary.shard_count,
-                 static_cast<std::int64_t>(first)},
+                 static_cast<std::int64_t>(first), plan.identity},
                 labeler.config().shards.deflate_level);
     ++summary.shards_written;
     for (const GraspRecord& r : records) {

@@ -6,6 +6,8 @@
 #include <array>
 #include <cstring>
 
+#include "graspflow/core/hash.h"
+
 namespace graspflow::sim {
 namespace {
 
@@ -72,20 +74,15 @@ Eigen::AlignedBox3d ObjectModel::bounds() const {
 std::string ObjectModel::geometry_hash() const {
   // FNV-1a over each part's hull vertices, sorted: the vertex set of a convex hull is unique,
   // while its triangulation (of coplanar faces) depends on the order qhull saw the points in.
-  std::uint64_t hash = 0xcbf29ce484222325ULL;
-  auto mix = [&](const void* data, std::size_t size) {
-    const auto* bytes = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < size; ++i) hash = (hash ^ bytes[i]) * 0x100000001b3ULL;
-  };
+  Fnv1a hash;
   for (const auto& part : parts) {
     std::vector<std::array<double, 3>> vertices;
     for (const Vec3& v : part.hull.vertices) vertices.push_back({v.x(), v.y(), v.z()});
     std::sort(vertices.begin(), vertices.end());
-    mix(vertices.data(), vertices.size() * sizeof(vertices[0]));
-    const std::size_t count = vertices.size();
-    mix(&count, sizeof(count));
+    hash.mix(vertices.data(), vertices.size() * sizeof(vertices[0]));
+    hash.mix_value(vertices.size());
   }
-  return fmt::format("{:016x}", hash);
+  return hash.hex();
 }
 
 void ObjectModel::update_mass() {

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <regex>
 #include <sstream>
 
@@ -13,6 +14,7 @@
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
 #include "graspflow/sim/dataset.h"
+#include "graspflow/sim/dataset_lock.h"
 
 namespace graspflow::sim {
 namespace {
@@ -38,8 +40,8 @@ const std::vector<std::string>& grasp_datasets() {
 
 // Root attributes a merged file takes from the first shard (the plan ones are rewritten).
 const std::vector<std::string> kStringAttrs = {
-    "schema",           "config",         "outcome_names", "source_names", "graspflow_version",
-    "project_revision", "mujoco_version", "hdf5_version"};
+    "schema",           "config",         "outcome_names", "source_names",    "graspflow_version",
+    "project_revision", "mujoco_version", "hdf5_version",  "dataset_identity"};
 
 // The first line where two YAML texts differ, for messages.
 std::string first_difference(const std::string& a, const std::string& b) {
@@ -56,21 +58,60 @@ std::string first_difference(const std::string& a, const std::string& b) {
   }
 }
 
-std::string describe_problem(const std::filesystem::path& path, const ShardExpectation& e) {
+// Whether the open shard `root` belongs to another dataset (see foreign_shard()).
+std::string foreign_reason(const h5::Location& root, const std::string& identity,
+                           const std::string& config_yaml) {
+  if (!h5::has_attr(root, "dataset_identity")) {
+    // Older shards: their config says whose they are.
+    if (!h5::has_attr(root, "config")) return "";
+    const std::string config = h5::attr_string(root, "config");
+    if (config == config_yaml) return "";
+    return "belongs to another dataset: made with a different config (" +
+           first_difference(config, config_yaml) + ")";
+  }
+  const std::string theirs = h5::attr_string(root, "dataset_identity");
+  json parsed;
+  try {
+    parsed = json::parse(theirs);
+  } catch (const json::exception&) {
+    return "";  // damaged (the digests say so)
+  }
+  if (parsed == json::parse(identity)) return "";
+  // Another dataset's, or ours with its identity damaged: whole files are the former.
+  if (!h5::has_content_digests(root) || !h5::digest_problem(root).empty()) return "";
+  return "belongs to another dataset: " + dataset_difference(theirs, identity);
+}
+
+ShardCheck inspect(const std::filesystem::path& path, const ShardExpectation& e) {
+  auto damaged = [](std::string problem) {
+    return ShardCheck{ShardState::damaged, std::move(problem)};
+  };
   const h5::File file = h5::File::open_read(path);
   const h5::Location root = file.root();
   if (!h5::has_attr(root, "schema") || h5::attr_string(root, "schema") != kShardSchema)
-    return fmt::format("not a graspflow shard (attribute 'schema' is not '{}')", kShardSchema);
+    return damaged(
+        fmt::format("not a graspflow shard (attribute 'schema' is not '{}')", kShardSchema));
   const std::int64_t version = h5::attr_int(root, "schema_version");
   if (version != kShardSchemaVersion)
-    return fmt::format("schema version {} is not the supported version {}", version,
-                       kShardSchemaVersion);
+    return damaged(fmt::format("schema version {} is not the supported version {}", version,
+                               kShardSchemaVersion));
+  if (std::string foreign = foreign_reason(root, e.identity, e.config_yaml); !foreign.empty())
+    return {ShardState::foreign, foreign};
+  // Every byte of every dataset and attribute: fletcher32 checks each chunk of the data, the
+  // digests everything (string tables, attributes, which datasets there are).
+  if (!h5::has_content_digests(root)) {
+    h5::digest_problem(root);  // reads everything: a checksum failure throws
+    return damaged(
+        "written by an older graspflow: no content digests (relabeling gives the same data)");
+  }
+  if (std::string problem = h5::digest_problem(root); !problem.empty()) return damaged(problem);
+  if (!h5::has_attr(root, "dataset_identity")) return damaged("no attribute 'dataset_identity'");
   const std::string config = h5::attr_string(root, "config");
   if (config != e.config_yaml)
-    return fmt::format("made with a different config than the dataset's ({})",
-                       first_difference(config, e.config_yaml));
+    return damaged(fmt::format("made with a different config than the dataset's ({})",
+                               first_difference(config, e.config_yaml)));
   const auto seed = static_cast<std::uint64_t>(h5::attr_int(root, "seed"));
-  if (seed != e.seed) return fmt::format("seed {} is not the dataset's {}", seed, e.seed);
+  if (seed != e.seed) return damaged(fmt::format("seed {} is not the dataset's {}", seed, e.seed));
   auto plan_attr = [&](const char* name, std::int64_t wanted) -> std::string {
     const std::int64_t value = h5::attr_int(root, name);
     return value == wanted ? ""
@@ -79,32 +120,37 @@ std::string describe_problem(const std::filesystem::path& path, const ShardExpec
   for (const auto& [name, wanted] :
        {std::pair{"shard_index", e.shard_index}, std::pair{"shard_count", e.shard_count},
         std::pair{"first_grasp", e.first_grasp}, std::pair{"grasp_count", e.grasp_count}})
-    if (std::string p = plan_attr(name, wanted); !p.empty()) return p;
+    if (std::string p = plan_attr(name, wanted); !p.empty()) return damaged(p);
 
   const auto n = static_cast<hsize_t>(e.grasp_count);
   for (const std::string& name : grasp_datasets()) {
-    if (!h5::exists(root, name)) return fmt::format("missing dataset '{}'", name);
+    if (!h5::exists(root, name)) return damaged(fmt::format("missing dataset '{}'", name));
     const std::vector<hsize_t> dims = h5::dims(root, name);
     if (dims.empty() || dims[0] != n)
-      return fmt::format("dataset '{}' has {} rows, expected {}", name, dims.empty() ? 0 : dims[0],
-                         n);
+      return damaged(fmt::format("dataset '{}' has {} rows, expected {}", name,
+                                 dims.empty() ? 0 : dims[0], n));
     if (name == "transforms" && (dims.size() != 3 || dims[1] != 4 || dims[2] != 4))
-      return "dataset 'transforms' is not (N, 4, 4)";
+      return damaged("dataset 'transforms' is not (N, 4, 4)");
   }
-  if (!h5::exists(root, "objects/name")) return "missing dataset 'objects/name'";
+  if (!h5::exists(root, "objects/name")) return damaged("missing dataset 'objects/name'");
   const h5::Location objects = h5::group(root, "objects");
   const std::vector<std::string> names = h5::read_strings(objects, "name");
   if (!e.object_names.empty() && names != e.object_names)
-    return "objects table differs from the dataset's objects";
+    return damaged("objects table differs from the dataset's objects");
   for (const std::string& name : h5::dataset_paths(objects)) {
     const std::vector<hsize_t> dims = h5::dims(objects, name);
     if (dims.empty() || dims[0] != names.size())
-      return fmt::format("dataset 'objects/{}' has {} rows, objects/name has {}", name,
-                         dims.empty() ? 0 : dims[0], names.size());
+      return damaged(fmt::format("dataset 'objects/{}' has {} rows, objects/name has {}", name,
+                                 dims.empty() ? 0 : dims[0], names.size()));
   }
-  // Every byte of every dataset: fletcher32 checks each chunk.
-  for (const std::string& name : h5::dataset_paths(root)) h5::read_through(root, name);
-  return "";
+  return {};
+}
+
+// Messages start with the file name; the caller names the file already.
+std::string without_file_prefix(const std::filesystem::path& path, std::string message) {
+  const std::string prefix = path.string() + ": ";
+  if (message.rfind(prefix, 0) == 0) message = message.substr(prefix.size());
+  return message;
 }
 
 struct ShardFile {
@@ -112,18 +158,20 @@ struct ShardFile {
   std::string name;
 };
 
+// The shard files of `dir`, sorted by name, and its temporary shard files (in-flight or left by
+// a crash: shard-NNNNN.h5.tmp.*).
 std::vector<ShardFile> shard_files(const std::filesystem::path& dir,
-                                   std::vector<std::string>* temporaries) {
+                                   std::vector<ShardFile>* temporaries) {
   static const std::regex shard_name(R"(shard-(\d{5,})\.h5)");
-  static const std::regex temp_name(R"(shard-\d{5,}\.h5\.tmp\..*)");
+  static const std::regex temp_name(R"(shard-(\d{5,})\.h5\.tmp\..*)");
   std::vector<ShardFile> files;
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {
     std::smatch match;
     const std::string name = entry.path().filename().string();
     if (std::regex_match(name, match, shard_name))
       files.push_back({std::stoll(match[1]), name});
-    else if (temporaries && std::regex_match(name, temp_name))
-      temporaries->push_back(name);
+    else if (temporaries && std::regex_match(name, match, temp_name))
+      temporaries->push_back({std::stoll(match[1]), name});
   }
   std::sort(files.begin(), files.end(),
             [](const ShardFile& a, const ShardFile& b) { return a.name < b.name; });
@@ -160,6 +208,7 @@ DatasetPlan read_dataset_plan(const std::filesystem::path& dir) {
   DatasetPlan plan;
   try {
     const json j = json::parse(read_text_file(file));
+    plan.identity = j.dump(2);
     plan.schema = j.at("schema").get<std::string>();
     plan.schema_version = j.at("schema_version").get<std::int64_t>();
     plan.config_yaml = j.at("config").get<std::string>();
@@ -188,6 +237,7 @@ DatasetPlan read_dataset_plan(const std::filesystem::path& dir) {
 
 ShardExpectation expected_shard(const DatasetPlan& plan, std::int64_t index) {
   ShardExpectation e;
+  e.identity = plan.identity;
   e.config_yaml = plan.config_yaml;
   e.seed = plan.seed;
   e.shard_index = index;
@@ -198,26 +248,108 @@ ShardExpectation expected_shard(const DatasetPlan& plan, std::int64_t index) {
   return e;
 }
 
-std::string shard_problem(const std::filesystem::path& path, const ShardExpectation& expected) {
+ShardCheck check_shard(const std::filesystem::path& path, const ShardExpectation& expected) {
   try {
-    return describe_problem(path, expected);
+    return inspect(path, expected);
   } catch (const std::exception& e) {
-    // Messages start with the file name; the caller names the file already.
-    std::string message = e.what();
-    const std::string prefix = path.string() + ": ";
-    if (message.rfind(prefix, 0) == 0) message = message.substr(prefix.size());
-    return message;
+    return {ShardState::damaged, without_file_prefix(path, e.what())};
   }
 }
 
+std::string shard_problem(const std::filesystem::path& path, const ShardExpectation& expected) {
+  return check_shard(path, expected).problem;
+}
+
+std::string foreign_shard(const std::filesystem::path& path, const std::string& identity,
+                          const std::string& config_yaml) {
+  try {
+    const h5::File file = h5::File::open_read(path);
+    const h5::Location root = file.root();
+    if (!h5::has_attr(root, "schema") || h5::attr_string(root, "schema") != kShardSchema) return "";
+    return foreign_reason(root, identity, config_yaml);
+  } catch (const std::exception&) {
+    return "";  // too damaged to say whose it is
+  }
+}
+
+std::string dataset_difference(const std::string& identity, const std::string& ours) {
+  try {
+    const json a = json::parse(identity), b = json::parse(ours);
+    if (a.value("config", "") != b.value("config", ""))
+      return "made with a different config (" +
+             first_difference(a.value("config", ""), b.value("config", "")) + ")";
+    if (a.value("total_grasps", -1) != b.value("total_grasps", -1) ||
+        a.value("shard_count", -1) != b.value("shard_count", -1))
+      return fmt::format("a different shard plan ({} grasps in {} shards, not {} in {})",
+                         a.value("total_grasps", -1), a.value("shard_count", -1),
+                         b.value("total_grasps", -1), b.value("shard_count", -1));
+    if (a.value("objects", json()) != b.value("objects", json()))
+      return "different objects (names or geometry)";
+    return a == b ? "none" : "a different description";
+  } catch (const json::exception& e) {
+    return fmt::format("unreadable description ({})", e.what());
+  }
+}
+
+namespace {
+
+// Rewrites a lost DIR/dataset.json from the shards' dataset_identity, if they agree.
+void rebuild_description(const std::filesystem::path& dir) {
+  std::map<std::string, std::string> identities;  // identity -> a shard holding it
+  for (const ShardFile& file : shard_files(dir, nullptr)) {
+    try {
+      const h5::File shard = h5::File::open_read(dir / file.name);
+      if (h5::has_attr(shard.root(), "dataset_identity"))
+        identities.emplace(json::parse(h5::attr_string(shard.root(), "dataset_identity")).dump(2),
+                           file.name);
+    } catch (const std::exception&) {
+      // a damaged shard says nothing
+    }
+  }
+  if (identities.empty())
+    fail(dir.string(),
+         "has no dataset.json, and no shard says which dataset it is (none carries the "
+         "dataset_identity attribute): not a graspflow dataset folder, or one written by an "
+         "older graspflow ('graspflow label' with its config rewrites dataset.json)");
+  if (identities.size() > 1)
+    fail(dir.string(),
+         "has no dataset.json, and its shards are of {} different datasets ({} and {} differ: "
+         "{}); sort them into folders of their own",
+         identities.size(), identities.begin()->second, std::next(identities.begin())->second,
+         dataset_difference(identities.begin()->first, std::next(identities.begin())->first));
+  write_file_if_absent(dir / "dataset.json", identities.begin()->first + "\n");
+}
+
+}  // namespace
+
 VerifyReport verify_dataset(const std::filesystem::path& dir, bool repair) {
-  const DatasetPlan plan = read_dataset_plan(dir);
   VerifyReport report;
+  std::optional<DatasetLock> lock;
+  std::string in_use;
+  if (repair)
+    lock = DatasetLock::shared(dir, "graspflow verify --repair");
+  else if (std::filesystem::is_directory(dir))
+    lock = DatasetLock::try_shared(dir, "graspflow verify", &in_use);
+  if (std::filesystem::is_directory(dir) && !std::filesystem::exists(dir / "dataset.json") &&
+      !shard_files(dir, nullptr).empty()) {
+    if (!repair)
+      fail(dir.string(),
+           "has no dataset.json (lost?); 'graspflow verify --repair' rebuilds it from the shards");
+    rebuild_description(dir);
+    report.rebuilt_description = true;
+  }
+  const DatasetPlan plan = read_dataset_plan(dir);
   report.shard_count = plan.shard_count;
-  std::vector<std::string> temporaries;
+  std::vector<ShardFile> temporaries;
   std::map<std::int64_t, std::string> good_files;
   for (const ShardFile& file : shard_files(dir, &temporaries)) {
     std::string problem;
+    if (std::string foreign = foreign_shard(dir / file.name, plan.identity, plan.config_yaml);
+        !foreign.empty()) {
+      report.bad.emplace_back(file.name, foreign);
+      report.foreign.push_back(file.name);
+      continue;
+    }
     if (file.index >= plan.shard_count)
       problem = fmt::format("shard index {} is outside the dataset's {} shards", file.index,
                             plan.shard_count);
@@ -239,14 +371,31 @@ VerifyReport verify_dataset(const std::filesystem::path& dir, bool repair) {
   for (std::int64_t s = 0; s < plan.shard_count; ++s)
     if (!good_files.count(s)) report.missing.push_back(s);
   if (repair) {
-    std::vector<std::string> doomed = temporaries;
-    for (const auto& [file, reason] : report.bad) doomed.push_back(file);
-    for (const std::string& name : doomed) {
-      std::error_code ec;
-      std::filesystem::remove(dir / name, ec);
-      if (ec) fail((dir / name).string(), "cannot remove: {}", ec.message());
-      report.removed.push_back(name);
+    std::vector<ShardFile> doomed = temporaries;
+    for (const auto& [name, reason] : report.bad) {
+      if (std::find(report.foreign.begin(), report.foreign.end(), name) != report.foreign.end())
+        continue;  // another dataset's: never removed
+      for (const ShardFile& file : shard_files(dir, nullptr))
+        if (file.name == name) doomed.push_back(file);
     }
+    for (const ShardFile& file : doomed) {
+      // A cluster task holds the lock of the shard it is writing: its files are left alone.
+      std::string holder;
+      const std::optional<FileLock> shard_lock = lock->try_lock_shard(file.index, &holder);
+      if (!shard_lock) {
+        report.live.emplace_back(file.name, holder);
+        continue;
+      }
+      std::error_code ec;
+      std::filesystem::remove(dir / file.name, ec);
+      if (ec) fail((dir / file.name).string(), "cannot remove: {}", ec.message());
+      report.removed.push_back(file.name);
+    }
+  }
+  if (!lock) {
+    report.manifest_problem =
+        fmt::format("{} is in use by {}; it rewrites manifest.json itself", dir.string(), in_use);
+    return report;
   }
   try {
     write_verified_manifest(dir, report, plan);
@@ -260,6 +409,7 @@ MergeSummary merge_dataset(const std::filesystem::path& dir, const std::filesyst
                            const MergeOptions& options) {
   if (std::filesystem::exists(out) && !options.force)
     fail(out.string(), "exists; refusing to overwrite it (use --force to replace it)");
+  const DatasetLock lock = DatasetLock::shared(dir, "graspflow merge");
   const VerifyReport report = verify_dataset(dir, false);
   if (!report.bad.empty()) {
     std::string list;

@@ -16,6 +16,9 @@ struct VerifyOptions {
 
 void run_verify(const VerifyOptions& options) {
   const sim::VerifyReport report = sim::verify_dataset(options.dir, options.repair);
+  if (report.rebuilt_description)
+    std::fprintf(stderr, "graspflow verify: %s: rebuilt the lost dataset.json from the shards\n",
+                 options.dir.c_str());
   for (const auto& [file, reason] : report.bad)
     std::fprintf(stderr, "graspflow verify: %s/%s: bad: %s\n", options.dir.c_str(), file.c_str(),
                  reason.c_str());
@@ -23,6 +26,15 @@ void run_verify(const VerifyOptions& options) {
     std::fprintf(stderr,
                  "graspflow verify: removed %s/%s (the next 'graspflow label' relabels it)\n",
                  options.dir.c_str(), file.c_str());
+  if (options.repair)
+    for (const std::string& file : report.foreign)
+      std::fprintf(stderr,
+                   "graspflow verify: kept %s/%s: a shard of another dataset is never removed; "
+                   "move it out of the folder\n",
+                   options.dir.c_str(), file.c_str());
+  for (const auto& [file, holder] : report.live)
+    std::fprintf(stderr, "graspflow verify: left %s/%s alone: in use by %s\n", options.dir.c_str(),
+                 file.c_str(), holder.c_str());
   if (!report.missing.empty()) {
     std::string list;
     for (std::size_t i = 0; i < report.missing.size(); ++i)
@@ -37,10 +49,14 @@ void run_verify(const VerifyOptions& options) {
     std::printf("%s: %zu of %lld shards good (%lld grasps), %zu bad, %zu missing\n",
                 options.dir.c_str(), report.good.size(), static_cast<long long>(report.shard_count),
                 static_cast<long long>(report.grasps), report.bad.size(), report.missing.size());
-  // After --repair the removed shards count as missing.
-  if ((!report.bad.empty() && !options.repair) ||
-      (!report.missing.empty() && !options.allow_missing))
-    std::exit(1);
+  // After --repair the removed shards count as missing; the ones it kept are still bad.
+  bool bad_left = !report.bad.empty();
+  if (options.repair) {
+    bad_left = !report.foreign.empty();
+    for (const auto& [file, holder] : report.live)
+      for (const auto& [bad_file, reason] : report.bad) bad_left |= file == bad_file;
+  }
+  if (bad_left || (!report.missing.empty() && !options.allow_missing)) std::exit(1);
 }
 
 struct MergeCommandOptions {

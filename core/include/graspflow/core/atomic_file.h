@@ -1,6 +1,7 @@
 // Outputs appear atomically: they are written under a temporary name in the destination folder
 // and renamed into place only once complete, so a crash or a full disk never leaves a file that
-// looks finished. Temporary names match "*.tmp.*" (ignored by resume and by git).
+// looks finished. Temporary names match "*.tmp.*" (ignored by resume and by git):
+// NAME.tmp.HOST.PID.N, unique across the machines sharing a folder.
 #pragma once
 
 #include <filesystem>
@@ -30,6 +31,10 @@ class AtomicOutput {
 
 // Writes `content` to `path` atomically.
 void write_file_atomically(const std::filesystem::path& path, std::string_view content);
+// Writes `content` to `path` atomically unless `path` exists (then returns false and leaves it
+// alone): of several processes racing to create it, on one machine or over NFS (link(2) is
+// atomic there too), exactly one wins.
+bool write_file_if_absent(const std::filesystem::path& path, std::string_view content);
 
 // Fails unless `dir` exists (creating it if `create`) and a file can be created in it.
 void require_writable_dir(const std::filesystem::path& dir, bool create);

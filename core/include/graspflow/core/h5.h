@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <span>
 #include <string>
@@ -95,6 +96,23 @@ std::vector<std::string> dataset_paths(const Location& loc);
 // Reads every element of a dataset through its filters, so fletcher32 checksums catch flipped
 // bytes; throws Error naming the file and dataset on any failure. Returns the dims.
 std::vector<hsize_t> read_through(const Location& loc, const std::string& name);
+
+// Content digests: what a reader of the file sees, hashed (FNV-1a, core/hash.h) so a changed
+// byte anywhere is found, including where HDF5 keeps no checksum (variable-length strings live
+// in a heap fletcher32 does not cover; attributes; the names of datasets). One digest per
+// dataset (key: its path; its element type, shape and every value, strings included) and one
+// per attribute of every group and dataset (key: "PATH@NAME", "@NAME" on `loc` itself), except
+// the attribute kDigestsAttribute of `loc`, which stores them (one "KEY<TAB>DIGEST" line each).
+// Computing them reads every value through its filters, so a checksum failure throws, naming
+// the dataset.
+inline constexpr const char* kDigestsAttribute = "content_digests";
+std::map<std::string, std::string> content_digests(const Location& loc);
+// Stores content_digests(loc) in `loc`'s attribute kDigestsAttribute (set it after the rest).
+void set_content_digests(const Location& loc);
+bool has_content_digests(const Location& loc);
+// Empty if everything below `loc` matches its stored digests, else the first difference (one
+// line: a changed, missing or unexpected dataset or attribute). Without stored digests: says so.
+std::string digest_problem(const Location& loc);
 
 // One part of a dataset concatenated along its first dimension.
 struct ConcatSource {

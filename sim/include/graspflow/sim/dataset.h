@@ -1,7 +1,11 @@
 // Labeled datasets on disk: a folder of HDF5 shards.
 //
 //   DIR/dataset.json     what the dataset is (config YAML, seed, objects, shard plan); a run into
-//                        a folder holding another dataset is refused
+//                        a folder holding another dataset is refused. Every shard carries the
+//                        same text (attribute dataset_identity), so a lost dataset.json is
+//                        rebuilt from the shards, and a shard of another dataset is never
+//                        overwritten
+//   DIR/dataset.lock, DIR/locks/   run locks (dataset_lock.h)
 //   DIR/shard-NNNNN.h5   shard NNNNN, written under a temporary name and renamed when complete,
 //                        so a file with this name is always whole
 //   DIR/manifest.json    the complete shards, rewritten at the end of every run
@@ -13,7 +17,8 @@
 //   objects/{name,category,split,geometry_hash} str, objects/{instance_seed} u64,
 //   objects/{scale,mass,friction,density} f64
 // and root attributes schema, schema_version, config (YAML), seed, shard_index, shard_count,
-// first_grasp, grasp_count, outcome_names, source_names, versions.
+// first_grasp, grasp_count, outcome_names, source_names, versions, dataset_identity (in a
+// dataset folder's shards) and content_digests (written last: h5.h).
 #pragma once
 
 #include <array>
@@ -33,6 +38,7 @@ struct ShardMetadata {
   std::string config_yaml;
   std::uint64_t seed = 0;
   std::int64_t shard_index = 0, shard_count = 1, first_grasp = 0;
+  std::string dataset_identity;  // the dataset's dataset.json text (empty: not in a dataset)
 };
 
 // Writes records as one shard, atomically.
@@ -68,14 +74,21 @@ struct LabelRunSummary {
   double wall_s = 0;
 };
 
+// The labeler's dataset.json text (also each shard's dataset_identity attribute).
+std::string dataset_identity(const Labeler& labeler);
+
 // Creates DIR (if needed) and DIR/dataset.json, or checks that the one there describes the
-// labeler's dataset; fails if the folder holds shards of another dataset.
+// labeler's dataset; fails if the folder holds another dataset. Without a dataset.json, the
+// shards in DIR say whose they are: if any is a whole shard of another dataset the folder is
+// refused (naming it), else dataset.json is (re)written (created exclusively: of runs racing to
+// claim an empty folder, one wins and the others compare with it).
 void claim_folder(const std::filesystem::path& dir, const Labeler& labeler);
 
-// Labels every shard of the dataset that this task owns and that is not complete yet (shards
-// that fail shard_problem(), shard_tools.h, are removed and relabeled).
-//
-// Labels every shard of the dataset that this task owns and that is not complete yet.
+// Labels every shard of the dataset that this task owns and that is not complete yet, holding
+// the folder's locks (dataset_lock.h: the whole folder for one task, else this task's shards):
+// a run into a folder in use is refused naming the other run. A damaged shard (check_shard(),
+// shard_tools.h) is removed and relabeled; a whole shard of another dataset is never
+// overwritten: the run is refused, naming it.
 LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options);
 
 // Rewrites DIR/manifest.json from the complete shards found in DIR.

@@ -1,9 +1,11 @@
 // Checking and merging a dataset folder of shards (see dataset.h).
 //
 // verify: every shard-NNNNN.h5 is opened and read in full (fletcher32 checksums catch flipped
-// bytes), its schema, row counts and plan attributes are compared with DIR/dataset.json, and the
-// folder is checked for missing, duplicate and foreign shard files. The labeler's resume calls
-// shard_problem() on each existing shard, so a truncated or corrupt shard is relabeled.
+// bytes in the data; the content digests, h5.h, everything else: string tables, attributes, the
+// names of the datasets), its identity, schema, row counts and plan attributes are compared
+// with DIR/dataset.json, and the folder is checked for missing, duplicate and foreign shard
+// files. The labeler's resume calls check_shard() on each existing shard, so a truncated or
+// corrupt shard is relabeled, and a shard of another dataset is left alone.
 //
 // merge: one file presenting all shards as single datasets, in the shard layout (a merged file
 // reads like one shard with shard_count 1). By default the per-grasp datasets are HDF5 virtual
@@ -22,6 +24,7 @@ namespace graspflow::sim {
 
 // What DIR/dataset.json says.
 struct DatasetPlan {
+  std::string identity;  // dataset.json's text (as the shards' dataset_identity attribute)
   std::string schema, config_yaml;
   std::int64_t schema_version = 0;
   std::uint64_t seed = 0;
@@ -33,28 +36,51 @@ DatasetPlan read_dataset_plan(const std::filesystem::path& dir);
 
 // What shard `index` of a dataset must hold.
 struct ShardExpectation {
-  std::string config_yaml;
+  std::string identity, config_yaml;
   std::uint64_t seed = 0;
   std::int64_t shard_index = 0, shard_count = 1, first_grasp = 0, grasp_count = 0;
   std::vector<std::string> object_names;  // empty: not checked
 };
 ShardExpectation expected_shard(const DatasetPlan& plan, std::int64_t index);
 
-// Empty if the file is a whole, readable shard matching `expected`; otherwise why it is not
-// (one line). Reads every dataset.
+// Whether shard `path` is good, damaged (unreadable, checksum or digest mismatch, wrong shape,
+// plan or index: relabel it) or a whole shard of another dataset (its dataset_identity, or for
+// older shards its config, differs and nothing in it is damaged: never overwrite it).
+enum class ShardState { good, damaged, foreign };
+struct ShardCheck {
+  ShardState state = ShardState::good;
+  std::string problem;  // one line; empty when good
+};
+// Reads every dataset.
+ShardCheck check_shard(const std::filesystem::path& path, const ShardExpectation& expected);
+// check_shard(...).problem.
 std::string shard_problem(const std::filesystem::path& path, const ShardExpectation& expected);
+// How two dataset identities (dataset.json texts) differ, for messages: "made with a different
+// config (line 3: 'seed: 7' vs 'seed: 8')", "a different shard plan (...)", "different objects".
+std::string dataset_difference(const std::string& identity, const std::string& ours);
+// If `path` is a whole shard of a dataset other than the one whose dataset.json text is
+// `identity` (config: `config_yaml`), why ("belongs to another dataset: ..."); else "" (ours,
+// or too damaged to tell). Reads the file in full only when the identities differ.
+std::string foreign_shard(const std::filesystem::path& path, const std::string& identity,
+                          const std::string& config_yaml);
 
 struct VerifyReport {
   std::int64_t shard_count = 0, grasps = 0;  // grasps in good shards
   std::vector<std::int64_t> good, missing;
-  std::vector<std::pair<std::string, std::string>> bad;  // file name, reason
-  std::vector<std::string> removed;                      // with repair
-  std::string manifest_problem;  // manifest.json could not be written (e.g. disk full)
+  std::vector<std::pair<std::string, std::string>> bad;   // file name, reason
+  std::vector<std::string> removed;                       // with repair
+  std::vector<std::string> foreign;                       // bad: of another dataset (never removed)
+  std::vector<std::pair<std::string, std::string>> live;  // repair left alone: file, run using it
+  bool rebuilt_description = false;  // repair rewrote a lost dataset.json from the shards
+  std::string manifest_problem;      // manifest.json not written (disk full, folder in use)
   bool complete() const { return bad.empty() && missing.empty(); }
 };
 // Checks the folder; with `repair`, removes bad shard files (and stale temporary files) so the
-// next `graspflow label` relabels them. Rewrites DIR/manifest.json (good shards, and the
-// missing and bad ones); a failure to write it is reported in manifest_problem, not thrown.
+// next `graspflow label` relabels them, except shards of another dataset and the files of a
+// shard a live cluster task holds (dataset_lock.h), and rebuilds a lost dataset.json from the
+// shards when they agree. Repair holds the folder shared (refused while a run owns the whole
+// folder). Rewrites DIR/manifest.json (good shards, and the missing and bad ones) unless a
+// run owns the folder; a failure to write it is reported in manifest_problem, not thrown.
 VerifyReport verify_dataset(const std::filesystem::path& dir, bool repair);
 
 struct MergeOptions {
@@ -65,8 +91,9 @@ struct MergeSummary {
   std::int64_t shards = 0, grasps = 0;
   std::uintmax_t bytes = 0;  // of the merged file
 };
-// Refuses an incomplete or inconsistent folder (naming the shards) and an existing `out`
-// (unless force); writes atomically.
+// Refuses an incomplete or inconsistent folder (naming the shards: every shard is verified in
+// full first, so no damage is carried into the merged file), a folder a run owns, and an
+// existing `out` (unless force); holds the folder shared while it runs; writes atomically.
 MergeSummary merge_dataset(const std::filesystem::path& dir, const std::filesystem::path& out,
                            const MergeOptions& options);
 
