@@ -12,6 +12,7 @@
 namespace graspflow::sim {
 namespace {
 
+using graspflow::testing::read_bytes;
 using graspflow::testing::run_graspflow;
 using graspflow::testing::TempDir;
 namespace fs = std::filesystem;

@@ -115,7 +115,7 @@ std::filesystem::path shard_path(const std::filesystem::path& dir, std::int64_t 
 
 void write_shard(const std::filesystem::path& path, const std::vector<GraspRecord>& records,
                  const std::vector<ObjectModel>& objects, const ShardMetadata& metadata,
-                 int deflate_level) {
+                 int deflate_level, const std::string& dataset_identity) {
   AtomicOutput out(path);
   {
     h5::File file = h5::File::create(out.temp_path());
@@ -180,8 +180,7 @@ void write_shard(const std::filesystem::path& path, const std::vector<GraspRecor
     h5::set_attr(root, "grasp_count", static_cast<std::int64_t>(n));
     h5::set_attr(root, "outcome_names", names_of_outcomes());
     h5::set_attr(root, "source_names", std::string("antipodal,uniform,given"));
-    if (!metadata.dataset_identity.empty())
-      h5::set_attr(root, "dataset_identity", metadata.dataset_identity);
+    if (!dataset_identity.empty()) h5::set_attr(root, "dataset_identity", dataset_identity);
     write_version_attributes(root);
     h5::set_content_digests(root);  // last: covers everything above
     file.close();
@@ -353,8 +352,8 @@ LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) 
         labeler.label_range(first, last, [&progress] { progress.add(); });
     write_shard(shard_path(options.dir, s), records, labeler.objects(),
                 {config_yaml, labeler.config().seed, s, summary.shard_count,
-                 static_cast<std::int64_t>(first), plan.identity},
-                labeler.config().shards.deflate_level);
+                 static_cast<std::int64_t>(first)},
+                labeler.config().shards.deflate_level, plan.identity);
     ++summary.shards_written;
     for (const GraspRecord& r : records) {
       ++summary.outcome_counts[static_cast<std::size_t>(r.result.outcome)];

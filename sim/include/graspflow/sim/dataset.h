@@ -38,13 +38,13 @@ struct ShardMetadata {
   std::string config_yaml;
   std::uint64_t seed = 0;
   std::int64_t shard_index = 0, shard_count = 1, first_grasp = 0;
-  std::string dataset_identity;  // the dataset's dataset.json text (empty: not in a dataset)
 };
 
-// Writes records as one shard, atomically.
+// Writes records as one shard, atomically; `dataset_identity` (a dataset folder's dataset.json
+// text, attribute dataset_identity) is left out when empty (a shard not in a dataset folder).
 void write_shard(const std::filesystem::path& path, const std::vector<GraspRecord>& records,
                  const std::vector<ObjectModel>& objects, const ShardMetadata& metadata,
-                 int deflate_level);
+                 int deflate_level, const std::string& dataset_identity = "");
 
 struct ShardContents {
   ShardMetadata metadata;
