@@ -1,6 +1,7 @@
 #include "graspflow/core/h5.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <mutex>
 #include <sstream>
 
@@ -100,8 +101,11 @@ File File::create(const std::filesystem::path& path) {
   silence_hdf5_errors();
   File f;
   f.path_ = path.string();
+  errno = 0;
   const hid_t id = H5Fcreate(f.path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, strong_close().get());
-  if (id < 0) fail(f.path_, "cannot create HDF5 file");
+  if (id < 0)
+    fail(f.path_, "cannot create HDF5 file{}",
+         errno == ENOSPC ? ": no space left on device (disk full?)" : "");
   f.id_ = Id(id, H5Fclose);
   return f;
 }

@@ -320,16 +320,11 @@ void rebuild_description(const std::filesystem::path& dir) {
   write_file_if_absent(dir / "dataset.json", identities.begin()->first + "\n");
 }
 
-}  // namespace
-
-VerifyReport verify_dataset(const std::filesystem::path& dir, bool repair) {
+// verify_dataset() under `lock` (null: the folder is in use by `in_use`, only read it). One lock
+// per process and file: over NFS a second descriptor's close would drop the first one's lock.
+VerifyReport verify_locked(const std::filesystem::path& dir, bool repair, const DatasetLock* lock,
+                           const std::string& in_use) {
   VerifyReport report;
-  std::optional<DatasetLock> lock;
-  std::string in_use;
-  if (repair)
-    lock = DatasetLock::shared(dir, "graspflow verify --repair");
-  else if (std::filesystem::is_directory(dir))
-    lock = DatasetLock::try_shared(dir, "graspflow verify", &in_use);
   if (std::filesystem::is_directory(dir) && !std::filesystem::exists(dir / "dataset.json") &&
       !shard_files(dir, nullptr).empty()) {
     if (!repair)
@@ -405,12 +400,25 @@ VerifyReport verify_dataset(const std::filesystem::path& dir, bool repair) {
   return report;
 }
 
+}  // namespace
+
+VerifyReport verify_dataset(const std::filesystem::path& dir, bool repair) {
+  if (repair) {
+    const DatasetLock lock = DatasetLock::shared(dir, "graspflow verify --repair");
+    return verify_locked(dir, true, &lock, "");
+  }
+  if (!std::filesystem::is_directory(dir)) return verify_locked(dir, false, nullptr, "");
+  std::string in_use;
+  const std::optional<DatasetLock> lock = DatasetLock::try_shared(dir, "graspflow verify", &in_use);
+  return verify_locked(dir, false, lock ? &*lock : nullptr, in_use);
+}
+
 MergeSummary merge_dataset(const std::filesystem::path& dir, const std::filesystem::path& out,
                            const MergeOptions& options) {
   if (std::filesystem::exists(out) && !options.force)
     fail(out.string(), "exists; refusing to overwrite it (use --force to replace it)");
   const DatasetLock lock = DatasetLock::shared(dir, "graspflow merge");
-  const VerifyReport report = verify_dataset(dir, false);
+  const VerifyReport report = verify_locked(dir, false, &lock, "");
   if (!report.bad.empty()) {
     std::string list;
     for (const auto& [file, reason] : report.bad) list += fmt::format("\n  {}: {}", file, reason);

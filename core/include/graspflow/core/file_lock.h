@@ -6,6 +6,8 @@
 // byte-range locks that the server arbitrates, so it holds across machines; it does not where
 // locks are node-local (mounted with "nolock" or "local_lock=flock|all", or file systems such as
 // Lustre mounted "localflock" or BeeGFS without global file locks): see README "Reliability".
+// Take each lock file at most once per process: under that emulation locks belong to the
+// process, and closing any descriptor of the file drops them.
 #pragma once
 
 #include <filesystem>
