@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iterator>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
@@ -357,6 +358,28 @@ TEST_F(ShardToolsTest, ClusterTasksShareTheFolderButNotATask) {
   const std::string whole = error_of([&] { label(dir, 1); });
   EXPECT_NE(whole.find("in use by graspflow label task 0 (live)"), std::string::npos) << whole;
   EXPECT_FALSE(fs::exists(shard(0)));
+}
+
+// Tasks of overlapping arrays: one waits for the shard another holds, then finds it complete.
+TEST_F(ShardToolsTest, OverlappingTasksWaitForAShardAndDoNotLabelItTwice) {
+  const fs::path dir = dir_ / "a";
+  fs::remove(shard(1));
+  fs::remove(shard(3));
+  const DatasetLock other = DatasetLock::task(dir, 1, 4, "graspflow label task 1 of 4");
+  std::optional<FileLock> busy = other.try_lock_shard(1, nullptr);
+  ASSERT_TRUE(busy);
+  LabelRunSummary summary;
+  std::thread task([&] { summary = label(dir, 1, 1, 2); });  // shards 1 and 3
+  ::usleep(300'000);
+  // The other task completes shard 1 (a whole file under its final name), then lets go.
+  fs::copy_file(shard_path(root_ / "a", 1), dir / "shard-00001.h5.tmp.other.1.0");
+  fs::rename(dir / "shard-00001.h5.tmp.other.1.0", shard(1));
+  busy.reset();
+  task.join();
+  EXPECT_EQ(summary.shards_written, 1);  // shard 3 only
+  EXPECT_EQ(summary.shards_skipped, 1);
+  EXPECT_EQ(bytes_of(shard(3)), reference(3));
+  EXPECT_TRUE(verify_dataset(dir, false).complete());
 }
 
 // verify --repair never deletes a live run's in-flight temporary shard.

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <mutex>
 #include <sstream>
 
 #include "graspflow/core/error.h"
@@ -93,8 +92,9 @@ const bool kNoAtexit = [] {
 
 void silence_hdf5_errors() {
   (void)kNoAtexit;
-  static std::once_flag once;
-  std::call_once(once, [] { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); });
+  // Once per thread: a thread-safe HDF5 keeps an error stack, and its printing, per thread.
+  thread_local const bool silenced = H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr) >= 0;
+  (void)silenced;
 }
 
 File File::create(const std::filesystem::path& path) {
