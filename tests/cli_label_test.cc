@@ -160,5 +160,43 @@ TEST(LabelCommand, SecondRunIntoAFolderInUseIsRefusedAndAKillReleasesTheLock) {
   for (const auto& e : fs::directory_iterator(shards))
     EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
 }
+// Issue 14, item 2 at the command line: a shard of another dataset is never overwritten or
+// removed; verify --repair keeps it and exits 1, label refuses to run.
+TEST(LabelCommand, ShardOfAnotherDatasetIsKeptAndRefused) {
+  TempDir tmp;
+  write_small_set(tmp / "objects");
+  const std::string objects = (tmp / "objects").string();
+  auto label = [&](const std::string& dir, int seed, std::string* err) {
+    return run_graspflow(fmt::format("label --objects {} -n 8 --shard-size 4 --seed {} -q "
+                                     "--threads 1 --shards {}",
+                                     objects, seed, (tmp / dir).string()),
+                         err);
+  };
+  std::string err;
+  ASSERT_EQ(label("a", 1, &err), 0) << err;
+  ASSERT_EQ(label("b", 2, &err), 0) << err;
+  fs::copy_file(tmp / "b" / "shard-00001.h5", tmp / "a" / "shard-00001.h5",
+                fs::copy_options::overwrite_existing);
+  const std::string foreign = read_bytes(tmp / "a" / "shard-00001.h5");
+  EXPECT_EQ(
+      run_graspflow(
+          fmt::format("verify --shards {} --repair --allow-missing", (tmp / "a").string()), &err),
+      1);
+  EXPECT_NE(err.find("kept"), std::string::npos) << err;
+  EXPECT_NE(err.find("belongs to another dataset: made with a different config"), std::string::npos)
+      << err;
+  EXPECT_EQ(label("a", 1, &err), 1);
+  EXPECT_NE(err.find("shard-00001.h5: belongs to another dataset"), std::string::npos) << err;
+  EXPECT_NE(err.find("refusing to overwrite it"), std::string::npos) << err;
+  EXPECT_EQ(read_bytes(tmp / "a" / "shard-00001.h5"), foreign);
+  // Without dataset.json, a run of another config is refused too, and changes nothing.
+  fs::remove(tmp / "b" / "dataset.json");
+  EXPECT_EQ(label("b", 3, &err), 1);
+  EXPECT_NE(err.find("has no dataset.json and holds shards of another dataset"), std::string::npos)
+      << err;
+  EXPECT_FALSE(fs::exists(tmp / "b" / "dataset.json"));
+  EXPECT_EQ(label("b", 2, &err), 0) << err;  // its own config rewrites it
+  EXPECT_TRUE(fs::exists(tmp / "b" / "dataset.json"));
+}
 }  // namespace
 }  // namespace graspflow::sim

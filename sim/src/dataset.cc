@@ -67,10 +67,6 @@ std::vector<std::filesystem::path> shard_files_in(const std::filesystem::path& d
 
 }  // namespace
 
-std::string dataset_identity(const Labeler& labeler) {
-  return dataset_description(labeler).dump(2);
-}
-
 void claim_folder(const std::filesystem::path& dir, const Labeler& labeler) {
   require_writable_dir(dir, true);
   const json wanted = dataset_description(labeler);
@@ -293,13 +289,14 @@ LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) 
   const DatasetPlan plan = read_dataset_plan(options.dir);
   // Complete by construction (written under a temporary name), unless damaged since: a
   // truncated or corrupt shard is removed and relabeled; one of another dataset is never
-  // touched. Returns whether shard s needs labeling (false: complete).
+  // touched (the run is refused).
   auto refuse_foreign = [](const std::filesystem::path& path, const ShardCheck& check) {
     if (check.state == ShardState::foreign)
       fail(path.string(),
            "{}; refusing to overwrite it (move it out of the folder, or label into another one)",
            check.problem);
   };
+  // Whether shard s needs labeling (false: it is complete).
   auto needs_labeling = [&](std::int64_t s) {
     const std::filesystem::path path = shard_path(options.dir, s);
     if (!std::filesystem::exists(path)) return true;

@@ -74,9 +74,6 @@ struct LabelRunSummary {
   double wall_s = 0;
 };
 
-// The labeler's dataset.json text (also each shard's dataset_identity attribute).
-std::string dataset_identity(const Labeler& labeler);
-
 // Creates DIR (if needed) and DIR/dataset.json, or checks that the one there describes the
 // labeler's dataset; fails if the folder holds another dataset. Without a dataset.json, the
 // shards in DIR say whose they are: if any is a whole shard of another dataset the folder is
