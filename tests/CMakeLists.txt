@@ -40,9 +40,11 @@ add_test(NAME fault_inject_kill_resume
          COMMAND ${PROJECT_SOURCE_DIR}/tools/fault-inject --points 5 --graspflow $<TARGET_FILE:graspflow>)
 add_test(NAME disk_full_resume
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/disk_full_test.sh $<TARGET_FILE:graspflow>)
+add_test(NAME objects_atomic_set
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/objects_atomic_test.sh $<TARGET_FILE:graspflow>)
 add_test(NAME slurm_end_to_end
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_e2e_test.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:graspflow>)
-set_tests_properties(fault_inject_kill_resume disk_full_resume slurm_end_to_end
+set_tests_properties(fault_inject_kill_resume disk_full_resume objects_atomic_set slurm_end_to_end
                      PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
 
 graspflow_test(learn_tests SOURCES learn_test.cc LIBS graspflow_learn USES_TOOL)

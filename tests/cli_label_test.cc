@@ -2,6 +2,10 @@
 // exit and no shard; a run's summary and resume.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
+#include "graspflow/sim/dataset.h"
+#include "graspflow/sim/grasp_io.h"
 #include "graspflow/sim/object_io.h"
 #include "graspflow/sim/primitives.h"
 #include "test_support.h"
@@ -9,6 +13,7 @@
 namespace graspflow::sim {
 namespace {
 
+using graspflow::testing::read_bytes;
 using graspflow::testing::run_graspflow;
 using graspflow::testing::TempDir;
 namespace fs = std::filesystem;
@@ -48,12 +53,12 @@ TEST(LabelCommand, LabelsResumesAndSummarises) {
                           &err, &out),
             0)
       << err;
-  ASSERT_EQ(run_graspflow(fmt::format("label --objects {} --object box_a --poses {} --out {} -q",
-                                      (tmp / "objects").string(),
-                                      (tmp / "acronym" / "box_a.h5").string(),
-                                      (tmp / "relabeled.h5").string()),
-                          &err, &out),
-            0)
+  ASSERT_EQ(
+      run_graspflow(fmt::format("label --objects {} --object box_a --poses {} --out {} -q",
+                                (tmp / "objects").string(), (tmp / "acronym" / "box_a.h5").string(),
+                                (tmp / "relabeled.h5").string()),
+                    &err, &out),
+      0)
       << err;
   EXPECT_NE(out.find("labeled 24 given poses on box_a"), std::string::npos) << out;
 }
@@ -68,6 +73,7 @@ TEST(LabelCommand, BadInputIsOneClearErrorAndNoShard) {
   std::ofstream(tmp / "unknown.yaml") << "shake:\n  wobble: 1\n";
   std::ofstream(tmp / "zero.yaml") << "shards:\n  shard_size: 0\n";
   std::ofstream(tmp / "poses.h5") << "not an hdf5 file";
+  std::ofstream(tmp / "dup.yaml") << "seed: 3\nshards:\n  shard_size: 8\nseed: 4\n";
   const bool root = ::geteuid() == 0;  // root writes into read-only folders
   struct Case {
     std::string args, message;
@@ -90,23 +96,149 @@ TEST(LabelCommand, BadInputIsOneClearErrorAndNoShard) {
        "poses.h5"},
       {"label --objects " + objects + " -n 4 --shard-count 9 --shards " + (tmp / "s6").string(),
        "--shard-count 9 is larger than the dataset's 1 shards"},
+      {"label --objects " + objects + " --config " + (tmp / "dup.yaml").string() + " --shards " +
+           (tmp / "s7").string(),
+       "dup.yaml:4: duplicate key 'seed' (first at line 1)"},
+      {"label --objects " + objects + " --shards " + (tmp / "s8").string() + " --bogus 3",
+       "--bogus", true},
+      {"label --objects " + objects + " -n 4 --seed 18446744073709551616 --shards " +
+           (tmp / "s9").string(),
+       "--seed: 18446744073709551616 is not an integer from 0 to 18446744073709551615", true},
+      {"label --objects " + objects + " -n 4 --seed -1 --shards " + (tmp / "s10").string(),
+       "--seed: '-1' is not an integer from 0 to", true},
+      {"label --objects " + objects + " -n 1e3 --shards " + (tmp / "s11").string(),
+       "'1e3' is not an integer", true},
+      {"label --objects " + objects + " --object box_a --poses " + (tmp / "dup.yaml").string() +
+           " --out " + (tmp / "s12" / "out.h5").string() + " --shards " + (tmp / "s12").string(),
+       "--poses excludes --shards", true},
+      {"label --objects " + objects + " --object box_a --poses " + (tmp / "dup.yaml").string() +
+           " --out " + (tmp / "s13" / "out.h5").string() + " -n 5",
+       "--poses excludes --grasps-per-object", true},
   };
   if (!root)
-    cases.push_back({"label --objects " + objects + " -n 4 --shards " +
-                         (tmp / "readonly" / "s").string(),
-                     "readonly"});
+    cases.push_back(
+        {"label --objects " + objects + " -n 4 --shards " + (tmp / "readonly" / "s").string(),
+         "readonly"});
   for (const Case& c : cases) {
     std::string err;
     const int status = run_graspflow(c.args, &err);
     EXPECT_NE(err.find(c.message), std::string::npos) << c.args << "\n" << err;
     if (c.usage_error) {
-      EXPECT_NE(status, 0) << c.args;
+      EXPECT_EQ(status, 1) << c.args;  // the option parser's errors too (CLI11's own were 105..)
       continue;
     }
     EXPECT_EQ(status, 1) << c.args;
     EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << "one line: " << err;
   }
-  for (const char* dir : {"s1", "s2", "s3", "s4", "s5", "s6"}) EXPECT_FALSE(has_shards(tmp / dir));
+  for (const char* dir :
+       {"s1", "s2", "s3", "s4", "s5", "s6", "s7", "s8", "s9", "s10", "s11", "s12", "s13"})
+    EXPECT_FALSE(has_shards(tmp / dir));
+}
+
+TEST(CommandLine, HelpAndVersionExitZeroAndEveryCommandsUsageErrorsExitOne) {
+  TempDir tmp;
+  std::string err, out;
+  EXPECT_EQ(run_graspflow("--help", &err, &out), 0) << err;
+  EXPECT_EQ(run_graspflow("label --help", &err, &out), 0) << err;
+  EXPECT_EQ(run_graspflow("--version", &err, &out), 0) << err;
+  for (const std::string& args :
+       {std::string("objects"), std::string("nonsense"),
+        std::string("objects --out x --seed 18446744073709551616"),
+        std::string("objects --out x --seed 007x"),
+        std::string("render --mesh x --width 99999999999 --out y"), std::string("compare")}) {
+    EXPECT_EQ(run_graspflow(args, &err), 1) << args;
+    EXPECT_FALSE(err.empty()) << args;
+  }
+  EXPECT_FALSE(fs::exists("x"));
+}
+
+// An absurd plan (here 2 x 10^8 shards of one grasp) is refused before any work, not probed shard
+// by shard (which took hours).
+TEST(LabelCommand, AnAbsurdShardPlanIsRefusedUpFront) {
+  TempDir tmp;
+  write_small_set(tmp / "objects");
+  const std::string cmd = fmt::format(
+      "timeout 60 {} label --objects {} -n 100000000 --shard-size 1 --shards {} -q >{} 2>{}",
+      GRASPFLOW_BIN, (tmp / "objects").string(), (tmp / "shards").string(), (tmp / "out").string(),
+      (tmp / "err").string());
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1) << "124 = still probing after 60 s";
+  const std::string err = read_bytes(tmp / "err");
+  EXPECT_NE(err.find("would be 200000000 shards, more than 100000"), std::string::npos) << err;
+  EXPECT_FALSE(has_shards(tmp / "shards"));
+}
+
+// The rows of `object` in a shard, in grasp_index order (as compare and label --poses take them).
+std::vector<Pose> shard_poses_of(const fs::path& shard, const std::string& object) {
+  const ShardContents contents = read_shard(shard);
+  std::vector<GraspRecord> rows;
+  for (const GraspRecord& r : contents.records)
+    if (contents.object_names[static_cast<std::size_t>(r.object_index)] == object)
+      rows.push_back(r);
+  std::stable_sort(rows.begin(), rows.end(), [](const GraspRecord& a, const GraspRecord& b) {
+    return a.grasp_index < b.grasp_index;
+  });
+  std::vector<Pose> out;
+  for (const GraspRecord& r : rows) out.push_back(r.X_OG);
+  return out;
+}
+
+TEST(LabelPoses, AShardOfSeveralObjectsNeedsObjectAndGivesOnlyThatObjectsRows) {
+  TempDir tmp;
+  write_small_set(tmp / "objects");
+  const std::string objects = (tmp / "objects").string();
+  std::string err, out;
+  // 24 grasps per object in shards of 16: shard 1 holds box_a's last 8 and can_a's first 8.
+  ASSERT_EQ(run_graspflow(fmt::format("label --objects {} -n 24 --shard-size 16 --shards {} -q",
+                                      objects, (tmp / "shards").string()),
+                          &err),
+            0)
+      << err;
+  const fs::path mixed = tmp / "shards" / "shard-00001.h5";
+  ASSERT_EQ(shard_poses_of(mixed, "can_a").size(), 8u);
+  // Without --object: refused, naming the objects it holds (it used to label all 16 rows on one
+  // object, half of them in the wrong frame).
+  EXPECT_EQ(run_graspflow(fmt::format("label --objects {} --poses {} --out {} -q", objects,
+                                      mixed.string(), (tmp / "all.h5").string()),
+                          &err),
+            1);
+  EXPECT_NE(err.find("holds grasps of 2 objects (box_a, can_a): choose one with --object NAME"),
+            std::string::npos)
+      << err;
+  EXPECT_FALSE(fs::exists(tmp / "all.h5"));
+  // With --object: that object's rows only, in grasp_index order.
+  ASSERT_EQ(run_graspflow(fmt::format("label --objects {} --object can_a --poses {} --out {} -q",
+                                      objects, mixed.string(), (tmp / "can.h5").string()),
+                          &err, &out),
+            0)
+      << err;
+  EXPECT_NE(out.find("labeled 8 given poses on can_a"), std::string::npos) << out;
+  const std::vector<Pose> expected = shard_poses_of(mixed, "can_a");
+  const std::vector<Pose> labeled = read_grasp_poses(tmp / "can.h5");
+  ASSERT_EQ(labeled.size(), expected.size());
+  for (std::size_t i = 0; i < labeled.size(); ++i)
+    EXPECT_TRUE(labeled[i].matrix() == expected[i].matrix()) << "row " << i;
+  // An object the file holds no grasps of: refused, naming what it holds.
+  EXPECT_EQ(run_graspflow(fmt::format("label --objects {} --object can_a --poses {} --out {} -q",
+                                      objects, (tmp / "shards" / "shard-00000.h5").string(),
+                                      (tmp / "wrong.h5").string()),
+                          &err),
+            1);
+  EXPECT_NE(err.find("no grasps of object 'can_a' (objects/name with grasps: box_a)"),
+            std::string::npos)
+      << err;
+  // A set of one other object, no --object: the same refusal (the poses are box_a's).
+  ObjectModel other = make_box_object("box_b", Vec3(0.05, 0.04, 0.06));
+  write_object_set({other}, tmp / "other");
+  EXPECT_EQ(
+      run_graspflow(
+          fmt::format("label --objects {} --poses {} --out {} -q", (tmp / "other").string(),
+                      (tmp / "shards" / "shard-00000.h5").string(), (tmp / "wrong.h5").string()),
+          &err),
+      1);
+  EXPECT_NE(err.find("no grasps of object 'box_b'"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(tmp / "wrong.h5"));
 }
 
 }  // namespace

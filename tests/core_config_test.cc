@@ -80,6 +80,43 @@ TEST(Config, WrongTypeAndRangeAndChoiceAreErrors) {
   EXPECT_NE(load_error("inner:\n  length_m: .nan\n").find("finite"), std::string::npos);
 }
 
+TEST(Config, DuplicateKeyIsAnErrorNamingFileAndLine) {
+  // yaml-cpp alone keeps the first value and drops the second without a word.
+  std::string error = load_error("count: 2\nmode: slow\ncount: 3\n");
+  EXPECT_NE(error.find("test.yaml:3"), std::string::npos) << error;
+  EXPECT_NE(error.find("duplicate key 'count' (first at line 1)"), std::string::npos) << error;
+  error = load_error("inner:\n  length_m: 1\n  names: [x]\n  length_m: 2\n");
+  EXPECT_NE(error.find("test.yaml:4"), std::string::npos) << error;
+  EXPECT_NE(error.find("duplicate key 'inner.length_m' (first at line 2)"), std::string::npos)
+      << error;
+  error = load_error("inner:\n  length_m: 1\ninner:\n  length_m: 2\n");
+  EXPECT_NE(error.find("test.yaml:3: duplicate key 'inner'"), std::string::npos) << error;
+}
+
+struct Seeded {
+  std::uint64_t seed = 1;
+  int count = 3;
+  template <class V>
+  void visit(V& v) {
+    v("seed", seed);
+    v("count", count);
+  }
+};
+
+TEST(Config, IntegersOutOfTheirTypeAreErrorsNotClampedOrWrapped) {
+  for (const char* text : {"seed: -1\n", "seed: 18446744073709551616\n", "count: 4294967296\n",
+                           "count: 2147483648\n"}) {
+    Seeded config;
+    EXPECT_THROW(load_config_text(text, "test.yaml", config), Error) << text;
+    EXPECT_EQ(config.seed, 1u) << text;
+    EXPECT_EQ(config.count, 3) << text;
+  }
+  Seeded config;
+  load_config_text("seed: 18446744073709551615\ncount: -2147483648\n", "test.yaml", config);
+  EXPECT_EQ(config.seed, 18446744073709551615u);
+  EXPECT_EQ(config.count, -2147483647 - 1);
+}
+
 TEST(Config, SyntaxErrorNamesFileAndLine) {
   const std::string error = load_error("count: 2\ninner: [1, 2\n");
   EXPECT_NE(error.find("test.yaml:"), std::string::npos) << error;

@@ -425,5 +425,22 @@ TEST_F(LearnCli, SingleClassAndWrongSchemaAreRefusedWithoutAModel) {
   EXPECT_FALSE(std::filesystem::exists(path("bad.pt")));
 }
 
+TEST_F(LearnCli, AFolderAsTheModelIsRefusedBeforeAnyOutput) {
+  // It used to train, fail on the last write, and leave the checkpoint and the log behind.
+  const std::string folder = path("model_folder");
+  std::filesystem::create_directories(folder);
+  std::string err;
+  EXPECT_EQ(
+      testing::run_graspflow(fmt::format("train vae --objects {} --shards {} --config {} "
+                                         "--out {} -q",
+                                         path("objs"), path("shards"), path("train.yaml"), folder),
+                             &err),
+      1);
+  EXPECT_NE(err.find(folder + ": is a folder"), std::string::npos) << err;
+  EXPECT_FALSE(std::filesystem::exists(folder + ".checkpoint.pt"));
+  EXPECT_FALSE(std::filesystem::exists(folder + ".log.csv"));
+  EXPECT_TRUE(std::filesystem::is_empty(folder));
+}
+
 }  // namespace
 }  // namespace graspflow::learn

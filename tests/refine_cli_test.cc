@@ -99,6 +99,28 @@ TEST_F(RefineCli, BadInputFailsWithoutOutput) {
     EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
 }
 
+TEST_F(RefineCli, SeedsOutsideSixtyFourBitsAreRefusedNotWrappedOrClamped) {
+  const std::string base = "--grasps " + in() +
+                           " --handover-point 0.05,0,0 --method kl --iterations 1 --out " +
+                           out("seed.h5").string();
+  auto log = [&] {
+    std::ifstream f(dir_ / "log.txt");
+    return std::string(std::istreambuf_iterator<char>(f), {});
+  };
+  // -1 used to become 2^64-1, 2^64 to be clamped to it: both are refused with exit status 1.
+  EXPECT_EQ(run(base + " --seed -1"), 1);
+  EXPECT_NE(log().find("--seed: '-1' is not an integer from 0 to 18446744073709551615"),
+            std::string::npos)
+      << log();
+  EXPECT_EQ(run(base + " --seed 18446744073709551616"), 1);
+  EXPECT_NE(log().find("18446744073709551616 is not an integer from 0 to"), std::string::npos)
+      << log();
+  EXPECT_EQ(run(base + " --seed 0x10"), 1);  // not read as hexadecimal
+  EXPECT_FALSE(fs::exists(out("seed.h5")));
+  ASSERT_EQ(run(base + " --seed 18446744073709551615"), 0) << log();
+  EXPECT_EQ(h5::attr_int(h5::File::open_read(out("seed.h5")).root(), "gradient_evaluations"), 20);
+}
+
 TEST_F(RefineCli, AllUnreachableBasePoseWarnsAndSaysSoInTheOutput) {
   std::ofstream(dir_ / "far.yaml") << "execution:\n  object_position_in_base_m: [3, 0, 0]\n";
   ASSERT_EQ(run("--grasps " + in() + " --handover-point 0.05,0,0 --iterations 2 --config " +

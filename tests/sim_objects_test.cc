@@ -448,10 +448,129 @@ TEST(ObjectFiles, ASmallerSetReplacesALargerOneCleanly) {
   write_object_set(generate_object_set(config), dir.path());
   EXPECT_EQ(file_count(dir.path()), 9u);
   config.categories = {"box"};
-  write_object_set(generate_object_set(config), dir.path());
+  write_object_set(generate_object_set(config), dir.path(), true);
   EXPECT_EQ(file_count(dir.path()), 5u);
   EXPECT_FALSE(fs::exists(dir / "mug_000.obj"));
   EXPECT_EQ(read_object_set(dir.path()).size(), 2u);
+}
+
+// The files of a folder, by name, with their contents.
+std::map<std::string, std::string> folder_contents(const fs::path& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : fs::directory_iterator(dir))
+    out[e.path().filename().string()] = read_bytes(e.path());
+  return out;
+}
+
+// Siblings of `dir` whose names start with its name and a dot (temporary or old folders).
+std::vector<std::string> leftovers_beside(const fs::path& dir) {
+  std::vector<std::string> out;
+  const std::string prefix = dir.filename().string() + ".";
+  for (const auto& e : fs::directory_iterator(dir.parent_path()))
+    if (e.path().filename().string().starts_with(prefix))
+      out.push_back(e.path().filename().string());
+  return out;
+}
+
+// Two mugs and two boxes of seed `seed`.
+std::vector<ObjectModel> small_set(std::uint64_t seed) {
+  ObjectSetConfig config;
+  config.instances_per_category = 2;
+  config.unseen_per_category = 1;
+  config.categories = {"mug", "box"};
+  config.seed = seed;
+  return generate_object_set(config);
+}
+
+TEST(ObjectSets, AnExistingSetIsReplacedOnlyWhenAskedAndThenWhole) {
+  TempDir tmp;
+  const fs::path dir = tmp / "objects";
+  write_object_set(small_set(7), dir);
+  const auto seven = folder_contents(dir);
+  const std::vector<ObjectModel> eight = small_set(8);
+  try {
+    write_object_set(eight, dir);
+    ADD_FAILURE() << "replaced a set without being asked";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("already holds an object set"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(folder_contents(dir), seven);
+  // A set that fails half-way (an object without parts) leaves the old one as it was.
+  std::vector<ObjectModel> broken = eight;
+  broken[2].parts.clear();
+  EXPECT_THROW(write_object_set(broken, dir, true), Error);
+  EXPECT_EQ(folder_contents(dir), seven);
+  EXPECT_TRUE(leftovers_beside(dir).empty()) << leftovers_beside(dir)[0];
+  // Into a new folder: nothing at all under the final name.
+  EXPECT_THROW(write_object_set(broken, tmp / "fresh"), Error);
+  EXPECT_FALSE(fs::exists(tmp / "fresh"));
+  EXPECT_TRUE(leftovers_beside(tmp / "fresh").empty());
+  // Asked: the new set, whole, and nothing beside it.
+  write_object_set(eight, dir, true);
+  const std::vector<ObjectModel> back = read_object_set(dir);
+  ASSERT_EQ(back.size(), eight.size());
+  for (std::size_t i = 0; i < back.size(); ++i)
+    EXPECT_EQ(back[i].geometry_hash(), eight[i].geometry_hash()) << back[i].name;
+  EXPECT_TRUE(leftovers_beside(dir).empty()) << leftovers_beside(dir)[0];
+  // A foreign folder is never replaced, --force or not.
+  fs::create_directories(tmp / "mine");
+  write_text(tmp / "mine" / "notes.txt", "mine");
+  EXPECT_THROW(write_object_set(eight, tmp / "mine", true), Error);
+  EXPECT_EQ(file_count(tmp / "mine"), 1u);
+}
+
+TEST(ObjectSets, ASetWhoseFilesDisagreeWithItsIndexIsRefused) {
+  // What a replacement killed half-way used to leave: index.json of seed 7, some objects of seed 8.
+  TempDir tmp;
+  write_object_set(small_set(7), tmp / "seven");
+  write_object_set(small_set(8), tmp / "eight");
+  for (const char* ext : {".obj", ".json"})
+    fs::copy_file(tmp / "eight" / ("box_001" + std::string(ext)),
+                  tmp / "seven" / ("box_001" + std::string(ext)),
+                  fs::copy_options::overwrite_existing);
+  try {
+    read_object_set(tmp / "seven");
+    ADD_FAILURE() << "a mixed set was read";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("index.json"), std::string::npos) << what;
+    EXPECT_NE(what.find("].instance_seed' is "), std::string::npos) << what;
+    EXPECT_NE(what.find("box_001.json"), std::string::npos) << what;
+  }
+  // So does one object of it read on its own (refine --object DIR/NAME).
+  try {
+    load_object((tmp / "seven" / "box_001").string());
+    ADD_FAILURE() << "an object disagreeing with its set's index was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("].instance_seed' is "), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(load_object((tmp / "seven" / "box_000").string()).name, "box_000");
+  // The command line says the same and labels nothing.
+  std::string err;
+  EXPECT_EQ(run_graspflow(fmt::format("label --objects {} -n 4 --shards {} -q",
+                                      (tmp / "seven").string(), (tmp / "shards").string()),
+                          &err),
+            1);
+  EXPECT_NE(err.find("].instance_seed' is "), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(tmp / "shards" / "shard-00000.h5"));
+  // A category or split edited in one file only is refused too, naming the field.
+  write_object_set(small_set(8), tmp / "edited");
+  const std::vector<ObjectModel> edited = read_object_set(tmp / "edited");
+  const std::string split = edited[0].split, other = split == "train" ? "unseen" : "train";
+  std::string json = read_bytes(tmp / "edited" / "mug_000.json");
+  const std::string from = "\"split\": \"" + split + "\"";
+  ASSERT_NE(json.find(from), std::string::npos) << json;
+  json.replace(json.find(from), from.size(), "\"split\": \"" + other + "\"");
+  write_text(tmp / "edited" / "mug_000.json", json);
+  try {
+    read_object_set(tmp / "edited");
+    ADD_FAILURE() << "an edited set was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("field 'objects[0].split' is '" + split + "'"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(ObjectFiles, MissingOrCorruptFilesAreClearErrors) {
@@ -932,6 +1051,9 @@ TEST(BadInput, EachMeshProblemIsOneClearMessageAndNoOutput) {
                      {"cube.obj", "smaller than 0.005 m"});
   expect_cli_failure(dir, "--mesh " + (dir / "cube.obj").string() + " --scale -1",
                      {"cube.obj", "scale"});
+  // So small that every corner rounds to the same point: the scale is named, not "no triangles".
+  expect_cli_failure(dir, "--mesh " + (dir / "cube.obj").string() + " --scale 1e-9",
+                     {"cube.obj", "after scaling by 1e-09", "wrong scale or units"});
 
   expect_cli_failure(dir, "--config " + (dir / "none.yaml").string(), {"none.yaml", "cannot open"});
   write_text(dir / "broken.yaml", "seed: 3\ninstances_per_category: [\n");
@@ -950,6 +1072,26 @@ TEST(BadInput, EachMeshProblemIsOneClearMessageAndNoOutput) {
             0)
       << err;
   EXPECT_EQ(file_count(dir / "good"), 3u);
+}
+
+TEST(BadInput, ReplacingASetNeedsForce) {
+  TempDir dir;
+  write_text(dir / "objects.yaml",
+             "seed: 7\ninstances_per_category: 1\nunseen_per_category: 0\ncategories: [box]\n");
+  const std::string objects = (dir / "set").string();
+  const std::string args =
+      fmt::format("objects --config {} --out {}", (dir / "objects.yaml").string(), objects);
+  std::string err;
+  ASSERT_EQ(run_cli(args, &err), 0) << err;
+  const std::string index = read_bytes(dir / "set" / "index.json");
+  EXPECT_EQ(run_cli(args + " --seed 8", &err), 1);
+  EXPECT_NE(err.find("already holds an object set"), std::string::npos) << err;
+  EXPECT_NE(err.find("--force"), std::string::npos) << err;
+  EXPECT_EQ(read_bytes(dir / "set" / "index.json"), index);
+  ASSERT_EQ(run_cli(args + " --seed 8 --force", &err), 0) << err;
+  EXPECT_NE(read_bytes(dir / "set" / "index.json"), index);
+  EXPECT_EQ(file_count(dir / "set"), 3u);
+  EXPECT_EQ(file_count(dir.path()), 2u);  // objects.yaml and set: nothing beside it
 }
 
 TEST(BadInput, RefusesAForeignNonEmptyFolder) {

@@ -1,6 +1,8 @@
 #include "graspflow/core/atomic_file.h"
 
 #include <fcntl.h>
+#include <stdio.h>  // renameat2
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -69,6 +71,77 @@ void write_file_atomically(const std::filesystem::path& path, std::string_view c
     if (!file) fail(path.string(), "write failed (disk full?)");
   }
   out.commit();
+}
+
+namespace {
+
+// The path without a trailing separator or "." (so that its parent is the folder holding it).
+std::filesystem::path folder_name(const std::filesystem::path& path) {
+  std::filesystem::path p = std::filesystem::absolute(path).lexically_normal();
+  if (p.filename().empty()) p = p.parent_path();
+  return p;
+}
+
+void fsync_parent(const std::filesystem::path& path) {
+  fsync_path(path.parent_path(), O_RDONLY | O_DIRECTORY);
+}
+
+}  // namespace
+
+AtomicFolder::AtomicFolder(std::filesystem::path final_path)
+    : final_path_(folder_name(final_path)) {
+  const std::filesystem::path parent = final_path_.parent_path();
+  require_writable_dir(parent, true);
+  temp_path_ = parent / fmt::format("{}.tmp.{}.{}", final_path_.filename().string(), ::getpid(),
+                                    temp_counter.fetch_add(1));
+  if (::mkdir(temp_path_.c_str(), 0777) != 0)
+    fail(temp_path_.string(), "cannot create the temporary folder: {}", std::strerror(errno));
+}
+
+AtomicFolder::~AtomicFolder() {
+  if (!committed_) {
+    std::error_code ignored;
+    std::filesystem::remove_all(temp_path_, ignored);
+  }
+}
+
+void AtomicFolder::commit() {
+  // rename(2) replaces an empty folder and refuses a non-empty one (ENOTEMPTY, EEXIST).
+  if (std::rename(temp_path_.c_str(), final_path_.c_str()) != 0)
+    fail(final_path_.string(), "cannot move {} into place: {}", temp_path_.string(),
+         std::strerror(errno));
+  committed_ = true;
+  fsync_parent(final_path_);
+}
+
+void AtomicFolder::commit_replacing() {
+  std::error_code ec;
+  if (!std::filesystem::exists(final_path_, ec)) return commit();
+  if (::renameat2(AT_FDCWD, temp_path_.c_str(), AT_FDCWD, final_path_.c_str(), RENAME_EXCHANGE) ==
+      0) {
+    // The temporary name now holds the old folder: the destructor removes it.
+    fsync_parent(final_path_);
+    return;
+  }
+  if (errno != EINVAL && errno != ENOSYS && errno != ENOTSUP)
+    fail(final_path_.string(), "cannot swap {} into place: {}", temp_path_.string(),
+         std::strerror(errno));
+  // No atomic exchange here: the old folder aside, the new one in, the old one removed.
+  const std::filesystem::path aside =
+      final_path_.parent_path() / fmt::format("{}.old.{}.{}", final_path_.filename().string(),
+                                              ::getpid(), temp_counter.fetch_add(1));
+  if (std::rename(final_path_.c_str(), aside.c_str()) != 0)
+    fail(final_path_.string(), "cannot move the old folder aside to {}: {}", aside.string(),
+         std::strerror(errno));
+  if (std::rename(temp_path_.c_str(), final_path_.c_str()) != 0) {
+    const int error = errno;
+    std::rename(aside.c_str(), final_path_.c_str());
+    fail(final_path_.string(), "cannot move {} into place: {}", temp_path_.string(),
+         std::strerror(error));
+  }
+  fsync_parent(final_path_);
+  std::filesystem::remove_all(aside, ec);
+  committed_ = true;
 }
 
 }  // namespace graspflow

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 namespace graspflow {
@@ -41,7 +42,19 @@ std::optional<std::string> check_bounds(double value, const Bounds& bounds) {
 }  // namespace config_detail
 
 ConfigReader::ConfigReader(YAML::Node node, std::string file, std::string prefix)
-    : node_(std::move(node)), file_(std::move(file)), prefix_(std::move(prefix)) {}
+    : node_(std::move(node)), file_(std::move(file)), prefix_(std::move(prefix)) {
+  // yaml-cpp keeps every entry of a mapping but a lookup finds the first: a repeated key would
+  // silently lose its later value.
+  if (!node_.IsMap()) return;
+  std::map<std::string, int, std::less<>> first_line;
+  for (const auto& item : node_) {
+    const std::string key = item.first.as<std::string>();
+    const int line = item.first.Mark().line + 1;
+    if (const auto [it, inserted] = first_line.emplace(key, line); !inserted)
+      fail(fmt::format("{}:{}", file_, line), "duplicate key '{}{}' (first at line {})", prefix_,
+           key, it->second);
+  }
+}
 
 YAML::Node ConfigReader::lookup(std::string_view key) {
   claimed_.emplace(key);

@@ -63,11 +63,6 @@ CloudStack stack_clouds(const TrainingData& data) {
   return s;
 }
 
-void check_out(const TrainOptions& options) {
-  if (options.out.empty()) fail("train", "no output model path (--out)");
-  require_writable_dir(options.out.has_parent_path() ? options.out.parent_path() : ".", true);
-}
-
 // A random rigid motion of the scene: rotation (uniform, or about z only) and translation.
 Pose scene_motion(Rng& rng, bool rotate, bool vertical_only, double translation_sigma) {
   Pose X = Pose::Identity();
@@ -226,10 +221,24 @@ void start_at_mean_grasp(torch::jit::Module& m, const TrainingData& data, const 
 
 }  // namespace
 
+void check_train_outputs(const TrainOptions& options) {
+  if (options.out.empty()) fail("train", "no output model path (--out)");
+  // A folder under any of the names would fail the last write, after the checkpoint and the log
+  // were written: refused before any work.
+  for (const std::filesystem::path& path :
+       {options.out, std::filesystem::path(options.out.string() + ".checkpoint.pt"),
+        log_path(options)}) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec))
+      fail(path.string(), "is a folder: give a file name for the model (--out MODEL.pt) and log");
+    require_writable_dir(path.has_parent_path() ? path.parent_path() : ".", true);
+  }
+}
+
 std::vector<EpochLog> train_stability(const TrainingData& data, const TrainConfig& config,
                                       const std::string& provenance, const TrainOptions& options) {
   validate_config(config);
-  check_out(options);
+  check_train_outputs(options);
   const StabilityTrainConfig& c = config.stability;
   const auto positives = std::count_if(data.train.begin(), data.train.end(),
                                        [](const Sample& s) { return s.label != 0; });
@@ -322,7 +331,7 @@ std::vector<EpochLog> train_stability(const TrainingData& data, const TrainConfi
 std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& config,
                                 const std::string& provenance, const TrainOptions& options) {
   validate_config(config);
-  check_out(options);
+  check_train_outputs(options);
   const VaeTrainConfig& c = config.vae;
   if (data.train.empty()) fail("train vae", "no positive grasps to train on");
   set_torch_threads(options.threads);

@@ -44,34 +44,16 @@ LabelSet read_shard_labels(const std::filesystem::path& file, const LabelReadOpt
   if (label.size() != n)
     fail(file.string(), "dataset 'label' has {} rows, transforms has {}", label.size(), n);
 
-  auto name_of = [&](std::int32_t index) -> const std::string& {
-    if (index < 0 || static_cast<std::size_t>(index) >= contents.object_names.size())
-      fail(file.string(), "dataset 'object_index' holds {}, but objects/name has {} entries", index,
-           contents.object_names.size());
-    return contents.object_names[static_cast<std::size_t>(index)];
-  };
-  std::vector<std::string> present;  // objects with rows, in order of first appearance
+  std::vector<std::int32_t> object_index;
+  std::vector<std::int64_t> grasp_index;
   for (const GraspRecord& r : contents.records) {
-    const std::string& name = name_of(r.object_index);
-    if (std::find(present.begin(), present.end(), name) == present.end()) present.push_back(name);
+    object_index.push_back(r.object_index);
+    grasp_index.push_back(r.grasp_index);
   }
-  std::string object = options.object;
-  if (object.empty()) {
-    if (present.size() > 1)
-      fail(file.string(), "holds grasps of {} objects ({}): choose one with --object NAME",
-           present.size(), join(present));
-    if (!present.empty()) object = present[0];
-  } else if (std::find(present.begin(), present.end(), object) == present.end()) {
-    fail(file.string(), "no grasps of object '{}' (objects/name with grasps: {})", object,
-         present.empty() ? std::string("none") : join(present));
-  }
-
-  std::vector<std::size_t> rows;
-  for (std::size_t i = 0; i < n; ++i)
-    if (name_of(contents.records[i].object_index) == object) rows.push_back(i);
-  std::stable_sort(rows.begin(), rows.end(), [&](std::size_t x, std::size_t y) {
-    return contents.records[x].grasp_index < contents.records[y].grasp_index;
-  });
+  const ObjectRows selected = select_object_rows(file.string(), contents.object_names, object_index,
+                                                 grasp_index, options.object);
+  const std::vector<std::size_t>& rows = selected.rows;
+  const std::string& object = selected.object;
 
   LabelSet set;
   set.file = file;

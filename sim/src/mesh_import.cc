@@ -25,9 +25,10 @@ namespace graspflow::sim {
 namespace {
 
 // Collects the meshes under `node`, applying the accumulated node transforms.
+// `collapsed` counts the triangles lost because scaling and rounding merged their corners.
 void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent, double scale,
              const std::filesystem::path& file, std::vector<NamedMesh>& out,
-             std::set<std::string>& names) {
+             std::set<std::string>& names, std::size_t& collapsed) {
   const aiMatrix4x4 X = parent * node->mTransformation;
   for (unsigned i = 0; i < node->mNumMeshes; ++i) {
     const aiMesh* m = scene->mMeshes[node->mMeshes[i]];
@@ -56,13 +57,16 @@ void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent
       if (face.mNumIndices != 3) continue;
       const Eigen::Vector3i t(remap[face.mIndices[0]], remap[face.mIndices[1]],
                               remap[face.mIndices[2]]);
-      if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;  // collapsed by welding
+      if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {  // collapsed by welding
+        ++collapsed;
+        continue;
+      }
       named.mesh.triangles.push_back(t);
     }
     if (!named.mesh.empty()) out.push_back(std::move(named));
   }
   for (unsigned c = 0; c < node->mNumChildren; ++c)
-    collect(scene, node->mChildren[c], X, scale, file, out, names);
+    collect(scene, node->mChildren[c], X, scale, file, out, names, collapsed);
 }
 
 }  // namespace
@@ -133,7 +137,13 @@ std::vector<NamedMesh> read_mesh_file(const std::filesystem::path& file, double 
     fail(file.string(), "cannot read mesh: {}", importer.GetErrorString());
   std::vector<NamedMesh> meshes;
   std::set<std::string> names;
-  collect(scene, scene->mRootNode, aiMatrix4x4(), scale, file, meshes, names);
+  std::size_t collapsed = 0;
+  collect(scene, scene->mRootNode, aiMatrix4x4(), scale, file, meshes, names, collapsed);
+  if (meshes.empty() && collapsed > 0)
+    fail(file.string(),
+         "all {} triangles collapse to points after scaling by {} (coordinates are kept to a "
+         "nanometre and float precision): wrong scale or units?",
+         collapsed, scale);
   if (meshes.empty()) fail(file.string(), "contains no triangles (empty mesh)");
   return meshes;
 }

@@ -6,7 +6,6 @@
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
-#include <set>
 
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/config.h"
@@ -274,52 +273,109 @@ ObjectModel read_object(const std::filesystem::path& json_path) {
   return object;
 }
 
-void write_object_set(const std::vector<ObjectModel>& objects, const std::filesystem::path& dir) {
-  require_writable_dir(dir, true);
-  // Objects of a set this one replaces, removed once the new index is in place.
-  std::set<std::string> previous;
+bool check_object_set_destination(const std::filesystem::path& dir, bool replace) {
   std::error_code ec;
-  if (std::filesystem::exists(dir / "index.json", ec)) {
-    const json old = parse_json_file(dir / "index.json");
-    if (old.contains("objects") && old["objects"].is_array())
-      for (const auto& e : old["objects"])
-        if (e.contains("name") && e["name"].is_string()) previous.insert(e["name"]);
-  }
+  if (!std::filesystem::exists(dir, ec)) return false;
+  if (!std::filesystem::is_directory(dir, ec)) fail(dir.string(), "exists and is not a folder");
+  if (std::filesystem::is_empty(dir, ec)) return false;
+  if (!std::filesystem::exists(dir / "index.json", ec))
+    fail(dir.string(),
+         "is not empty and holds no object set (no index.json): refusing to write there");
+  if (!replace)
+    fail(dir.string(),
+         "already holds an object set: refusing to replace it (--force replaces it whole, once "
+         "the new set is complete)");
+  return true;
+}
+
+void write_object_set(const std::vector<ObjectModel>& objects, const std::filesystem::path& dir,
+                      bool replace) {
+  const bool existing = check_object_set_destination(dir, replace);
+  // The whole set is written beside `dir` and moved in at the end: `dir` is always one whole
+  // set, the old or the new, and a failed run leaves nothing under its name.
+  AtomicFolder folder(dir);
   json index = json::array();
   for (const auto& object : objects) {
-    write_object(object, dir);
+    write_object(object, folder.temp_path());
     index.push_back({{"name", object.name},
                      {"category", object.category},
                      {"split", object.split},
+                     {"instance_seed", object.instance_seed},
+                     {"geometry_hash", object.geometry_hash()},
                      {"file", object.name + ".json"}});
   }
-  // Last: a set is complete once its index exists.
   json j = {{"format_version", kFormatVersion}, {"objects", index}};
-  write_file_atomically(dir / "index.json", j.dump(2) + "\n");
-  for (const auto& object : objects) previous.erase(object.name);
-  for (const std::string& name : previous)
-    if (name.find('/') == std::string::npos && !name.empty()) {
-      std::filesystem::remove(dir / (name + ".obj"), ec);
-      std::filesystem::remove(dir / (name + ".json"), ec);
-    }
+  write_file_atomically(folder.temp_path() / "index.json", j.dump(2) + "\n");
+  if (existing)
+    folder.commit_replacing();
+  else
+    folder.commit();
 }
 
-std::vector<ObjectModel> read_object_set(const std::filesystem::path& dir) {
-  const std::filesystem::path index_path = dir / "index.json";
-  const json j = parse_json_file(index_path);
+namespace {
+
+// The objects list of an index.json, its version checked.
+json read_index(const std::filesystem::path& index_path) {
+  json j = parse_json_file(index_path);
   const Reader r(j, index_path.string());
   if (const int version = r.get<int>("format_version"); version != kFormatVersion)
     fail(index_path.string(), "field 'format_version' is {}, this build reads {}", version,
          kFormatVersion);
-  const json& list = r.at("objects");
-  if (!list.is_array()) fail(index_path.string(), "field 'objects' must be a list");
+  if (!r.at("objects").is_array()) fail(index_path.string(), "field 'objects' must be a list");
+  return j;
+}
+
+// The index and an object file must describe the same object: a set mixing two runs, or an
+// object file replaced or edited by hand, is refused. Indexes written before instance_seed and
+// geometry_hash were listed are checked on the rest.
+void check_index_entry(const json& index, std::size_t i, const std::filesystem::path& index_path,
+                       const std::filesystem::path& object_file, const ObjectModel& object) {
+  const Reader e = Reader(index, index_path.string()).element("objects", i);
+  auto check = [&](const std::string& field, const std::string& listed, const std::string& held) {
+    if (listed != held)
+      fail(index_path.string(), "field 'objects[{}].{}' is '{}' but {} holds '{}'", i, field,
+           listed, object_file.string(), held);
+  };
+  check("name", e.get<std::string>("name"), object.name);
+  check("category", e.get<std::string>("category"), object.category);
+  check("split", e.get<std::string>("split"), object.split);
+  const json& entry = index["objects"][i];
+  if (entry.contains("instance_seed"))
+    check("instance_seed", std::to_string(e.get<std::uint64_t>("instance_seed")),
+          std::to_string(object.instance_seed));
+  if (entry.contains("geometry_hash"))
+    check("geometry_hash", e.get<std::string>("geometry_hash"), object.geometry_hash());
+}
+
+// An object file read on its own: if it sits in a set, the set's index must list and agree
+// with it.
+ObjectModel read_listed_object(const std::filesystem::path& json_path) {
+  ObjectModel object = read_object(json_path);
+  const std::filesystem::path index_path = json_path.parent_path() / "index.json";
+  std::error_code ec;
+  if (!std::filesystem::exists(index_path, ec)) return object;
+  const json index = read_index(index_path);
+  const json& list = index["objects"];
+  for (std::size_t i = 0; i < list.size(); ++i)
+    if (list[i].is_object() && list[i].contains("file") &&
+        list[i]["file"] == json_path.filename().string()) {
+      check_index_entry(index, i, index_path, json_path, object);
+      return object;
+    }
+  fail(index_path.string(), "does not list {}, which lies in its set", json_path.string());
+}
+
+}  // namespace
+
+std::vector<ObjectModel> read_object_set(const std::filesystem::path& dir) {
+  const std::filesystem::path index_path = dir / "index.json";
+  const json index = read_index(index_path);
+  const Reader r(index, index_path.string());
   std::vector<ObjectModel> objects;
-  for (std::size_t i = 0; i < list.size(); ++i) {
-    const Reader e = r.element("objects", i);
-    ObjectModel object = read_object(dir / e.get<std::string>("file"));
-    if (object.name != e.get<std::string>("name"))
-      fail(index_path.string(), "field 'objects[{}].name' is '{}' but the file holds '{}'", i,
-           e.get<std::string>("name"), object.name);
+  for (std::size_t i = 0; i < index["objects"].size(); ++i) {
+    const std::filesystem::path file = dir / r.element("objects", i).get<std::string>("file");
+    ObjectModel object = read_object(file);
+    check_index_entry(index, i, index_path, file, object);
     objects.push_back(std::move(object));
   }
   return objects;
@@ -328,14 +384,14 @@ std::vector<ObjectModel> read_object_set(const std::filesystem::path& dir) {
 ObjectModel load_object(const std::string& spec, double scale) {
   const std::filesystem::path path(spec);
   std::error_code ec;
-  if (path.extension() == ".json") return read_object(path);
+  if (path.extension() == ".json") return read_listed_object(path);
   if (std::filesystem::is_regular_file(path, ec)) {
     MeshImportOptions options;
     options.scale = scale;
     return import_mesh(path, options).object;
   }
   const std::filesystem::path json_path = path.string() + ".json";
-  if (std::filesystem::is_regular_file(json_path, ec)) return read_object(json_path);
+  if (std::filesystem::is_regular_file(json_path, ec)) return read_listed_object(json_path);
   fail(spec, "no such object: not an object .json, a mesh file, or DIR/NAME of an object set");
 }
 

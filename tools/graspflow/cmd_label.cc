@@ -27,7 +27,8 @@ struct LabelOptions {
   ObjectSource objects;
   std::string config_file;
   int grasps_per_object = 0;  // 0: from the config
-  std::int64_t seed = -1;     // -1: from the config
+  std::uint64_t seed = 0;
+  bool seed_given = false;  // else from the config
   int shard_size = 0;
   std::string shards_dir;
   int threads = 0;
@@ -103,11 +104,27 @@ void print_summary(const sim::LabelRunSummary& s, int threads) {
                 100.0 * counts.first / std::max<std::uint64_t>(counts.second, 1));
 }
 
+// A dataset of more shards than this is refused before anything is written: a resume looks at
+// every shard of the plan, and a folder of millions of files is a mistake (a shard size of 1).
+constexpr std::uint64_t kMaxShards = 100000;
+
+void check_shard_plan(const sim::LabelConfig& config, std::size_t object_count) {
+  const auto per_object = static_cast<std::uint64_t>(config.grasps_per_object);
+  const auto shard_size = static_cast<std::uint64_t>(config.shards.shard_size);
+  const std::uint64_t total = per_object * object_count;  // both at most 1e8 and a set's size
+  const std::uint64_t shards = (total + shard_size - 1) / shard_size;
+  if (shards > kMaxShards)
+    fail("--shard-size",
+         "{} objects x {} grasps in shards of {} would be {} shards, more than {}: give a larger "
+         "--shard-size (or shards.shard_size)",
+         object_count, per_object, shard_size, shards, kMaxShards);
+}
+
 void run_label(const LabelOptions& options) {
   sim::LabelConfig config;
   if (!options.config_file.empty()) config = load_config<sim::LabelConfig>(options.config_file);
   if (options.grasps_per_object > 0) config.grasps_per_object = options.grasps_per_object;
-  if (options.seed >= 0) config.seed = static_cast<std::uint64_t>(options.seed);
+  if (options.seed_given) config.seed = options.seed;
   if (options.shard_size > 0) config.shards.shard_size = options.shard_size;
   validate_config(config);
   const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
@@ -119,8 +136,14 @@ void run_label(const LabelOptions& options) {
   if (!options.poses_file.empty()) {
     // Given poses on one object.
     if (options.out_file.empty()) fail("label", "--poses needs --out FILE.h5");
+    // A shard names each row's object: only the rows of the object labeled are taken, and a
+    // file of several objects needs --object (refused first, naming the objects it holds).
+    bool names_objects = false;
+    std::vector<Pose> poses =
+        sim::read_object_poses(options.poses_file, options.object_name, &names_objects);
     std::vector<sim::ObjectModel> one{load_one_object(options.objects, options.object_name)};
-    const std::vector<Pose> poses = sim::read_grasp_poses(options.poses_file);
+    if (names_objects && one[0].name != options.object_name)  // --mesh, or a set of one object
+      poses = sim::read_object_poses(options.poses_file, one[0].name);
     if (poses.empty()) fail(options.poses_file, "holds no grasp poses");
     for (int k : options.trace)
       if (k < 0 || k >= static_cast<int>(poses.size()))
@@ -148,10 +171,12 @@ void run_label(const LabelOptions& options) {
   }
   if (options.shards_dir.empty()) fail("label", "give --shards DIR (or --poses FILE --out FILE)");
   // --object NAME labels that one object of the set (as with --poses); otherwise all of them.
-  sim::Labeler labeler(options.object_name.empty()
-                           ? load_objects(options.objects)
-                           : std::vector{load_one_object(options.objects, options.object_name)},
-                       config);
+  std::vector<sim::ObjectModel> objects =
+      options.object_name.empty()
+          ? load_objects(options.objects)
+          : std::vector{load_one_object(options.objects, options.object_name)};
+  check_shard_plan(config, objects.size());
+  sim::Labeler labeler(std::move(objects), config);
   const sim::LabelRunSummary summary = sim::label_dataset(
       labeler, {options.shards_dir, options.shard_index, options.shard_count, !options.quiet});
   print_summary(summary, threads);
@@ -170,25 +195,34 @@ void add_label_command(CLI::App& app) {
                   "Label config YAML (default: built-in, as "
                   "configs/label.yaml)")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--grasps-per-object,-n", options->grasps_per_object,
-                  "Candidates per object (overrides the config)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--seed", options->seed, "Random seed (overrides the config)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--shard-size", options->shard_size, "Grasps per shard (overrides the config)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--shards", options->shards_dir,
-                  "Output folder of shards; rerunning resumes, skipping complete shards");
+  CLI::Option* per_object = cmd->add_option("--grasps-per-object,-n", options->grasps_per_object,
+                                            "Candidates per object (overrides the config)")
+                                ->check(CLI::PositiveNumber);
+  CLI::Option* seed =
+      cmd->add_option("--seed", options->seed, "Random seed (overrides the config)");
+  CLI::Option* shard_size = cmd->add_option("--shard-size", options->shard_size,
+                                            "Grasps per shard (overrides the config)")
+                                ->check(CLI::PositiveNumber);
+  CLI::Option* shards =
+      cmd->add_option("--shards", options->shards_dir,
+                      "Output folder of shards; rerunning resumes, skipping complete shards");
   cmd->add_option("--threads,-j", options->threads, "Worker threads (default: all cores)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--shard-index", options->shard_index,
-                  "Label only shards s with s % shard-count == shard-index (cluster tasks)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--shard-count", options->shard_count, "Number of tasks sharing the dataset")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--poses", options->poses_file,
-                  "Label these poses instead (graspflow grasp file, shard or ACRONYM file)")
-      ->check(CLI::ExistingFile);
+  CLI::Option* shard_index =
+      cmd->add_option("--shard-index", options->shard_index,
+                      "Label only shards s with s % shard-count == shard-index (cluster tasks)")
+          ->check(CLI::NonNegativeNumber);
+  CLI::Option* shard_count =
+      cmd->add_option("--shard-count", options->shard_count, "Number of tasks sharing the dataset")
+          ->check(CLI::PositiveNumber);
+  CLI::Option* poses =
+      cmd->add_option("--poses", options->poses_file,
+                      "Label these poses instead (graspflow grasp file, shard or ACRONYM file; a "
+                      "file of several objects' grasps needs --object)")
+          ->check(CLI::ExistingFile);
+  // Options of a dataset run mean nothing with --poses: refused rather than ignored.
+  for (CLI::Option* dataset_option : {shards, per_object, shard_size, shard_index, shard_count})
+    poses->excludes(dataset_option);
   cmd->add_option("--object", options->object_name,
                   "With --objects: label only this object of the set (with --poses: which object)");
   cmd->add_option("--out", options->out_file, "With --poses: output file (shard layout)");
@@ -199,7 +233,10 @@ void add_label_command(CLI::App& app) {
   cmd->add_option("--trace-dir", options->trace_dir,
                   "Folder of trace-K.h5 / trace-K.png (default: the folder of --out)");
   cmd->add_flag("--quiet,-q", options->quiet, "No progress display");
-  cmd->callback([options] { run_guarded("label", [&] { run_label(*options); }); });
+  cmd->callback([options, seed] {
+    options->seed_given = seed->count() > 0;
+    run_guarded("label", [&] { run_label(*options); });
+  });
 }
 
 }  // namespace graspflow::cli

@@ -23,19 +23,9 @@ struct ObjectsOptions {
   std::uint64_t seed = 0;
   std::string mesh;
   double scale = 1.0;
+  bool force = false;
   sim::DecompositionOptions decomposition;
 };
-
-// Writing into a folder that holds something else than an object set could mix two data sets:
-// refuse unless the folder is empty or already an object set (index.json).
-void check_output_dir(const std::filesystem::path& dir) {
-  std::error_code ec;
-  if (!std::filesystem::exists(dir, ec)) return;
-  if (!std::filesystem::is_directory(dir, ec)) fail(dir.string(), "exists and is not a folder");
-  if (std::filesystem::is_empty(dir, ec) || std::filesystem::exists(dir / "index.json", ec)) return;
-  fail(dir.string(),
-       "is not empty and holds no object set (no index.json): refusing to write there");
-}
 
 void print_set_summary(const std::vector<sim::ObjectModel>& objects, double seconds,
                        const std::filesystem::path& dir) {
@@ -72,7 +62,7 @@ void run_objects(const ObjectsOptions& opt, bool seed_given) {
   if (seed_given) config.seed = opt.seed;
   sim::check_object_set_config(config);
   const std::filesystem::path dir(opt.out);
-  check_output_dir(dir);
+  sim::check_object_set_destination(dir, opt.force);  // before the work; checked again at the end
 
   if (!opt.mesh.empty()) {
     sim::MeshImportOptions import;
@@ -82,7 +72,7 @@ void run_objects(const ObjectsOptions& opt, bool seed_given) {
     import.decomposition = opt.decomposition;
     // Everything is computed before the first file is written: a bad mesh leaves no output.
     const sim::ImportedObject imported = sim::import_mesh(opt.mesh, import);
-    sim::write_object_set({imported.object}, dir);
+    sim::write_object_set({imported.object}, dir, opt.force);
     const auto& r = imported.report;
     const auto& o = imported.object;
     std::printf("%s: %zu mesh(es), %zu triangles, method %s\n", opt.mesh.c_str(), r.mesh_count,
@@ -100,7 +90,7 @@ void run_objects(const ObjectsOptions& opt, bool seed_given) {
     return;
   }
   const std::vector<sim::ObjectModel> objects = sim::generate_object_set(config);
-  sim::write_object_set(objects, dir);
+  sim::write_object_set(objects, dir, opt.force);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   print_set_summary(objects, seconds, dir);
@@ -114,8 +104,12 @@ void add_objects_command(CLI::App& app) {
       "objects",
       "Generate the built-in object set (10 categories, seeded), or import one mesh file, into "
       "DIR as <name>.obj (one mesh per convex part) + <name>.json (metadata) + index.json");
-  cmd->add_option("--out", opt->out, "Output folder (created; must be empty or an object set)")
+  cmd->add_option("--out", opt->out,
+                  "Output folder (created whole once complete; if it exists it must be empty, or "
+                  "an object set and --force given)")
       ->required();
+  cmd->add_flag("--force", opt->force,
+                "Replace the object set in --out (the new set is swapped in whole once complete)");
   cmd->add_option("--config", opt->config,
                   "YAML object set config (default: built-in defaults = configs/objects.yaml)");
   CLI::Option* seed =

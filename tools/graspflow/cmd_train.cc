@@ -82,6 +82,12 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 void run_train(const std::string& model, const TrainArgs& a) {
   const learn::TrainConfig config = train_config(a);
   if (a.out.empty()) fail("train", "give --out MODEL.pt");
+  learn::TrainOptions options;
+  options.out = a.out;
+  options.log_csv = a.log;
+  options.threads = a.threads;
+  options.progress = !a.quiet;
+  learn::check_train_outputs(options);  // before hours of work, not after
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                             static_cast<std::size_t>(a.threads));
   auto t0 = std::chrono::steady_clock::now();
@@ -104,11 +110,6 @@ void run_train(const std::string& model, const TrainArgs& a) {
   std::printf("data: %zu objects, %zu training grasps (%zu mined), %zu validation grasps\n",
               data.objects.size(), data.train.size(), mined, data.validation.size());
   t0 = std::chrono::steady_clock::now();
-  learn::TrainOptions options;
-  options.out = a.out;
-  options.log_csv = a.log;
-  options.threads = a.threads;
-  options.progress = !a.quiet;
   const std::string prov = provenance(model.c_str(), config, data, a, mined);
   const auto log = vae ? learn::train_vae(data, config, prov, options)
                        : learn::train_stability(data, config, prov, options);

@@ -1,6 +1,8 @@
 // graspflow: grasp dataset generation in simulation and grasp refinement benchmarks.
+#include <charconv>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 
 #include "commands.h"
 #include "graspflow/core/error.h"
@@ -17,6 +19,47 @@ void run_guarded(const std::string& command, const std::function<void()>& body) 
   }
 }
 
+namespace {
+
+// CLI11 2.1 reads integers with strtoll/strtoull in base 0: it clamps values beyond 64 bits,
+// wraps "-1" into an unsigned option and reads "010" as octal. This check runs first on every
+// integer option's text: decimal digits (a leading '-' only for signed options) within 64 bits,
+// rewritten to plain decimal for CLI11's conversion, which then refuses values too large for
+// narrower types. Returns the problem, or "" when the text is a valid integer.
+template <class T>
+std::string strict_integer(std::string& text) {
+  T value{};
+  const char* end = text.data() + text.size();
+  const auto [stop, ec] = std::from_chars(text.data(), end, value);
+  const std::string range = fmt::format("an integer from {} to {}", std::numeric_limits<T>::min(),
+                                        std::numeric_limits<T>::max());
+  if (ec == std::errc::result_out_of_range) return fmt::format("{} is not {}", text, range);
+  if (ec != std::errc() || stop != end || text.empty())
+    return fmt::format("'{}' is not {} (decimal digits only)", text, range);
+  text = std::to_string(value);
+  return "";
+}
+
+bool has_type(const std::string& type_name, const std::string& type) {
+  return type_name.starts_with(type) &&
+         (type_name.size() == type.size() || type_name[type.size()] == ':' ||
+          type_name[type.size()] == ' ');
+}
+
+// Adds strict_integer to every integer option of `app` and its subcommands.
+void check_integer_options(CLI::App& app) {
+  for (CLI::Option* option : app.get_options()) {
+    const std::string type = option->get_type_name();
+    if (has_type(type, "UINT"))
+      option->check(CLI::Validator(strict_integer<std::uint64_t>, ""));
+    else if (has_type(type, "INT"))
+      option->check(CLI::Validator(strict_integer<std::int64_t>, ""));
+  }
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))
+    check_integer_options(*sub);
+}
+
+}  // namespace
 }  // namespace graspflow::cli
 
 int main(int argc, char** argv) {
@@ -40,6 +83,13 @@ int main(int argc, char** argv) {
   graspflow::cli::add_merge_command(app);
   graspflow::cli::add_slurm_command(app);
   graspflow::cli::add_compare_command(app);
-  CLI11_PARSE(app, argc, argv);
+  graspflow::cli::check_integer_options(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // CLI11 prints the message (or the help); every command-line error exits 1, as errors
+    // found later do (README: one exit status for bad input).
+    return app.exit(e) == 0 ? 0 : 1;
+  }
   return 0;
 }

@@ -199,6 +199,10 @@ struct TrainOptions {
   bool progress = true;
 };
 
+// Fails (naming the path) unless the model, its checkpoint (out + ".checkpoint.pt") and the log
+// can be written: none may be an existing folder, their folders are created and writable.
+void check_train_outputs(const TrainOptions& options);
+
 // Trains, writes the best-validation epoch's model to options.out (the latest epoch goes to
 // out + ".checkpoint.pt" after every epoch) and the log. Deterministic for a seed and thread
 // count.

@@ -18,8 +18,19 @@ void write_object(const ObjectModel& object, const std::filesystem::path& dir);
 // Reads an object from its .json file (the .obj beside it holds the geometry).
 ObjectModel read_object(const std::filesystem::path& json_path);
 
-// Writes every object and index.json.
-void write_object_set(const std::vector<ObjectModel>& objects, const std::filesystem::path& dir);
+// Writes every object and index.json (which lists each object's name, category, split, instance
+// seed, geometry hash and file) as a whole: into a temporary folder beside `dir`, moved onto `dir`
+// once complete (core/atomic_file.h AtomicFolder), so `dir` never holds a partial or mixed set
+// and a failed run leaves nothing under its name. `dir` may be missing or an empty folder; a
+// folder holding an object set is replaced only if `replace` (swapped in one step); any other
+// non-empty folder is refused.
+void write_object_set(const std::vector<ObjectModel>& objects, const std::filesystem::path& dir,
+                      bool replace = false);
+// The check write_object_set makes first, for callers that want it before computing the set:
+// returns whether `dir` holds a set (to be replaced), fails if it may not be written.
+bool check_object_set_destination(const std::filesystem::path& dir, bool replace);
+// Reads index.json and every object it lists; fails, naming index.json, the field and the object
+// file, when a file disagrees with the index.
 std::vector<ObjectModel> read_object_set(const std::filesystem::path& dir);
 
 // Resolves a user's object argument: an object .json, a mesh file of any format assimp reads
