@@ -110,10 +110,10 @@ TEST(LabelCommand, BadInputIsOneClearErrorAndNoShard) {
        "'1e3' is not an integer", true},
       {"label --objects " + objects + " --object box_a --poses " + (tmp / "dup.yaml").string() +
            " --out " + (tmp / "s12" / "out.h5").string() + " --shards " + (tmp / "s12").string(),
-       "--poses excludes --shards", true},
+       "--shards excludes --poses", true},
       {"label --objects " + objects + " --object box_a --poses " + (tmp / "dup.yaml").string() +
            " --out " + (tmp / "s13" / "out.h5").string() + " -n 5",
-       "--poses excludes --grasps-per-object", true},
+       "--grasps-per-object excludes --poses", true},
   };
   if (!root)
     cases.push_back(

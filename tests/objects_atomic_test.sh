@@ -22,7 +22,7 @@ say() { echo "objects_atomic_test: $*"; }
 die() { echo "objects_atomic_test: $*" >&2; exit 1; }
 
 cat >"$work/objects.yaml" <<YAML
-instances_per_category: 6
+instances_per_category: 16
 unseen_per_category: 1
 categories: [box, cylinder, mug, bowl]
 YAML
@@ -30,10 +30,13 @@ objects=("$graspflow" objects --config "$work/objects.yaml")
 start_ms=$(date +%s%3N)
 "${objects[@]}" --seed 7 --out "$work/seven" >/dev/null
 full_ms=$(($(date +%s%3N) - start_ms))
+start_ms=$(date +%s%3N)
+"$graspflow" config objects >/dev/null
+startup_ms=$(($(date +%s%3N) - start_ms))
 "${objects[@]}" --seed 8 --out "$work/eight" >/dev/null
 diff -rq "$work/seven" "$work/eight" >/dev/null && die "seeds 7 and 8 gave the same set"
 files=$(ls "$work/seven" | wc -l)
-say "a set of $files files takes $full_ms ms; $points kill points"
+say "a set of $files files takes $full_ms ms (startup $startup_ms ms); $points kill points"
 
 # (3) An existing set is refused without --force and left as it was.
 cp -a "$work/seven" "$work/kept"
@@ -47,11 +50,11 @@ diff -r "$work/seven" "$work/kept" >/dev/null || die "the refused run changed th
 whole() {
   local dir=$1 allow_absent=$2
   if [[ ! -e $dir ]]; then
-    [[ $allow_absent == absent ]] && { echo absent; return; }
+    [[ $allow_absent == absent ]] && { echo "nothing"; return; }
     die "$dir is gone"
   fi
-  diff -r "$work/seven" "$dir" >/dev/null 2>&1 && { echo old; return; }
-  diff -r "$work/eight" "$dir" >/dev/null 2>&1 && { echo new; return; }
+  diff -r "$work/seven" "$dir" >/dev/null 2>&1 && { echo "the old set"; return; }
+  diff -r "$work/eight" "$dir" >/dev/null 2>&1 && { echo "the new set"; return; }
   ls "$dir" >&2
   die "$dir is neither the old set nor the new one (a mixed or partial set)"
 }
@@ -60,7 +63,7 @@ whole() {
 RANDOM=1
 declare -A seen=()
 for ((k = 0; k < points; k++)); do
-  delay_ms=$((RANDOM % (full_ms + 1)))
+  delay_ms=$((startup_ms + RANDOM % (full_ms - startup_ms + 1)))
   rm -rf "$work/run" "$work"/run.*
   if ((k % 2 == 0)); then
     cp -a "$work/seven" "$work/run"
@@ -75,10 +78,12 @@ for ((k = 0; k < points; k++)); do
   kill -9 "$pid" 2>/dev/null || true
   wait "$pid" 2>/dev/null || true
   if [[ $mode == replace ]]; then state=$(whole "$work/run" present); else state=$(whole "$work/run" absent); fi
-  seen[$mode-$state]=1
-  say "kill $((k + 1)) at $delay_ms ms ($mode): the folder holds the $state set"
+  seen[$mode: $state]=1
+  partial=$(find "$work" -maxdepth 2 -path "$work/run.tmp.*" -type f | wc -l)
+  say "kill $((k + 1)) at $delay_ms ms ($mode): the final name holds: $state" \
+    "($partial files of a killed temporary folder beside it)"
 done
-say "states seen: ${!seen[*]}"
+say "outcomes seen: $(printf "[%s] " "${!seen[@]}")"
 
 # (2) A full disk.
 total_kb=$(du -sk "$work/seven" | cut -f1)
@@ -98,13 +103,13 @@ cp -a "$work/seven" "$mnt/set"
 rc=0
 "${objects[@]}" --seed 8 --out "$mnt/set" --force >/dev/null 2>"$work/err" || rc=$?
 ((rc == 1)) || die "a replacement on a full disk exited $rc, expected 1: $(cat "$work/err")"
-[[ $(whole "$mnt/set" present) == old ]] || die "the failed replacement changed the old set"
+[[ $(whole "$mnt/set" present) == "the old set" ]] || die "the failed replacement changed the old set"
 leftovers=$(ls "$mnt" | grep -v '^set$' || true)
 [[ -z $leftovers ]] || die "left behind on the full disk: $leftovers"
 say "replacement on a full disk: the old set is intact"
 
 as_root mount -o remount,size=$((total_kb * 4))k "$mnt"
 "${objects[@]}" --seed 8 --out "$mnt/set" --force >/dev/null
-[[ $(whole "$mnt/set" present) == new ]] || die "the replacement did not complete"
+[[ $(whole "$mnt/set" present) == "the new set" ]] || die "the replacement did not complete"
 [[ $(ls "$mnt") == set ]] || die "left beside the set: $(ls "$mnt")"
 say "disk grown: the replacement completed, nothing left beside it"
