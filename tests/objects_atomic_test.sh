@@ -78,7 +78,7 @@ for ((k = 0; k < points; k++)); do
   kill -9 "$pid" 2>/dev/null || true
   wait "$pid" 2>/dev/null || true
   if [[ $mode == replace ]]; then state=$(whole "$work/run" present); else state=$(whole "$work/run" absent); fi
-  seen[$mode: $state]=1
+  seen["$mode: $state"]=1
   partial=$(find "$work" -maxdepth 2 -path "$work/run.tmp.*" -type f | wc -l)
   say "kill $((k + 1)) at $delay_ms ms ($mode): the final name holds: $state" \
     "($partial files of a killed temporary folder beside it)"
