@@ -167,6 +167,18 @@ TEST(LabelCommand, AnAbsurdShardPlanIsRefusedUpFront) {
   const std::string err = read_bytes(tmp / "err");
   EXPECT_NE(err.find("would be 200000000 shards, more than 100000"), std::string::npos) << err;
   EXPECT_FALSE(has_shards(tmp / "shards"));
+  // The same plan as a Slurm job array.
+  const std::string slurm = fmt::format(
+      "timeout 60 {} slurm label --objects {} -n 100000000 --shard-size 1 --tasks 2 --shards {} "
+      "--dry-run >{} 2>{}",
+      GRASPFLOW_BIN, (tmp / "objects").string(), (tmp / "shards").string(),
+      (tmp / "out").string(), (tmp / "err").string());
+  const int slurm_status = std::system(slurm.c_str());
+  ASSERT_TRUE(WIFEXITED(slurm_status));
+  EXPECT_EQ(WEXITSTATUS(slurm_status), 1);
+  EXPECT_NE(read_bytes(tmp / "err").find("would be 200000000 shards"), std::string::npos)
+      << read_bytes(tmp / "err");
+  EXPECT_FALSE(fs::exists(tmp / "shards" / "slurm"));
 }
 
 // The rows of `object` in a shard, in grasp_index order (as compare and label --poses take them).

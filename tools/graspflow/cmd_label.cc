@@ -104,22 +104,6 @@ void print_summary(const sim::LabelRunSummary& s, int threads) {
                 100.0 * counts.first / std::max<std::uint64_t>(counts.second, 1));
 }
 
-// A dataset of more shards than this is refused before anything is written: a resume looks at
-// every shard of the plan, and a folder of millions of files is a mistake (a shard size of 1).
-constexpr std::uint64_t kMaxShards = 100000;
-
-void check_shard_plan(const sim::LabelConfig& config, std::size_t object_count) {
-  const auto per_object = static_cast<std::uint64_t>(config.grasps_per_object);
-  const auto shard_size = static_cast<std::uint64_t>(config.shards.shard_size);
-  const std::uint64_t total = per_object * object_count;  // both at most 1e8 and a set's size
-  const std::uint64_t shards = (total + shard_size - 1) / shard_size;
-  if (shards > kMaxShards)
-    fail("--shard-size",
-         "{} objects x {} grasps in shards of {} would be {} shards, more than {}: give a larger "
-         "--shard-size (or shards.shard_size)",
-         object_count, per_object, shard_size, shards, kMaxShards);
-}
-
 void run_label(const LabelOptions& options) {
   sim::LabelConfig config;
   if (!options.config_file.empty()) config = load_config<sim::LabelConfig>(options.config_file);
@@ -175,7 +159,7 @@ void run_label(const LabelOptions& options) {
       options.object_name.empty()
           ? load_objects(options.objects)
           : std::vector{load_one_object(options.objects, options.object_name)};
-  check_shard_plan(config, objects.size());
+  check_shard_plan(objects.size(), config.grasps_per_object, config.shards.shard_size);
   sim::Labeler labeler(std::move(objects), config);
   const sim::LabelRunSummary summary = sim::label_dataset(
       labeler, {options.shards_dir, options.shard_index, options.shard_count, !options.quiet});
@@ -183,6 +167,17 @@ void run_label(const LabelOptions& options) {
 }
 
 }  // namespace
+
+void check_shard_plan(std::size_t object_count, std::uint64_t grasps_per_object,
+                      std::uint64_t shard_size) {
+  const std::uint64_t total = grasps_per_object * object_count;  // at most 1e8 x a set's size
+  const std::uint64_t shards = (total + shard_size - 1) / shard_size;
+  if (shards > kMaxShards)
+    fail("--shard-size",
+         "{} objects x {} grasps in shards of {} would be {} shards, more than {}: give a larger "
+         "--shard-size (or shards.shard_size)",
+         object_count, grasps_per_object, shard_size, shards, kMaxShards);
+}
 
 void add_label_command(CLI::App& app) {
   auto options = std::make_shared<LabelOptions>();

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <string>
@@ -29,6 +30,13 @@ std::vector<sim::ObjectModel> load_objects(const ObjectSource& source);
 // Loads one object: the --mesh, or the object `name` of the --objects set (a set of one object
 // needs no name). Errors name the folder and list a few known names.
 sim::ObjectModel load_one_object(const ObjectSource& source, const std::string& name);
+
+// A dataset plan of more shards than this is refused before anything is written: a resume looks
+// at every shard of the plan, and a folder of millions of files is a mistake (a shard size of 1).
+inline constexpr std::uint64_t kMaxShards = 100000;
+// Fails, naming --shard-size and the numbers, if the plan has more than kMaxShards shards.
+void check_shard_plan(std::size_t object_count, std::uint64_t grasps_per_object,
+                      std::uint64_t shard_size);
 
 void add_objects_command(CLI::App& app);
 void add_label_command(CLI::App& app);
