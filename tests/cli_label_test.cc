@@ -141,15 +141,16 @@ TEST(CommandLine, HelpAndVersionExitZeroAndEveryCommandsUsageErrorsExitOne) {
   EXPECT_EQ(run_graspflow("--help", &err, &out), 0) << err;
   EXPECT_EQ(run_graspflow("label --help", &err, &out), 0) << err;
   EXPECT_EQ(run_graspflow("--version", &err, &out), 0) << err;
+  const std::string x = (tmp / "x").string();
   for (const std::string& args :
        {std::string("objects"), std::string("nonsense"),
-        std::string("objects --out x --seed 18446744073709551616"),
-        std::string("objects --out x --seed 007x"),
-        std::string("render --mesh x --width 99999999999 --out y"), std::string("compare")}) {
+        "objects --out " + x + " --seed 18446744073709551616",
+        "objects --out " + x + " --seed 007x",
+        "render --mesh " + x + " --width 99999999999 --out " + x, std::string("compare")}) {
     EXPECT_EQ(run_graspflow(args, &err), 1) << args;
     EXPECT_FALSE(err.empty()) << args;
   }
-  EXPECT_FALSE(fs::exists("x"));
+  EXPECT_FALSE(fs::exists(tmp / "x"));  // the objects runs wrote nothing
 }
 
 // An absurd plan (here 2 x 10^8 shards of one grasp) is refused before any work, not probed shard
@@ -171,8 +172,8 @@ TEST(LabelCommand, AnAbsurdShardPlanIsRefusedUpFront) {
   const std::string slurm = fmt::format(
       "timeout 60 {} slurm label --objects {} -n 100000000 --shard-size 1 --tasks 2 --shards {} "
       "--dry-run >{} 2>{}",
-      GRASPFLOW_BIN, (tmp / "objects").string(), (tmp / "shards").string(),
-      (tmp / "out").string(), (tmp / "err").string());
+      GRASPFLOW_BIN, (tmp / "objects").string(), (tmp / "shards").string(), (tmp / "out").string(),
+      (tmp / "err").string());
   const int slurm_status = std::system(slurm.c_str());
   ASSERT_TRUE(WIFEXITED(slurm_status));
   EXPECT_EQ(WEXITSTATUS(slurm_status), 1);
