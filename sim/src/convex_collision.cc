@@ -9,6 +9,8 @@
 #include <limits>
 #include <mutex>
 #include <optional>
+#include <shared_mutex>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -42,20 +44,68 @@ struct Box {
   }
 };
 
+// What the contacts need of a convex mesh, in its geom frame (whose origin, the mesh's
+// centroid, lies inside the hull): its distinct face planes (unit outward normal n and offset,
+// n . x = offset on the face) and its distinct edge directions. The meshes of a registered model
+// are computed once; round parts have many parallel edges (a 32-sided cylinder: 186 edges, 33
+// directions), and the edge axes are most of the cost.
+struct MeshGeometry {
+  std::vector<std::pair<Vec3, double>> planes_M;
+  std::vector<Vec3> edge_directions_M;
+
+  MeshGeometry(const mjModel* m, int id) {
+    auto vertex = [&](int i) {
+      const float* v = m->mesh_vert + 3 * (m->mesh_vertadr[id] + i);
+      return Vec3(v[0], v[1], v[2]);
+    };
+    for (int f = 0; f < m->mesh_facenum[id]; ++f) {
+      const int* v = m->mesh_face + 3 * (m->mesh_faceadr[id] + f);
+      const Vec3 a = vertex(v[0]);
+      Vec3 n = (vertex(v[1]) - a).cross(vertex(v[2]) - a);
+      if (!(n.norm() > 0)) continue;  // degenerate
+      if (n.dot(a) < 0) n = -n;
+      n.normalize();
+      const double offset = n.dot(a);
+      const bool known = std::any_of(planes_M.begin(), planes_M.end(), [&](const auto& plane) {
+        return plane.first.dot(n) > 1 - 1e-12 && std::abs(plane.second - offset) < 1e-12;
+      });
+      if (!known) planes_M.emplace_back(n, offset);
+      for (int e = 0; e < 3; ++e) {
+        const Vec3 edge = vertex(v[(e + 1) % 3]) - vertex(v[e]);
+        if (!(edge.norm() > 0)) continue;
+        const Vec3 d = edge.normalized();
+        const bool parallel =
+            std::any_of(edge_directions_M.begin(), edge_directions_M.end(),
+                        [&](const Vec3& known_d) { return known_d.cross(d).norm() < 1e-9; });
+        if (!parallel) edge_directions_M.push_back(d);
+      }
+    }
+  }
+};
+
+// The meshes of the models that Worlds registered, so that no collision call recomputes them.
+struct Registry {
+  std::shared_mutex mutex;
+  std::unordered_map<const mjModel*, std::vector<MeshGeometry>> models;
+};
+Registry& registry() {
+  static Registry instance;
+  return instance;
+}
+
 // A convex mesh geom (MuJoCo collides a mesh as the convex hull of its vertices; our objects'
 // parts are convex hulls already, so their faces are the hull's).
 struct Mesh {
   const mjModel* m;
   int id;
   Placed pose;
+  const MeshGeometry& geometry;
 
   int vertex_count() const { return m->mesh_vertnum[id]; }
-  int face_count() const { return m->mesh_facenum[id]; }
   Vec3 vertex_M(int i) const {
     const float* v = m->mesh_vert + 3 * (m->mesh_vertadr[id] + i);
     return {v[0], v[1], v[2]};
   }
-  const int* face(int f) const { return m->mesh_face + 3 * (m->mesh_faceadr[id] + f); }
   Vec3 vertex_W(int i) const { return pose.p_W + pose.R_W * vertex_M(i); }
   // The mesh's extent along unit n: [lo, hi].
   std::pair<double, double> interval(const Vec3& n) const {
@@ -69,16 +119,13 @@ struct Mesh {
     const double offset = n.dot(pose.p_W);
     return {lo + offset, hi + offset};
   }
-  // Face f's plane in the world: unit outward normal and offset (n . x = offset on it); nothing
-  // for a degenerate face. The geom frame's origin (the mesh's centroid) lies inside the hull.
-  std::optional<std::pair<Vec3, double>> face_plane_W(int f) const {
-    const int* v = face(f);
-    const Vec3 a = vertex_M(v[0]);
-    Vec3 n_M = (vertex_M(v[1]) - a).cross(vertex_M(v[2]) - a);
-    if (!(n_M.norm() > 0)) return std::nullopt;
-    if (n_M.dot(a) < 0) n_M = -n_M;
-    const Vec3 n_W = pose.R_W * n_M.normalized();
-    return std::pair{n_W, n_W.dot(pose.p_W + pose.R_W * a)};
+  // The face planes in the world: unit outward normal and offset.
+  template <class F>
+  void for_each_plane_W(F&& visit) const {
+    for (const auto& [n_M, offset_M] : geometry.planes_M) {
+      const Vec3 n_W = pose.R_W * n_M;
+      if (!visit(n_W, offset_M + n_W.dot(pose.p_W))) return;
+    }
   }
 };
 
@@ -108,22 +155,16 @@ std::optional<std::pair<double, Vec3>> least_overlap(const Box& box, const Mesh&
   };
   for (int k = 0; k < 3; ++k)
     if (!consider(box.pose.R_W.col(k))) return std::nullopt;
-  for (int f = 0; f < mesh.face_count(); ++f) {
-    const auto plane = mesh.face_plane_W(f);
-    if (plane && !consider(plane->first)) return std::nullopt;
-  }
-  for (int f = 0; f < mesh.face_count(); ++f) {
-    const int* v = mesh.face(f);
-    for (int e = 0; e < 3; ++e) {
-      const int i = v[e], j = v[(e + 1) % 3];
-      if (i > j) continue;  // each edge of a closed triangle mesh appears twice
-      const Vec3 edge_W = mesh.pose.R_W * (mesh.vertex_M(j) - mesh.vertex_M(i));
-      for (int k = 0; k < 3; ++k) {
-        const Vec3 axis = box.pose.R_W.col(k).cross(edge_W);
-        const double norm = axis.norm();
-        if (norm <= 1e-9 * edge_W.norm()) continue;  // parallel edges: covered by face axes
-        if (!consider(axis / norm)) return std::nullopt;
-      }
+  bool apart = false;
+  mesh.for_each_plane_W([&](const Vec3& n_W, double) { return !(apart = !consider(n_W)); });
+  if (apart) return std::nullopt;
+  for (const Vec3& d_M : mesh.geometry.edge_directions_M) {
+    const Vec3 edge_W = mesh.pose.R_W * d_M;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 axis = box.pose.R_W.col(k).cross(edge_W);
+      const double norm = axis.norm();
+      if (norm <= 1e-9) continue;  // parallel edges: covered by face axes
+      if (!consider(axis / norm)) return std::nullopt;
     }
   }
   return best;
@@ -133,10 +174,7 @@ std::optional<std::pair<double, Vec3>> least_overlap(const Box& box, const Mesh&
 // plane).
 std::vector<Vec3> clip_to_mesh(std::vector<Vec3> polygon, const Mesh& mesh) {
   std::vector<Vec3> kept;
-  for (int f = 0; f < mesh.face_count() && !polygon.empty(); ++f) {
-    const auto plane = mesh.face_plane_W(f);
-    if (!plane) continue;
-    const auto& [n_W, offset] = *plane;
+  mesh.for_each_plane_W([&](const Vec3& n_W, double offset) {
     kept.clear();
     for (std::size_t i = 0; i < polygon.size(); ++i) {
       const Vec3& p = polygon[i];
@@ -146,7 +184,8 @@ std::vector<Vec3> clip_to_mesh(std::vector<Vec3> polygon, const Mesh& mesh) {
       if ((dp < 0) != (dq < 0) && dp != dq) kept.push_back(p + (dp / (dp - dq)) * (q - p));
     }
     polygon.swap(kept);
-  }
+    return !polygon.empty();
+  });
   return polygon;
 }
 
@@ -189,13 +228,11 @@ std::vector<Vec3> spanning_points(const std::vector<Vec3>& polygon, const Vec3& 
 // along -normal_W to where that ray leaves the mesh.
 double depth_at(const Mesh& mesh, const Vec3& p_W, const Vec3& normal_W) {
   double depth = std::numeric_limits<double>::infinity();
-  for (int f = 0; f < mesh.face_count(); ++f) {
-    const auto plane = mesh.face_plane_W(f);
-    if (!plane) continue;
-    const auto& [n_W, offset] = *plane;
+  mesh.for_each_plane_W([&](const Vec3& n_W, double offset) {
     const double towards = -n_W.dot(normal_W);
     if (towards > 1e-9) depth = std::min(depth, (offset - n_W.dot(p_W)) / towards);
-  }
+    return true;
+  });
   return std::isfinite(depth) ? std::max(depth, 0.0) : 0.0;
 }
 
@@ -246,7 +283,16 @@ int collide_box_mesh(const mjModel* m, const mjData* d, mjContact* contact, int 
                      mjtNum margin) {
   const Box box{Placed(d, g1),
                 Vec3(m->geom_size[3 * g1], m->geom_size[3 * g1 + 1], m->geom_size[3 * g1 + 2])};
-  const Mesh mesh{m, m->geom_dataid[g2], Placed(d, g2)};
+  const int mesh_id = m->geom_dataid[g2];
+  std::optional<MeshGeometry> unregistered;
+  const MeshGeometry* geometry = nullptr;
+  {
+    std::shared_lock lock(registry().mutex);
+    const auto it = registry().models.find(m);
+    if (it != registry().models.end()) geometry = &it->second[mesh_id];
+  }
+  if (!geometry) geometry = &unregistered.emplace(m, mesh_id);
+  const Mesh mesh{m, mesh_id, Placed(d, g2), *geometry};
   const auto found = least_overlap(box, mesh, margin);
   if (!found) return 0;
   const auto [depth, normal] = *found;
@@ -291,6 +337,19 @@ int collide_box_mesh(const mjModel* m, const mjData* d, mjContact* contact, int 
 }
 
 }  // namespace
+
+void register_model_meshes(const mjModel* m) {
+  std::vector<MeshGeometry> meshes;
+  meshes.reserve(m->nmesh);
+  for (int id = 0; id < m->nmesh; ++id) meshes.emplace_back(m, id);
+  std::unique_lock lock(registry().mutex);
+  registry().models[m] = std::move(meshes);
+}
+
+void unregister_model_meshes(const mjModel* m) {
+  std::unique_lock lock(registry().mutex);
+  registry().models.erase(m);
+}
 
 void install_box_mesh_collision() {
   static std::once_flag once;

@@ -12,9 +12,17 @@
 // of the hand. Separating axes give the true direction whatever the shapes' proportions.
 #pragma once
 
+#include <mujoco/mujoco.h>
+
 namespace graspflow::sim {
 
 // Installs the box-mesh entry of MuJoCo's process-wide collision table (idempotent, thread-safe).
 void install_box_mesh_collision();
+
+// Computes a model's per-mesh data for these contacts once (face planes, distinct edge
+// directions) instead of in every collision call; a World registers its model for its lifetime.
+// Contacts of an unregistered model are the same, only slower.
+void register_model_meshes(const mjModel* m);
+void unregister_model_meshes(const mjModel* m);
 
 }  // namespace graspflow::sim

@@ -182,9 +182,13 @@ World::World(const ObjectModel& object, const WorldConfig& config)
   mjData* scratch = mj_makeData(model_);
   mj_setConst(model_, scratch);  // refresh constants derived from masses
   mj_deleteData(scratch);
+  register_model_meshes(model_);
 }
 
-World::~World() { mj_deleteModel(model_); }
+World::~World() {
+  unregister_model_meshes(model_);
+  mj_deleteModel(model_);
+}
 
 WorldData::WorldData(const World& world) : world_(world), data_(mj_makeData(world.model())) {
   if (!data_) fail("WorldData", "MuJoCo could not allocate data for '{}'", world.object().name);
