@@ -183,9 +183,10 @@ TEST(PhysicsAcceptance, PadsBeyondTheEdgeHoldNothing) {
 // At these loads friction, not inertia, decides: a tenfold heavier mug must keep its labels
 // wherever the contact is resolved cleanly (pads less than 1 mm in the object). Trials where a
 // pad sinks deeper while closing are counted apart: there the label reflects the contact
-// resolution, not the physics. Measured: 0 flips in 93 clean trials; 87 of 180 mug trials
-// are not clean (pads closing on part edges and seams), which the bound below guards against
-// getting worse; the goal is all of them.
+// resolution, not the physics. Measured: 0 flips in 114 clean trials; 66 of 180 mug trials
+// are not clean (a pad more than 1 mm in for a few steps while closing on part edges and
+// seams: 93 were clean before the exact separating axes and the finger drive), which the bound
+// below guards against getting worse; the goal is all of them.
 TEST(PhysicsAcceptance, TopDownAntipodalGraspsOnLightBuiltInMugsHold) {
   // ACRONYM's FleX shake test holds 82 % of the top-down antipodal grasps (approach within 60
   // degrees of straight down) on a 13 g ShapeNet mug; those grasps pinch the rim or a wall with
@@ -256,7 +257,7 @@ TEST(PhysicsAcceptance, TenfoldMassFlipsFewLabelsOnBuiltInMugs) {
   RecordProperty("held_13g", held);
 
   EXPECT_EQ(trials, 180);
-  EXPECT_GE(clean, 0.4 * trials) << "pads sink more than 1 mm in more trials than before";
+  EXPECT_GE(clean, 0.55 * trials) << "pads sink more than 1 mm in more trials than before";
   EXPECT_LE(flips, 0.05 * clean) << flips << " of " << clean << " labels flip";
   EXPECT_GT(held, 0.2 * clean) << "too few held grasps for the comparison to mean anything";
 }
