@@ -125,6 +125,17 @@ TEST(PhysicsAcceptance, PlateHeldAtItsEdge) {
   expect_held_cleanly(trial, 0.005, "plate edge");
 }
 
+TEST(PhysicsAcceptance, ThinLightRodHeldAcrossItsMiddle) {
+  // A 6 mm, 2 g, 10 cm rod along z, closed across from the side. Forward shake: 3.2 g on 2 g is
+  // 0.06 N; pitch about the pads' axis: I = m L^2 / 12 = 1.7e-6 kg m^2 at 165 rad/s^2 is
+  // 3e-4 N m; against 140 N of friction and 0.7 N m of torsion.
+  ObjectModel rod = make_cylinder_object("rod", 0.003, 0.1, 16);
+  set_object_mass(rod, 0.002);
+  const Trial trial = label(rod, grasp(Vec3::UnitX(), -Vec3::UnitY(), Vec3::Zero()));
+  expect_held_cleanly(trial, 0.006, "rod middle");
+  EXPECT_LT(trial.result.closing_linear_m, 0.01) << "moved while closing";
+}
+
 TEST(PhysicsAcceptance, LightBoxHeldWithItsWidth) {
   for (double mass_kg : {0.019, 0.2}) {
     ObjectModel box = make_box_object("box", Vec3(0.05, 0.05, 0.05));
