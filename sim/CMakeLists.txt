@@ -1,6 +1,6 @@
-# CGAL (AABB tree distances) in an object library of its own: its headers are slow to compile
-# and its target adds -frounding-math, which the rest of sim should not get.
-add_library(graspflow_surface_distance OBJECT src/surface_distance.cc)
+# CGAL (AABB tree distances, mesh repair) in an object library of its own: its headers are slow
+# to compile and its target adds -frounding-math, which the rest of sim should not get.
+add_library(graspflow_surface_distance OBJECT src/surface_distance.cc src/mesh_repair.cc)
 target_include_directories(graspflow_surface_distance PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(graspflow_surface_distance PRIVATE graspflow_core CGAL::CGAL)
 graspflow_target_settings(graspflow_surface_distance)
@@ -8,7 +8,7 @@ graspflow_target_settings(graspflow_surface_distance)
 graspflow_library(graspflow_sim
   SOURCES src/acronym.cc src/candidates.cc src/convex_collision.cc src/dataset.cc src/dataset_lock.cc
           src/grasp_checks.cc src/grasp_io.cc src/label_compare.cc src/labeler.cc src/mesh.cc
-          src/mesh_import.cc src/object.cc src/object_generator.cc src/object_io.cc
+          src/mesh_collection.cc src/mesh_import.cc src/object.cc src/object_generator.cc src/object_io.cc
           src/primitives.cc src/provenance.cc src/shake_test.cc src/shard_tools.cc
           src/trial_trace.cc src/world.cc
   PUBLIC_DEPS graspflow_core mujoco::mujoco TBB::tbb

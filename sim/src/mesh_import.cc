@@ -13,6 +13,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <new>
 #include <set>
 #include <sstream>
 
@@ -22,7 +23,30 @@
 #include "graspflow/sim/surface_distance.h"
 
 namespace graspflow::sim {
+
+const char* mesh_failure_name(MeshFailure failure) {
+  switch (failure) {
+    case MeshFailure::unreadable: return "unreadable";
+    case MeshFailure::empty: return "empty";
+    case MeshFailure::degenerate: return "degenerate";
+    case MeshFailure::not_closed: return "not_closed";
+    case MeshFailure::too_many_parts: return "too_many_parts";
+    case MeshFailure::too_large: return "too_large";
+    case MeshFailure::too_small: return "too_small";
+    case MeshFailure::too_many_triangles: return "too_many_triangles";
+  }
+  return "unknown";
+}
+
 namespace {
+
+// Throws MeshImportError("<where>: <message>") of the given kind.
+template <class... Args>
+[[noreturn]] void refuse(MeshFailure failure, std::string_view where,
+                         fmt::format_string<Args...> format, Args&&... args) {
+  throw MeshImportError(failure, fmt::format("{}: {}", where,
+                                             fmt::format(format, std::forward<Args>(args)...)));
+}
 
 // Collects the meshes under `node`, applying the accumulated node transforms.
 // `collapsed` counts the triangles lost because scaling and rounding merged their corners.
@@ -46,7 +70,8 @@ void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent
       const aiVector3D p = X * m->mVertices[v];
       const Vec3 q = round_to_file_precision(scale * Vec3(p.x, p.y, p.z));
       if (!q.allFinite())
-        fail(file.string(), "mesh '{}': vertex {} has NaN or infinite coordinates", name, v);
+        refuse(MeshFailure::degenerate, file.string(),
+               "mesh '{}': vertex {} has NaN or infinite coordinates", name, v);
       auto [it, inserted] =
           index.emplace(std::array{q.x(), q.y(), q.z()}, int(named.mesh.vertices.size()));
       if (inserted) named.mesh.vertices.push_back(q);
@@ -126,25 +151,33 @@ Vec3 round_to_file_precision(const Vec3& v) {
 
 std::vector<NamedMesh> read_mesh_file(const std::filesystem::path& file, double scale) {
   std::error_code ec;
-  if (!std::filesystem::exists(file, ec)) fail(file.string(), "file does not exist");
-  if (!std::filesystem::is_regular_file(file, ec)) fail(file.string(), "not a regular file");
+  if (!std::filesystem::exists(file, ec))
+    refuse(MeshFailure::unreadable, file.string(), "file does not exist");
+  if (!std::filesystem::is_regular_file(file, ec))
+    refuse(MeshFailure::unreadable, file.string(), "not a regular file");
   if (!(std::isfinite(scale) && scale > 0))
     fail(file.string(), "scale must be a positive finite number, got {}", scale);
   Assimp::Importer importer;
   const aiScene* scene =
       importer.ReadFile(file.string(), aiProcess_Triangulate | aiProcess_SortByPType);
+  // Assimp turns an allocation failure (a header claiming billions of vertices, under a memory
+  // limit) into an error string; it is an out-of-memory, not an unreadable file.
+  if (scene == nullptr && std::string(importer.GetErrorString()).find("bad_alloc") != std::string::npos)
+    throw std::bad_alloc();
   if (scene == nullptr || scene->mRootNode == nullptr)
-    fail(file.string(), "cannot read mesh: {}", importer.GetErrorString());
+    refuse(MeshFailure::unreadable, file.string(), "cannot read mesh: {}",
+           importer.GetErrorString());
   std::vector<NamedMesh> meshes;
   std::set<std::string> names;
   std::size_t collapsed = 0;
   collect(scene, scene->mRootNode, aiMatrix4x4(), scale, file, meshes, names, collapsed);
   if (meshes.empty() && collapsed > 0)
-    fail(file.string(),
+    refuse(MeshFailure::degenerate, file.string(),
          "all {} triangles collapse to points after scaling by {} (coordinates are kept to a "
          "nanometre and float precision): wrong scale or units?",
          collapsed, scale);
-  if (meshes.empty()) fail(file.string(), "contains no triangles (empty mesh)");
+  if (meshes.empty())
+    refuse(MeshFailure::empty, file.string(), "contains no triangles (empty mesh)");
   return meshes;
 }
 
@@ -735,6 +768,11 @@ EdgeDefects edge_defects(const TriangleMesh& mesh) {
 
 ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOptions& options) {
   const std::string where = file.string();
+  std::error_code ec;
+  if (const auto bytes = std::filesystem::file_size(file, ec);
+      !ec && bytes > options.max_file_bytes)
+    refuse(MeshFailure::too_large, where, "file is {} bytes, over the limit of {}", bytes,
+           options.max_file_bytes);
   std::vector<NamedMesh> meshes = read_mesh_file(file, options.scale);
   Eigen::AlignedBox3d bounds;
   std::size_t triangles = 0;
@@ -742,13 +780,20 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
     bounds.extend(m.mesh.bounds());
     triangles += m.mesh.triangles.size();
   }
+  if (triangles > options.max_triangles)
+    refuse(MeshFailure::too_many_triangles, where, "{} triangles, over the limit of {}", triangles,
+           options.max_triangles);
+  if (meshes.size() > 1 && meshes.size() > static_cast<std::size_t>(options.decomposition.max_parts))
+    refuse(MeshFailure::too_many_parts, where,
+           "{} meshes (each taken as a convex part), over the limit of {} parts", meshes.size(),
+           options.decomposition.max_parts);
   const double size = bounds.sizes().maxCoeff();
   if (size > options.max_size_m)
-    fail(where,
+    refuse(MeshFailure::too_large, where,
          "object is {:.4g} m across after scaling by {}: larger than {} m (wrong scale or units?)",
          size, options.scale, options.max_size_m);
   if (size < options.min_size_m)
-    fail(where,
+    refuse(MeshFailure::too_small, where,
          "object is {:.4g} m across after scaling by {}: smaller than {} m (wrong scale or units?)",
          size, options.scale, options.min_size_m);
 
@@ -793,7 +838,8 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
     TriangleMesh given;  // the file's meshes, each standing for its hull
     for (const auto& m : meshes) {
       if (!add_part(m.name, m.mesh.vertices))
-        fail(where, "mesh '{}' is flat or degenerate (zero volume)", m.name);
+        refuse(MeshFailure::degenerate, where, "mesh '{}' is flat or degenerate (zero volume)",
+               m.name);
       given.append(m.mesh);
     }
     object.update_mass();
@@ -805,6 +851,8 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
   }
 
   TriangleMesh mesh = meshes[0].mesh;
+  if (mesh.open_edge_count() > 0 && options.repair)
+    result.repair = repair_mesh(mesh, options.repair_options);
   if (mesh.open_edge_count() > 0) {
     // Not watertight: say how, so the user knows what to repair.
     const EdgeDefects d = edge_defects(mesh);
@@ -816,16 +864,18 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
     if (d.misoriented > 0)
       what.push_back(
           fmt::format("{} edges between triangles of opposite orientation", d.misoriented));
-    fail(where,
-         "mesh '{}' is not watertight: {}; a closed, consistently oriented surface is needed for "
-         "its volume and decomposition (close it in a mesh editor, or give its convex parts as "
-         "separate meshes)",
-         meshes[0].name, fmt::join(what, ", "));
+    refuse(MeshFailure::not_closed, where,
+           "mesh '{}' is not watertight: {}{}; a closed, consistently oriented surface is needed "
+           "for its volume and decomposition (close it in a mesh editor, or give its convex "
+           "parts as separate meshes)",
+           meshes[0].name, fmt::join(what, ", "),
+           result.repair.attempted ? fmt::format(" (repair: {})", result.repair.summary()) : "");
   }
   MassProperties props = mass_properties(mesh, options.density_kg_m3);
   const double box_volume = bounds.sizes().prod();
   if (!(std::abs(props.volume_m3) > 1e-9 * std::max(box_volume, 1e-30)))
-    fail(where, "mesh encloses zero volume ({:.3g} m^3)", props.volume_m3);
+    refuse(MeshFailure::degenerate, where, "mesh encloses zero volume ({:.3g} m^3)",
+           props.volume_m3);
   if (props.volume_m3 < 0) {  // inside-out: flip every triangle
     for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
     props = mass_properties(mesh, options.density_kg_m3);
@@ -842,7 +892,8 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
       add_part(fmt::format("body_{}", object.parts.size()), parts[i].vertices);
     report.method = "decomposed";
   }
-  if (object.parts.empty()) fail(where, "decomposition produced no parts");
+  if (object.parts.empty())
+    refuse(MeshFailure::degenerate, where, "decomposition produced no parts");
   object.mass = props;  // exact, from the mesh itself
   object.mass_from_mesh = true;
   report.part_count = object.parts.size();

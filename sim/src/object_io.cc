@@ -288,6 +288,31 @@ bool check_object_set_destination(const std::filesystem::path& dir, bool replace
   return true;
 }
 
+namespace {
+
+json index_entry(const ObjectModel& object) {
+  return {{"name", object.name},
+          {"category", object.category},
+          {"split", object.split},
+          {"instance_seed", object.instance_seed},
+          {"geometry_hash", object.geometry_hash()},
+          {"file", object.name + ".json"}};
+}
+
+void write_index(const json& entries, const std::filesystem::path& dir) {
+  json j = {{"format_version", kFormatVersion}, {"objects", entries}};
+  write_file_atomically(dir / "index.json", j.dump(2) + "\n");
+}
+
+}  // namespace
+
+void write_object_set_index(const std::filesystem::path& dir,
+                            const std::vector<std::string>& names) {
+  json index = json::array();
+  for (const auto& name : names) index.push_back(index_entry(read_object(dir / (name + ".json"))));
+  write_index(index, dir);
+}
+
 void write_object_set(const std::vector<ObjectModel>& objects, const std::filesystem::path& dir,
                       bool replace) {
   const bool existing = check_object_set_destination(dir, replace);
@@ -297,15 +322,9 @@ void write_object_set(const std::vector<ObjectModel>& objects, const std::filesy
   json index = json::array();
   for (const auto& object : objects) {
     write_object(object, folder.temp_path());
-    index.push_back({{"name", object.name},
-                     {"category", object.category},
-                     {"split", object.split},
-                     {"instance_seed", object.instance_seed},
-                     {"geometry_hash", object.geometry_hash()},
-                     {"file", object.name + ".json"}});
+    index.push_back(index_entry(object));
   }
-  json j = {{"format_version", kFormatVersion}, {"objects", index}};
-  write_file_atomically(folder.temp_path() / "index.json", j.dump(2) + "\n");
+  write_index(index, folder.temp_path());
   if (existing)
     folder.commit_replacing();
   else

@@ -1,4 +1,5 @@
-// graspflow objects: writes the built-in object set, or imports one mesh file, into DIR.
+// graspflow objects: writes the built-in object set, imports one mesh file, or imports a folder of
+// meshes, into DIR.
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -6,10 +7,13 @@
 #include <cstdio>
 #include <map>
 #include <memory>
+#include <optional>
+#include <thread>
 
 #include "commands.h"
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
+#include "graspflow/sim/mesh_collection.h"
 #include "graspflow/sim/mesh_import.h"
 #include "graspflow/sim/object_generator.h"
 #include "graspflow/sim/object_io.h"
@@ -23,9 +27,61 @@ struct ObjectsOptions {
   std::uint64_t seed = 0;
   std::string mesh;
   double scale = 1.0;
+  std::optional<double> density_kg_m3, friction;
   bool force = false;
   sim::DecompositionOptions decomposition;
+  // --meshes: a folder of meshes
+  std::string meshes, table;
+  int threads = 0;
+  double timeout_s = sim::MeshCollectionOptions{}.timeout_s;
+  double max_memory_mb =
+      static_cast<double>(sim::MeshCollectionOptions{}.max_memory_bytes) / (1 << 20);
+  double unseen_fraction = sim::MeshCollectionOptions{}.unseen_fraction;
+  std::size_t max_triangles = sim::MeshImportOptions{}.max_triangles;
+  double max_file_mb = static_cast<double>(sim::MeshImportOptions{}.max_file_bytes) / (1 << 20);
+  bool no_repair = false, retry_failed = false, quiet = false;
 };
+
+sim::MeshImportOptions import_options(const ObjectsOptions& opt,
+                                      const sim::ObjectSetConfig& config) {
+  sim::MeshImportOptions import;
+  import.scale = opt.scale;
+  import.density_kg_m3 = opt.density_kg_m3.value_or(config.density_kg_m3);
+  import.friction = opt.friction.value_or(config.friction);
+  import.decomposition = opt.decomposition;
+  import.max_triangles = opt.max_triangles;
+  import.max_file_bytes = static_cast<std::uint64_t>(opt.max_file_mb * (1 << 20));
+  import.repair = !opt.no_repair;
+  return import;
+}
+
+// Exit status 0 with a warning count when some meshes failed; 1 when none could be imported.
+void run_collection(const ObjectsOptions& opt, const sim::ObjectSetConfig& config) {
+  sim::MeshCollectionOptions options;
+  options.meshes_dir = opt.meshes;
+  options.out_dir = opt.out;
+  options.table = opt.table;
+  options.import = import_options(opt, config);
+  options.parallel = opt.threads > 0 ? opt.threads
+                                     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  options.timeout_s = opt.timeout_s;
+  options.max_memory_bytes = static_cast<std::uint64_t>(opt.max_memory_mb * (1 << 20));
+  options.seed = config.seed;
+  options.unseen_fraction = opt.unseen_fraction;
+  options.retry_failed = opt.retry_failed;
+  options.progress = !opt.quiet;
+  const sim::MeshCollectionSummary summary = sim::import_mesh_collection(options);
+  std::fputs(sim::format_import_table(summary).c_str(), stdout);
+  std::printf("report: %s/import_report.json\n", opt.out.c_str());
+  if (summary.imported + summary.reused == 0)
+    fail(opt.meshes, "no mesh could be imported (reasons in {}/import_report.json)", opt.out);
+  std::fflush(stdout);
+  if (summary.failed > 0)
+    std::fprintf(stderr, "graspflow objects: warning: %zu of %zu meshes failed (listed above)\n",
+                 summary.failed, summary.records.size());
+  std::printf("object set: %s (%zu objects)\n", opt.out.c_str(),
+              summary.imported + summary.reused);
+}
 
 void print_set_summary(const std::vector<sim::ObjectModel>& objects, double seconds,
                        const std::filesystem::path& dir) {
@@ -62,14 +118,16 @@ void run_objects(const ObjectsOptions& opt, bool seed_given) {
   if (seed_given) config.seed = opt.seed;
   sim::check_object_set_config(config);
   const std::filesystem::path dir(opt.out);
-  sim::check_object_set_destination(dir, opt.force);  // before the work; checked again at the end
+  if (opt.meshes.empty())  // before the work; checked again at the end
+    sim::check_object_set_destination(dir, opt.force);
 
+  if (!opt.meshes.empty()) {
+    if (opt.force) fail("--force", "does not apply to --meshes (a rerun resumes the import)");
+    run_collection(opt, config);
+    return;
+  }
   if (!opt.mesh.empty()) {
-    sim::MeshImportOptions import;
-    import.scale = opt.scale;
-    import.density_kg_m3 = config.density_kg_m3;
-    import.friction = config.friction;
-    import.decomposition = opt.decomposition;
+    const sim::MeshImportOptions import = import_options(opt, config);
     // Everything is computed before the first file is written: a bad mesh leaves no output.
     const sim::ImportedObject imported = sim::import_mesh(opt.mesh, import);
     sim::write_object_set({imported.object}, dir, opt.force);
@@ -86,6 +144,8 @@ void run_objects(const ObjectsOptions& opt, bool seed_given) {
     std::printf("\nsize %.1f cm, mass %.1f g (density %g kg/m^3, from the %s)\n",
                 o.bounds().sizes().maxCoeff() * 100, o.mass.mass_kg * 1000, o.density_kg_m3,
                 o.mass_from_mesh ? "mesh" : "parts");
+    if (imported.repair.attempted)
+      std::printf("repair: %s\n", imported.repair.summary().c_str());
     std::printf("written %s/%s.{obj,json}\n", dir.c_str(), o.name.c_str());
     return;
   }
@@ -102,11 +162,13 @@ void add_objects_command(CLI::App& app) {
   auto opt = std::make_shared<ObjectsOptions>();
   CLI::App* cmd = app.add_subcommand(
       "objects",
-      "Generate the built-in object set (10 categories, seeded), or import one mesh file, into "
-      "DIR as <name>.obj (one mesh per convex part) + <name>.json (metadata) + index.json");
+      "Generate the built-in object set (10 categories, seeded), import one mesh file, or import "
+      "a folder of meshes, into DIR as <name>.obj (one mesh per convex part) + <name>.json "
+      "(metadata) + index.json");
   cmd->add_option("--out", opt->out,
                   "Output folder (created whole once complete; if it exists it must be empty, or "
-                  "an object set and --force given)")
+                  "an object set and --force given; with --meshes: filled mesh by mesh, index.json "
+                  "last, and a rerun resumes)")
       ->required();
   cmd->add_flag("--force", opt->force,
                 "Replace the object set in --out (the new set is swapped in whole once complete)");
@@ -118,28 +180,93 @@ void add_objects_command(CLI::App& app) {
       "--mesh", opt->mesh,
       "Import this mesh file instead (OBJ, STL, PLY, glTF/GLB, DAE, ...): several meshes = a "
       "convex decomposition, one non-convex closed mesh is decomposed");
-  cmd->add_option("--scale", opt->scale, "Scale applied to the mesh file's coordinates (to metres)")
-      ->needs(mesh);
-  cmd->add_option("--resolution", opt->decomposition.resolution,
-                  "Decomposition: scanlines across the largest extent")
-      ->capture_default_str()
-      ->needs(mesh);
-  cmd->add_option("--max-parts", opt->decomposition.max_parts,
-                  "Decomposition: maximum number of convex parts")
-      ->capture_default_str()
-      ->needs(mesh);
-  cmd->add_option("--target-error", opt->decomposition.target_volume_error,
-                  "Decomposition: stop once the parts exceed the mesh volume by this fraction")
-      ->capture_default_str()
-      ->needs(mesh);
-  cmd->add_option(
-         "--target-deviation", opt->decomposition.target_surface_deviation_m,
-         "Decomposition: and once no part's surface is farther than this from the mesh's, m")
-      ->capture_default_str()
-      ->needs(mesh);
+  CLI::Option* meshes = cmd->add_option(
+      "--meshes", opt->meshes,
+      "Import every mesh file under this folder instead, each in a child process (a crash or "
+      "a hang costs that mesh only); category = parent folder name (Category/id.obj); failures "
+      "are skipped and listed in OUT/import_report.json; rerunning resumes");
+  mesh->excludes(meshes);
   seed->excludes(mesh);
-  cmd->callback(
-      [opt, seed] { run_guarded("objects", [&] { run_objects(*opt, seed->count() > 0); }); });
+  CLI::Option* scale =
+      cmd->add_option("--scale", opt->scale, "Scale applied to the mesh coordinates (to metres)")
+          ->check(CLI::PositiveNumber);
+  CLI::Option* density =
+      cmd->add_option("--density", opt->density_kg_m3,
+                      "Density, kg/m^3 (default: the config's density_kg_m3, 150)")
+          ->check(CLI::PositiveNumber);
+  CLI::Option* friction =
+      cmd->add_option("--friction", opt->friction, "Friction coefficient (default: the config's)")
+          ->check(CLI::PositiveNumber);
+  CLI::Option* table = cmd->add_option(
+      "--table", opt->table,
+      "With --meshes: per-mesh settings, CSV with a header or JSON array; columns mesh (path under "
+      "--meshes, extension optional), scale, density_kg_m3, friction, category, split "
+      "(train|unseen); empty cells take the defaults");
+  table->check(CLI::ExistingFile)->needs(meshes);
+  cmd->add_option("--threads,-j", opt->threads,
+                  "With --meshes: meshes imported at once (default: all cores)")
+      ->check(CLI::PositiveNumber)
+      ->needs(meshes);
+  cmd->add_option("--timeout", opt->timeout_s,
+                  "With --meshes: seconds one mesh may take before its import is killed")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber)
+      ->needs(meshes);
+  cmd->add_option("--max-memory-mb", opt->max_memory_mb,
+                  "With --meshes: memory one mesh's import may allocate, MiB")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber)
+      ->needs(meshes);
+  cmd->add_option("--unseen-fraction", opt->unseen_fraction,
+                  "With --meshes: share of each category held out as unseen where the table "
+                  "gives no split (seeded by the config's seed; at least one of two or more)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 0.99))
+      ->needs(meshes);
+  cmd->add_flag("--retry-failed", opt->retry_failed,
+                "With --meshes: import again the unchanged meshes that failed in an earlier run")
+      ->needs(meshes);
+  cmd->add_flag("--quiet,-q", opt->quiet, "No progress display");
+  CLI::Option* max_triangles =
+      cmd->add_option("--max-triangles", opt->max_triangles,
+                      "Refuse a mesh with more triangles than this")
+          ->capture_default_str()
+          ->check(CLI::PositiveNumber);
+  CLI::Option* max_file =
+      cmd->add_option("--max-file-mb", opt->max_file_mb, "Refuse a mesh file larger than this, MiB")
+          ->capture_default_str()
+          ->check(CLI::PositiveNumber);
+  CLI::Option* no_repair = cmd->add_flag(
+      "--no-repair", opt->no_repair,
+      "Refuse a mesh that is not closed instead of repairing it (dropping degenerate and "
+      "duplicate faces, sewing borders, filling holes up to 20 % of its area)");
+  std::vector<CLI::Option*> import_only{scale, density, friction, max_triangles, max_file,
+                                        no_repair};
+  auto add_decomposition = [&](CLI::Option* option) {
+    option->capture_default_str();
+    import_only.push_back(option);
+  };
+  add_decomposition(cmd->add_option("--resolution", opt->decomposition.resolution,
+                                    "Decomposition: scanlines across the largest extent"));
+  add_decomposition(
+      cmd->add_option("--max-parts", opt->decomposition.max_parts,
+                      "Decomposition: maximum number of convex parts (a file of more meshes, "
+                      "each a part, is refused)"));
+  add_decomposition(cmd->add_option(
+      "--target-error", opt->decomposition.target_volume_error,
+      "Decomposition: stop once the parts exceed the mesh volume by this fraction"));
+  add_decomposition(cmd->add_option(
+      "--target-deviation", opt->decomposition.target_surface_deviation_m,
+      "Decomposition: and once no part's surface is farther than this from the mesh's, m"));
+  cmd->callback([opt, seed, mesh, meshes, import_only] {
+    run_guarded("objects", [&] {
+      if (mesh->count() == 0 && meshes->count() == 0)
+        for (CLI::Option* option : import_only)
+          if (option->count() > 0)
+            fail(option->get_name(), "applies to --mesh or --meshes only");
+      run_objects(*opt, seed->count() > 0);
+    });
+  });
 }
 
 }  // namespace graspflow::cli

@@ -15,9 +15,35 @@
 #include <string>
 #include <vector>
 
+#include "graspflow/core/error.h"
 #include "graspflow/sim/object.h"
 
 namespace graspflow::sim {
+
+// Why a mesh could not be imported: the `failure` of import_report.json (graspflow objects
+// --meshes), and the kind of every error import_mesh throws.
+enum class MeshFailure {
+  unreadable,          // missing, not a file, or a format or content assimp cannot parse
+  empty,               // no triangles (points or lines only, or nothing at all)
+  degenerate,          // NaN or infinite vertices, zero volume, a flat part
+  not_closed,          // open or non-manifold, and the repair could not close it
+  too_many_parts,      // more convex parts (meshes of a given decomposition) than allowed
+  too_large,           // larger than max_size_m after scaling (or the file over max_file_bytes)
+  too_small,           // smaller than min_size_m after scaling
+  too_many_triangles,  // over max_triangles
+};
+const char* mesh_failure_name(MeshFailure failure);
+
+// An Error that says which MeshFailure it is.
+class MeshImportError : public Error {
+ public:
+  MeshImportError(MeshFailure failure, const std::string& message)
+      : Error(message), failure_(failure) {}
+  MeshFailure failure() const { return failure_; }
+
+ private:
+  MeshFailure failure_;
+};
 
 // Rounds a coordinate to what an OBJ file written and re-read by assimp holds (a float printed
 // with 9 digits, parsed by assimp's own, not correctly rounded, parser). Object vertices are
@@ -31,8 +57,8 @@ struct NamedMesh {
 };
 
 // Every mesh of the file, node transforms applied, vertices welded (identical positions merged),
-// scaled by `scale`. Throws Error naming the file: missing, unreadable, no triangles, NaN or
-// infinite vertices.
+// scaled by `scale`. Throws MeshImportError naming the file: missing, unreadable, no triangles,
+// NaN or infinite vertices.
 std::vector<NamedMesh> read_mesh_file(const std::filesystem::path& file, double scale = 1.0);
 
 // Serialises meshes (one aiMesh and one node per entry, both named after it) with assimp's
@@ -90,6 +116,30 @@ std::vector<TriangleMesh> decompose_convex(const TriangleMesh& mesh,
                                            const DecompositionOptions& options,
                                            DecompositionReport* report = nullptr);
 
+struct MeshRepairOptions {
+  // Holes are filled only while their filling adds at most this share of the mesh's area: a
+  // larger opening is a shape (a bowl modelled as one sheet), not a defect.
+  double max_filled_area_fraction = 0.2;
+};
+
+struct MeshRepairReport {
+  bool attempted = false;  // the mesh was not closed
+  bool closed = false;     // and is now
+  std::size_t removed_faces = 0;      // duplicate and degenerate triangles dropped
+  std::size_t stitched_edges = 0;     // border edge pairs sewn together
+  std::size_t filled_holes = 0;       // boundary loops triangulated
+  std::size_t added_triangles = 0;    // by the hole filling
+  double filled_area_fraction = 0;    // added area / repaired mesh's area
+  std::string refused;                // why a closed result was not taken, if it was not
+  std::string summary() const;        // "removed 2 faces, filled 1 hole (14 triangles, 3.1 %)"
+};
+
+// Closes a triangle soup where it can (CGAL's Polygon Mesh Processing): drops degenerate and
+// duplicate faces, orients the soup consistently, sews borders that meet, fills the remaining
+// holes (each within max_filled_area_fraction of the area in all) and orients the result to bound
+// a volume. `mesh` is replaced by the repaired surface only when it came out closed.
+MeshRepairReport repair_mesh(TriangleMesh& mesh, const MeshRepairOptions& options);
+
 struct MeshImportOptions {
   double scale = 1.0;
   double density_kg_m3 = 150.0;
@@ -102,16 +152,26 @@ struct MeshImportOptions {
   // Sizes allowed after scaling (largest bounding-box extent), m.
   double min_size_m = 0.005;
   double max_size_m = 2.0;
+  // Limits that keep one pathological file from stalling a collection: the file's size, its
+  // triangles, and the meshes of a given decomposition (decomposition.max_parts caps the parts
+  // of a decomposed mesh).
+  std::uint64_t max_file_bytes = 512ull << 20;
+  std::size_t max_triangles = 2000000;
+  // A single mesh that is not closed is repaired (repair_mesh) when true, else refused.
+  bool repair = true;
+  MeshRepairOptions repair_options;
 };
 
 struct ImportedObject {
   ObjectModel object;
   DecompositionReport report;
+  MeshRepairReport repair;  // what was done to close the mesh (nothing for a closed one)
 };
 
-// Imports a mesh file as an object named after the file's stem (category "mesh"). Throws Error
-// naming the file for: missing or unreadable file, empty mesh, NaN/inf vertices, zero volume,
-// an open single mesh, a size outside [min_size_m, max_size_m] after scaling.
+// Imports a mesh file as an object named after the file's stem (category "mesh"). Throws
+// MeshImportError naming the file for: missing or unreadable file, empty mesh, NaN/inf
+// vertices, zero volume, a single mesh that is not closed (after the repair, if enabled), a size
+// outside [min_size_m, max_size_m] after scaling, a limit exceeded.
 ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOptions& options);
 
 }  // namespace graspflow::sim

@@ -26,6 +26,11 @@ ObjectModel read_object(const std::filesystem::path& json_path);
 // non-empty folder is refused.
 void write_object_set(const std::vector<ObjectModel>& objects, const std::filesystem::path& dir,
                       bool replace = false);
+// Writes <dir>/index.json (atomically) listing the objects `names` already written to `dir`, in
+// that order; each object is read back (and so checked) first. For sets built object by object
+// (graspflow objects --meshes), where index.json, written last, makes the folder a set.
+void write_object_set_index(const std::filesystem::path& dir,
+                            const std::vector<std::string>& names);
 // The check write_object_set makes first, for callers that want it before computing the set:
 // returns whether `dir` holds a set (to be replaced), fails if it may not be written.
 bool check_object_set_destination(const std::filesystem::path& dir, bool replace);

@@ -1,0 +1,126 @@
+#include "graspflow/core/child_process.h"
+
+#include <fmt/format.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "graspflow/core/error.h"
+
+namespace graspflow {
+
+std::string describe(const ChildOutcome& outcome, double timeout_s) {
+  switch (outcome.kind) {
+    case ChildOutcome::Kind::exited:
+      return fmt::format("exit {}", outcome.exit_code);
+    case ChildOutcome::Kind::signaled:
+      return fmt::format("killed by signal {} ({})", outcome.signal, strsignal(outcome.signal));
+    case ChildOutcome::Kind::timed_out:
+      return fmt::format("timed out after {:g} s", timeout_s);
+  }
+  return "unknown";
+}
+
+namespace {
+
+// Caps the address space at its current size plus `extra` bytes.
+void limit_memory(std::uint64_t extra) {
+  unsigned long long pages = 0;
+  if (std::FILE* statm = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(statm, "%llu", &pages) != 1) pages = 0;
+    std::fclose(statm);
+  }
+  const std::uint64_t now = pages * static_cast<std::uint64_t>(sysconf(_SC_PAGESIZE));
+  const rlimit limit{now + extra, now + extra};
+  setrlimit(RLIMIT_AS, &limit);
+}
+
+}  // namespace
+
+void run_in_child_processes(std::size_t count, int parallel, double timeout_s,
+                            std::uint64_t max_memory_bytes,
+                            const std::function<int(std::size_t)>& job,
+                            const std::function<void(std::size_t, const ChildOutcome&)>& on_done) {
+  if (parallel < 1) fail("run_in_child_processes", "parallel must be at least 1, got {}", parallel);
+  if (!(timeout_s > 0)) fail("run_in_child_processes", "timeout must be positive, got {}", timeout_s);
+  using Clock = std::chrono::steady_clock;
+  struct Running {
+    pid_t pid;
+    std::size_t index;
+    Clock::time_point start;
+    bool killed;
+  };
+  std::vector<Running> running;
+  std::size_t next = 0;
+  const auto timeout = std::chrono::duration<double>(timeout_s);
+  while (next < count || !running.empty()) {
+    while (next < count && static_cast<int>(running.size()) < parallel) {
+      // Unflushed output would be written twice, once by each process.
+      std::fflush(stdout);
+      std::fflush(stderr);
+      const pid_t pid = fork();
+      if (pid < 0) fail("run_in_child_processes", "fork failed: {}", std::strerror(errno));
+      if (pid == 0) {
+        int code = 70;
+        if (max_memory_bytes > 0) limit_memory(max_memory_bytes);
+        try {
+          code = job(next);
+        } catch (...) {
+        }
+        std::fflush(stdout);
+        std::fflush(stderr);
+        _exit(code);  // no atexit handlers or static destructors of the parent's state
+      }
+      running.push_back({pid, next++, Clock::now(), false});
+    }
+    bool reaped = false;
+    for (std::size_t k = 0; k < running.size();) {
+      Running& r = running[k];
+      int status = 0;
+      const pid_t done = waitpid(r.pid, &status, WNOHANG);
+      if (done == 0) {
+        if (!r.killed && Clock::now() - r.start > timeout) {
+          kill(r.pid, SIGKILL);
+          r.killed = true;
+        }
+        ++k;
+        continue;
+      }
+      if (done < 0 && errno == EINTR) continue;
+      ChildOutcome outcome;
+      outcome.seconds = std::chrono::duration<double>(Clock::now() - r.start).count();
+      if (done < 0)
+        fail("run_in_child_processes", "waitpid({}) failed: {}", r.pid, std::strerror(errno));
+      if (r.killed) {
+        outcome.kind = ChildOutcome::Kind::timed_out;
+      } else if (WIFSIGNALED(status)) {
+        outcome.kind = ChildOutcome::Kind::signaled;
+        outcome.signal = WTERMSIG(status);
+      } else {
+        outcome.exit_code = WEXITSTATUS(status);
+      }
+      const std::size_t index = r.index;
+      running.erase(running.begin() + static_cast<std::ptrdiff_t>(k));
+      reaped = true;
+      try {
+        on_done(index, outcome);
+      } catch (...) {
+        for (const Running& other : running) kill(other.pid, SIGKILL);
+        for (const Running& other : running) waitpid(other.pid, nullptr, 0);
+        throw;
+      }
+    }
+    if (!reaped && !running.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+}  // namespace graspflow
