@@ -14,12 +14,14 @@ function(graspflow_test name)
   gtest_discover_tests(${name})
 endfunction()
 
-graspflow_test(core_tests SOURCES core_config_test.cc LIBS graspflow_core)
+graspflow_test(core_tests SOURCES core_config_test.cc core_child_process_test.cc LIBS graspflow_core)
 graspflow_test(sim_hand_tests SOURCES sim_hand_test.cc LIBS graspflow_sim)
 graspflow_test(sim_shake_tests SOURCES sim_shake_test.cc LIBS graspflow_sim)
 graspflow_test(sim_physics_tests SOURCES sim_physics_test.cc LIBS graspflow_sim)
 graspflow_test(sim_objects_tests SOURCES sim_objects_test.cc LIBS graspflow_sim assimp::assimp
                USES_TOOL)
+graspflow_test(sim_mesh_collection_tests SOURCES sim_mesh_collection_test.cc
+               LIBS graspflow_sim nlohmann_json::nlohmann_json USES_TOOL)
 graspflow_test(sim_label_tests SOURCES sim_label_test.cc
                LIBS graspflow_sim nlohmann_json::nlohmann_json)
 graspflow_test(cli_label_tests SOURCES cli_label_test.cc LIBS graspflow_sim USES_TOOL)

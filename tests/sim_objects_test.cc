@@ -1035,13 +1035,20 @@ TEST(BadInput, EachMeshProblemIsOneClearMessageAndNoOutput) {
   open.triangles.pop_back();
   open.triangles.pop_back();
   write_mesh_file(std::vector<NamedMesh>{{"open", open}}, dir / "open.stl", "stl");
-  expect_cli_failure(dir, "--mesh " + (dir / "open.stl").string(),
+  expect_cli_failure(dir, "--mesh " + (dir / "open.stl").string() + " --no-repair",
                      {"open.stl", "not watertight", "1 hole(s) (4 edges with one triangle)"});
+  // Three faces gone: half the surface is a shape, not a hole; the repair refuses it.
+  TriangleMesh half_open = cube;
+  half_open.triangles.resize(6);
+  write_mesh_file(std::vector<NamedMesh>{{"half_open", half_open}}, dir / "half_open.stl", "stl");
+  expect_cli_failure(dir, "--mesh " + (dir / "half_open.stl").string(),
+                     {"half_open.stl", "not watertight", "repair: filled 1 hole(s)",
+                      "over the limit of 20 % of the area"});
   // Two triangles of the cube flipped: closed, but not consistently oriented.
   TriangleMesh flipped = cube;
   std::swap(flipped.triangles[0][1], flipped.triangles[0][2]);
   write_mesh_file(std::vector<NamedMesh>{{"flipped", flipped}}, dir / "flipped.obj", "objnomtl");
-  expect_cli_failure(dir, "--mesh " + (dir / "flipped.obj").string(),
+  expect_cli_failure(dir, "--mesh " + (dir / "flipped.obj").string() + " --no-repair",
                      {"flipped.obj", "mesh 'flipped' is not watertight", "opposite orientation"});
 
   write_mesh_file(std::vector<NamedMesh>{{"cube", cube}}, dir / "cube.obj", "objnomtl");

@@ -52,7 +52,7 @@ void set_table_value(MeshTableRow& row, const std::string& column, const std::st
   }
   if (column == "split") {
     if (text != "train" && text != "unseen")
-      fail(where, "column 'split' must be train or unseen, got '{}'", text);
+      fail(where, "must be train or unseen, got '{}'", text);
     row.split = text;
     return;
   }
@@ -64,7 +64,7 @@ void set_table_value(MeshTableRow& row, const std::string& column, const std::st
     used = 0;
   }
   if (used != text.size() || !std::isfinite(value) || !(value > 0))
-    fail(where, "column '{}' must be a positive number, got '{}'", column, text);
+    fail(where, "must be a positive number, got '{}'", text);
   (column == "scale" ? row.scale : column == "density_kg_m3" ? row.density_kg_m3 : row.friction) =
       value;
 }

@@ -188,8 +188,7 @@ void add_objects_command(CLI::App& app) {
   mesh->excludes(meshes);
   seed->excludes(mesh);
   CLI::Option* scale =
-      cmd->add_option("--scale", opt->scale, "Scale applied to the mesh coordinates (to metres)")
-          ->check(CLI::PositiveNumber);
+      cmd->add_option("--scale", opt->scale, "Scale applied to the mesh coordinates (to metres)");
   CLI::Option* density =
       cmd->add_option("--density", opt->density_kg_m3,
                       "Density, kg/m^3 (default: the config's density_kg_m3, 150)")
