@@ -46,8 +46,13 @@ add_test(NAME objects_atomic_set
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/objects_atomic_test.sh $<TARGET_FILE:graspflow>)
 add_test(NAME slurm_end_to_end
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_e2e_test.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:graspflow>)
+# The real-mesh workflow (assimp-testmodels): import, label, export, compare, train, bench.
+add_test(NAME real_mesh_workflow
+         COMMAND ${PROJECT_SOURCE_DIR}/tools/real-mesh-workflow --quick
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/real-mesh-workflow
+                 --graspflow $<TARGET_FILE:graspflow>)
 set_tests_properties(fault_inject_kill_resume disk_full_resume objects_atomic_set slurm_end_to_end
-                     PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
+                     real_mesh_workflow PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
 
 graspflow_test(learn_tests SOURCES learn_test.cc LIBS graspflow_learn USES_TOOL)
 graspflow_test(bench_smoke_tests SOURCES bench_smoke_test.cc
