@@ -764,6 +764,58 @@ EdgeDefects edge_defects(const TriangleMesh& mesh) {
   return d;
 }
 
+// A hull of at most `max_vertices` of the hull's own vertices, inscribed in it: greedily, the
+// vertex farthest outside the hull of those chosen so far (starting from the extremes along the
+// axes), as V-HACD caps its hulls. Collision cost grows with a hull's vertices and edges.
+TriangleMesh simplified_hull(const TriangleMesh& hull, std::size_t max_vertices) {
+  if (hull.vertices.size() <= max_vertices) return hull;
+  const std::vector<Vec3>& v = hull.vertices;
+  std::vector<std::size_t> chosen;
+  for (int axis = 0; axis < 3; ++axis)
+    for (int sign : {-1, 1}) {
+      std::size_t best = 0;
+      for (std::size_t i = 1; i < v.size(); ++i)
+        if (sign * v[i][axis] > sign * v[best][axis]) best = i;
+      if (std::find(chosen.begin(), chosen.end(), best) == chosen.end()) chosen.push_back(best);
+    }
+  // Fewer than four distinct extremes (or coplanar ones): the farthest points from them.
+  while (chosen.size() < 4) {
+    std::size_t best = 0;
+    double best_d = -1;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      double d = std::numeric_limits<double>::infinity();
+      for (std::size_t c : chosen) d = std::min(d, (v[i] - v[c]).norm());
+      if (d > best_d) best_d = d, best = i;
+    }
+    chosen.push_back(best);
+  }
+  TriangleMesh current;
+  for (;;) {
+    std::vector<Vec3> points;
+    for (std::size_t c : chosen) points.push_back(v[c]);
+    try {
+      current = convex_hull(points);
+    } catch (const Error&) {  // still flat: add the next farthest point by distance
+      current = {};
+    }
+    if (chosen.size() >= max_vertices) break;
+    std::size_t best = 0;
+    double best_d = 0;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      double d = current.triangles.empty() ? std::numeric_limits<double>::infinity() : -1e300;
+      for (std::size_t t = 0; t < current.triangles.size(); ++t)
+        d = std::max(d, triangle_normal(current, static_cast<int>(t))
+                            .dot(v[i] - current.vertices[current.triangles[t][0]]));
+      if (current.triangles.empty())
+        for (std::size_t c : chosen) d = std::min(d, (v[i] - v[c]).norm());
+      if (d > best_d) best_d = d, best = i;
+    }
+    if (best_d <= 0) break;  // every vertex inside: the hull is exact already
+    chosen.push_back(best);
+  }
+  return current.triangles.empty() ? hull : current;
+}
+
 }  // namespace
 
 ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOptions& options) {
@@ -813,7 +865,8 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
     std::vector<Vec3> rounded;
     for (const Vec3& p : points) rounded.push_back(round_to_file_precision(p));
     try {
-      object.parts.push_back({name, "body", convex_hull(rounded)});
+      object.parts.push_back(
+          {name, "body", simplified_hull(convex_hull(rounded), options.max_hull_vertices)});
     } catch (const Error&) {
       return false;
     }

@@ -38,6 +38,7 @@ struct ObjectsOptions {
       static_cast<double>(sim::MeshCollectionOptions{}.max_memory_bytes) / (1 << 20);
   double unseen_fraction = sim::MeshCollectionOptions{}.unseen_fraction;
   std::size_t max_triangles = sim::MeshImportOptions{}.max_triangles;
+  std::size_t max_hull_vertices = sim::MeshImportOptions{}.max_hull_vertices;
   double max_file_mb = static_cast<double>(sim::MeshImportOptions{}.max_file_bytes) / (1 << 20);
   bool no_repair = false, retry_failed = false, quiet = false;
 };
@@ -50,6 +51,7 @@ sim::MeshImportOptions import_options(const ObjectsOptions& opt,
   import.friction = opt.friction.value_or(config.friction);
   import.decomposition = opt.decomposition;
   import.max_triangles = opt.max_triangles;
+  import.max_hull_vertices = opt.max_hull_vertices;
   import.max_file_bytes = static_cast<std::uint64_t>(opt.max_file_mb * (1 << 20));
   import.repair = !opt.no_repair;
   return import;
@@ -231,6 +233,12 @@ void add_objects_command(CLI::App& app) {
                       "Refuse a mesh with more triangles than this")
           ->capture_default_str()
           ->check(CLI::PositiveNumber);
+  CLI::Option* max_hull_vertices =
+      cmd->add_option("--max-hull-vertices", opt->max_hull_vertices,
+                      "Vertices of each convex part at most (a larger hull is replaced by an "
+                      "inscribed one of its farthest vertices; collision time grows with them)")
+          ->capture_default_str()
+          ->check(CLI::Range(4, 100000));
   CLI::Option* max_file =
       cmd->add_option("--max-file-mb", opt->max_file_mb, "Refuse a mesh file larger than this, MiB")
           ->capture_default_str()
@@ -239,8 +247,8 @@ void add_objects_command(CLI::App& app) {
       "--no-repair", opt->no_repair,
       "Refuse a mesh that is not closed instead of repairing it (dropping degenerate and "
       "duplicate faces, sewing borders, filling holes up to 20 % of its area)");
-  std::vector<CLI::Option*> import_only{scale, density, friction, max_triangles, max_file,
-                                        no_repair};
+  std::vector<CLI::Option*> import_only{scale,    density,   friction, max_triangles,
+                                        max_file, no_repair, max_hull_vertices};
   auto add_decomposition = [&](CLI::Option* option) {
     option->capture_default_str();
     import_only.push_back(option);

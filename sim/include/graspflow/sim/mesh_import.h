@@ -157,6 +157,10 @@ struct MeshImportOptions {
   // of a decomposed mesh).
   std::uint64_t max_file_bytes = 512ull << 20;
   std::size_t max_triangles = 2000000;
+  // Vertices of each convex part at most (V-HACD's default): a part's hull with more is replaced
+  // by an inscribed hull of this many of its vertices (the farthest first; the surface deviation
+  // reports what that costs). Collision time grows with a part's vertices and edges.
+  std::size_t max_hull_vertices = 64;
   // A single mesh that is not closed is repaired (repair_mesh) when true, else refused.
   bool repair = true;
   MeshRepairOptions repair_options;
