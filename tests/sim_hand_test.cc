@@ -2,11 +2,15 @@
 // commanded width, squeeze with the configured force, and hold a box under gravity.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <vector>
 
 #include "graspflow/core/error.h"
+#include "graspflow/core/rng.h"
+#include "graspflow/sim/mesh.h"
 #include "graspflow/sim/grasp_frame.h"
 #include "graspflow/sim/primitives.h"
 #include "graspflow/sim/world.h"
@@ -127,6 +131,123 @@ TEST(PandaHand, CrossedEdgesTouchOnlyWhenTheyMeet) {
     // From the pad (MuJoCo's geom1, the box) towards the cube, along the crossing's normal.
     EXPECT_NEAR(Eigen::Map<const Vec3>(contacts[0].frame).dot(n), 1.0, 1e-6);
   }
+}
+
+// The separating-axis test done the slow, obvious way: every candidate axis (the box's face
+// normals, the hull's face normals, every box edge x hull edge cross product, both directions)
+// and both shapes projected whole onto it. Returns the least overlap (the penetration depth
+// when positive).
+double brute_force_least_overlap(const Vec3& p_box, const Eigen::Matrix3d& R_box, const Vec3& half,
+                                 const std::vector<Vec3>& hull_W, const TriangleMesh& hull_M,
+                                 const Eigen::Matrix3d& R_hull) {
+  std::vector<Vec3> axes;
+  std::vector<Vec3> hull_edges;
+  for (int k = 0; k < 3; ++k) axes.push_back(R_box.col(k));
+  for (std::size_t t = 0; t < hull_M.triangles.size(); ++t) {
+    axes.push_back(R_hull * triangle_normal(hull_M, static_cast<int>(t)));
+    for (int e = 0; e < 3; ++e)
+      hull_edges.push_back(R_hull * (hull_M.vertices[hull_M.triangles[t][(e + 1) % 3]] -
+                                     hull_M.vertices[hull_M.triangles[t][e]]));
+  }
+  for (const Vec3& e : hull_edges)
+    for (int k = 0; k < 3; ++k)
+      if (const Vec3 axis = R_box.col(k).cross(e); axis.norm() > 1e-9 * e.norm())
+        axes.push_back(axis.normalized());
+  double least = std::numeric_limits<double>::infinity();
+  for (const Vec3& n : axes) {
+    const double centre = n.dot(p_box), radius = (R_box.transpose() * n).cwiseAbs().dot(half);
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const Vec3& v : hull_W) {
+      lo = std::min(lo, n.dot(v));
+      hi = std::max(hi, n.dot(v));
+    }
+    least = std::min({least, centre + radius - lo, hi - (centre - radius)});
+  }
+  return least;
+}
+
+TEST(PandaHand, PadContactDepthsMatchTheBruteForceSeparatingAxisTest) {
+  // Random convex parts (a few corners, or a round hull of 64 vertices) at random poses across
+  // the left pad: the collider's depth must be the least overlap over every axis, and it must
+  // report a contact exactly when the shapes overlap.
+  Rng rng(2024, {1});
+  int touching = 0, apart = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    std::vector<Vec3> points;
+    const int count = trial % 3 == 0 ? 400 : 6 + static_cast<int>(rng.uniform(0, 20));
+    for (int i = 0; i < count; ++i) {
+      Vec3 p(rng.normal(), rng.normal(), rng.normal());
+      if (trial % 3 == 0) p.normalize();  // round: points on a sphere
+      points.push_back(0.012 * p);
+    }
+    ObjectModel part;
+    part.name = "part";
+    part.parts.push_back({"body_0", "body", convex_hull(points)});
+    if (trial % 3 == 0) {  // as imports cap their parts
+      std::vector<Vec3> capped(part.parts[0].hull.vertices.begin(),
+                               part.parts[0].hull.vertices.begin() + 64);
+      part.parts[0].hull = convex_hull(capped);
+    }
+    part.update_mass();
+    const World world(part, WorldConfig{});
+    WorldData data(world);
+    data.reset(Pose::Identity(), 0.04);
+    const mjModel* m = world.model();
+    mjData* raw = data.data();
+    const int pad = world.pad_geom[0];
+    const Vec3 pad_centre = geom_position(data, pad);
+    // The part's centre near the pad's inner face, at a random rotation.
+    Eigen::Quaterniond rotation(rng.normal(), rng.normal(), rng.normal(), rng.normal());
+    rotation.normalize();
+    const Vec3 offset(-m->geom_size[3 * pad] - rng.uniform(0.0, 0.02), rng.uniform(-0.012, 0.012),
+                      rng.uniform(-0.012, 0.012));
+    const Vec3 p_WO = pad_centre + offset;
+    for (int k = 0; k < 3; ++k) raw->qpos[world.object_qpos + k] = p_WO[k];
+    raw->qpos[world.object_qpos + 3] = rotation.w();
+    raw->qpos[world.object_qpos + 4] = rotation.x();
+    raw->qpos[world.object_qpos + 5] = rotation.y();
+    raw->qpos[world.object_qpos + 6] = rotation.z();
+    mj_forward(m, raw);
+
+    const int object_geom = m->body_geomadr[world.object_body];
+    const Eigen::Matrix3d R_box =
+        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(raw->geom_xmat + 9 * pad);
+    const Eigen::Matrix3d R_hull = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(
+        raw->geom_xmat + 9 * object_geom);
+    const Vec3 p_hull = Eigen::Map<const Vec3>(raw->geom_xpos + 3 * object_geom);
+    // The hull as MuJoCo holds it: its vertices in the geom frame (about the centroid).
+    const int mesh = m->geom_dataid[object_geom];
+    TriangleMesh hull_M;
+    for (int v = 0; v < m->mesh_vertnum[mesh]; ++v) {
+      const float* x = m->mesh_vert + 3 * (m->mesh_vertadr[mesh] + v);
+      hull_M.vertices.emplace_back(x[0], x[1], x[2]);
+    }
+    for (int f = 0; f < m->mesh_facenum[mesh]; ++f) {
+      const int* x = m->mesh_face + 3 * (m->mesh_faceadr[mesh] + f);
+      hull_M.triangles.emplace_back(x[0], x[1], x[2]);
+    }
+    std::vector<Vec3> hull_W;
+    for (const Vec3& v : hull_M.vertices) hull_W.push_back(p_hull + R_hull * v);
+    const Vec3 half(m->geom_size[3 * pad], m->geom_size[3 * pad + 1], m->geom_size[3 * pad + 2]);
+    const double expected =
+        brute_force_least_overlap(pad_centre, R_box, half, hull_W, hull_M, R_hull);
+
+    std::vector<double> depths;
+    for (int c = 0; c < raw->ncon; ++c)
+      if (raw->contact[c].geom1 == pad && raw->contact[c].geom2 == object_geom)
+        depths.push_back(-raw->contact[c].dist);
+    if (std::abs(expected) < 1e-9) continue;  // touching within rounding: either is right
+    if (expected > 0) {
+      ++touching;
+      ASSERT_EQ(depths.size(), 1u) << "trial " << trial << ": overlap " << expected;
+      EXPECT_NEAR(depths[0], expected, 1e-9) << "trial " << trial;
+    } else {
+      ++apart;
+      EXPECT_TRUE(depths.empty()) << "trial " << trial << ": apart by " << -expected;
+    }
+  }
+  EXPECT_GT(touching, 80) << "apart " << apart;
+  EXPECT_GT(apart, 80) << "touching " << touching;
 }
 
 TEST(PandaHand, ContactImpedanceOutsideMuJoCosRangeIsRefused) {
