@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <shared_mutex>
@@ -44,24 +45,38 @@ struct Box {
 };
 
 // What the contacts need of a convex mesh, in its geom frame (whose origin, the mesh's
-// centroid, lies inside the hull): its distinct face planes (unit outward normal n and offset,
-// n . x = offset on the face) and its distinct edge directions. The meshes of a registered model
-// are computed once; round parts have many parallel edges (a 32-sided cylinder: 186 edges, 33
-// directions), and the edge axes are most of the cost.
+// centroid, lies inside the hull): its vertices, its distinct face planes (unit outward normal n
+// and offset, n . x = offset on the face) and its edges with the normals of their two faces (for
+// the Gauss-map test of edge pairs; edges inside a flat face are left out). A mesh whose edges do
+// not each have two faces keeps its distinct edge directions instead, every one tested. The
+// meshes of a registered model are computed once.
+struct MeshEdge {
+  Vec3 q0_M, q1_M;  // end points
+  Vec3 c_M, d_M;    // unit outward normals of its two faces
+  Vec3 d_x_c_M;     // d x c
+};
+
 struct MeshGeometry {
+  std::vector<Vec3> vertices_M;
   std::vector<std::pair<Vec3, double>> planes_M;
-  std::vector<Vec3> edge_directions_M;
+  std::vector<MeshEdge> edges_M;
+  bool has_adjacency = true;
+  std::vector<Vec3> edge_directions_M;  // only without adjacency
 
   MeshGeometry(const mjModel* m, int id) {
-    auto vertex = [&](int i) {
+    for (int i = 0; i < m->mesh_vertnum[id]; ++i) {
       const float* v = m->mesh_vert + 3 * (m->mesh_vertadr[id] + i);
-      return Vec3(v[0], v[1], v[2]);
-    };
+      vertices_M.emplace_back(v[0], v[1], v[2]);
+    }
+    std::map<std::pair<int, int>, std::vector<Vec3>> faces_of_edge;
     for (int f = 0; f < m->mesh_facenum[id]; ++f) {
       const int* v = m->mesh_face + 3 * (m->mesh_faceadr[id] + f);
-      const Vec3 a = vertex(v[0]);
-      Vec3 n = (vertex(v[1]) - a).cross(vertex(v[2]) - a);
-      if (!(n.norm() > 0)) continue;  // degenerate
+      const Vec3& a = vertices_M[v[0]];
+      Vec3 n = (vertices_M[v[1]] - a).cross(vertices_M[v[2]] - a);
+      if (!(n.norm() > 0)) {  // degenerate
+        has_adjacency = false;
+        continue;
+      }
       if (n.dot(a) < 0) n = -n;
       n.normalize();
       const double offset = n.dot(a);
@@ -69,15 +84,26 @@ struct MeshGeometry {
         return plane.first.dot(n) > 1 - 1e-12 && std::abs(plane.second - offset) < 1e-12;
       });
       if (!known) planes_M.emplace_back(n, offset);
-      for (int e = 0; e < 3; ++e) {
-        const Vec3 edge = vertex(v[(e + 1) % 3]) - vertex(v[e]);
-        if (!(edge.norm() > 0)) continue;
-        const Vec3 d = edge.normalized();
-        const bool parallel =
-            std::any_of(edge_directions_M.begin(), edge_directions_M.end(),
-                        [&](const Vec3& known_d) { return known_d.cross(d).norm() < 1e-9; });
-        if (!parallel) edge_directions_M.push_back(d);
-      }
+      for (int e = 0; e < 3; ++e)
+        faces_of_edge[std::minmax(v[e], v[(e + 1) % 3])].push_back(n);
+    }
+    for (const auto& [edge, normals] : faces_of_edge) {
+      if (normals.size() != 2) has_adjacency = false;
+      if (!has_adjacency) break;
+      const Vec3 &c = normals[0], &d = normals[1];
+      if (c.dot(d) > 1 - 1e-12) continue;  // inside a flat face: no edge of the hull
+      edges_M.push_back({vertices_M[edge.first], vertices_M[edge.second], c, d, d.cross(c)});
+    }
+    if (has_adjacency) return;
+    edges_M.clear();
+    for (const auto& [edge, normals] : faces_of_edge) {
+      const Vec3 segment = vertices_M[edge.second] - vertices_M[edge.first];
+      if (!(segment.norm() > 0)) continue;
+      const Vec3 d = segment.normalized();
+      const bool parallel =
+          std::any_of(edge_directions_M.begin(), edge_directions_M.end(),
+                      [&](const Vec3& known_d) { return known_d.cross(d).norm() < 1e-9; });
+      if (!parallel) edge_directions_M.push_back(d);
     }
   }
 };
@@ -100,21 +126,21 @@ struct Mesh {
   Placed pose;
   const MeshGeometry& geometry;
 
-  int vertex_count() const { return m->mesh_vertnum[id]; }
-  Vec3 vertex_M(int i) const {
-    const float* v = m->mesh_vert + 3 * (m->mesh_vertadr[id] + i);
-    return {v[0], v[1], v[2]};
-  }
-  Vec3 vertex_W(int i) const { return pose.p_W + pose.R_W * vertex_M(i); }
-  // The mesh's extent along unit n: [lo, hi].
-  std::pair<double, double> interval(const Vec3& n) const {
-    const Vec3 n_M = pose.R_W.transpose() * n;
+  int vertex_count() const { return static_cast<int>(geometry.vertices_M.size()); }
+  Vec3 vertex_W(int i) const { return pose.p_W + pose.R_W * geometry.vertices_M[i]; }
+  // The mesh's extent along unit n_M (in its own frame): [lo, hi].
+  std::pair<double, double> interval_M(const Vec3& n_M) const {
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-    for (int i = 0; i < vertex_count(); ++i) {
-      const double s = n_M.dot(vertex_M(i));
+    for (const Vec3& v : geometry.vertices_M) {
+      const double s = n_M.dot(v);
       lo = std::min(lo, s);
       hi = std::max(hi, s);
     }
+    return {lo, hi};
+  }
+  // The same along unit n in the world.
+  std::pair<double, double> interval(const Vec3& n) const {
+    const auto [lo, hi] = interval_M(pose.R_W.transpose() * n);
     const double offset = n.dot(pose.p_W);
     return {lo + offset, hi + offset};
   }
@@ -133,40 +159,80 @@ struct Mesh {
 // lower bound on their distance (exact when a face or edge pair is nearest). Nothing if an
 // axis separates them by more than `margin`.
 //
-// For two convex polyhedra the candidates are the box's face normals, the mesh's face normals
-// and the cross products of a box edge with a mesh edge. Leaving out the edge-edge axes (as this
-// function once did) reports phantom contacts where a mesh edge passes beside a box edge:
-// measured on a mug wall, a phantom 0.5 mm contact took the full 70 N squeeze, vanished the next
-// step, and the finger jumped 14 mm through the wall.
+// For two convex polyhedra the candidates are the faces of their Minkowski difference: the box's
+// face normals (both ways), the mesh's outward face normals, and the cross products of a box
+// edge and a mesh edge whose arcs on the Gauss map cross (Gregorius, "The Separating Axis Test
+// between Convex Polyhedra", GDC 2013); the least overlap over all directions is reached at one
+// of them. Leaving out the edge-edge axes (as this function once did) reports phantom contacts
+// where a mesh edge passes beside a box edge: measured on a mug wall, a phantom 0.5 mm contact
+// took the full 70 N squeeze, vanished the next step, and the finger jumped 14 mm through the
+// wall. Testing every edge pair by projecting both shapes made a round 64-vertex part 8x slower
+// than the Gauss-map test, which needs the two edges only.
+//
+// Everything is computed in the mesh's frame M.
 std::optional<std::pair<double, Vec3>> least_overlap(const Box& box, const Mesh& mesh,
                                                      double margin) {
+  const Mat3 R_MB = mesh.pose.R_W.transpose() * box.pose.R_W;
+  const Vec3 c_M = mesh.pose.R_W.transpose() * (box.pose.p_W - mesh.pose.p_W);
   std::pair<double, Vec3> best{std::numeric_limits<double>::infinity(), Vec3::UnitZ()};
-  // False once the axis separates the shapes by more than the margin: most pairs the midphase
-  // passes are apart, and stopping at the first such axis keeps them cheap.
-  auto consider = [&](const Vec3& axis) {
-    const auto [box_lo, box_hi] = box.interval(axis);
-    const auto [mesh_lo, mesh_hi] = mesh.interval(axis);
-    const double along = box_hi - mesh_lo;    // mesh on the +axis side of the box
-    const double against = mesh_hi - box_lo;  // mesh on the -axis side
-    if (along < best.first) best = {along, axis};
-    if (against < best.first) best = {against, -axis};
-    return best.first > -margin;
+  // False once the shapes are apart by more than the margin along the last axis: most pairs
+  // the midphase passes are apart, and stopping at the first such axis keeps them cheap.
+  auto take = [&](double overlap, const Vec3& direction_M) {
+    if (overlap < best.first) best = {overlap, direction_M};
+    return overlap > -margin;
   };
-  for (int k = 0; k < 3; ++k)
-    if (!consider(box.pose.R_W.col(k))) return std::nullopt;
-  bool apart = false;
-  mesh.for_each_plane_W([&](const Vec3& n_W, double) { return !(apart = !consider(n_W)); });
-  if (apart) return std::nullopt;
-  for (const Vec3& d_M : mesh.geometry.edge_directions_M) {
-    const Vec3 edge_W = mesh.pose.R_W * d_M;
-    for (int k = 0; k < 3; ++k) {
-      const Vec3 axis = box.pose.R_W.col(k).cross(edge_W);
-      const double norm = axis.norm();
-      if (norm <= 1e-9) continue;  // parallel edges: covered by face axes
-      if (!consider(axis / norm)) return std::nullopt;
-    }
+  auto box_radius = [&](const Vec3& n_M) {
+    return (R_MB.transpose() * n_M).cwiseAbs().dot(box.half);
+  };
+  for (int k = 0; k < 3; ++k) {
+    const Vec3 axis = R_MB.col(k);
+    const auto [lo, hi] = mesh.interval_M(axis);
+    const double centre = axis.dot(c_M);
+    if (!take(centre + box.half[k] - lo, axis) || !take(hi - (centre - box.half[k]), -axis))
+      return std::nullopt;
   }
-  return best;
+  for (const auto& [n_M, offset] : mesh.geometry.planes_M)
+    if (!take(offset - (n_M.dot(c_M) - box_radius(n_M)), -n_M)) return std::nullopt;
+
+  if (mesh.geometry.has_adjacency) {
+    for (int k = 0; k < 3; ++k) {
+      const int i = (k + 1) % 3, j = (k + 2) % 3;
+      const Vec3 e = R_MB.col(k);
+      for (const double si : {-1.0, 1.0})
+        for (const double sj : {-1.0, 1.0}) {
+          // The box edge along k on the faces si e_i and sj e_j.
+          const Vec3 a = si * R_MB.col(i), b = sj * R_MB.col(j);
+          const Vec3 b_x_a = b.cross(a);
+          const Vec3 p0 = c_M + si * box.half[i] * R_MB.col(i) + sj * box.half[j] * R_MB.col(j);
+          for (const MeshEdge& edge : mesh.geometry.edges_M) {
+            // Arcs ab and (-c)(-d) cross on the unit sphere.
+            const double cba = -edge.c_M.dot(b_x_a), dba = -edge.d_M.dot(b_x_a);
+            const double adc = a.dot(edge.d_x_c_M), bdc = b.dot(edge.d_x_c_M);
+            if (!(cba * dba < 0 && adc * bdc < 0 && cba * bdc > 0)) continue;
+            const Vec3 segment = edge.q1_M - edge.q0_M;
+            Vec3 n = e.cross(segment);
+            const double length = n.norm();
+            if (length <= 1e-9 * segment.norm()) continue;  // parallel: covered by face axes
+            n /= length;
+            if (n.dot(p0 - c_M) < 0) n = -n;  // from the box outwards
+            if (!take(n.dot(p0 - edge.q0_M), n)) return std::nullopt;
+          }
+        }
+    }
+  } else {
+    for (const Vec3& d_M : mesh.geometry.edge_directions_M)
+      for (int k = 0; k < 3; ++k) {
+        Vec3 axis = R_MB.col(k).cross(d_M);
+        const double norm = axis.norm();
+        if (norm <= 1e-9) continue;  // parallel edges: covered by face axes
+        axis /= norm;
+        const auto [lo, hi] = mesh.interval_M(axis);
+        const double centre = axis.dot(c_M), radius = box_radius(axis);
+        if (!take(centre + radius - lo, axis) || !take(hi - (centre - radius), -axis))
+          return std::nullopt;
+      }
+  }
+  return std::pair{best.first, Vec3(mesh.pose.R_W * best.second)};
 }
 
 // The polygon part of `polygon` inside the convex mesh (Sutherland-Hodgman against each face's
