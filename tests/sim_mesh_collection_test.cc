@@ -1,6 +1,7 @@
 // Mesh repair and the import of a mesh folder (graspflow objects --meshes): every mesh ends with
 // an outcome, good ones become a usable object set, reruns resume.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <filesystem>
 #include <fstream>
@@ -270,6 +271,33 @@ TEST(MeshCollection, AMeshOverItsTimeIsKilledAndNamedAndTheOthersGoOn) {
   const MeshCollectionSummary retried = import_mesh_collection(options);
   EXPECT_EQ(retried.imported, 2u);
   EXPECT_EQ(read_object_set(dir / "objects").size(), 2u);
+}
+
+TEST(MeshCollection, AKilledImportLeavesNoSetAndNoWorkersAndTheRerunFinishesIt) {
+  TempDir dir;
+  const fs::path meshes = dir / "meshes";
+  write_box(meshes / "a_box.obj", {0.05, 0.05, 0.05}, "objnomtl");
+  std::string table = "mesh,scale\n";
+  for (int k = 0; k < 3; ++k) {  // about 2 s each: decomposed into 64 parts
+    fs::copy_file(kAssimpModels / "OBJ/WusonOBJ.obj", meshes / fmt::format("wuson_{}.obj", k));
+    table += fmt::format("wuson_{},0.03\n", k);
+  }
+  write_text(dir / "t.csv", table);
+  const std::string args = fmt::format("objects --meshes {} --table {} --out {} -j1 -q",
+                                       meshes.string(), (dir / "t.csv").string(),
+                                       (dir / "objects").string());
+  const int status = std::system(
+      fmt::format("timeout -s KILL 4 {} {} > /dev/null 2>&1", GRASPFLOW_BIN, args).c_str());
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 137) << "not killed: " << status;
+  EXPECT_FALSE(fs::exists(dir / "objects/index.json"));  // not a set
+  EXPECT_TRUE(fs::exists(dir / "objects/a_box.json"));   // but the first mesh is kept
+  std::string err, out;
+  // At once: the killed run's workers died with it and hold no lock.
+  ASSERT_EQ(run_graspflow(args, &err, &out), 0) << err;
+  EXPECT_NE(out.find("a_box.obj                                reused"), std::string::npos) << out;
+  EXPECT_EQ(read_object_set(dir / "objects").size(), 4u);
+  for (const auto& entry : fs::directory_iterator(dir / "objects"))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
 }
 
 TEST(MeshCollection, TheCommandExitsZeroWithWarningsOneWhenNothingImportsAndChecksItsInput) {

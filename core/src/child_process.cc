@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -67,9 +68,14 @@ void run_in_child_processes(std::size_t count, int parallel, double timeout_s,
       // Unflushed output would be written twice, once by each process.
       std::fflush(stdout);
       std::fflush(stderr);
+      const pid_t parent = getpid();
       const pid_t pid = fork();
       if (pid < 0) fail("run_in_child_processes", "fork failed: {}", std::strerror(errno));
       if (pid == 0) {
+        // A child outlives a killed parent by no more than this: it would hold the parent's
+        // locks (inherited descriptors) and write into its outputs.
+        prctl(PR_SET_PDEATHSIG, SIGKILL);
+        if (getppid() != parent) _exit(71);  // the parent died before prctl
         int code = 70;
         if (max_memory_bytes > 0) limit_memory(max_memory_bytes);
         try {

@@ -4,7 +4,9 @@
 // Each job is a function run in a fork of this process (no exec: no start-up cost, the parent's
 // loaded libraries and read-only data shared copy-on-write), at most `parallel` at once, each
 // killed (SIGKILL) once it has run `timeout_s`. A job reports back only through what it writes
-// (files); the parent learns its exit status, its signal or its timeout, and its duration.
+// (files); the parent learns its exit status, its signal or its timeout, and its duration. A
+// child is killed when the parent dies (Linux PR_SET_PDEATHSIG), so a killed run leaves no
+// workers behind.
 //
 // Fork from a thread that holds no locks, and with no other threads doing work that the children
 // need: a forked child has only the forking thread, and a lock another thread held stays locked
