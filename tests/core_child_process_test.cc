@@ -6,9 +6,9 @@
 #include <algorithm>
 #include <cctype>
 #include <map>
-#include <string>
 #include <new>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "graspflow/core/child_process.h"
@@ -25,11 +25,17 @@ TEST(ChildProcesses, EachJobsExitSignalOrTimeoutComesBackAndTheRunGoesOn) {
       5, 3, 1.0, 0,
       [](std::size_t i) -> int {
         switch (i) {
-          case 0: return 0;
-          case 1: return 3;
-          case 2: raise(SIGSEGV); return 0;
-          case 3: for (;;) pause();  // hangs until killed
-          default: throw std::runtime_error("escapes the job");
+          case 0:
+            return 0;
+          case 1:
+            return 3;
+          case 2:
+            raise(SIGSEGV);
+            return 0;
+          case 3:
+            for (;;) pause();  // hangs until killed
+          default:
+            throw std::runtime_error("escapes the job");
         }
       },
       [&](std::size_t i, const ChildOutcome& o) { outcomes[i] = o; });
@@ -43,7 +49,8 @@ TEST(ChildProcesses, EachJobsExitSignalOrTimeoutComesBackAndTheRunGoesOn) {
   EXPECT_EQ(outcomes[3].kind, Kind::timed_out);
   EXPECT_GE(outcomes[3].seconds, 1.0);
   EXPECT_EQ(outcomes[4].exit_code, 70);
-  EXPECT_EQ(describe(outcomes[2], 1.0).find("killed by signal 11"), 0u) << describe(outcomes[2], 1.0);
+  EXPECT_EQ(describe(outcomes[2], 1.0).find("killed by signal 11"), 0u)
+      << describe(outcomes[2], 1.0);
   EXPECT_EQ(describe(outcomes[3], 1.0), "timed out after 1 s");
 }
 

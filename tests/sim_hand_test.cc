@@ -10,8 +10,8 @@
 
 #include "graspflow/core/error.h"
 #include "graspflow/core/rng.h"
-#include "graspflow/sim/mesh.h"
 #include "graspflow/sim/grasp_frame.h"
+#include "graspflow/sim/mesh.h"
 #include "graspflow/sim/primitives.h"
 #include "graspflow/sim/world.h"
 
@@ -70,6 +70,17 @@ TEST(PandaHand, PadsSitWhereTheGraspFrameSays) {
   EXPECT_NEAR(m->body_mass[world.hand_body], 0.73, 1e-12);
 }
 
+// Puts the object's free body at p_WO, rotated by q_WO, and computes the contacts.
+void place_object(const World& world, mjData* raw, const Vec3& p_WO,
+                  const Eigen::Quaterniond& q_WO) {
+  for (int k = 0; k < 3; ++k) raw->qpos[world.object_qpos + k] = p_WO[k];
+  raw->qpos[world.object_qpos + 3] = q_WO.w();
+  raw->qpos[world.object_qpos + 4] = q_WO.x();
+  raw->qpos[world.object_qpos + 5] = q_WO.y();
+  raw->qpos[world.object_qpos + 6] = q_WO.z();
+  mj_forward(world.model(), raw);
+}
+
 // Contacts (within a 0.2 mm margin) between the pad and a cube whose edge crosses the pad's
 // vertical edge at `gap_m` (negative: overlapping), the cube tilted so that no face of either
 // separates them: only the cross product of the two edges does. The left pad's inner face lies
@@ -93,13 +104,7 @@ std::vector<mjContact> pad_contacts_with_crossed_cube(double gap_m, Vec3* normal
   R_WO << d, (n + Vec3::UnitZ()).normalized(), (n - Vec3::UnitZ()).normalized();
   const Vec3 p_WO = corner + (gap_m + a / std::sqrt(2.0)) * n;  // the cube's edge at the gap
   mjData* raw = data.data();
-  const Eigen::Quaterniond q(R_WO);
-  for (int k = 0; k < 3; ++k) raw->qpos[world.object_qpos + k] = p_WO[k];
-  raw->qpos[world.object_qpos + 3] = q.w();
-  raw->qpos[world.object_qpos + 4] = q.x();
-  raw->qpos[world.object_qpos + 5] = q.y();
-  raw->qpos[world.object_qpos + 6] = q.z();
-  mj_forward(m, raw);
+  place_object(world, raw, p_WO, Eigen::Quaterniond(R_WO));
   // No face normal of either box separates them (else this tests nothing new).
   const Vec3 half_pad(m->geom_size[3 * pad], m->geom_size[3 * pad + 1], m->geom_size[3 * pad + 2]);
   for (const Vec3& axis : {Vec3(Vec3::UnitX()), Vec3(Vec3::UnitY()), Vec3(Vec3::UnitZ()),
@@ -201,13 +206,7 @@ TEST(PandaHand, PadContactDepthsMatchTheBruteForceSeparatingAxisTest) {
     rotation.normalize();
     const Vec3 offset(-m->geom_size[3 * pad] - rng.uniform(0.0, 0.02), rng.uniform(-0.012, 0.012),
                       rng.uniform(-0.012, 0.012));
-    const Vec3 p_WO = pad_centre + offset;
-    for (int k = 0; k < 3; ++k) raw->qpos[world.object_qpos + k] = p_WO[k];
-    raw->qpos[world.object_qpos + 3] = rotation.w();
-    raw->qpos[world.object_qpos + 4] = rotation.x();
-    raw->qpos[world.object_qpos + 5] = rotation.y();
-    raw->qpos[world.object_qpos + 6] = rotation.z();
-    mj_forward(m, raw);
+    place_object(world, raw, pad_centre + offset, rotation);
 
     const int object_geom = m->body_geomadr[world.object_body];
     const Eigen::Matrix3d R_box =

@@ -42,7 +42,8 @@ void write_box(const fs::path& file, const Vec3& size, const char* format) {
   write_mesh_file(std::vector<NamedMesh>{{"box", box_mesh(size)}}, file, format);
 }
 
-// --- repair ---------------------------------------------------------------------------------------
+// --- repair
+// ---------------------------------------------------------------------------------------
 
 TEST(MeshRepair, ACubeMissingOneFaceIsClosedIntoTheExactCube) {
   TriangleMesh cube = box_mesh({0.1, 0.1, 0.1});
@@ -59,8 +60,8 @@ TEST(MeshRepair, ACubeMissingOneFaceIsClosedIntoTheExactCube) {
 
 TEST(MeshRepair, DuplicateAndFlippedFacesAreFixed) {
   TriangleMesh cube = box_mesh({0.1, 0.2, 0.3});
-  cube.triangles.push_back(cube.triangles[0]);                    // a duplicate
-  std::swap(cube.triangles[3][1], cube.triangles[3][2]);          // one flipped
+  cube.triangles.push_back(cube.triangles[0]);            // a duplicate
+  std::swap(cube.triangles[3][1], cube.triangles[3][2]);  // one flipped
   const MeshRepairReport report = repair_mesh(cube, {});
   EXPECT_TRUE(report.closed) << report.summary();
   EXPECT_GE(report.removed_faces, 1u);
@@ -78,7 +79,8 @@ TEST(MeshRepair, AnOpenSheetIsNotTurnedIntoASolid) {
   EXPECT_EQ(half.triangles.size(), before.triangles.size());  // left as it was
 }
 
-// --- the table ------------------------------------------------------------------------------------
+// --- the table
+// ------------------------------------------------------------------------------------
 
 TEST(MeshTable, CsvAndJsonGiveTheSameRowsAndErrorsNameTheLineAndColumn) {
   TempDir dir;
@@ -146,7 +148,8 @@ TEST(MeshSplits, TheRuleHoldsOutATenthPerCategoryAndIsStableWhenMeshesAreAdded) 
   EXPECT_GE(kept, 2);
 }
 
-// --- the collection -------------------------------------------------------------------------------
+// --- the collection
+// -------------------------------------------------------------------------------
 
 const MeshImportRecord& record_of(const MeshCollectionSummary& s, const std::string& mesh) {
   for (const auto& r : s.records)
@@ -283,9 +286,9 @@ TEST(MeshCollection, AKilledImportLeavesNoSetAndNoWorkersAndTheRerunFinishesIt) 
     table += fmt::format("wuson_{},0.03\n", k);
   }
   write_text(dir / "t.csv", table);
-  const std::string args = fmt::format("objects --meshes {} --table {} --out {} -j1 -q",
-                                       meshes.string(), (dir / "t.csv").string(),
-                                       (dir / "objects").string());
+  const std::string args =
+      fmt::format("objects --meshes {} --table {} --out {} -j1 -q", meshes.string(),
+                  (dir / "t.csv").string(), (dir / "objects").string());
   const int status = std::system(
       fmt::format("timeout -s KILL 4 {} {} > /dev/null 2>&1", GRASPFLOW_BIN, args).c_str());
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 137) << "not killed: " << status;
@@ -322,10 +325,10 @@ TEST(MeshCollection, TheCommandExitsZeroWithWarningsOneWhenNothingImportsAndChec
   EXPECT_NE(err.find("no mesh could be imported"), std::string::npos) << err;
 
   write_text(dir / "t.csv", "mesh,scale\nCup/a,zero\n");
-  EXPECT_EQ(run_graspflow(fmt::format("objects --meshes {} --table {} --out {} -q",
-                                      (dir / "meshes").string(), (dir / "t.csv").string(),
-                                      (dir / "t_out").string()),
-                          &err),
+  EXPECT_EQ(run_graspflow(
+                fmt::format("objects --meshes {} --table {} --out {} -q", (dir / "meshes").string(),
+                            (dir / "t.csv").string(), (dir / "t_out").string()),
+                &err),
             1);
   EXPECT_NE(err.find("t.csv:2 column 'scale': must be a positive number, got 'zero'"),
             std::string::npos)
@@ -333,10 +336,10 @@ TEST(MeshCollection, TheCommandExitsZeroWithWarningsOneWhenNothingImportsAndChec
   EXPECT_FALSE(fs::exists(dir / "t_out"));  // nothing written for a bad table
 
   write_text(dir / "t2.csv", "mesh,scale\nCup/missing,1\n");
-  EXPECT_EQ(run_graspflow(fmt::format("objects --meshes {} --table {} --out {} -q",
-                                      (dir / "meshes").string(), (dir / "t2.csv").string(),
-                                      (dir / "t2_out").string()),
-                          &err),
+  EXPECT_EQ(run_graspflow(
+                fmt::format("objects --meshes {} --table {} --out {} -q", (dir / "meshes").string(),
+                            (dir / "t2.csv").string(), (dir / "t2_out").string()),
+                &err),
             1);
   EXPECT_NE(err.find("t2.csv:2: mesh 'Cup/missing' is not under"), std::string::npos) << err;
 

@@ -52,7 +52,8 @@ void run_in_child_processes(std::size_t count, int parallel, double timeout_s,
                             const std::function<int(std::size_t)>& job,
                             const std::function<void(std::size_t, const ChildOutcome&)>& on_done) {
   if (parallel < 1) fail("run_in_child_processes", "parallel must be at least 1, got {}", parallel);
-  if (!(timeout_s > 0)) fail("run_in_child_processes", "timeout must be positive, got {}", timeout_s);
+  if (!(timeout_s > 0))
+    fail("run_in_child_processes", "timeout must be positive, got {}", timeout_s);
   using Clock = std::chrono::steady_clock;
   struct Running {
     pid_t pid;

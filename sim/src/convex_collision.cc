@@ -84,8 +84,7 @@ struct MeshGeometry {
         return plane.first.dot(n) > 1 - 1e-12 && std::abs(plane.second - offset) < 1e-12;
       });
       if (!known) planes_M.emplace_back(n, offset);
-      for (int e = 0; e < 3; ++e)
-        faces_of_edge[std::minmax(v[e], v[(e + 1) % 3])].push_back(n);
+      for (int e = 0; e < 3; ++e) faces_of_edge[std::minmax(v[e], v[(e + 1) % 3])].push_back(n);
     }
     for (const auto& [edge, normals] : faces_of_edge) {
       if (normals.size() != 2) has_adjacency = false;

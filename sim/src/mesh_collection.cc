@@ -51,8 +51,7 @@ void set_table_value(MeshTableRow& row, const std::string& column, const std::st
     return;
   }
   if (column == "split") {
-    if (text != "train" && text != "unseen")
-      fail(where, "must be train or unseen, got '{}'", text);
+    if (text != "train" && text != "unseen") fail(where, "must be train or unseen, got '{}'", text);
     row.split = text;
     return;
   }
@@ -65,8 +64,12 @@ void set_table_value(MeshTableRow& row, const std::string& column, const std::st
   }
   if (used != text.size() || !std::isfinite(value) || !(value > 0))
     fail(where, "must be a positive number, got '{}'", text);
-  (column == "scale" ? row.scale : column == "density_kg_m3" ? row.density_kg_m3 : row.friction) =
-      value;
+  if (column == "scale")
+    row.scale = value;
+  else if (column == "density_kg_m3")
+    row.density_kg_m3 = value;
+  else
+    row.friction = value;
 }
 
 // Splits one CSV line (fields may be double-quoted, "" inside quotes is a quote).
@@ -121,7 +124,7 @@ std::map<std::string, MeshTableRow> read_mesh_table(const fs::path& file) {
       for (const auto& [key, value] : j[i].items()) {
         if (!kTableColumns.count(key))
           fail(where, "unknown key '{}' (known: {})", key, fmt::join(kTableColumns, ", "));
-        std::string v = value.is_string() ? value.get<std::string>()
+        std::string v = value.is_string()   ? value.get<std::string>()
                         : value.is_number() ? fmt::format("{}", value.get<double>())
                                             : "";
         if (!value.is_string() && !value.is_number())
@@ -179,7 +182,8 @@ std::vector<fs::path> find_mesh_files(const fs::path& dir, const fs::path& exclu
   const fs::path skip = exclude.empty() ? fs::path() : fs::weakly_canonical(exclude, ec);
   Assimp::Importer importer;
   std::vector<fs::path> files;
-  for (auto it = fs::recursive_directory_iterator(dir, fs::directory_options::skip_permission_denied);
+  for (auto it =
+           fs::recursive_directory_iterator(dir, fs::directory_options::skip_permission_denied);
        it != fs::recursive_directory_iterator(); ++it) {
     const fs::path& path = it->path();
     const bool hidden = path.filename().string().starts_with(".");
@@ -233,8 +237,8 @@ struct PlannedMesh {
 std::string safe_name(const std::string& text) {
   std::string out;
   for (char c : text)
-    out += (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.') ? c
-                                                                                            : '_';
+    out +=
+        (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.') ? c : '_';
   return out;
 }
 
@@ -254,19 +258,25 @@ std::string settings_digest(const PlannedMesh& m, double timeout_s,
                             std::uint64_t max_memory_bytes) {
   const MeshImportOptions& o = m.import;
   const DecompositionOptions& d = o.decomposition;
-  const json settings = {
-      {"name", m.name}, {"category", m.category}, {"scale", o.scale},
-      {"density", o.density_kg_m3}, {"friction", o.friction},
-      {"convex_tolerance", o.convex_tolerance}, {"deviation_samples", o.deviation_samples},
-      {"size", {o.min_size_m, o.max_size_m}}, {"max_file_bytes", o.max_file_bytes},
-      {"max_triangles", o.max_triangles}, {"max_hull_vertices", o.max_hull_vertices},
-      {"repair", o.repair},
-      {"max_filled_area_fraction", o.repair_options.max_filled_area_fraction},
-      {"decomposition",
-       {d.resolution, d.target_volume_error, d.target_surface_deviation_m,
-        d.deviation_samples_per_part, d.max_parts}},
-      {"timeout_s", timeout_s}, {"max_memory_bytes", max_memory_bytes},
-      {"version", project_version()}};
+  const json settings = {{"name", m.name},
+                         {"category", m.category},
+                         {"scale", o.scale},
+                         {"density", o.density_kg_m3},
+                         {"friction", o.friction},
+                         {"convex_tolerance", o.convex_tolerance},
+                         {"deviation_samples", o.deviation_samples},
+                         {"size", {o.min_size_m, o.max_size_m}},
+                         {"max_file_bytes", o.max_file_bytes},
+                         {"max_triangles", o.max_triangles},
+                         {"max_hull_vertices", o.max_hull_vertices},
+                         {"repair", o.repair},
+                         {"max_filled_area_fraction", o.repair_options.max_filled_area_fraction},
+                         {"decomposition",
+                          {d.resolution, d.target_volume_error, d.target_surface_deviation_m,
+                           d.deviation_samples_per_part, d.max_parts}},
+                         {"timeout_s", timeout_s},
+                         {"max_memory_bytes", max_memory_bytes},
+                         {"version", project_version()}};
   Fnv1a hash;
   hash.mix_string(settings.dump());
   return hash.hex();
@@ -346,15 +356,16 @@ json record_json(const MeshImportRecord& r) {
             {"settings_digest", r.settings_digest},
             {"repair", r.repair}};
   if (r.imported())
-    j["decomposition"] = {{"method", d.method},
-                          {"meshes", d.mesh_count},
-                          {"triangles", d.triangle_count},
-                          {"parts", d.part_count},
-                          {"mesh_volume_m3", d.mesh_volume_m3},
-                          {"parts_volume_m3", d.parts_volume_m3},
-                          {"volume_error", d.method == "given" ? json(nullptr) : json(d.volume_error)},
-                          {"max_surface_deviation_m", d.max_surface_deviation_m},
-                          {"deviation_samples", d.deviation_samples}};
+    j["decomposition"] = {
+        {"method", d.method},
+        {"meshes", d.mesh_count},
+        {"triangles", d.triangle_count},
+        {"parts", d.part_count},
+        {"mesh_volume_m3", d.mesh_volume_m3},
+        {"parts_volume_m3", d.parts_volume_m3},
+        {"volume_error", d.method == "given" ? json(nullptr) : json(d.volume_error)},
+        {"max_surface_deviation_m", d.max_surface_deviation_m},
+        {"deviation_samples", d.deviation_samples}};
   return j;
 }
 
@@ -621,9 +632,10 @@ std::string format_import_table(const MeshCollectionSummary& summary) {
         r.imported() ? fmt::format("{:.2f}", 1000 * d.max_surface_deviation_m) : "-", r.seconds,
         note);
   }
-  text += fmt::format("{} meshes: {} imported, {} reused from an earlier run, {} failed", summary.records.size(),
-                      summary.imported, summary.reused, summary.failed);
-  if (summary.stale_removed) text += fmt::format(", {} stale objects removed", summary.stale_removed);
+  text += fmt::format("{} meshes: {} imported, {} reused from an earlier run, {} failed",
+                      summary.records.size(), summary.imported, summary.reused, summary.failed);
+  if (summary.stale_removed)
+    text += fmt::format(", {} stale objects removed", summary.stale_removed);
   if (!times.empty()) {
     std::sort(times.begin(), times.end());
     text += fmt::format("; import time per mesh: median {:.2f} s, slowest {:.2f} s",

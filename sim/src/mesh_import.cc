@@ -26,14 +26,22 @@ namespace graspflow::sim {
 
 const char* mesh_failure_name(MeshFailure failure) {
   switch (failure) {
-    case MeshFailure::unreadable: return "unreadable";
-    case MeshFailure::empty: return "empty";
-    case MeshFailure::degenerate: return "degenerate";
-    case MeshFailure::not_closed: return "not_closed";
-    case MeshFailure::too_many_parts: return "too_many_parts";
-    case MeshFailure::too_large: return "too_large";
-    case MeshFailure::too_small: return "too_small";
-    case MeshFailure::too_many_triangles: return "too_many_triangles";
+    case MeshFailure::unreadable:
+      return "unreadable";
+    case MeshFailure::empty:
+      return "empty";
+    case MeshFailure::degenerate:
+      return "degenerate";
+    case MeshFailure::not_closed:
+      return "not_closed";
+    case MeshFailure::too_many_parts:
+      return "too_many_parts";
+    case MeshFailure::too_large:
+      return "too_large";
+    case MeshFailure::too_small:
+      return "too_small";
+    case MeshFailure::too_many_triangles:
+      return "too_many_triangles";
   }
   return "unknown";
 }
@@ -44,8 +52,8 @@ namespace {
 template <class... Args>
 [[noreturn]] void refuse(MeshFailure failure, std::string_view where,
                          fmt::format_string<Args...> format, Args&&... args) {
-  throw MeshImportError(failure, fmt::format("{}: {}", where,
-                                             fmt::format(format, std::forward<Args>(args)...)));
+  throw MeshImportError(
+      failure, fmt::format("{}: {}", where, fmt::format(format, std::forward<Args>(args)...)));
 }
 
 // Collects the meshes under `node`, applying the accumulated node transforms.
@@ -162,7 +170,8 @@ std::vector<NamedMesh> read_mesh_file(const std::filesystem::path& file, double 
       importer.ReadFile(file.string(), aiProcess_Triangulate | aiProcess_SortByPType);
   // Assimp turns an allocation failure (a header claiming billions of vertices, under a memory
   // limit) into an error string; it is an out-of-memory, not an unreadable file.
-  if (scene == nullptr && std::string(importer.GetErrorString()).find("bad_alloc") != std::string::npos)
+  if (scene == nullptr &&
+      std::string(importer.GetErrorString()).find("bad_alloc") != std::string::npos)
     throw std::bad_alloc();
   if (scene == nullptr || scene->mRootNode == nullptr)
     refuse(MeshFailure::unreadable, file.string(), "cannot read mesh: {}",
@@ -173,9 +182,9 @@ std::vector<NamedMesh> read_mesh_file(const std::filesystem::path& file, double 
   collect(scene, scene->mRootNode, aiMatrix4x4(), scale, file, meshes, names, collapsed);
   if (meshes.empty() && collapsed > 0)
     refuse(MeshFailure::degenerate, file.string(),
-         "all {} triangles collapse to points after scaling by {} (coordinates are kept to a "
-         "nanometre and float precision): wrong scale or units?",
-         collapsed, scale);
+           "all {} triangles collapse to points after scaling by {} (coordinates are kept to a "
+           "nanometre and float precision): wrong scale or units?",
+           collapsed, scale);
   if (meshes.empty())
     refuse(MeshFailure::empty, file.string(), "contains no triangles (empty mesh)");
   return meshes;
@@ -835,19 +844,22 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
   if (triangles > options.max_triangles)
     refuse(MeshFailure::too_many_triangles, where, "{} triangles, over the limit of {}", triangles,
            options.max_triangles);
-  if (meshes.size() > 1 && meshes.size() > static_cast<std::size_t>(options.decomposition.max_parts))
+  if (meshes.size() > 1 &&
+      meshes.size() > static_cast<std::size_t>(options.decomposition.max_parts))
     refuse(MeshFailure::too_many_parts, where,
            "{} meshes (each taken as a convex part), over the limit of {} parts", meshes.size(),
            options.decomposition.max_parts);
   const double size = bounds.sizes().maxCoeff();
   if (size > options.max_size_m)
-    refuse(MeshFailure::too_large, where,
-         "object is {:.4g} m across after scaling by {}: larger than {} m (wrong scale or units?)",
-         size, options.scale, options.max_size_m);
+    refuse(
+        MeshFailure::too_large, where,
+        "object is {:.4g} m across after scaling by {}: larger than {} m (wrong scale or units?)",
+        size, options.scale, options.max_size_m);
   if (size < options.min_size_m)
-    refuse(MeshFailure::too_small, where,
-         "object is {:.4g} m across after scaling by {}: smaller than {} m (wrong scale or units?)",
-         size, options.scale, options.min_size_m);
+    refuse(
+        MeshFailure::too_small, where,
+        "object is {:.4g} m across after scaling by {}: smaller than {} m (wrong scale or units?)",
+        size, options.scale, options.min_size_m);
 
   ImportedObject result;
   ObjectModel& object = result.object;

@@ -36,7 +36,9 @@ std::string MeshRepairReport::summary() const {
                                 filled_holes, added_triangles, 100 * filled_area_fraction));
   if (steps.empty()) steps.push_back("nothing it could change");
   return fmt::format("{}; {}", fmt::join(steps, ", "),
-                     closed ? "closed" : refused.empty() ? "still open" : refused);
+                     closed            ? "closed"
+                     : refused.empty() ? "still open"
+                                       : refused);
 }
 
 MeshRepairReport repair_mesh(TriangleMesh& mesh, const MeshRepairOptions& options) {

@@ -64,8 +64,9 @@ void run_collection(const ObjectsOptions& opt, const sim::ObjectSetConfig& confi
   options.out_dir = opt.out;
   options.table = opt.table;
   options.import = import_options(opt, config);
-  options.parallel = opt.threads > 0 ? opt.threads
-                                     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  options.parallel = opt.threads > 0
+                         ? opt.threads
+                         : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   options.timeout_s = opt.timeout_s;
   options.max_memory_bytes = static_cast<std::uint64_t>(opt.max_memory_mb * (1 << 20));
   options.seed = config.seed;
@@ -81,8 +82,7 @@ void run_collection(const ObjectsOptions& opt, const sim::ObjectSetConfig& confi
   if (summary.failed > 0)
     std::fprintf(stderr, "graspflow objects: warning: %zu of %zu meshes failed (listed above)\n",
                  summary.failed, summary.records.size());
-  std::printf("object set: %s (%zu objects)\n", opt.out.c_str(),
-              summary.imported + summary.reused);
+  std::printf("object set: %s (%zu objects)\n", opt.out.c_str(), summary.imported + summary.reused);
 }
 
 void print_set_summary(const std::vector<sim::ObjectModel>& objects, double seconds,
@@ -146,8 +146,7 @@ void run_objects(const ObjectsOptions& opt, bool seed_given) {
     std::printf("\nsize %.1f cm, mass %.1f g (density %g kg/m^3, from the %s)\n",
                 o.bounds().sizes().maxCoeff() * 100, o.mass.mass_kg * 1000, o.density_kg_m3,
                 o.mass_from_mesh ? "mesh" : "parts");
-    if (imported.repair.attempted)
-      std::printf("repair: %s\n", imported.repair.summary().c_str());
+    if (imported.repair.attempted) std::printf("repair: %s\n", imported.repair.summary().c_str());
     std::printf("written %s/%s.{obj,json}\n", dir.c_str(), o.name.c_str());
     return;
   }
@@ -228,11 +227,10 @@ void add_objects_command(CLI::App& app) {
                 "With --meshes: import again the unchanged meshes that failed in an earlier run")
       ->needs(meshes);
   cmd->add_flag("--quiet,-q", opt->quiet, "No progress display");
-  CLI::Option* max_triangles =
-      cmd->add_option("--max-triangles", opt->max_triangles,
-                      "Refuse a mesh with more triangles than this")
-          ->capture_default_str()
-          ->check(CLI::PositiveNumber);
+  CLI::Option* max_triangles = cmd->add_option("--max-triangles", opt->max_triangles,
+                                               "Refuse a mesh with more triangles than this")
+                                   ->capture_default_str()
+                                   ->check(CLI::PositiveNumber);
   CLI::Option* max_hull_vertices =
       cmd->add_option("--max-hull-vertices", opt->max_hull_vertices,
                       "Vertices of each convex part at most (a larger hull is replaced by an "
@@ -247,7 +245,7 @@ void add_objects_command(CLI::App& app) {
       "--no-repair", opt->no_repair,
       "Refuse a mesh that is not closed instead of repairing it (dropping degenerate and "
       "duplicate faces, sewing borders, filling holes up to 20 % of its area)");
-  std::vector<CLI::Option*> import_only{scale,    density,   friction, max_triangles,
+  std::vector<CLI::Option*> import_only{scale,    density,   friction,         max_triangles,
                                         max_file, no_repair, max_hull_vertices};
   auto add_decomposition = [&](CLI::Option* option) {
     option->capture_default_str();
@@ -269,8 +267,7 @@ void add_objects_command(CLI::App& app) {
     run_guarded("objects", [&] {
       if (mesh->count() == 0 && meshes->count() == 0)
         for (CLI::Option* option : import_only)
-          if (option->count() > 0)
-            fail(option->get_name(), "applies to --mesh or --meshes only");
+          if (option->count() > 0) fail(option->get_name(), "applies to --mesh or --meshes only");
       run_objects(*opt, seed->count() > 0);
     });
   });

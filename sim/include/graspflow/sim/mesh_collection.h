@@ -72,7 +72,7 @@ struct MeshCollectionOptions {
   // What one mesh's import may allocate (its child process's address space beyond the
   // parent's); past it the mesh fails as out_of_memory.
   std::uint64_t max_memory_bytes = 4ull << 30;
-  std::uint64_t seed = 0;       // of the split rule
+  std::uint64_t seed = 0;  // of the split rule
   double unseen_fraction = 0.1;
   bool retry_failed = false;  // re-import unchanged meshes that failed before
   bool progress = true;
@@ -86,7 +86,7 @@ struct MeshImportRecord {
   std::string outcome;
   // MeshFailure name, "out_of_memory", "timeout", "crashed" or "error"; empty if imported
   std::string failure;
-  std::string reason;   // the error message
+  std::string reason;  // the error message
   double scale = 1, density_kg_m3 = 0, friction = 0;
   DecompositionReport decomposition;
   std::string repair;  // MeshRepairReport::summary() when a repair was attempted

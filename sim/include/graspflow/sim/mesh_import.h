@@ -123,15 +123,15 @@ struct MeshRepairOptions {
 };
 
 struct MeshRepairReport {
-  bool attempted = false;  // the mesh was not closed
-  bool closed = false;     // and is now
-  std::size_t removed_faces = 0;      // duplicate and degenerate triangles dropped
-  std::size_t stitched_edges = 0;     // border edge pairs sewn together
-  std::size_t filled_holes = 0;       // boundary loops triangulated
-  std::size_t added_triangles = 0;    // by the hole filling
-  double filled_area_fraction = 0;    // added area / repaired mesh's area
-  std::string refused;                // why a closed result was not taken, if it was not
-  std::string summary() const;        // "removed 2 faces, filled 1 hole (14 triangles, 3.1 %)"
+  bool attempted = false;           // the mesh was not closed
+  bool closed = false;              // and is now
+  std::size_t removed_faces = 0;    // duplicate and degenerate triangles dropped
+  std::size_t stitched_edges = 0;   // border edge pairs sewn together
+  std::size_t filled_holes = 0;     // boundary loops triangulated
+  std::size_t added_triangles = 0;  // by the hole filling
+  double filled_area_fraction = 0;  // added area / repaired mesh's area
+  std::string refused;              // why a closed result was not taken, if it was not
+  std::string summary() const;      // "removed 2 faces, filled 1 hole (14 triangles, 3.1 %)"
 };
 
 // Closes a triangle soup where it can (CGAL's Polygon Mesh Processing): drops degenerate and
