@@ -42,8 +42,7 @@ void write_box(const fs::path& file, const Vec3& size, const char* format) {
   write_mesh_file(std::vector<NamedMesh>{{"box", box_mesh(size)}}, file, format);
 }
 
-// --- repair
-// ---------------------------------------------------------------------------------------
+// --- repair --------------------------------------------------------------------------------------
 
 TEST(MeshRepair, ACubeMissingOneFaceIsClosedIntoTheExactCube) {
   TriangleMesh cube = box_mesh({0.1, 0.1, 0.1});
@@ -79,8 +78,35 @@ TEST(MeshRepair, AnOpenSheetIsNotTurnedIntoASolid) {
   EXPECT_EQ(half.triangles.size(), before.triangles.size());  // left as it was
 }
 
-// --- the table
-// ------------------------------------------------------------------------------------
+TEST(MeshImport, MeshesThatArePiecesOfOneSurfaceAreWeldedNotHulledApart) {
+  // A 10 x 6 x 4 cm box written as two groups of six triangles each (as ShapeNet's OBJ files group
+  // one surface by material): neither group is closed, together they are the box.
+  TempDir dir;
+  const TriangleMesh box = box_mesh({0.1, 0.06, 0.04});
+  TriangleMesh half_a = box, half_b = box;
+  half_a.triangles.assign(box.triangles.begin(), box.triangles.begin() + 6);
+  half_b.triangles.assign(box.triangles.begin() + 6, box.triangles.end());
+  write_mesh_file(std::vector<NamedMesh>{{"paint", half_a}, {"metal", half_b}},
+                  dir / "two_groups.obj", "objnomtl");
+  const ImportedObject imported = import_mesh(dir / "two_groups.obj", {});
+  EXPECT_EQ(imported.report.mesh_count, 2u);
+  EXPECT_EQ(imported.report.method, "convex");
+  EXPECT_EQ(imported.object.parts.size(), 1u);
+  EXPECT_FALSE(imported.repair.attempted);  // welded, the surface is closed
+  EXPECT_NEAR(imported.object.mass.volume_m3, 0.1 * 0.06 * 0.04, 1e-10);
+
+  // Two closed convex meshes are a decomposition given in the file: two parts, as written.
+  Pose shift = Pose::Identity();
+  shift.translation() = Vec3(0.02, 0, 0);
+  write_mesh_file(
+      std::vector<NamedMesh>{{"a", box_mesh({0.02, 0.02, 0.02})}, {"b", box.transformed(shift)}},
+      dir / "two_parts.obj", "objnomtl");
+  const ImportedObject given = import_mesh(dir / "two_parts.obj", {});
+  EXPECT_EQ(given.report.method, "given");
+  EXPECT_EQ(given.object.parts.size(), 2u);
+}
+
+// --- the table ---------------------------------------------------------------------------------
 
 TEST(MeshTable, CsvAndJsonGiveTheSameRowsAndErrorsNameTheLineAndColumn) {
   TempDir dir;
@@ -148,8 +174,7 @@ TEST(MeshSplits, TheRuleHoldsOutATenthPerCategoryAndIsStableWhenMeshesAreAdded) 
   EXPECT_GE(kept, 2);
 }
 
-// --- the collection
-// -------------------------------------------------------------------------------
+// --- the collection ------------------------------------------------------------------------------
 
 const MeshImportRecord& record_of(const MeshCollectionSummary& s, const std::string& mesh) {
   for (const auto& r : s.records)

@@ -773,6 +773,36 @@ EdgeDefects edge_defects(const TriangleMesh& mesh) {
   return d;
 }
 
+bool is_closed_convex(const TriangleMesh& mesh, double convex_tolerance) {
+  if (mesh.vertices.size() < 4 || mesh.open_edge_count() > 0) return false;
+  const double volume = std::abs(mass_properties(mesh, 1.0).volume_m3);
+  if (!(volume > 0)) return false;
+  try {
+    return mass_properties(convex_hull(mesh.vertices), 1.0).volume_m3 <=
+           (1 + convex_tolerance) * volume;
+  } catch (const Error&) {
+    return false;
+  }
+}
+
+// The meshes as one, vertices at the same position merged (they were rounded alike).
+TriangleMesh welded(const std::vector<NamedMesh>& meshes) {
+  TriangleMesh out;
+  std::map<std::array<double, 3>, int> index;
+  for (const auto& m : meshes) {
+    std::vector<int> remap;
+    for (const Vec3& v : m.mesh.vertices) {
+      auto [it, inserted] =
+          index.emplace(std::array{v.x(), v.y(), v.z()}, static_cast<int>(out.vertices.size()));
+      if (inserted) out.vertices.push_back(v);
+      remap.push_back(it->second);
+    }
+    for (const auto& t : m.mesh.triangles)
+      out.triangles.emplace_back(remap[t[0]], remap[t[1]], remap[t[2]]);
+  }
+  return out;
+}
+
 // A hull of at most `max_vertices` of the hull's own vertices, inscribed in it: greedily, the
 // vertex farthest outside the hull of those chosen so far (starting from the extremes along the
 // axes), as V-HACD caps its hulls. Collision cost grows with a hull's vertices and edges.
@@ -844,10 +874,16 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
   if (triangles > options.max_triangles)
     refuse(MeshFailure::too_many_triangles, where, "{} triangles, over the limit of {}", triangles,
            options.max_triangles);
-  if (meshes.size() > 1 &&
-      meshes.size() > static_cast<std::size_t>(options.decomposition.max_parts))
+  // Several meshes are a convex decomposition (V-HACD's output, our own object files) when each
+  // is a closed convex solid; otherwise (ShapeNet's OBJ groups by material, a scan in pieces)
+  // they are pieces of one surface, welded into one mesh.
+  const bool given_parts =
+      meshes.size() > 1 && std::all_of(meshes.begin(), meshes.end(), [&](const NamedMesh& m) {
+        return is_closed_convex(m.mesh, options.convex_tolerance);
+      });
+  if (given_parts && meshes.size() > static_cast<std::size_t>(options.decomposition.max_parts))
     refuse(MeshFailure::too_many_parts, where,
-           "{} meshes (each taken as a convex part), over the limit of {} parts", meshes.size(),
+           "{} meshes (each a closed convex part), over the limit of {} parts", meshes.size(),
            options.decomposition.max_parts);
   const double size = bounds.sizes().maxCoeff();
   if (size > options.max_size_m)
@@ -899,7 +935,7 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
         deviation.max_m, deviation.samples};
   };
 
-  if (meshes.size() > 1) {
+  if (given_parts) {
     TriangleMesh given;  // the file's meshes, each standing for its hull
     for (const auto& m : meshes) {
       if (!add_part(m.name, m.mesh.vertices))
@@ -915,7 +951,7 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
     return result;
   }
 
-  TriangleMesh mesh = meshes[0].mesh;
+  TriangleMesh mesh = meshes.size() == 1 ? meshes[0].mesh : welded(meshes);
   if (mesh.open_edge_count() > 0 && options.repair)
     result.repair = repair_mesh(mesh, options.repair_options);
   if (mesh.open_edge_count() > 0) {

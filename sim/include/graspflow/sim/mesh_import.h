@@ -1,9 +1,11 @@
 // Mesh files through assimp (OBJ, STL, PLY, glTF/GLB, DAE, ...) and the approximate convex
 // decomposition of a non-convex closed mesh into parts MuJoCo can collide.
 //
-// Import rules: a file with several meshes is taken as a convex decomposition (each mesh is one
-// convex part, hulled). A single mesh must be closed; if it is not convex (its hull exceeds its
-// volume by more than `convex_tolerance`) it is decomposed. Mass properties come from the mesh
+// Import rules: a file with several meshes, each a closed convex solid (within
+// `convex_tolerance`), is taken as a convex decomposition (each mesh one part). Otherwise the
+// meshes are welded into one (ShapeNet's OBJ files group one surface by material). A single mesh
+// must be closed (or repaired); if it is not convex (its hull exceeds its volume by more than
+// `convex_tolerance`) it is decomposed. Mass properties come from the mesh
 // (a single mesh) or from the parts (a decomposition given in the file). Vertices are rounded to
 // float, as the OBJ files of the object set store them. Imported objects keep the file's frame
 // (scaled): grasps stored against it stay valid.
