@@ -6,7 +6,7 @@ target_link_libraries(graspflow_surface_distance PRIVATE graspflow_core CGAL::CG
 graspflow_target_settings(graspflow_surface_distance)
 
 graspflow_library(graspflow_sim
-  SOURCES src/acronym.cc src/candidates.cc src/convex_collision.cc src/dataset.cc src/dataset_lock.cc
+  SOURCES src/acronym.cc src/acronym_relabel.cc src/candidates.cc src/convex_collision.cc src/dataset.cc src/dataset_lock.cc
           src/grasp_checks.cc src/grasp_io.cc src/label_compare.cc src/labeler.cc src/mesh.cc
           src/mesh_import.cc src/object.cc src/object_generator.cc src/object_io.cc
           src/primitives.cc src/provenance.cc src/shake_test.cc src/shard_tools.cc

@@ -25,6 +25,8 @@ graspflow_test(sim_label_tests SOURCES sim_label_test.cc
 graspflow_test(cli_label_tests SOURCES cli_label_test.cc LIBS graspflow_sim USES_TOOL)
 graspflow_test(sim_compare_tests SOURCES sim_compare_test.cc
                LIBS graspflow_sim nlohmann_json::nlohmann_json USES_TOOL)
+graspflow_test(acronym_relabel_tests SOURCES acronym_relabel_test.cc
+               LIBS graspflow_sim nlohmann_json::nlohmann_json USES_TOOL)
 graspflow_test(sim_shard_tools_tests SOURCES sim_shard_tools_test.cc
                LIBS graspflow_sim nlohmann_json::nlohmann_json)
 graspflow_test(sim_render_tests SOURCES sim_render_test.cc LIBS graspflow_render USES_TOOL)

@@ -121,6 +121,17 @@ File File::open_read(const std::filesystem::path& path) {
   return f;
 }
 
+File File::open_write(const std::filesystem::path& path) {
+  silence_hdf5_errors();
+  File f;
+  f.path_ = path.string();
+  if (!std::filesystem::exists(path)) fail(f.path_, "file does not exist");
+  const hid_t id = H5Fopen(f.path_.c_str(), H5F_ACC_RDWR, strong_close().get());
+  if (id < 0) fail(f.path_, "cannot open the HDF5 file for writing (corrupt or read-only?)");
+  f.id_ = Id(id, H5Fclose);
+  return f;
+}
+
 void File::close() {
   if (id_.get() < 0) return;
   // Closed exactly once: closing again after a failed H5Fclose (a full disk) crashes HDF5.
@@ -284,6 +295,27 @@ std::vector<std::string> read_strings(const Location& loc, const std::string& na
     H5free_memory(p);
   }
   return out;
+}
+
+std::string read_string(const Location& loc, const std::string& name) {
+  Id dataset = open_dataset(loc, name);
+  Id file_type(check(H5Dget_type(dataset.get()), loc, "get the type of " + name), H5Tclose);
+  if (H5Tget_class(file_type.get()) != H5T_STRING)
+    fail(loc.file, "dataset '{}' is not a string", name);
+  hsize_t count = 1;
+  for (hsize_t d : dims(loc, name)) count *= d;
+  if (count != 1) fail(loc.file, "dataset '{}' holds {} strings, not one", name, count);
+  if (H5Tis_variable_str(file_type.get()) > 0) return read_strings(loc, name).front();
+  const std::size_t size = H5Tget_size(file_type.get());
+  std::string buffer(size, '\0');
+  check(H5Dread(dataset.get(), file_type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()), loc,
+        "read dataset " + name, 0);
+  buffer.resize(buffer.find('\0') == std::string::npos ? size : buffer.find('\0'));
+  return buffer;
+}
+
+void remove(const Location& loc, const std::string& path) {
+  check(H5Ldelete(loc.id, path.c_str(), H5P_DEFAULT), loc, "remove " + path, 0);
 }
 
 namespace {

@@ -11,6 +11,7 @@
 
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
+#include "graspflow/sim/acronym_relabel.h"
 #include "graspflow/sim/dataset.h"
 #include "graspflow/sim/grasp_frame.h"
 #include "graspflow/sim/grasp_io.h"
@@ -118,6 +119,19 @@ LabelSet read_acronym_labels(const std::filesystem::path& file, const h5::Locati
     if (values[i] != 0 && values[i] != 1)
       fail(file.string(), "dataset '{}' row {}: {} is not 0 or 1", dataset, i, values[i]);
     set.held.push_back(values[i] == 1 ? 1 : 0);
+  }
+  // graspflow label --acronym keeps each grasp's outcome in its own namespace.
+  const std::string outcomes = fmt::format("graspflow/qualities/{}/outcome", set.quality);
+  if (h5::exists(root, outcomes)) {
+    const std::vector<std::int8_t> codes = h5::read<std::int8_t>(root, outcomes);
+    if (codes.size() != set.X_OG.size())
+      fail(file.string(), "dataset '{}' has {} rows, grasps/transforms has {}", outcomes,
+           codes.size(), set.X_OG.size());
+    for (std::size_t i = 0; i < codes.size(); ++i)
+      if (codes[i] < 0 || codes[i] >= kOutcomeCount || (codes[i] == 0) != (set.held[i] == 1))
+        fail(file.string(), "dataset '{}' row {}: outcome {} does not match object_in_gripper {}",
+             outcomes, i, codes[i], set.held[i]);
+    set.outcome = codes;
   }
   if (h5::exists(root, "object/com")) {
     const std::vector<double> com = h5::read<double>(root, "object/com");
@@ -421,6 +435,80 @@ std::string format_compare_json(const CompareReport& r) {
                             {"bins", bins_json(r.by_com_distance_cm)}};
   else
     j["by_com_distance"] = nullptr;
+  return j.dump(2) + "\n";
+}
+
+FolderCompareReport compare_acronym_folder(const std::filesystem::path& dir,
+                                           const std::string& quality_a,
+                                           const std::string& quality_b, double pose_tolerance) {
+  FolderCompareReport report;
+  report.dir = dir;
+  report.quality_a = quality_a;
+  report.quality_b = quality_b;
+  report.pose_tolerance = pose_tolerance;
+  for (const std::filesystem::path& file : list_acronym_files(dir)) {
+    const std::string name = file.filename().string();
+    try {
+      const LabelSet a = read_labels(file, {quality_a, ""});
+      const LabelSet b = read_labels(file, {quality_b, ""});
+      if (a.format != "acronym") fail(file.string(), "is not an ACRONYM file ({})", a.format);
+      CompareOptions options;
+      options.pose_tolerance = pose_tolerance;
+      const CompareReport r = compare_labels(a, b, options);
+      report.files.push_back({name, r.overall});
+      for (int i = 0; i < 2; ++i)
+        for (int j = 0; j < 2; ++j) report.pooled.counts[i][j] += r.overall.counts[i][j];
+    } catch (const Error& e) {
+      report.skipped.emplace_back(name, e.what());
+    }
+  }
+  return report;
+}
+
+std::string format_folder_compare_text(const FolderCompareReport& r) {
+  std::string out = fmt::format("{}: quality A '{}' against B '{}', {} files compared\n",
+                                r.dir.string(), r.quality_a, r.quality_b, r.files.size());
+  out += fmt::format("{:<40} {:>8} {:>10} {:>7} {:>7} {:>7} {:>9} {:>9}\n", "file", "n",
+                     "agreement", "kappa", "pos A", "pos B", "A>B drop", "A<B held");
+  auto row = [&](const std::string& name, const Agreement& a) {
+    out += fmt::format("{:<40} {:>8} {:>10} {:>7} {:>7} {:>7} {:>9} {:>9}\n", name, a.n(),
+                       optional_text(a.agreement()), optional_text(a.kappa()),
+                       optional_text(a.positive_rate_a()), optional_text(a.positive_rate_b()),
+                       a.counts[1][0], a.counts[0][1]);
+  };
+  for (const FolderCompareFile& f : r.files) row(f.file, f.agreement);
+  row("pooled", r.pooled);
+  const Agreement& p = r.pooled;
+  out += fmt::format(
+      "pooled confusion: A held B held {}, A held B dropped {}, A dropped B held {}, A dropped "
+      "B dropped {}; flip rates P(B dropped | A held) = {}, P(B held | A dropped) = {}\n",
+      p.counts[1][1], p.counts[1][0], p.counts[0][1], p.counts[0][0],
+      optional_text(p.flip_held_to_dropped()), optional_text(p.flip_dropped_to_held()));
+  for (const auto& [file, reason] : r.skipped) out += fmt::format("skipped {}: {}\n", file, reason);
+  return out;
+}
+
+std::string format_folder_compare_json(const FolderCompareReport& r) {
+  json files = json::array();
+  for (const FolderCompareFile& f : r.files) {
+    json j = agreement_json(f.agreement);
+    j["file"] = f.file;
+    files.push_back(std::move(j));
+  }
+  json skipped = json::array();
+  for (const auto& [file, reason] : r.skipped)
+    skipped.push_back({{"file", file}, {"reason", reason}});
+  json pooled = agreement_json(r.pooled);
+  pooled["files"] = r.files.size();
+  const json j{{"schema", kFolderCompareSchema},
+               {"schema_version", kFolderCompareSchemaVersion},
+               {"dir", r.dir.string()},
+               {"quality_a", r.quality_a},
+               {"quality_b", r.quality_b},
+               {"pose_tolerance", r.pose_tolerance},
+               {"files", files},
+               {"pooled", pooled},
+               {"skipped", skipped}};
   return j.dump(2) + "\n";
 }
 

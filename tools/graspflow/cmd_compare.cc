@@ -21,6 +21,7 @@ struct CompareOptions {
   std::string com, down_axis = "0,0,-1";
   double pose_tolerance = 1e-6;
   std::string json_out;
+  std::string acronym_dir;  // --acronym DIR: every file's two quality groups
 };
 
 // "x,y,z" to a vector; `option` names the flag in errors.
@@ -35,7 +36,33 @@ Vec3 parse_vec3(const std::string& text, const char* option) {
   return v;
 }
 
+// compare --acronym DIR: per file and pooled (sim::compare_acronym_folder).
+void run_compare_folder(const CompareOptions& options) {
+  if (!options.a.empty() || !options.b.empty())
+    fail("--acronym", "compares the quality groups within each file of the folder: give no A B");
+  if (!options.object.empty() || !options.objects_dir.empty() || !options.com.empty())
+    fail("--acronym",
+         "gives the figures per file and pooled: --object, --objects and --com "
+         "apply to two files only");
+  const std::string quality_a = options.quality_a.empty() ? "flex" : options.quality_a;
+  const std::string quality_b = options.quality_b.empty() ? "mujoco" : options.quality_b;
+  const sim::FolderCompareReport report = sim::compare_acronym_folder(
+      options.acronym_dir, quality_a, quality_b, options.pose_tolerance);
+  std::fputs(sim::format_folder_compare_text(report).c_str(), stdout);
+  if (!options.json_out.empty()) {
+    write_file_atomically(options.json_out, sim::format_folder_compare_json(report));
+    std::printf("wrote %s\n", options.json_out.c_str());
+  }
+  if (report.files.empty())
+    fail(options.acronym_dir, "no file could be compared ({} skipped)", report.skipped.size());
+  if (!report.skipped.empty())
+    std::fprintf(stderr, "graspflow compare: warning: %zu files skipped\n", report.skipped.size());
+}
+
 void run_compare(const CompareOptions& options) {
+  if (!options.acronym_dir.empty()) return run_compare_folder(options);
+  if (options.a.empty() || options.b.empty())
+    fail("compare", "give two label files A B, or --acronym DIR");
   const sim::LabelSet a = sim::read_labels(options.a, {options.quality_a, options.object});
   const sim::LabelSet b = sim::read_labels(options.b, {options.quality_b, options.object});
 
@@ -94,8 +121,13 @@ void add_compare_command(CLI::App& app) {
       "Approach bins [0,30) [30,60) [60,90) [90,180] degrees between G's z axis and "
       "--down-axis; COM distance bins [0,2) [2,4) [4,6) [6,inf) cm from the pad centre (z = "
       "0.1034 m in G).");
-  cmd->add_option("A", options->a, "First label file (rows of the confusion matrix)")->required();
-  cmd->add_option("B", options->b, "Second label file (columns)")->required();
+  cmd->add_option("A", options->a, "First label file (rows of the confusion matrix)");
+  cmd->add_option("B", options->b, "Second label file (columns)");
+  cmd->add_option("--acronym", options->acronym_dir,
+                  "Instead of A B: every ACRONYM file (*.h5) of this folder, its --quality-a "
+                  "(default flex) against its --quality-b (default mujoco), per file and pooled "
+                  "(JSON: schema graspflow.compare_acronym)")
+      ->check(CLI::ExistingDirectory);
   cmd->add_option("--quality-a", options->quality_a,
                   "ACRONYM quality group of A (e.g. flex, mujoco); default: its only group");
   cmd->add_option("--quality-b", options->quality_b, "ACRONYM quality group of B");

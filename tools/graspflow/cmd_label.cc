@@ -13,6 +13,7 @@
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/progress.h"
+#include "graspflow/sim/acronym_relabel.h"
 #include "graspflow/sim/dataset.h"
 #include "graspflow/sim/grasp_checks.h"
 #include "graspflow/sim/grasp_io.h"
@@ -34,8 +35,11 @@ struct LabelOptions {
   int threads = 0;
   int shard_index = 0, shard_count = 1;
   std::string poses_file, object_name, out_file;
-  std::vector<int> trace;  // pose indices to trace
-  std::string trace_dir;   // default: the folder of out_file
+  std::vector<int> trace;               // pose indices to trace
+  std::string trace_dir;                // default: the folder of out_file
+  std::string acronym_dir, meshes_dir;  // --acronym DIR --meshes DIR
+  int task_index = 0, task_count = 1;
+  bool replace_quality = false;
   bool quiet = false;
 };
 
@@ -104,6 +108,60 @@ void print_summary(const sim::LabelRunSummary& s, int threads) {
                 100.0 * counts.first / std::max<std::uint64_t>(counts.second, 1));
 }
 
+// The per-file table of a relabeling run.
+void print_relabel_summary(const sim::RelabelSummary& s, int threads) {
+  std::printf("%-40s %-10s %8s %7s %8s  %s\n", "file", "status", "grasps", "held", "time",
+              "reason");
+  for (const sim::RelabelFileResult& f : s.files) {
+    const std::string held =
+        f.status == sim::RelabelStatus::kFailed || f.grasps == 0
+            ? "-"
+            : fmt::format("{:.1f}%", 100.0 * static_cast<double>(f.held) / f.grasps);
+    std::printf("%-40s %-10s %8llu %7s %7.1fs  %s\n", f.file.c_str(),
+                sim::relabel_status_name(f.status), static_cast<unsigned long long>(f.grasps),
+                held.c_str(), f.seconds, f.reason.c_str());
+  }
+  std::printf(
+      "relabeled %zu files (%llu grasps) in %.1f s (%d threads, %.0f grasps/s); %zu already "
+      "complete, %zu failed; report %s\n",
+      s.count(sim::RelabelStatus::kRelabeled), static_cast<unsigned long long>(s.grasps_labeled),
+      s.wall_s, threads, s.grasps_labeled / std::max(s.wall_s, 1e-9),
+      s.count(sim::RelabelStatus::kComplete), s.count(sim::RelabelStatus::kFailed),
+      s.report.c_str());
+}
+
+// label --acronym: relabels a folder of ACRONYM files (sim/acronym_relabel.h). Exit 0 when any
+// file is relabeled or complete (a warning counts the failed ones), 1 when none is.
+void run_relabel(const LabelOptions& options, const sim::LabelConfig& config, int threads) {
+  if (options.meshes_dir.empty()) fail("--acronym", "needs --meshes DIR (the meshes' root)");
+  if (!options.objects.dir.empty() || !options.objects.mesh.empty() ||
+      !options.object_name.empty() || !options.trace.empty())
+    fail("--acronym",
+         "takes each file's object from its /object group and --meshes: --objects, --mesh, "
+         "--object and --trace do not apply");
+  if (options.out_file.empty()) fail("--acronym", "needs --out DIR (the relabeled files' folder)");
+  if (options.task_index >= options.task_count)
+    fail("--task-index", "{} is not below --task-count {}", options.task_index, options.task_count);
+  sim::RelabelOptions relabel;
+  relabel.acronym_dir = options.acronym_dir;
+  relabel.meshes_dir = options.meshes_dir;
+  relabel.out_dir = options.out_file;
+  relabel.task_index = options.task_index;
+  relabel.task_count = options.task_count;
+  relabel.replace_quality = options.replace_quality;
+  relabel.progress = !options.quiet;
+  relabel.threads = threads;
+  const sim::RelabelSummary summary = sim::relabel_acronym(config, relabel);
+  print_relabel_summary(summary, threads);
+  const std::size_t failed = summary.count(sim::RelabelStatus::kFailed);
+  if (failed == summary.files.size())
+    fail(options.acronym_dir, "none of its {} files could be relabeled (see {})", failed,
+         summary.report.string());
+  if (failed > 0)
+    std::fprintf(stderr, "graspflow label: warning: %zu of %zu files failed (reasons in %s)\n",
+                 failed, summary.files.size(), summary.report.c_str());
+}
+
 void run_label(const LabelOptions& options) {
   sim::LabelConfig config;
   if (!options.config_file.empty()) config = load_config<sim::LabelConfig>(options.config_file);
@@ -115,6 +173,7 @@ void run_label(const LabelOptions& options) {
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                             static_cast<std::size_t>(threads));
 
+  if (!options.acronym_dir.empty()) return run_relabel(options, config, threads);
   if (options.poses_file.empty() && !options.trace.empty())
     fail("--trace", "needs --poses FILE (traces are of given poses)");
   if (!options.poses_file.empty()) {
@@ -220,7 +279,34 @@ void add_label_command(CLI::App& app) {
     poses->excludes(dataset_option);
   cmd->add_option("--object", options->object_name,
                   "With --objects: label only this object of the set (with --poses: which object)");
-  cmd->add_option("--out", options->out_file, "With --poses: output file (shard layout)");
+  cmd->add_option("--out", options->out_file,
+                  "With --poses: output file (shard layout); with --acronym: output folder");
+  CLI::Option* acronym =
+      cmd->add_option("--acronym", options->acronym_dir,
+                      "Relabel every ACRONYM file (*.h5) of this folder: each is written to --out "
+                      "unchanged plus a grasps/qualities/mujoco group (resumable; see README "
+                      "'Relabeling ACRONYM files')")
+          ->check(CLI::ExistingDirectory);
+  CLI::Option* meshes =
+      cmd->add_option("--meshes", options->meshes_dir,
+                      "With --acronym: the folder the files' /object/file paths are relative to")
+          ->check(CLI::ExistingDirectory);
+  CLI::Option* task_index =
+      cmd->add_option("--task-index", options->task_index,
+                      "With --acronym: relabel only files k (sorted by name) with k % task-count "
+                      "== task-index (cluster tasks)")
+          ->check(CLI::NonNegativeNumber);
+  CLI::Option* task_count = cmd->add_option("--task-count", options->task_count,
+                                            "With --acronym: number of tasks sharing the files")
+                                ->check(CLI::PositiveNumber);
+  CLI::Option* replace =
+      cmd->add_flag("--replace-quality", options->replace_quality,
+                    "With --acronym: relabel files that already have a mujoco quality group, "
+                    "replacing it (otherwise they are refused)");
+  for (CLI::Option* other : {shards, per_object, shard_size, shard_index, shard_count, poses})
+    acronym->excludes(other);
+  for (CLI::Option* needs_acronym : {meshes, task_index, task_count, replace})
+    needs_acronym->needs(acronym);
   cmd->add_option("--trace", options->trace,
                   "With --poses: also write a trial trace (HDF5) and contact sheet (PNG) of "
                   "these pose indices")

@@ -5,6 +5,12 @@
 // the tasks is exactly the single-machine dataset; the merge job (verify, then merge) depends on
 // the whole array (afterok). Re-submitting submits only the tasks that own a missing or bad
 // shard, and each task skips its complete shards.
+//
+// With --acronym DIR --meshes M --out OUT (relabeling ACRONYM files, sim/acronym_relabel.h):
+// OUT/slurm/{config.yaml,label.sbatch,report.sbatch}; task i runs `graspflow label --acronym
+// --task-index i --task-count N` (the files k with k % N == i in sorted order), and the report
+// job, after the array, runs the same command as a single run: every file is complete by then,
+// so it only writes OUT/relabel_report.json over all files (and redoes any a task left).
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -17,6 +23,7 @@
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
+#include "graspflow/sim/acronym_relabel.h"
 #include "graspflow/sim/dataset.h"
 #include "graspflow/sim/labeler.h"
 #include "graspflow/sim/shard_tools.h"
@@ -37,6 +44,8 @@ struct SlurmLabelOptions {
   std::vector<std::string> sbatch_args;
   std::string merge_out;  // default OUT/dataset.h5
   bool merge_copy = false, no_merge = false, dry_run = false;
+  std::string acronym_dir, meshes_dir, out_dir;  // relabeling ACRONYM files
+  bool replace_quality = false;
 };
 
 std::string quote(const std::string& s) {
@@ -86,13 +95,141 @@ std::string sbatch_header(const SlurmLabelOptions& o, const std::string& job_nam
   return h;
 }
 
-void run_slurm_label(SlurmLabelOptions o) {
+// sbatch's path, or "" for a dry run; fails with how to get Slurm when it is not on PATH.
+std::string find_sbatch(bool dry_run) {
+  if (dry_run) return "";
+  std::string sbatch = find_on_path("sbatch");
+  if (sbatch.empty())
+    fail("slurm label",
+         "sbatch not found on PATH: Slurm's client commands are not installed here. Install "
+         "them with 'tools/install-deps --slurm' (Debian's slurm-wlm), start a local cluster "
+         "with 'tools/slurm-local start', or run this on the cluster's login node; --dry-run "
+         "writes the scripts without submitting");
+  return sbatch;
+}
+
+// Submits the array script for `pending` tasks and then the follow-up script (merge or report)
+// after it (afterok), printing the job ids; nothing is submitted for a dry run.
+void submit(const SlurmLabelOptions& o, const std::string& sbatch, const std::vector<int>& pending,
+            int tasks, const std::filesystem::path& array_script,
+            const std::filesystem::path& after_script, const std::string& after_what,
+            const std::filesystem::path& after_out) {
+  std::string array;
+  for (std::size_t i = 0; i < pending.size(); ++i)
+    array += (i ? "," : "") + std::to_string(pending[i]);
+  std::printf("%zu of %d tasks to run%s\n", pending.size(), tasks,
+              pending.empty() ? " (all complete)" : "");
+  std::printf("wrote %s and %s\n", array_script.c_str(), after_script.c_str());
+  if (o.dry_run) {
+    if (!pending.empty())
+      std::printf("submit with: sbatch --array=%s %s\n", array.c_str(), array_script.c_str());
+    return;
+  }
+  std::string label_job;
+  if (!pending.empty()) {
+    label_job = run_capture(fmt::format("{} --parsable --array={} {}", quote(sbatch), array,
+                                        quote(array_script.string())));
+    label_job = label_job.substr(0, label_job.find(';'));  // "jobid;cluster"
+    std::printf("submitted label array job %s (tasks %s)\n", label_job.c_str(), array.c_str());
+  }
+  if (!o.no_merge) {
+    const std::string dependency =
+        label_job.empty() ? "" : fmt::format(" --dependency=afterok:{}", label_job);
+    std::string job = run_capture(
+        fmt::format("{} --parsable{} {}", quote(sbatch), dependency, quote(after_script.string())));
+    job = job.substr(0, job.find(';'));
+    std::printf("submitted %s job %s%s -> %s\n", after_what.c_str(), job.c_str(),
+                label_job.empty() ? "" : (" (after " + label_job + " succeeds)").c_str(),
+                after_out.c_str());
+  }
+  std::fflush(stdout);
+}
+
+sim::LabelConfig slurm_config(const SlurmLabelOptions& o) {
   sim::LabelConfig config;
   if (!o.config_file.empty()) config = load_config<sim::LabelConfig>(o.config_file);
   if (o.grasps_per_object > 0) config.grasps_per_object = o.grasps_per_object;
   if (o.seed >= 0) config.seed = static_cast<std::uint64_t>(o.seed);
   if (o.shard_size > 0) config.shards.shard_size = o.shard_size;
   validate_config(config);
+  return config;
+}
+
+// slurm label --acronym: a job array over the files and a report job after it.
+void run_slurm_relabel(const SlurmLabelOptions& o) {
+  if (o.meshes_dir.empty() || o.out_dir.empty())
+    fail("slurm label", "--acronym needs --meshes DIR and --out DIR");
+  if (!o.shards_dir.empty() || !o.objects.dir.empty() || !o.objects.mesh.empty() ||
+      o.grasps_per_object > 0 || o.shard_size > 0)
+    fail("slurm label",
+         "--acronym relabels the files' own grasps on their own meshes: --shards, --objects, "
+         "--mesh, -n and --shard-size do not apply");
+  const sim::LabelConfig config = slurm_config(o);
+  const std::filesystem::path acronym = std::filesystem::absolute(o.acronym_dir).lexically_normal();
+  const std::filesystem::path meshes = std::filesystem::absolute(o.meshes_dir).lexically_normal();
+  const std::filesystem::path out = std::filesystem::absolute(o.out_dir).lexically_normal();
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe");
+  const std::vector<std::filesystem::path> files = sim::list_acronym_files(acronym);
+  if (static_cast<std::size_t>(o.tasks) > files.size())
+    fail("slurm label",
+         "--tasks {} is larger than the {} ACRONYM files of {}: use at most {} tasks", o.tasks,
+         files.size(), acronym.string(), files.size());
+  const std::string sbatch = find_sbatch(o.dry_run);
+
+  const std::filesystem::path slurm_dir = out / "slurm";
+  require_writable_dir(slurm_dir, true);
+  const std::filesystem::path config_path = slurm_dir / "config.yaml";
+  const std::string config_yaml = config_to_yaml(config);
+  write_file_atomically(config_path, config_yaml);
+
+  const std::string command =
+      fmt::format("{} label --acronym {} --meshes {} --out {} --config {}{}", quote(self.string()),
+                  quote(acronym.string()), quote(meshes.string()), quote(out.string()),
+                  quote(config_path.string()), o.replace_quality ? " --replace-quality" : "");
+  std::string label_script =
+      sbatch_header(o, o.job_name, slurm_dir / "label-%A_%a.out", o.cpus_per_task);
+  label_script += fmt::format("#SBATCH --array=0-{}\n", o.tasks - 1);
+  label_script += fmt::format(
+      "# Written by 'graspflow slurm label --acronym'. Task i relabels the files k (sorted by\n"
+      "# name) with k % {} == i; complete outputs are skipped, so re-submitting resumes.\n",
+      o.tasks);
+  label_script += "set -euo pipefail\n";
+  label_script += fmt::format(
+      "exec {} --task-index \"$SLURM_ARRAY_TASK_ID\" --task-count {} --threads "
+      "\"${{SLURM_CPUS_PER_TASK:-{}}}\" --quiet\n",
+      command, o.tasks, o.cpus_per_task);
+  write_file_atomically(slurm_dir / "label.sbatch", label_script);
+
+  std::string report_script =
+      sbatch_header(o, o.job_name + "-report", slurm_dir / "report-%j.out", o.cpus_per_task);
+  report_script +=
+      "# Written by 'graspflow slurm label --acronym': runs after the array succeeds; every\n"
+      "# output is complete then, so this writes relabel_report.json over all files.\n";
+  report_script += "set -euo pipefail\n";
+  report_script += fmt::format("exec {} --threads \"${{SLURM_CPUS_PER_TASK:-{}}}\" --quiet\n",
+                               command, o.cpus_per_task);
+  write_file_atomically(slurm_dir / "report.sbatch", report_script);
+
+  // Tasks owning a file whose output is not complete (a re-submission runs only those).
+  std::vector<int> pending;
+  for (int task = 0; task < o.tasks; ++task)
+    for (const std::filesystem::path& input : sim::task_files(files, task, o.tasks))
+      if (!sim::relabel_output_problem(input, out / input.filename(), meshes, config_yaml)
+               .empty()) {
+        pending.push_back(task);
+        break;
+      }
+  std::printf("%s: %zu ACRONYM files of %s, ", out.c_str(), files.size(), acronym.c_str());
+  submit(o, sbatch, pending, o.tasks, slurm_dir / "label.sbatch", slurm_dir / "report.sbatch",
+         "report", out / "relabel_report.json");
+}
+
+void run_slurm_label(SlurmLabelOptions o) {
+  if (!o.acronym_dir.empty()) return run_slurm_relabel(o);
+  if (o.shards_dir.empty()) fail("slurm label", "give --shards DIR (or --acronym DIR)");
+  if (!o.meshes_dir.empty() || !o.out_dir.empty() || o.replace_quality)
+    fail("slurm label", "--meshes, --out and --replace-quality are for --acronym runs");
+  const sim::LabelConfig config = slurm_config(o);
 
   // Tasks run elsewhere: every path they see is absolute.
   if (!o.objects.dir.empty()) o.objects.dir = std::filesystem::absolute(o.objects.dir).string();
@@ -114,16 +251,7 @@ void run_slurm_label(SlurmLabelOptions o) {
          "of {}): use at most {} tasks or a smaller --shard-size",
          o.tasks, shard_count, labeler.total_grasps(), shard_size, shard_count);
 
-  std::string sbatch;
-  if (!o.dry_run) {
-    sbatch = find_on_path("sbatch");
-    if (sbatch.empty())
-      fail("slurm label",
-           "sbatch not found on PATH: Slurm's client commands are not installed here. Install "
-           "them with 'tools/install-deps --slurm' (Debian's slurm-wlm), start a local cluster "
-           "with 'tools/slurm-local start', or run this on the cluster's login node; --dry-run "
-           "writes the scripts without submitting");
-  }
+  const std::string sbatch = find_sbatch(o.dry_run);
 
   sim::claim_folder(out, labeler);  // refuses a folder holding another dataset
   const std::filesystem::path slurm_dir = out / "slurm";
@@ -171,39 +299,9 @@ void run_slurm_label(SlurmLabelOptions o) {
         break;
       }
     }
-  std::string array;
-  for (std::size_t i = 0; i < pending.size(); ++i)
-    array += (i ? "," : "") + std::to_string(pending[i]);
-
-  std::printf("%s: %lld shards, %zu of %d tasks to run%s\n", out.c_str(),
-              static_cast<long long>(shard_count), pending.size(), o.tasks,
-              pending.empty() ? " (all shards complete)" : "");
-  std::printf("wrote %s and %s\n", (slurm_dir / "label.sbatch").c_str(),
-              (slurm_dir / "merge.sbatch").c_str());
-  if (o.dry_run) {
-    if (!pending.empty())
-      std::printf("submit with: sbatch --array=%s %s\n", array.c_str(),
-                  (slurm_dir / "label.sbatch").c_str());
-    return;
-  }
-  std::string label_job;
-  if (!pending.empty()) {
-    label_job = run_capture(fmt::format("{} --parsable --array={} {}", quote(sbatch), array,
-                                        quote((slurm_dir / "label.sbatch").string())));
-    label_job = label_job.substr(0, label_job.find(';'));  // "jobid;cluster"
-    std::printf("submitted label array job %s (tasks %s)\n", label_job.c_str(), array.c_str());
-  }
-  if (!o.no_merge) {
-    const std::string dependency =
-        label_job.empty() ? "" : fmt::format(" --dependency=afterok:{}", label_job);
-    std::string merge_job = run_capture(fmt::format("{} --parsable{} {}", quote(sbatch), dependency,
-                                                    quote((slurm_dir / "merge.sbatch").string())));
-    merge_job = merge_job.substr(0, merge_job.find(';'));
-    std::printf("submitted merge job %s%s -> %s\n", merge_job.c_str(),
-                label_job.empty() ? "" : (" (after " + label_job + " succeeds)").c_str(),
-                merge_out.c_str());
-  }
-  std::fflush(stdout);
+  std::printf("%s: %lld shards, ", out.c_str(), static_cast<long long>(shard_count));
+  submit(o, sbatch, pending, o.tasks, slurm_dir / "label.sbatch", slurm_dir / "merge.sbatch",
+         "merge", merge_out);
 }
 
 }  // namespace
@@ -222,9 +320,20 @@ void add_slurm_command(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--seed", o->seed, "Random seed")->check(CLI::NonNegativeNumber);
   cmd->add_option("--shard-size", o->shard_size, "Grasps per shard")->check(CLI::PositiveNumber);
-  cmd->add_option("--shards", o->shards_dir, "Output folder of shards (shared filesystem)")
-      ->required();
-  cmd->add_option("--tasks", o->tasks, "Array tasks (at most the number of shards)")
+  cmd->add_option("--shards", o->shards_dir, "Output folder of shards (shared filesystem)");
+  cmd->add_option("--acronym", o->acronym_dir,
+                  "Instead of a dataset: relabel the ACRONYM files (*.h5) of this folder, as "
+                  "'graspflow label --acronym' does, one array task per --task-index")
+      ->check(CLI::ExistingDirectory);
+  cmd->add_option("--meshes", o->meshes_dir,
+                  "With --acronym: the folder the files' /object/file paths are relative to")
+      ->check(CLI::ExistingDirectory);
+  cmd->add_option("--out", o->out_dir,
+                  "With --acronym: the relabeled files' folder (shared filesystem)");
+  cmd->add_flag("--replace-quality", o->replace_quality,
+                "With --acronym: replace a mujoco quality group the inputs already have");
+  cmd->add_option("--tasks", o->tasks,
+                  "Array tasks (at most the number of shards, or of ACRONYM files)")
       ->required()
       ->check(CLI::PositiveNumber);
   cmd->add_option("--cpus-per-task,-c", o->cpus_per_task,
@@ -241,7 +350,8 @@ void add_slurm_command(CLI::App& app) {
       ->allow_extra_args(false);
   cmd->add_option("--merge-out", o->merge_out, "Merged file (default: SHARDS/dataset.h5)");
   cmd->add_flag("--merge-copy", o->merge_copy, "Merge into a self-contained file (--copy)");
-  cmd->add_flag("--no-merge", o->no_merge, "Do not submit the merge job");
+  cmd->add_flag("--no-merge", o->no_merge,
+                "Do not submit the merge job (with --acronym: the report job)");
   cmd->add_flag("--dry-run", o->dry_run, "Write the sbatch scripts, do not submit");
   cmd->callback([o] { run_guarded("slurm label", [&] { run_slurm_label(*o); }); });
 }

@@ -51,6 +51,9 @@ class File {
  public:
   static File create(const std::filesystem::path& path);  // truncates
   static File open_read(const std::filesystem::path& path);
+  // An existing file, to add to or change (graspflow label --acronym adds a quality group to
+  // a copy of its input).
+  static File open_write(const std::filesystem::path& path);
   Location root() const { return {id_.get(), path_, nullptr}; }
   const std::string& path() const { return path_; }
   void close();  // flushes; throws on failure (a full disk shows here)
@@ -82,6 +85,11 @@ void write_strings(const Location& loc, const std::string& name,
 std::vector<std::string> read_strings(const Location& loc, const std::string& name);
 // A scalar variable-length string dataset (ACRONYM stores /object/file and /gripper/type so).
 void write_string(const Location& loc, const std::string& name, const std::string& value);
+// One string: a scalar or one-element dataset of variable- or fixed-length strings (files
+// written by h5py use either). Fails naming the file and dataset for anything else.
+std::string read_string(const Location& loc, const std::string& name);
+// Unlinks the group or dataset `path` (its space in the file is not reclaimed).
+void remove(const Location& loc, const std::string& path);
 
 void set_attr(const Location& loc, const std::string& name, const std::string& value);
 void set_attr(const Location& loc, const std::string& name, std::int64_t value);

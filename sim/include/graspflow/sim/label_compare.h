@@ -122,4 +122,34 @@ double pad_to_com_distance_m(const Pose& X_OG, const Vec3& com_O);
 std::string format_compare_text(const CompareReport& report);
 std::string format_compare_json(const CompareReport& report);
 
+// A folder of ACRONYM files (graspflow compare --acronym DIR, typically the output of
+// graspflow label --acronym), two quality groups of each file compared: the figures per file
+// and pooled over the files (the sum of their confusion matrices).
+inline constexpr const char* kFolderCompareSchema = "graspflow.compare_acronym";
+inline constexpr std::int64_t kFolderCompareSchemaVersion = 1;
+
+struct FolderCompareFile {
+  std::string file;  // name in the folder
+  Agreement agreement;
+};
+struct FolderCompareReport {
+  std::filesystem::path dir;
+  std::string quality_a, quality_b;
+  double pose_tolerance = 0;
+  std::vector<FolderCompareFile> files;
+  // Files that could not be compared (no such quality group, not an ACRONYM file...): the file
+  // and the reason.
+  std::vector<std::pair<std::string, std::string>> skipped;
+  Agreement pooled;
+};
+// Compares quality_a with quality_b in every *.h5 of `dir` (sorted by name). Fails if `dir` is
+// not a folder or holds no *.h5; a file that cannot be compared is listed in `skipped`.
+FolderCompareReport compare_acronym_folder(const std::filesystem::path& dir,
+                                           const std::string& quality_a,
+                                           const std::string& quality_b, double pose_tolerance);
+// As text (a table of the files and the pooled row) and JSON (schema graspflow.compare_acronym,
+// version 1; README "Output formats").
+std::string format_folder_compare_text(const FolderCompareReport& report);
+std::string format_folder_compare_json(const FolderCompareReport& report);
+
 }  // namespace graspflow::sim

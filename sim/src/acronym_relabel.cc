@@ -1,0 +1,502 @@
+#include "graspflow/sim/acronym_relabel.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "graspflow/core/atomic_file.h"
+#include "graspflow/core/config.h"
+#include "graspflow/core/error.h"
+#include "graspflow/core/file_lock.h"
+#include "graspflow/core/h5.h"
+#include "graspflow/core/hash.h"
+#include "graspflow/core/progress.h"
+#include "graspflow/core/version.h"
+#include "graspflow/sim/dataset_lock.h"
+#include "graspflow/sim/grasp_io.h"
+#include "graspflow/sim/mesh_import.h"
+#include "graspflow/sim/provenance.h"
+#include "graspflow/sim/world.h"
+
+namespace graspflow::sim {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+constexpr const char* kQualityGroup = "grasps/qualities/mujoco";
+constexpr const char* kOwnGroup = "graspflow";
+constexpr const char* kOwnQualityGroup = "graspflow/qualities/mujoco";
+
+std::string outcome_names_text() {
+  std::string names;
+  for (int i = 0; i < kOutcomeCount; ++i)
+    names += (i ? "," : "") + std::string(outcome_name(static_cast<Outcome>(i)));
+  return names;
+}
+
+// What an ACRONYM input gives the relabeling.
+struct AcronymInput {
+  std::vector<Pose> X_OG;
+  std::string mesh_file;  // /object/file as stored
+  double scale = 1, density = 150, friction = 1;
+  bool has_mujoco = false;
+};
+
+double positive_scalar(const h5::Location& root, const std::string& name) {
+  const std::vector<double> values = h5::read<double>(root, name);
+  if (values.size() != 1)
+    fail(root.file, "dataset '{}' holds {} values, not one", name, values.size());
+  if (!std::isfinite(values[0]) || values[0] <= 0)
+    fail(root.file, "dataset '{}' is {}, not a positive number", name, values[0]);
+  return values[0];
+}
+
+// Reads and checks the layout (REFERENCE/README: ACRONYM's HDF5 layout); errors name the file
+// and the dataset.
+AcronymInput read_acronym_input(const fs::path& file) {
+  const h5::File h5file = h5::File::open_read(file);
+  const h5::Location root = h5file.root();
+  AcronymInput in;
+  if (!h5::exists(root, "grasps/transforms"))
+    fail(file.string(), "not an ACRONYM file: no dataset 'grasps/transforms'");
+  in.X_OG = read_grasp_poses(root, "grasps/transforms");
+  if (in.X_OG.empty()) fail(file.string(), "dataset 'grasps/transforms' holds no grasps");
+  if (!h5::exists(root, "object/file"))
+    fail(file.string(), "not an ACRONYM file: no dataset 'object/file' (the mesh)");
+  in.mesh_file = h5::read_string(root, "object/file");
+  if (in.mesh_file.empty()) fail(file.string(), "dataset 'object/file' is empty");
+  in.scale = positive_scalar(root, "object/scale");
+  in.density = positive_scalar(root, "object/density");
+  in.friction = positive_scalar(root, "object/friction");
+  if (h5::exists(root, "grasps/qualities")) {
+    const h5::Location qualities = h5::group(root, "grasps/qualities");
+    for (const std::string& path : h5::dataset_paths(qualities)) {
+      const std::vector<hsize_t> shape = h5::dims(qualities, path);
+      if (shape.empty() || shape[0] != in.X_OG.size())
+        fail(file.string(), "dataset 'grasps/qualities/{}' has {} rows, grasps/transforms has {}",
+             path, shape.empty() ? 0 : shape[0], in.X_OG.size());
+    }
+  }
+  in.has_mujoco = h5::exists(root, kQualityGroup);
+  return in;
+}
+
+fs::path resolve_mesh(const fs::path& meshes_dir, const std::string& mesh_file) {
+  const fs::path p(mesh_file);
+  return p.is_absolute() ? p : meshes_dir / p;
+}
+
+// Keys of content_digests outside the groups graspflow writes.
+bool is_ours(const std::string& key) {
+  for (const std::string_view prefix :
+       {std::string_view(kQualityGroup), std::string_view(kOwnGroup)})
+    if (key.starts_with(prefix) &&
+        (key.size() == prefix.size() || key[prefix.size()] == '/' || key[prefix.size()] == '@'))
+      return true;
+  return false;
+}
+std::map<std::string, std::string> digests_not_ours(const h5::Location& root) {
+  std::map<std::string, std::string> out;
+  for (auto& [key, digest] : h5::content_digests(root))
+    if (!is_ours(key)) out.emplace(key, digest);
+  return out;
+}
+
+// Whether `output` is a file this command wrote (its mujoco group carries our schema); a file
+// HDF5 cannot read counts as ours (a damaged output: redone, as damaged shards are).
+bool written_by_relabel(const fs::path& output) {
+  try {
+    const h5::File file = h5::File::open_read(output);
+    const h5::Location root = file.root();
+    if (!h5::exists(root, kQualityGroup)) return false;
+    const h5::Location q = h5::group(root, kQualityGroup);
+    return h5::has_attr(q, "schema") && h5::attr_string(q, "schema") == kRelabelSchema;
+  } catch (const Error&) {
+    return true;
+  }
+}
+
+std::uint64_t held_in_output(const fs::path& output) {
+  const h5::File file = h5::File::open_read(output);
+  std::uint64_t held = 0;
+  for (std::int64_t v :
+       h5::read<std::int64_t>(file.root(), std::string(kQualityGroup) + "/object_in_gripper"))
+    held += v == 1;
+  return held;
+}
+
+struct Provenance {
+  std::string config_yaml, source_file, source_digest, mesh_file, mesh_path, mesh_digest;
+  std::uint64_t seed = 0;
+  DecompositionReport mesh_report;
+};
+
+void write_output(const fs::path& input, const fs::path& final_path,
+                  const std::vector<GraspRecord>& records, const Provenance& p, int deflate_level) {
+  AtomicOutput out(final_path);
+  std::error_code ec;
+  fs::copy_file(input, out.temp_path(), fs::copy_options::overwrite_existing, ec);
+  if (ec) fail(out.temp_path().string(), "cannot copy {} here: {}", input.string(), ec.message());
+  // A read-only input gives a read-only copy; the copy is ours to add to.
+  fs::permissions(out.temp_path(), fs::perms::owner_read | fs::perms::owner_write,
+                  fs::perm_options::add, ec);
+  {
+    h5::File file = h5::File::open_write(out.temp_path());
+    const h5::Location root = file.root();
+    // --replace-quality: the input's own mujoco group goes (the rest stays as it was).
+    if (h5::exists(root, kQualityGroup)) h5::remove(root, kQualityGroup);
+    if (h5::exists(root, kOwnQualityGroup)) h5::remove(root, kOwnQualityGroup);
+    const std::size_t n = records.size();
+    std::vector<std::int64_t> in_gripper;
+    std::vector<double> closing_linear, closing_angular, shaking_linear, shaking_angular, width;
+    std::vector<std::int8_t> outcome;
+    for (const GraspRecord& r : records) {
+      in_gripper.push_back(r.result.held() ? 1 : 0);
+      closing_linear.push_back(r.result.closing_linear_m);
+      closing_angular.push_back(r.result.closing_angular_rad);
+      shaking_linear.push_back(r.result.shaking_linear_m);
+      shaking_angular.push_back(r.result.shaking_angular_rad);
+      width.push_back(r.result.final_width_m);
+      outcome.push_back(static_cast<std::int8_t>(r.result.outcome));
+    }
+    h5::WriteOptions options;
+    options.deflate_level = deflate_level;
+    const h5::Location q = h5::group(root, kQualityGroup);
+    h5::write<std::int64_t>(q, "object_in_gripper", in_gripper, {n}, options);
+    h5::write<double>(q, "object_motion_during_closing_linear", closing_linear, {n}, options);
+    h5::write<double>(q, "object_motion_during_closing_angular", closing_angular, {n}, options);
+    h5::write<double>(q, "object_motion_during_shaking_linear", shaking_linear, {n}, options);
+    h5::write<double>(q, "object_motion_during_shaking_angular", shaking_angular, {n}, options);
+    h5::set_attr(q, "schema", std::string(kRelabelSchema));
+    h5::set_attr(q, "schema_version", kRelabelSchemaVersion);
+    h5::set_attr(
+        q, "simulator",
+        fmt::format("graspflow {} shake test in MuJoCo {}", project_version(), mujoco_version()));
+    h5::set_attr(q, "config", p.config_yaml);
+    h5::set_attr(q, "seed", static_cast<std::int64_t>(p.seed));
+    h5::set_attr(q, "source_file", p.source_file);
+    h5::set_attr(q, "source_digest", p.source_digest);
+    h5::set_attr(q, "mesh_file", p.mesh_file);
+    h5::set_attr(q, "mesh_digest", p.mesh_digest);
+    h5::set_attr(q, "mesh_method", p.mesh_report.method);
+    h5::set_attr(q, "mesh_parts", static_cast<std::int64_t>(p.mesh_report.part_count));
+    h5::set_attr(q, "outcome_names", outcome_names_text());
+    write_version_attributes(q);
+    const h5::Location own = h5::group(root, kOwnQualityGroup);
+    h5::write<std::int8_t>(own, "outcome", outcome, {n}, options);
+    h5::write<double>(own, "final_width", width, {n}, options);
+    h5::set_attr(own, "outcome_names", outcome_names_text());
+    h5::set_content_digests(q);
+    h5::set_content_digests(h5::group(root, kOwnGroup));
+    file.close();
+  }
+  out.commit();
+}
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
+
+std::vector<fs::path> list_acronym_files(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) fail(dir.string(), "not a folder");
+  std::vector<fs::path> files;
+  for (const auto& entry : fs::directory_iterator(dir, ec))
+    if (entry.path().extension() == ".h5" && entry.is_regular_file()) files.push_back(entry.path());
+  if (ec) fail(dir.string(), "cannot list the folder: {}", ec.message());
+  if (files.empty()) fail(dir.string(), "holds no ACRONYM files (*.h5)");
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+std::vector<fs::path> task_files(const std::vector<fs::path>& files, int index, int count) {
+  std::vector<fs::path> out;
+  for (std::size_t k = static_cast<std::size_t>(index); k < files.size();
+       k += static_cast<std::size_t>(count))
+    out.push_back(files[k]);
+  return out;
+}
+
+std::string file_digest(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) fail(file.string(), "cannot read the file");
+  Fnv1a hash;
+  std::vector<char> buffer(1 << 20);
+  while (in) {
+    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+    hash.mix(buffer.data(), static_cast<std::size_t>(in.gcount()));
+  }
+  if (in.bad()) fail(file.string(), "read error");
+  return hash.hex();
+}
+
+std::string relabel_output_problem(const fs::path& input, const fs::path& output,
+                                   const fs::path& meshes_dir, const std::string& config_yaml) {
+  try {
+    if (!fs::exists(output)) return "no output yet";
+    const h5::File out_file = h5::File::open_read(output);
+    const h5::Location out = out_file.root();
+    if (!h5::exists(out, kQualityGroup)) return fmt::format("it has no {} group", kQualityGroup);
+    const h5::Location q = h5::group(out, kQualityGroup);
+    if (!h5::has_attr(q, "schema") || h5::attr_string(q, "schema") != kRelabelSchema)
+      return fmt::format("its {} group was not written by graspflow label --acronym",
+                         kQualityGroup);
+    if (h5::attr_int(q, "schema_version") != kRelabelSchemaVersion)
+      return fmt::format("it was written with schema version {}",
+                         h5::attr_int(q, "schema_version"));
+    if (h5::attr_string(q, "source_digest") != file_digest(input))
+      return "it was made from another version of the input file (source_digest differs)";
+    if (h5::attr_string(q, "config") != config_yaml) return "it was made with another label config";
+    const h5::File in_file = h5::File::open_read(input);
+    const fs::path mesh = resolve_mesh(meshes_dir, h5::read_string(in_file.root(), "object/file"));
+    if (!fs::exists(mesh)) return fmt::format("its mesh {} is missing", mesh.string());
+    if (h5::attr_string(q, "mesh_digest") != file_digest(mesh))
+      return fmt::format("it was made from another version of the mesh {}", mesh.string());
+    if (const std::string problem = h5::digest_problem(q); !problem.empty())
+      return fmt::format("{}: {}", kQualityGroup, problem);
+    if (!h5::exists(out, kOwnQualityGroup)) return fmt::format("it has no {} group", kOwnGroup);
+    if (const std::string problem = h5::digest_problem(h5::group(out, kOwnGroup)); !problem.empty())
+      return fmt::format("{}: {}", kOwnGroup, problem);
+    const auto expected = digests_not_ours(in_file.root());
+    const auto actual = digests_not_ours(out);
+    if (expected != actual) {
+      for (const auto& [key, digest] : expected) {
+        const auto it = actual.find(key);
+        if (it == actual.end()) return fmt::format("'{}' of the input is missing", key);
+        if (it->second != digest) return fmt::format("'{}' differs from the input's", key);
+      }
+      return "it holds datasets or attributes the input does not";
+    }
+    return "";
+  } catch (const Error& e) {
+    return fmt::format("unreadable ({})", e.what());
+  }
+}
+
+const char* relabel_status_name(RelabelStatus status) {
+  switch (status) {
+    case RelabelStatus::kRelabeled:
+      return "relabeled";
+    case RelabelStatus::kComplete:
+      return "complete";
+    case RelabelStatus::kFailed:
+      return "failed";
+  }
+  return "?";
+}
+
+std::size_t RelabelSummary::count(RelabelStatus status) const {
+  return static_cast<std::size_t>(std::count_if(
+      files.begin(), files.end(), [&](const RelabelFileResult& f) { return f.status == status; }));
+}
+
+fs::path relabel_report_path(const fs::path& out_dir, int task_index, int task_count) {
+  if (task_count <= 1) return out_dir / "relabel_report.json";
+  return out_dir / fmt::format("relabel_report-task-{:05}-of-{:05}.json", task_index, task_count);
+}
+
+RelabelSummary relabel_acronym(const LabelConfig& config, const RelabelOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  validate_config(config);
+  if (options.task_count < 1 || options.task_index < 0 || options.task_index >= options.task_count)
+    fail("--task-index", "{} is not below --task-count {}", options.task_index, options.task_count);
+  const std::vector<fs::path> all = list_acronym_files(options.acronym_dir);
+  if (static_cast<std::size_t>(options.task_count) > all.size())
+    fail("--task-count", "{} is larger than the {} ACRONYM files of {}: use at most {} tasks",
+         options.task_count, all.size(), options.acronym_dir.string(), all.size());
+  std::error_code ec;
+  if (fs::exists(options.out_dir, ec) && fs::equivalent(options.out_dir, options.acronym_dir, ec))
+    fail("--out", "{} is the --acronym folder: the outputs would replace their inputs",
+         options.out_dir.string());
+  require_writable_dir(options.out_dir, true);
+  const std::string what = "graspflow label --acronym";
+  const bool task = options.task_count > 1;
+  const DatasetLock lock =
+      task ? DatasetLock::task(options.out_dir, options.task_index, options.task_count, what)
+           : DatasetLock::whole_folder(options.out_dir, what);
+  const std::string config_yaml = config_to_yaml(config);
+
+  // First the files' state (cheap), so the progress display knows its total.
+  struct Pending {
+    std::size_t index;
+    std::string redo;  // why an existing output is redone
+    std::uint64_t grasps;
+  };
+  RelabelSummary summary;
+  std::vector<Pending> pending;
+  std::uint64_t total = 0;
+  for (const fs::path& input : task_files(all, options.task_index, options.task_count)) {
+    RelabelFileResult& r = summary.files.emplace_back();
+    r.file = input.filename().string();
+    const fs::path output = options.out_dir / r.file;
+    const std::string problem =
+        relabel_output_problem(input, output, options.meshes_dir, config_yaml);
+    if (problem.empty()) {
+      r.status = RelabelStatus::kComplete;
+      try {
+        r.grasps = h5::dims(h5::File::open_read(output).root(), "grasps/transforms").at(0);
+        r.held = held_in_output(output);
+      } catch (const Error& e) {
+        r.status = RelabelStatus::kFailed;
+        r.reason = e.what();
+      }
+      continue;
+    }
+    if (fs::exists(output) && !written_by_relabel(output)) {
+      r.reason = fmt::format(
+          "{}: exists and was not written by graspflow label --acronym; refusing to overwrite it "
+          "(move it away or choose another --out)",
+          output.string());
+      continue;
+    }
+    std::uint64_t grasps = 0;
+    try {
+      const h5::File f = h5::File::open_read(input);
+      grasps = h5::dims(f.root(), "grasps/transforms").at(0);
+    } catch (const Error&) {
+      // read_acronym_input() below says what is wrong.
+    }
+    pending.push_back({summary.files.size() - 1, fs::exists(output) ? problem : "", grasps});
+    total += grasps;
+  }
+
+  Progress progress("relabel", total, options.progress);
+  std::size_t done_files = 0;
+  for (const Pending& p : pending) {
+    RelabelFileResult& r = summary.files[p.index];
+    const auto file_start = std::chrono::steady_clock::now();
+    const fs::path input = options.acronym_dir / r.file;
+    const fs::path output = options.out_dir / r.file;
+    progress.set_label(fmt::format("relabel {}/{} {}", ++done_files, pending.size(), r.file));
+    try {
+      // Cluster tasks of overlapping arrays: one at a time per file, and a file another task
+      // finished meanwhile is complete.
+      std::optional<FileLock> file_lock;
+      if (task) {
+        fs::create_directories(options.out_dir / "locks");
+        file_lock = FileLock::acquire(options.out_dir / "locks" / ("file-" + r.file + ".lock"),
+                                      LockMode::exclusive);
+        file_lock->record_holder(what);
+        if (relabel_output_problem(input, output, options.meshes_dir, config_yaml).empty()) {
+          r.status = RelabelStatus::kComplete;
+          r.grasps = p.grasps;
+          r.held = held_in_output(output);
+          progress.add(p.grasps);
+          continue;
+        }
+      }
+      const AcronymInput in = read_acronym_input(input);
+      r.grasps = in.X_OG.size();
+      if (in.has_mujoco && !options.replace_quality)
+        fail(input.string(),
+             "already has a {} group; give --replace-quality to relabel it and replace that group",
+             kQualityGroup);
+      const fs::path mesh = resolve_mesh(options.meshes_dir, in.mesh_file);
+      r.mesh = mesh.string();
+      if (!fs::exists(mesh))
+        fail(input.string(), "its mesh '{}' (dataset 'object/file') is missing: no file {}",
+             in.mesh_file, mesh.string());
+      MeshImportOptions import;
+      import.scale = in.scale;
+      import.density_kg_m3 = in.density;
+      import.friction = in.friction;
+      ImportedObject imported = [&] {
+        try {
+          return import_mesh(mesh, import);
+        } catch (const Error& e) {
+          fail(input.string(), "its mesh could not be imported: {}", e.what());
+        }
+      }();
+      Provenance prov;
+      prov.config_yaml = config_yaml;
+      prov.seed = config.seed;
+      prov.source_file = r.file;
+      prov.source_digest = file_digest(input);
+      prov.mesh_file = in.mesh_file;
+      prov.mesh_path = mesh.string();
+      prov.mesh_digest = file_digest(mesh);
+      prov.mesh_report = imported.report;
+      Labeler labeler({std::move(imported.object)}, config);
+      const std::vector<GraspRecord> records =
+          labeler.label_poses(0, in.X_OG, [&] { progress.add(); });
+      write_output(input, output, records, prov, config.shards.deflate_level);
+      r.status = RelabelStatus::kRelabeled;
+      r.reason = p.redo.empty() ? "" : "redone: " + p.redo;
+      for (const GraspRecord& record : records) {
+        r.held += record.result.held();
+        ++r.outcomes[static_cast<std::size_t>(record.result.outcome)];
+      }
+      summary.grasps_labeled += records.size();
+    } catch (const Error& e) {
+      r.status = RelabelStatus::kFailed;
+      r.reason = e.what();
+      // Keep the display's total honest: this file's grasps will not be labeled.
+    }
+    r.seconds = seconds_since(file_start);
+  }
+  progress.finish();
+  summary.wall_s = seconds_since(start);
+  summary.report = relabel_report_path(options.out_dir, options.task_index, options.task_count);
+  write_file_atomically(summary.report, format_relabel_report_json(summary, options, config));
+  return summary;
+}
+
+std::string format_relabel_report_json(const RelabelSummary& summary, const RelabelOptions& options,
+                                       const LabelConfig& config) {
+  json files = json::array();
+  for (const RelabelFileResult& r : summary.files) {
+    json outcomes = json::object();
+    for (int i = 0; i < kOutcomeCount; ++i)
+      outcomes[outcome_name(static_cast<Outcome>(i))] = r.outcomes[static_cast<std::size_t>(i)];
+    files.push_back({
+        {"file", r.file},
+        {"status", relabel_status_name(r.status)},
+        {"reason", r.reason.empty() ? json(nullptr) : json(r.reason)},
+        {"mesh", r.mesh.empty() ? json(nullptr) : json(r.mesh)},
+        {"grasps", r.grasps},
+        {"held", r.held},
+        {"held_share", r.grasps > 0 && r.status != RelabelStatus::kFailed
+                           ? json(static_cast<double>(r.held) / static_cast<double>(r.grasps))
+                           : json(nullptr)},
+        {"outcomes", r.status == RelabelStatus::kRelabeled ? outcomes : json(nullptr)},
+        {"seconds", r.seconds},
+    });
+  }
+  const json report{
+      {"schema", kRelabelReportSchema},
+      {"schema_version", kRelabelReportSchemaVersion},
+      {"acronym_dir", options.acronym_dir.string()},
+      {"meshes_dir", options.meshes_dir.string()},
+      {"out_dir", options.out_dir.string()},
+      {"task_index", options.task_index},
+      {"task_count", options.task_count},
+      {"threads", options.threads},
+      {"replace_quality", options.replace_quality},
+      {"config", config_to_yaml(config)},
+      {"seed", config.seed},
+      {"graspflow_version", project_version()},
+      {"mujoco_version", mujoco_version()},
+      {"files", files},
+      {"totals",
+       {{"files", summary.files.size()},
+        {"relabeled", summary.count(RelabelStatus::kRelabeled)},
+        {"complete", summary.count(RelabelStatus::kComplete)},
+        {"failed", summary.count(RelabelStatus::kFailed)},
+        {"grasps_labeled", summary.grasps_labeled},
+        {"wall_s", summary.wall_s},
+        {"grasps_per_s",
+         summary.wall_s > 0 ? json(summary.grasps_labeled / summary.wall_s) : json(nullptr)}}},
+  };
+  return report.dump(2) + "\n";
+}
+
+}  // namespace graspflow::sim

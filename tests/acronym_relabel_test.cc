@@ -1,0 +1,484 @@
+// graspflow label --acronym, compare --acronym and slurm label --acronym on small ACRONYM-layout
+// fixtures built here (a folder of files with flex groups and a mesh root): the outputs keep
+// every input dataset and add the mujoco group; the labels are label --poses' labels; bad files
+// are reported and the rest relabeled; reruns skip complete outputs and redo changed inputs;
+// tasks split the files; the pooled comparison is the sum of the files'.
+#include "graspflow/sim/acronym_relabel.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <set>
+
+#include "graspflow/core/h5.h"
+#include "graspflow/sim/grasp_frame.h"
+#include "graspflow/sim/grasp_io.h"
+#include "graspflow/sim/label_compare.h"
+#include "graspflow/sim/mesh_import.h"
+#include "graspflow/sim/primitives.h"
+#include "test_support.h"
+
+namespace graspflow::sim {
+namespace {
+
+using graspflow::testing::read_bytes;
+using graspflow::testing::run_graspflow;
+using graspflow::testing::TempDir;
+using json = nlohmann::json;
+namespace fs = std::filesystem;
+
+// A top-down grasp (approach -z of O, closing along x of O rotated by `yaw_deg` about z) with the
+// pad centre at `pad_O`.
+Pose top_down(double yaw_deg, const Vec3& pad_O) {
+  const double yaw = yaw_deg * std::numbers::pi / 180;
+  Pose X_OG = Pose::Identity();
+  const Vec3 x(std::cos(yaw), std::sin(yaw), 0), z(0, 0, -1);
+  X_OG.linear().col(0) = x;
+  X_OG.linear().col(1) = z.cross(x);
+  X_OG.linear().col(2) = z;
+  X_OG.translation() = pad_O - X_OG.linear() * Vec3(0, 0, grasp_frame::kTcpZ);
+  return X_OG;
+}
+
+// Grasps of every kind on an object about `half_height` tall above and below its centre: held
+// ones across its middle, empty ones beside it, colliding ones with the palm in it.
+std::vector<Pose> fixture_poses(double half_height, int count) {
+  std::vector<Pose> poses;
+  for (int i = 0; i < count; ++i) {
+    switch (i % 4) {
+      case 0:
+      case 1:
+        poses.push_back(top_down(37.0 * i, Vec3(0.002 * (i % 3), 0, half_height - 0.012)));
+        break;
+      case 2:
+        poses.push_back(top_down(20.0 * i, Vec3(0.25, 0.01 * i, 0)));  // empty
+        break;
+      default:
+        poses.push_back(top_down(15.0 * i, Vec3(0, 0, -half_height)));  // palm in the object
+    }
+  }
+  return poses;
+}
+
+struct FixtureObject {
+  std::string file;       // the ACRONYM file's name
+  std::string mesh_file;  // /object/file, relative to the mesh root
+  double scale = 1;
+  std::vector<Pose> poses;
+};
+
+// An ACRONYM-layout file (REFERENCE.md: ACRONYM's HDF5 layout) with a flex group of seeded
+// labels and motions.
+void write_acronym_file(const fs::path& path, const FixtureObject& o, std::uint64_t seed = 1) {
+  h5::File file = h5::File::create(path);
+  const h5::Location root = file.root();
+  write_grasp_poses(h5::group(root, "grasps"), o.poses);
+  const h5::Location flex = h5::group(root, "grasps/qualities/flex");
+  const std::size_t n = o.poses.size();
+  std::vector<std::int64_t> held;
+  std::vector<double> motion;
+  for (std::size_t i = 0; i < n; ++i) {
+    held.push_back(static_cast<std::int64_t>((i * 7 + seed) % 3 == 0));
+    motion.push_back(0.001 * static_cast<double>(i) + 1e-4 * static_cast<double>(seed));
+  }
+  h5::write<std::int64_t>(flex, "object_in_gripper", held, {n});
+  for (const char* name :
+       {"object_motion_during_closing_linear", "object_motion_during_closing_angular",
+        "object_motion_during_shaking_linear", "object_motion_during_shaking_angular"})
+    h5::write<double>(flex, name, motion, {n});
+  const h5::Location gripper = h5::group(root, "gripper");
+  h5::write_string(gripper, "type", "panda");
+  const std::vector<double> configuration{0.04};
+  h5::write<double>(gripper, "configuration", configuration, {1});
+  const h5::Location object = h5::group(root, "object");
+  h5::write_string(object, "file", o.mesh_file);
+  auto scalar = [&](const char* key, double value) {
+    h5::write<double>(object, key, std::span<const double>(&value, 1), {});
+  };
+  scalar("scale", o.scale);
+  scalar("density", 150);
+  scalar("friction", 1);
+  scalar("mass", 0.1);
+  scalar("volume", 1e-4);
+  const std::vector<double> com{0, 0, 0}, inertia{1e-4, 0, 0, 0, 1e-4, 0, 0, 0, 1e-4};
+  h5::write<double>(object, "com", com, {3});
+  h5::write<double>(object, "inertia", inertia, {3, 3});
+  h5::set_attr(object, "note", std::string("kept as it is"));
+  file.close();
+}
+
+// The fixture: IN/{Bad_layout_1.h5, Box_abc_0.5.h5, Can_def_1.h5, Mug_gone_1.h5} over the mesh
+// root MESHES/meshes/{Box/abc.obj, Can/def.obj}; the mug's mesh is missing and the bad file has
+// no grasps/transforms. Sorted: Bad_layout, Box, Can, Mug.
+struct Fixture {
+  fs::path in, meshes;
+  FixtureObject box{"Box_abc_0.5.h5", "meshes/Box/abc.obj", 0.5, fixture_poses(0.03, 8)};
+  FixtureObject can{"Can_def_1.h5", "meshes/Can/def.obj", 1.0, fixture_poses(0.05, 6)};
+  FixtureObject mug{"Mug_gone_1.h5", "meshes/Mug/gone.obj", 1.0, fixture_poses(0.04, 4)};
+
+  explicit Fixture(const fs::path& root) : in(root / "in"), meshes(root / "meshes_root") {
+    fs::create_directories(in);
+    fs::create_directories(meshes / "meshes/Box");
+    fs::create_directories(meshes / "meshes/Can");
+    // The box's mesh file is in units of half a metre: scale 0.5 gives 5 x 4 x 6 cm.
+    const ObjectModel box_model = make_box_object("b", Vec3(0.10, 0.08, 0.12));
+    write_mesh_file(std::vector<NamedMesh>{{"box", box_model.parts.at(0).hull}},
+                    meshes / box.mesh_file, "objnomtl");
+    const ObjectModel can_model = make_cylinder_object("c", 0.025, 0.1, 24);
+    write_mesh_file(std::vector<NamedMesh>{{"can", can_model.parts.at(0).hull}},
+                    meshes / can.mesh_file, "objnomtl");
+    write_acronym_file(in / box.file, box);
+    write_acronym_file(in / can.file, can);
+    write_acronym_file(in / mug.file, mug);
+    h5::File bad = h5::File::create(in / "Bad_layout_1.h5");
+    const std::vector<double> mass{0.1};
+    h5::write<double>(h5::group(bad.root(), "object"), "mass", mass, {1});
+    bad.close();
+  }
+  std::string args(const fs::path& out) const {
+    return fmt::format("label --acronym {} --meshes {} --out {} -q", in.string(), meshes.string(),
+                       out.string());
+  }
+};
+
+std::map<std::string, std::string> digests_outside_ours(const fs::path& file) {
+  const h5::File f = h5::File::open_read(file);
+  std::map<std::string, std::string> out;
+  for (const auto& [key, digest] : h5::content_digests(f.root()))
+    if (!key.starts_with("grasps/qualities/mujoco") && !key.starts_with("graspflow"))
+      out.emplace(key, digest);
+  return out;
+}
+
+json read_json(const fs::path& path) { return json::parse(read_bytes(path)); }
+
+const json& file_entry(const json& report, const std::string& name) {
+  for (const json& f : report["files"])
+    if (f["file"] == name) return f;
+  static const json none;
+  ADD_FAILURE() << "no entry for " << name << " in " << report.dump(1);
+  return none;
+}
+
+TEST(AcronymRelabel, KeepsTheInputAddsMujocoLabelsAsLabelPosesAndReportsBadFiles) {
+  TempDir tmp;
+  const Fixture fx(tmp.path());
+  const fs::path out = tmp / "out";
+  std::string err, stdout_text;
+  ASSERT_EQ(run_graspflow(fx.args(out) + " --threads 2", &err, &stdout_text), 0) << err;
+  EXPECT_NE(err.find("warning: 2 of 4 files failed"), std::string::npos) << err;
+  EXPECT_NE(stdout_text.find("relabeled 2 files (14 grasps)"), std::string::npos) << stdout_text;
+
+  // The report lists every input with its outcome.
+  const json report = read_json(out / "relabel_report.json");
+  EXPECT_EQ(report["schema"], "graspflow.relabel_report");
+  EXPECT_EQ(report["schema_version"], 1);
+  ASSERT_EQ(report["files"].size(), 4u);
+  EXPECT_EQ(report["totals"]["relabeled"], 2);
+  EXPECT_EQ(report["totals"]["failed"], 2);
+  EXPECT_EQ(report["totals"]["grasps_labeled"], 14);
+  const json& mug = file_entry(report, fx.mug.file);
+  EXPECT_EQ(mug["status"], "failed");
+  EXPECT_NE(mug["reason"].get<std::string>().find("meshes/Mug/gone.obj"), std::string::npos);
+  EXPECT_NE(mug["reason"].get<std::string>().find("is missing"), std::string::npos);
+  const json& bad = file_entry(report, "Bad_layout_1.h5");
+  EXPECT_EQ(bad["status"], "failed");
+  EXPECT_NE(bad["reason"].get<std::string>().find("no dataset 'grasps/transforms'"),
+            std::string::npos)
+      << bad["reason"];
+  EXPECT_FALSE(fs::exists(out / fx.mug.file));
+  EXPECT_FALSE(fs::exists(out / "Bad_layout_1.h5"));
+
+  for (const FixtureObject* o : {&fx.box, &fx.can}) {
+    SCOPED_TRACE(o->file);
+    const fs::path input = fx.in / o->file, output = out / o->file;
+    const json& entry = file_entry(report, o->file);
+    EXPECT_EQ(entry["status"], "relabeled");
+    EXPECT_EQ(entry["grasps"], o->poses.size());
+    // Every dataset and attribute of the input, unchanged (values, types, shapes).
+    const auto expected = digests_outside_ours(input);
+    EXPECT_EQ(digests_outside_ours(output), expected);
+    EXPECT_TRUE(expected.count("grasps/qualities/flex/object_in_gripper"));
+    EXPECT_TRUE(expected.count("object/file"));
+    EXPECT_TRUE(expected.count("object@note"));
+    const h5::File in_file = h5::File::open_read(input), out_file = h5::File::open_read(output);
+    EXPECT_EQ(h5::read<std::int64_t>(out_file.root(), "grasps/qualities/flex/object_in_gripper"),
+              h5::read<std::int64_t>(in_file.root(), "grasps/qualities/flex/object_in_gripper"));
+    EXPECT_EQ(h5::read<double>(out_file.root(), "grasps/transforms"),
+              h5::read<double>(in_file.root(), "grasps/transforms"));
+    // The mujoco group: N entries of ACRONYM's names and types, and its provenance.
+    const h5::Location q = h5::group(out_file.root(), "grasps/qualities/mujoco");
+    const std::vector<std::int64_t> held = h5::read<std::int64_t>(q, "object_in_gripper");
+    ASSERT_EQ(held.size(), o->poses.size());
+    for (const char* name :
+         {"object_motion_during_closing_linear", "object_motion_during_closing_angular",
+          "object_motion_during_shaking_linear", "object_motion_during_shaking_angular"})
+      EXPECT_EQ(h5::read<double>(q, name).size(), o->poses.size()) << name;
+    EXPECT_EQ(h5::attr_string(q, "schema"), "graspflow.acronym_relabel");
+    EXPECT_EQ(h5::attr_string(q, "source_digest"), file_digest(input));
+    EXPECT_EQ(h5::attr_string(q, "mesh_file"), o->mesh_file);
+    EXPECT_NE(h5::attr_string(q, "config").find("timestep_s"), std::string::npos);
+    EXPECT_EQ(h5::attr_int(q, "seed"), 1);
+    EXPECT_TRUE(h5::has_attr(q, "graspflow_version"));
+    EXPECT_EQ(h5::digest_problem(q), "");
+
+    // The same labels as graspflow label --poses on the same mesh, scale and (default) config.
+    const fs::path direct = tmp / ("direct-" + o->file);
+    ASSERT_EQ(run_graspflow(fmt::format("label --mesh {} --scale {} --poses {} --out {} -q",
+                                        (fx.meshes / o->mesh_file).string(), o->scale,
+                                        input.string(), direct.string()),
+                            &err),
+              0)
+        << err;
+    const LabelSet expected_labels = read_labels(direct);
+    const LabelSet relabeled = read_labels(output, {"mujoco", ""});
+    EXPECT_EQ(relabeled.held, expected_labels.held);
+    EXPECT_EQ(relabeled.outcome, expected_labels.outcome);  // /graspflow/qualities/mujoco/outcome
+    // Not trivially constant: the fixture has held, empty and colliding grasps.
+    std::set<std::int8_t> outcomes(relabeled.outcome.begin(), relabeled.outcome.end());
+    EXPECT_GE(outcomes.size(), 3u);
+    std::uint64_t n_held = 0;
+    for (std::int64_t h : held) n_held += h;
+    EXPECT_EQ(entry["held"], n_held);
+  }
+
+  // An ACRONYM reader (h5py, as acronym_tools.load_grasps) sees both quality groups.
+  const std::string check = fmt::format(
+      "/usr/bin/python3 -c \"import h5py, numpy as np, sys\n"
+      "f = h5py.File(sys.argv[1], 'r')\n"
+      "T = f['grasps/transforms'][()]\n"
+      "assert T.shape == (8, 4, 4) and T.dtype == np.float64\n"
+      "assert sorted(f['grasps/qualities'].keys()) == ['flex', 'mujoco'], "
+      "list(f['grasps/qualities'])\n"
+      "for g in ('flex', 'mujoco'):\n"
+      "    s = f['grasps/qualities/' + g + '/object_in_gripper'][()]\n"
+      "    assert s.shape == (8,) and s.dtype == np.int64 and set(s.tolist()) <= {{0, 1}}, g\n"
+      "    for k in ('closing_linear', 'closing_angular', 'shaking_linear', 'shaking_angular'):\n"
+      "        d = f['grasps/qualities/' + g + '/object_motion_during_' + k]\n"
+      "        assert d.shape == (8,) and d.dtype == np.float64, (g, k)\n"
+      "o = f['graspflow/qualities/mujoco/outcome'][()]\n"
+      "m = f['grasps/qualities/mujoco/object_in_gripper'][()]\n"
+      "assert ((o == 0) == (m == 1)).all()\n"
+      "mesh = f['object/file'][()]\n"
+      "assert (mesh.decode() if isinstance(mesh, bytes) else mesh) == 'meshes/Box/abc.obj'\n"
+      "assert float(f['object/scale'][()]) == 0.5\n"
+      "print('ok')\" {} > {} 2>&1",
+      (out / fx.box.file).string(), (tmp / "py.log").string());
+  EXPECT_EQ(std::system(check.c_str()), 0) << read_bytes(tmp / "py.log");
+
+  // A rerun skips the complete outputs (not rewritten) and redoes the one whose input changed.
+  const std::string box_bytes = read_bytes(out / fx.box.file);
+  const std::string can_bytes = read_bytes(out / fx.can.file);
+  ASSERT_EQ(run_graspflow(fx.args(out), &err, &stdout_text), 0) << err;
+  json rerun = read_json(out / "relabel_report.json");
+  EXPECT_EQ(file_entry(rerun, fx.box.file)["status"], "complete");
+  EXPECT_EQ(file_entry(rerun, fx.can.file)["status"], "complete");
+  EXPECT_EQ(file_entry(rerun, fx.box.file)["held"], file_entry(report, fx.box.file)["held"]);
+  EXPECT_EQ(rerun["totals"]["grasps_labeled"], 0);
+  EXPECT_EQ(read_bytes(out / fx.box.file), box_bytes);
+  write_acronym_file(fx.in / fx.can.file, fx.can, 2);  // other flex values
+  ASSERT_EQ(run_graspflow(fx.args(out), &err, &stdout_text), 0) << err;
+  rerun = read_json(out / "relabel_report.json");
+  EXPECT_EQ(file_entry(rerun, fx.box.file)["status"], "complete");
+  const json& can = file_entry(rerun, fx.can.file);
+  EXPECT_EQ(can["status"], "relabeled");
+  EXPECT_NE(can["reason"].get<std::string>().find("another version of the input"),
+            std::string::npos)
+      << can["reason"];
+  EXPECT_NE(read_bytes(out / fx.can.file), can_bytes);
+  EXPECT_EQ(digests_outside_ours(out / fx.can.file), digests_outside_ours(fx.in / fx.can.file));
+  EXPECT_EQ(read_bytes(out / fx.box.file), box_bytes);
+  // Another label config redoes everything that was made with the old one.
+  std::ofstream(tmp / "label.yaml") << "seed: 5\n";
+  ASSERT_EQ(run_graspflow(fx.args(out) + " --config " + (tmp / "label.yaml").string(), &err), 0)
+      << err;
+  rerun = read_json(out / "relabel_report.json");
+  EXPECT_EQ(rerun["totals"]["relabeled"], 2);
+  EXPECT_NE(
+      file_entry(rerun, fx.box.file)["reason"].get<std::string>().find("another label config"),
+      std::string::npos);
+
+  // compare --acronym: per file and pooled, the pooled counts the sum of the files'.
+  ASSERT_EQ(run_graspflow(fmt::format("compare --acronym {} --json {}", out.string(),
+                                      (tmp / "cmp.json").string()),
+                          &err, &stdout_text),
+            0)
+      << err;
+  EXPECT_NE(stdout_text.find("pooled"), std::string::npos) << stdout_text;
+  const json cmp = read_json(tmp / "cmp.json");
+  EXPECT_EQ(cmp["schema"], "graspflow.compare_acronym");
+  EXPECT_EQ(cmp["schema_version"], 1);
+  EXPECT_EQ(cmp["quality_a"], "flex");
+  EXPECT_EQ(cmp["quality_b"], "mujoco");
+  ASSERT_EQ(cmp["files"].size(), 2u);
+  EXPECT_TRUE(cmp["skipped"].empty());
+  std::uint64_t n = 0;
+  for (const char* cell :
+       {"a_held_b_held", "a_held_b_dropped", "a_dropped_b_held", "a_dropped_b_dropped"}) {
+    std::uint64_t sum = 0;
+    for (const json& f : cmp["files"]) sum += f["confusion"][cell].get<std::uint64_t>();
+    EXPECT_EQ(cmp["pooled"]["confusion"][cell], sum) << cell;
+    n += sum;
+  }
+  EXPECT_EQ(n, 14u);
+  EXPECT_EQ(cmp["pooled"]["n"], 14);
+  // Each file's figures are those of comparing its two groups directly.
+  for (const json& f : cmp["files"]) {
+    const fs::path file = out / f["file"].get<std::string>();
+    const CompareReport direct =
+        compare_labels(read_labels(file, {"flex", ""}), read_labels(file, {"mujoco", ""}), {});
+    EXPECT_EQ(f["confusion"]["a_held_b_dropped"], direct.overall.counts[1][0]);
+    EXPECT_EQ(f["confusion"]["a_dropped_b_held"], direct.overall.counts[0][1]);
+  }
+  // A quality group no file has: every file skipped, exit 1.
+  EXPECT_EQ(run_graspflow(fmt::format("compare --acronym {} --quality-b physx", out.string()), &err,
+                          &stdout_text),
+            1);
+  EXPECT_NE(err.find("no file could be compared"), std::string::npos) << err;
+}
+
+TEST(AcronymRelabel, TasksSplitTheFilesAndBadRunsExitOne) {
+  TempDir tmp;
+  const Fixture fx(tmp.path());
+  const fs::path out = tmp / "out";
+  std::string err, stdout_text;
+  // Sorted: Bad_layout (0), Box (1), Can (2), Mug (3). Task 0 of 2 takes 0 and 2.
+  ASSERT_EQ(run_graspflow(fx.args(out) + " --task-index 0 --task-count 2", &err), 0) << err;
+  const json t0 = read_json(out / "relabel_report-task-00000-of-00002.json");
+  ASSERT_EQ(t0["files"].size(), 2u);
+  EXPECT_EQ(t0["files"][0]["file"], "Bad_layout_1.h5");
+  EXPECT_EQ(t0["files"][1]["file"], fx.can.file);
+  EXPECT_TRUE(fs::exists(out / fx.can.file));
+  EXPECT_FALSE(fs::exists(out / fx.box.file));
+  ASSERT_EQ(run_graspflow(fx.args(out) + " --task-index 1 --task-count 2", &err), 0) << err;
+  const json t1 = read_json(out / "relabel_report-task-00001-of-00002.json");
+  ASSERT_EQ(t1["files"].size(), 2u);
+  EXPECT_EQ(t1["files"][0]["file"], fx.box.file);
+  EXPECT_EQ(t1["files"][0]["status"], "relabeled");
+  EXPECT_EQ(t1["files"][1]["file"], fx.mug.file);
+  // The tasks' union is the single run: it finds everything complete.
+  ASSERT_EQ(run_graspflow(fx.args(out), &err), 0) << err;
+  const json all = read_json(out / "relabel_report.json");
+  EXPECT_EQ(all["totals"]["complete"], 2);
+  EXPECT_EQ(all["totals"]["relabeled"], 0);
+
+  // Usage errors and runs where nothing can be done exit 1.
+  EXPECT_EQ(run_graspflow(fx.args(tmp / "o2") + " --task-index 0 --task-count 5", &err), 1);
+  EXPECT_NE(err.find("--task-count: 5 is larger than the 4 ACRONYM files"), std::string::npos)
+      << err;
+  EXPECT_EQ(run_graspflow(fx.args(tmp / "o3") + " --task-index 2 --task-count 2", &err), 1);
+  EXPECT_EQ(run_graspflow(fmt::format("label --acronym {} --out {} -q", fx.in.string(),
+                                      (tmp / "o4").string()),
+                          &err),
+            1);
+  EXPECT_NE(err.find("needs --meshes"), std::string::npos) << err;
+  EXPECT_EQ(run_graspflow(fmt::format("label --acronym {} --meshes {} --out {} -q", fx.in.string(),
+                                      fx.meshes.string(), fx.in.string()),
+                          &err),
+            1);
+  EXPECT_NE(err.find("is the --acronym folder"), std::string::npos) << err;
+  fs::create_directories(tmp / "only_bad");
+  fs::copy_file(fx.in / "Bad_layout_1.h5", tmp / "only_bad" / "Bad_layout_1.h5");
+  EXPECT_EQ(run_graspflow(
+                fmt::format("label --acronym {} --meshes {} --out {} -q",
+                            (tmp / "only_bad").string(), fx.meshes.string(), (tmp / "o5").string()),
+                &err),
+            1);
+  EXPECT_NE(err.find("none of its 1 files could be relabeled"), std::string::npos) << err;
+  EXPECT_EQ(read_json(tmp / "o5" / "relabel_report.json")["totals"]["failed"], 1);
+  // --help documents every new option.
+  ASSERT_EQ(run_graspflow("label --help", &err, &stdout_text), 0);
+  for (const char* option :
+       {"--acronym", "--meshes", "--task-index", "--task-count", "--replace-quality"})
+    EXPECT_NE(stdout_text.find(option), std::string::npos) << option;
+}
+
+TEST(AcronymRelabel, AnExistingMujocoGroupIsRefusedUnlessReplaced) {
+  TempDir tmp;
+  const Fixture fx(tmp.path());
+  std::string err;
+  ASSERT_EQ(run_graspflow(fx.args(tmp / "first"), &err), 0) << err;
+  // The relabeled box as an input: it has a mujoco group already.
+  fs::create_directories(tmp / "again");
+  fs::copy_file(tmp / "first" / fx.box.file, tmp / "again" / fx.box.file);
+  const std::string args =
+      fmt::format("label --acronym {} --meshes {} --out {} -q", (tmp / "again").string(),
+                  fx.meshes.string(), (tmp / "second").string());
+  EXPECT_EQ(run_graspflow(args, &err), 1);
+  const json refused = read_json(tmp / "second" / "relabel_report.json");
+  EXPECT_NE(refused["files"][0]["reason"].get<std::string>().find(
+                "already has a grasps/qualities/mujoco group; give --replace-quality"),
+            std::string::npos)
+      << refused.dump(1);
+  EXPECT_FALSE(fs::exists(tmp / "second" / fx.box.file));
+  ASSERT_EQ(run_graspflow(args + " --replace-quality", &err), 0) << err;
+  // The same labels again, the flex group and the rest untouched.
+  const fs::path replaced = tmp / "second" / fx.box.file;
+  EXPECT_EQ(read_labels(replaced, {"mujoco", ""}).held,
+            read_labels(tmp / "first" / fx.box.file, {"mujoco", ""}).held);
+  EXPECT_EQ(digests_outside_ours(replaced), digests_outside_ours(fx.in / fx.box.file));
+  // An output of that name that graspflow did not write is never overwritten.
+  fs::create_directories(tmp / "third");
+  fs::copy_file(fx.in / fx.box.file, tmp / "third" / fx.box.file);
+  const std::string foreign = read_bytes(tmp / "third" / fx.box.file);
+  ASSERT_EQ(run_graspflow(fx.args(tmp / "third"), &err), 0) << err;
+  const json third = read_json(tmp / "third" / "relabel_report.json");
+  EXPECT_NE(file_entry(third, fx.box.file)["reason"].get<std::string>().find(
+                "was not written by graspflow label --acronym; refusing to overwrite it"),
+            std::string::npos);
+  EXPECT_EQ(read_bytes(tmp / "third" / fx.box.file), foreign);
+}
+
+TEST(AcronymRelabel, SlurmArrayOverTheFiles) {
+  TempDir tmp;
+  const Fixture fx(tmp.path());
+  const fs::path out = tmp / "out";
+  const std::string args =
+      fmt::format("slurm label --acronym {} --meshes {} --out {} --tasks 2 --cpus-per-task 2",
+                  fx.in.string(), fx.meshes.string(), out.string());
+  std::string err, stdout_text;
+  ASSERT_EQ(run_graspflow(args + " --dry-run", &err, &stdout_text), 0) << err;
+  EXPECT_NE(stdout_text.find("4 ACRONYM files"), std::string::npos) << stdout_text;
+  EXPECT_NE(stdout_text.find("2 of 2 tasks to run"), std::string::npos) << stdout_text;
+  const std::string script = read_bytes(out / "slurm" / "label.sbatch");
+  EXPECT_NE(script.find("#SBATCH --array=0-1"), std::string::npos) << script;
+  EXPECT_NE(script.find("--task-count 2"), std::string::npos) << script;
+  EXPECT_NE(script.find("SLURM_CPUS_PER_TASK"), std::string::npos) << script;
+  EXPECT_NE(script.find("--acronym"), std::string::npos) << script;
+  ASSERT_TRUE(fs::exists(out / "slurm" / "report.sbatch"));
+  // The array's tasks, run as Slurm would run them (the #SBATCH lines are comments to bash).
+  for (int task : {0, 1}) {
+    const std::string run =
+        fmt::format("cd {} && SLURM_ARRAY_TASK_ID={} SLURM_CPUS_PER_TASK=1 bash {} > {} 2>&1",
+                    tmp.path().string(), task, (out / "slurm" / "label.sbatch").string(),
+                    (tmp / "task.log").string());
+    ASSERT_EQ(std::system(run.c_str()), 0) << read_bytes(tmp / "task.log");
+  }
+  EXPECT_TRUE(fs::exists(out / fx.box.file));
+  EXPECT_TRUE(fs::exists(out / fx.can.file));
+  // Re-submitting finds every task complete; the report job lists all files.
+  ASSERT_EQ(run_graspflow(args + " --dry-run", &err, &stdout_text), 0) << err;
+  EXPECT_NE(stdout_text.find("0 of 2 tasks to run"), std::string::npos) << stdout_text;
+  const std::string report =
+      fmt::format("bash {} > {} 2>&1", (out / "slurm" / "report.sbatch").string(),
+                  (tmp / "report.log").string());
+  ASSERT_EQ(std::system(report.c_str()), 0) << read_bytes(tmp / "report.log");
+  const json j = read_json(out / "relabel_report.json");
+  EXPECT_EQ(j["files"].size(), 4u);
+  EXPECT_EQ(j["totals"]["complete"], 2);
+  EXPECT_EQ(j["totals"]["failed"], 2);
+  // More tasks than files: refused, nothing written.
+  EXPECT_EQ(run_graspflow(fmt::format("slurm label --acronym {} --meshes {} --out {} --tasks 5 "
+                                      "--dry-run",
+                                      fx.in.string(), fx.meshes.string(), (tmp / "o2").string()),
+                          &err),
+            1);
+  EXPECT_NE(err.find("--tasks 5 is larger than the 4 ACRONYM files"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(tmp / "o2"));
+}
+
+}  // namespace
+}  // namespace graspflow::sim
