@@ -46,6 +46,7 @@ Pose top_down(double yaw_deg, const Vec3& pad_O) {
 // Grasps of every kind on an object about `half_height` tall above and below its centre: held
 // ones across its middle, empty ones beside it, colliding ones with the palm in it.
 std::vector<Pose> fixture_poses(double half_height, int count) {
+  // The pads 12 mm below the top face (they reach 9 mm further down).
   std::vector<Pose> poses;
   for (int i = 0; i < count; ++i) {
     switch (i % 4) {
@@ -57,7 +58,8 @@ std::vector<Pose> fixture_poses(double half_height, int count) {
         poses.push_back(top_down(20.0 * i, Vec3(0.25, 0.01 * i, 0)));  // empty
         break;
       default:
-        poses.push_back(top_down(15.0 * i, Vec3(0, 0, -half_height)));  // palm in the object
+        // The palm (z 0 to 0.058 in G) at the object's centre.
+        poses.push_back(top_down(15.0 * i, Vec3(0, 0, -grasp_frame::kTcpZ + 0.01)));
     }
   }
   return poses;
@@ -436,6 +438,8 @@ TEST(AcronymRelabel, SlurmArrayOverTheFiles) {
   TempDir tmp;
   const Fixture fx(tmp.path());
   const fs::path out = tmp / "out";
+  // A task owning a file that failed (missing mesh, bad layout) stays pending: a re-submission
+  // retries it. Here each task has one good file and one bad file at first.
   const std::string args =
       fmt::format("slurm label --acronym {} --meshes {} --out {} --tasks 2 --cpus-per-task 2",
                   fx.in.string(), fx.meshes.string(), out.string());
@@ -459,7 +463,12 @@ TEST(AcronymRelabel, SlurmArrayOverTheFiles) {
   }
   EXPECT_TRUE(fs::exists(out / fx.box.file));
   EXPECT_TRUE(fs::exists(out / fx.can.file));
-  // Re-submitting finds every task complete; the report job lists all files.
+  ASSERT_EQ(run_graspflow(args + " --dry-run", &err, &stdout_text), 0) << err;
+  EXPECT_NE(stdout_text.find("2 of 2 tasks to run"), std::string::npos) << stdout_text;
+  // Once the bad files are gone, re-submitting finds every task complete; the report job
+  // lists all files.
+  fs::rename(fx.in / "Bad_layout_1.h5", tmp / "Bad_layout_1.h5");
+  fs::rename(fx.in / fx.mug.file, tmp / fx.mug.file);
   ASSERT_EQ(run_graspflow(args + " --dry-run", &err, &stdout_text), 0) << err;
   EXPECT_NE(stdout_text.find("0 of 2 tasks to run"), std::string::npos) << stdout_text;
   const std::string report =
@@ -467,16 +476,17 @@ TEST(AcronymRelabel, SlurmArrayOverTheFiles) {
                   (tmp / "report.log").string());
   ASSERT_EQ(std::system(report.c_str()), 0) << read_bytes(tmp / "report.log");
   const json j = read_json(out / "relabel_report.json");
-  EXPECT_EQ(j["files"].size(), 4u);
+  EXPECT_EQ(j["files"].size(), 2u);
   EXPECT_EQ(j["totals"]["complete"], 2);
-  EXPECT_EQ(j["totals"]["failed"], 2);
+  EXPECT_EQ(j["totals"]["failed"], 0);
+  EXPECT_EQ(j["totals"]["grasps_labeled"], 0);
   // More tasks than files: refused, nothing written.
   EXPECT_EQ(run_graspflow(fmt::format("slurm label --acronym {} --meshes {} --out {} --tasks 5 "
                                       "--dry-run",
                                       fx.in.string(), fx.meshes.string(), (tmp / "o2").string()),
                           &err),
             1);
-  EXPECT_NE(err.find("--tasks 5 is larger than the 4 ACRONYM files"), std::string::npos) << err;
+  EXPECT_NE(err.find("--tasks 5 is larger than the 2 ACRONYM files"), std::string::npos) << err;
   EXPECT_FALSE(fs::exists(tmp / "o2"));
 }
 
