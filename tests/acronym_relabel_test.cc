@@ -18,6 +18,7 @@
 #include "graspflow/sim/grasp_io.h"
 #include "graspflow/sim/label_compare.h"
 #include "graspflow/sim/mesh_import.h"
+#include "graspflow/sim/object_io.h"
 #include "graspflow/sim/primitives.h"
 #include "test_support.h"
 
@@ -488,6 +489,49 @@ TEST(AcronymRelabel, SlurmArrayOverTheFiles) {
             1);
   EXPECT_NE(err.find("--tasks 5 is larger than the 2 ACRONYM files"), std::string::npos) << err;
   EXPECT_FALSE(fs::exists(tmp / "o2"));
+}
+
+// Our own export relabeled: the mujoco labels are the exported (flex-named) labels, and the
+// outputs are the same bytes for any thread count.
+TEST(AcronymRelabel, OurOwnExportRelabeledGivesItsLabelsForAnyThreadCount) {
+  TempDir tmp;
+  ObjectModel box = make_box_object("box_a", Vec3(0.05, 0.04, 0.06));
+  box.category = "box";
+  ObjectModel can = make_cylinder_object("can_a", 0.03, 0.1, 24);
+  can.category = "cylinder";
+  write_object_set({box, can}, tmp / "objects");
+  std::string err, out;
+  ASSERT_EQ(run_graspflow(fmt::format("label --objects {} -n 24 --threads 1 -q --shards {}",
+                                      (tmp / "objects").string(), (tmp / "shards").string()),
+                          &err),
+            0)
+      << err;
+  // export --acronym records the objects' absolute paths: --meshes is then not consulted.
+  ASSERT_EQ(run_graspflow(fmt::format("export --acronym --shards {} --objects {} --out {}",
+                                      (tmp / "shards").string(), (tmp / "objects").string(),
+                                      (tmp / "acronym").string()),
+                          &err),
+            0)
+      << err;
+  for (int threads : {1, 2})
+    ASSERT_EQ(run_graspflow(fmt::format("label --acronym {} --meshes {} --out {} -q --threads {}",
+                                        (tmp / "acronym").string(), (tmp / "shards").string(),
+                                        (tmp / fmt::format("out{}", threads)).string(), threads),
+                            &err),
+              0)
+        << err;
+  for (const char* name : {"box_a.h5", "can_a.h5"})
+    EXPECT_EQ(read_bytes(tmp / "out1" / name), read_bytes(tmp / "out2" / name)) << name;
+  ASSERT_EQ(run_graspflow(fmt::format("compare --acronym {} --json {}", (tmp / "out1").string(),
+                                      (tmp / "cmp.json").string()),
+                          &err, &out),
+            0)
+      << err;
+  const json cmp = read_json(tmp / "cmp.json");
+  EXPECT_EQ(cmp["pooled"]["n"], 48);
+  EXPECT_EQ(cmp["pooled"]["agreement"], 1.0);
+  EXPECT_EQ(cmp["pooled"]["confusion"]["a_held_b_dropped"], 0);
+  EXPECT_EQ(cmp["pooled"]["confusion"]["a_dropped_b_held"], 0);
 }
 
 }  // namespace
