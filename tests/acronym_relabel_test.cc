@@ -489,6 +489,12 @@ TEST(AcronymRelabel, SlurmArrayOverTheFiles) {
             1);
   EXPECT_NE(err.find("--tasks 5 is larger than the 2 ACRONYM files"), std::string::npos) << err;
   EXPECT_FALSE(fs::exists(tmp / "o2"));
+  // --help documents the new options.
+  ASSERT_EQ(run_graspflow("slurm label --help", &err, &stdout_text), 0);
+  for (const char* option : {"--acronym", "--meshes", "--out", "--replace-quality"})
+    EXPECT_NE(stdout_text.find(option), std::string::npos) << option;
+  ASSERT_EQ(run_graspflow("compare --help", &err, &stdout_text), 0);
+  EXPECT_NE(stdout_text.find("--acronym"), std::string::npos);
 }
 
 // Our own export relabeled: the mujoco labels are the exported (flex-named) labels, and the

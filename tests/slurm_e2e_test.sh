@@ -3,7 +3,9 @@
 # 'graspflow slurm label' array over 4 objects and its merge job give a merged file equal to a
 # single-process run's data (checked with h5py); a run whose array is cancelled mid-shard
 # (scancel) and re-submitted gives the same result, re-running only the unfinished tasks; bad
-# input (too many tasks, no Slurm commands) fails cleanly without writing anything.
+# input (too many tasks, no Slurm commands) fails cleanly without writing anything; the single
+# run's ACRONYM export relabeled by a 'slurm label --acronym' array and its report job gives the
+# exported labels back.
 #   tests/slurm_e2e_test.sh SOURCE_DIR GRASPFLOW_BIN
 set -euo pipefail
 
@@ -152,3 +154,27 @@ fi
 grep -q 'another dataset' "$work/err" || die "unclear error: $(cat "$work/err")"
 [[ -e $work/other/slurm ]] && die "scripts written into a folder of another dataset"
 say "bad input refused"
+
+# 4. Relabeling ACRONYM files as a job array: the single run's export, relabeled by a 2-task
+#    array and its report job, gives the exported labels back (the same shake test).
+"$graspflow" export --acronym --shards "$work/single" --objects "$work/objects" \
+  --out "$work/acronym" >/dev/null
+"$graspflow" slurm label --acronym "$work/acronym" --meshes "$work" --out "$work/relabeled" \
+  --tasks 2 --cpus-per-task 2 --time 10 >"$work/submit4"
+cat "$work/submit4"
+grep -q -- '--task-count 2' "$work/relabeled/slurm/label.sbatch" || die "no --task-count 2 in label.sbatch"
+mapfile -t ids < <(job_ids "$work/submit4")
+((${#ids[@]} == 2)) || die "expected a label and a report job id, got: ${ids[*]}"
+wait_jobs "${ids[@]}"
+grep -q "after ${ids[0]} succeeds" "$work/submit4" || die "report job does not depend on the array"
+/usr/bin/python3 - "$work/relabeled" <<'PY'
+import json, sys
+report = json.load(open(sys.argv[1] + "/relabel_report.json"))
+assert report["totals"]["files"] == 4 and report["totals"]["complete"] == 4, report["totals"]
+PY
+"$graspflow" compare --acronym "$work/relabeled" --json "$work/agreement.json" >/dev/null
+/usr/bin/python3 -c '
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["pooled"]["n"] == 48 and j["pooled"]["agreement"] == 1.0, j["pooled"]' "$work/agreement.json"
+say "ACRONYM relabeling as a 2-task array + report job gives the exported labels back"
