@@ -14,6 +14,7 @@
 #include <set>
 
 #include "graspflow/core/h5.h"
+#include "graspflow/sim/dataset_lock.h"
 #include "graspflow/sim/grasp_frame.h"
 #include "graspflow/sim/grasp_io.h"
 #include "graspflow/sim/label_compare.h"
@@ -348,8 +349,26 @@ TEST(AcronymRelabel, TasksSplitTheFilesAndBadRunsExitOne) {
   const Fixture fx(tmp.path());
   const fs::path out = tmp / "out";
   std::string err, stdout_text;
-  // Sorted: Bad_layout (0), Box (1), Can (2), Mug (3). Task 0 of 2 takes 0 and 2.
-  ASSERT_EQ(run_graspflow(fx.args(out) + " --task-index 0 --task-count 2", &err), 0) << err;
+  fs::create_directories(out);
+  {
+    // A run owning OUT keeps every other run out, a whole run or a task.
+    const DatasetLock run = DatasetLock::whole_folder(out, "the test's own run");
+    EXPECT_EQ(run_graspflow(fx.args(out), &err), 1);
+    EXPECT_NE(err.find("is in use by the test's own run"), std::string::npos) << err;
+    EXPECT_EQ(run_graspflow(fx.args(out) + " --task-index 0 --task-count 2", &err), 1);
+    EXPECT_NE(err.find("is in use by the test's own run"), std::string::npos) << err;
+  }
+  EXPECT_FALSE(fs::exists(out / "relabel_report.json"));
+  {
+    // Task 1 of 2 running: the same task is refused, a whole run too, task 0 runs beside it.
+    const DatasetLock task = DatasetLock::task(out, 1, 2, "task one");
+    EXPECT_EQ(run_graspflow(fx.args(out) + " --task-index 1 --task-count 2", &err), 1);
+    EXPECT_NE(err.find("task 1 of 2 is already running: task one"), std::string::npos) << err;
+    EXPECT_EQ(run_graspflow(fx.args(out), &err), 1);
+    EXPECT_NE(err.find("is in use by"), std::string::npos) << err;
+    // Sorted: Bad_layout (0), Box (1), Can (2), Mug (3). Task 0 of 2 takes 0 and 2.
+    ASSERT_EQ(run_graspflow(fx.args(out) + " --task-index 0 --task-count 2", &err), 0) << err;
+  }
   const json t0 = read_json(out / "relabel_report-task-00000-of-00002.json");
   ASSERT_EQ(t0["files"].size(), 2u);
   EXPECT_EQ(t0["files"][0]["file"], "Bad_layout_1.h5");
