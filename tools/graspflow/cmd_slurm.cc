@@ -160,16 +160,20 @@ void run_slurm_relabel(const SlurmLabelOptions& o) {
   if (o.meshes_dir.empty() || o.out_dir.empty())
     fail("slurm label", "--acronym needs --meshes DIR and --out DIR");
   if (!o.shards_dir.empty() || !o.objects.dir.empty() || !o.objects.mesh.empty() ||
-      o.grasps_per_object > 0 || o.shard_size > 0)
+      o.grasps_per_object > 0 || o.shard_size > 0 || !o.merge_out.empty() || o.merge_copy)
     fail("slurm label",
          "--acronym relabels the files' own grasps on their own meshes: --shards, --objects, "
-         "--mesh, -n and --shard-size do not apply");
+         "--mesh, -n, --shard-size, --merge-out and --merge-copy do not apply");
   const sim::LabelConfig config = slurm_config(o);
   const std::filesystem::path acronym = std::filesystem::absolute(o.acronym_dir).lexically_normal();
   const std::filesystem::path meshes = std::filesystem::absolute(o.meshes_dir).lexically_normal();
   const std::filesystem::path out = std::filesystem::absolute(o.out_dir).lexically_normal();
   const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe");
   const std::vector<std::filesystem::path> files = sim::list_acronym_files(acronym);
+  std::error_code ec;
+  if (std::filesystem::exists(out, ec) && std::filesystem::equivalent(out, acronym, ec))
+    fail("--out", "{} is the --acronym folder: the outputs would replace their inputs",
+         out.string());
   if (static_cast<std::size_t>(o.tasks) > files.size())
     fail("slurm label",
          "--tasks {} is larger than the {} ACRONYM files of {}: use at most {} tasks", o.tasks,
@@ -321,9 +325,11 @@ void add_slurm_command(CLI::App& app) {
   cmd->add_option("--seed", o->seed, "Random seed")->check(CLI::NonNegativeNumber);
   cmd->add_option("--shard-size", o->shard_size, "Grasps per shard")->check(CLI::PositiveNumber);
   cmd->add_option("--shards", o->shards_dir, "Output folder of shards (shared filesystem)");
-  cmd->add_option("--acronym", o->acronym_dir,
-                  "Instead of a dataset: relabel the ACRONYM files (*.h5) of this folder, as "
-                  "'graspflow label --acronym' does, one array task per --task-index")
+  cmd->add_option(
+         "--acronym", o->acronym_dir,
+         "Instead of a dataset: relabel the ACRONYM files (*.h5) of this folder, as "
+         "'graspflow label --acronym' does, each array task a share of the files (--task-index), "
+         "then a report job")
       ->check(CLI::ExistingDirectory);
   cmd->add_option("--meshes", o->meshes_dir,
                   "With --acronym: the folder the files' /object/file paths are relative to")
