@@ -344,6 +344,48 @@ TEST(AcronymRelabel, KeepsTheInputAddsMujocoLabelsAsLabelPosesAndReportsBadFiles
   EXPECT_NE(err.find("no file could be compared"), std::string::npos) << err;
 }
 
+// A file as h5py writes one (fixed-length byte string for /object/file, numpy scalars), built
+// from the box's file: relabeled like the original.
+TEST(AcronymRelabel, AFileWrittenWithH5pyIsRelabeledLikeOurs) {
+  TempDir tmp;
+  const Fixture fx(tmp.path());
+  fs::create_directories(tmp / "py_in");
+  const std::string make = fmt::format(
+      "/usr/bin/python3 -c \"import h5py, numpy as np, sys\n"
+      "src = h5py.File(sys.argv[1], 'r')\n"
+      "f = h5py.File(sys.argv[2], 'w')\n"
+      "f['grasps/transforms'] = src['grasps/transforms'][()]\n"
+      "for k in src['grasps/qualities/flex']:\n"
+      "    f['grasps/qualities/flex/' + k] = src['grasps/qualities/flex/' + k][()]\n"
+      "f['gripper/type'] = np.bytes_('panda')\n"
+      "f['gripper/configuration'] = np.array([0.04])\n"
+      "f['object/file'] = np.bytes_('meshes/Box/abc.obj')\n"
+      "for k, v in (('scale', 0.5), ('density', 150.0), ('friction', 1.0), ('mass', 0.1)):\n"
+      "    f['object/' + k] = np.float64(v)\n"
+      "assert f['object/file'].dtype.kind == 'S'\n"
+      "f.close()\" {} {} > {} 2>&1",
+      (fx.in / fx.box.file).string(), (tmp / "py_in" / fx.box.file).string(),
+      (tmp / "py.log").string());
+  ASSERT_EQ(std::system(make.c_str()), 0) << read_bytes(tmp / "py.log");
+  std::string err;
+  ASSERT_EQ(run_graspflow(
+                fmt::format("label --acronym {} --meshes {} --out {} -q", (tmp / "py_in").string(),
+                            fx.meshes.string(), (tmp / "py_out").string()),
+                &err),
+            0)
+      << err;
+  ASSERT_EQ(run_graspflow(fmt::format("label --mesh {} --scale 0.5 --poses {} --out {} -q",
+                                      (fx.meshes / fx.box.mesh_file).string(),
+                                      (fx.in / fx.box.file).string(), (tmp / "direct.h5").string()),
+                          &err),
+            0)
+      << err;
+  EXPECT_EQ(read_labels(tmp / "py_out" / fx.box.file, {"mujoco", ""}).held,
+            read_labels(tmp / "direct.h5").held);
+  EXPECT_EQ(digests_outside_ours(tmp / "py_out" / fx.box.file),
+            digests_outside_ours(tmp / "py_in" / fx.box.file));
+}
+
 TEST(AcronymRelabel, TasksSplitTheFilesAndBadRunsExitOne) {
   TempDir tmp;
   const Fixture fx(tmp.path());
