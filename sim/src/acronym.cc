@@ -74,7 +74,9 @@ AcronymExportSummary export_acronym(const std::filesystem::path& shards_dir,
       auto scalar = [&](const char* key, double value) {
         h5::write<double>(obj, key, std::span<const double>(&value, 1), {});
       };
-      scalar("scale", object.scale);
+      // /object/file is the object set's .obj, already in metres (an imported mesh was scaled
+      // by object.scale when it was imported): ACRONYM's readers multiply the file by this.
+      scalar("scale", 1.0);
       scalar("density", object.density_kg_m3);
       scalar("friction", object.friction);
       scalar("mass", object.mass.mass_kg);

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -46,6 +47,8 @@ struct AcronymInput {
   std::vector<Pose> X_OG;
   std::string mesh_file;  // /object/file as stored
   double scale = 1, density = 150, friction = 1;
+  // /object/mass, /object/com, /object/inertia when all are there: what FleX simulated.
+  std::optional<MassProperties> mass;
   bool has_mujoco = false;
 };
 
@@ -75,6 +78,30 @@ AcronymInput read_acronym_input(const fs::path& file) {
   in.scale = positive_scalar(root, "object/scale");
   in.density = positive_scalar(root, "object/density");
   in.friction = positive_scalar(root, "object/friction");
+  if (h5::exists(root, "object/mass") && h5::exists(root, "object/com") &&
+      h5::exists(root, "object/inertia")) {
+    MassProperties mass;
+    mass.mass_kg = positive_scalar(root, "object/mass");
+    mass.volume_m3 = mass.mass_kg / in.density;
+    const std::vector<double> com = h5::read<double>(root, "object/com");
+    const std::vector<double> inertia = h5::read<double>(root, "object/inertia");
+    if (com.size() != 3)
+      fail(file.string(), "dataset 'object/com' holds {} values, not 3", com.size());
+    if (inertia.size() != 9)
+      fail(file.string(), "dataset 'object/inertia' holds {} values, not 9 (3 x 3)",
+           inertia.size());
+    mass.com = Vec3(com[0], com[1], com[2]);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) mass.inertia_about_com(r, c) = inertia[3 * r + c];
+    const Eigen::SelfAdjointEigenSolver<Mat3> eigen(mass.inertia_about_com);
+    if (!mass.com.allFinite() || !mass.inertia_about_com.allFinite() ||
+        !mass.inertia_about_com.isApprox(mass.inertia_about_com.transpose(), 1e-9) ||
+        !(eigen.eigenvalues().minCoeff() > 0))
+      fail(file.string(),
+           "datasets 'object/com' and 'object/inertia' are not a centre of mass and a symmetric "
+           "positive definite inertia");
+    in.mass = mass;
+  }
   if (h5::exists(root, "grasps/qualities")) {
     const h5::Location qualities = h5::group(root, "grasps/qualities");
     for (const std::string& path : h5::dataset_paths(qualities)) {
@@ -136,6 +163,7 @@ struct Provenance {
   std::string config_yaml, source_file, source_digest, mesh_file, mesh_path, mesh_digest;
   std::uint64_t seed = 0;
   DecompositionReport mesh_report;
+  std::string mass_from;  // "file" (/object/mass, com, inertia) or "mesh"
 };
 
 void write_output(const fs::path& input, const fs::path& final_path,
@@ -187,6 +215,7 @@ void write_output(const fs::path& input, const fs::path& final_path,
     h5::set_attr(q, "mesh_digest", p.mesh_digest);
     h5::set_attr(q, "mesh_method", p.mesh_report.method);
     h5::set_attr(q, "mesh_parts", static_cast<std::int64_t>(p.mesh_report.part_count));
+    h5::set_attr(q, "mass_from", p.mass_from);
     h5::set_attr(q, "outcome_names", outcome_names_text());
     write_version_attributes(q);
     const h5::Location own = h5::group(root, kOwnQualityGroup);
@@ -416,7 +445,12 @@ RelabelSummary relabel_acronym(const LabelConfig& config, const RelabelOptions& 
           fail(input.string(), "its mesh could not be imported: {}", e.what());
         }
       }();
+      // The file's mass properties where it gives them (what its FleX labels were simulated
+      // with), else the mesh's: our own export round-trips exactly only so, since an imported
+      // object's mass comes from its mesh and its re-import's from the parts.
+      if (in.mass) imported.object.mass = *in.mass;
       Provenance prov;
+      prov.mass_from = in.mass ? "file" : "mesh";
       prov.config_yaml = config_yaml;
       prov.seed = config.seed;
       prov.source_file = r.file;

@@ -938,6 +938,14 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
   if (given_parts) {
     TriangleMesh given;  // the file's meshes, each standing for its hull
     for (const auto& m : meshes) {
+      // A part that is a hull already is kept as the file has it (our own object files read
+      // back exactly as `graspflow objects` wrote them; re-hulling would reorder its faces).
+      if (m.mesh.vertices.size() <= options.max_hull_vertices &&
+          convex_part_problem(m.mesh).empty()) {
+        object.parts.push_back({m.name, "body", m.mesh});
+        given.append(m.mesh);
+        continue;
+      }
       if (!add_part(m.name, m.mesh.vertices))
         refuse(MeshFailure::degenerate, where, "mesh '{}' is flat or degenerate (zero volume)",
                m.name);

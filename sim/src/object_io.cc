@@ -109,31 +109,6 @@ json parse_json_file(const std::filesystem::path& path) {
   }
 }
 
-// Why a mesh read from an object file is not a closed convex hull, or "" if it is one.
-std::string convex_part_problem(const TriangleMesh& mesh) {
-  if (mesh.vertices.size() < 4 || mesh.triangles.size() < 4)
-    return fmt::format("{} vertices and {} triangles do not bound a solid", mesh.vertices.size(),
-                       mesh.triangles.size());
-  if (const std::size_t open = mesh.open_edge_count(); open > 0)
-    return fmt::format("not closed ({} edges not shared by exactly two triangles)", open);
-  if (!(mass_properties(mesh, 1.0).volume_m3 > 0)) return "encloses no volume (or inside out)";
-  // Every vertex on or behind every face's plane, up to rounding (qhull merges facets that are
-  // coplanar within its precision, ~1e-15 relative; vertices are floats).
-  const double tolerance = 1e-7 * mesh.bounds().sizes().maxCoeff();
-  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
-    const auto& tri = mesh.triangles[t];
-    const Vec3 n = (mesh.vertices[tri[1]] - mesh.vertices[tri[0]])
-                       .cross(mesh.vertices[tri[2]] - mesh.vertices[tri[0]]);
-    if (n.norm() == 0) continue;  // a zero-area sliver of a triangulated facet
-    const Vec3 unit = n.normalized();
-    for (const Vec3& v : mesh.vertices)
-      if (unit.dot(v - mesh.vertices[tri[0]]) > tolerance)
-        return fmt::format("not convex (a vertex lies {:.3g} m outside face {})",
-                           unit.dot(v - mesh.vertices[tri[0]]), t);
-  }
-  return "";
-}
-
 bool close(double a, double b, double scale) {
   return std::abs(a - b) <= kMatchTolerance * std::max(scale, 1e-300);
 }

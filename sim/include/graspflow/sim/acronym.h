@@ -4,7 +4,8 @@
 //   /grasps/qualities/flex/object_in_gripper (N,) i64 0/1
 //   /grasps/qualities/flex/object_motion_during_{closing,shaking}_{linear,angular} (N,) f64
 //   /gripper/type "panda", /gripper/configuration (1,) f64 = 0.04
-//   /object/file, /object/scale, /object/density, /object/friction, /object/mass,
+//   /object/file (the object set's .obj, in metres), /object/scale (1), /object/density,
+//   /object/friction, /object/mass,
 //   /object/volume, /object/com (3,), /object/inertia (3,3)
 // The dataset names say "flex" because readers hard-code them; the root attribute `simulator`
 // says the labels come from graspflow's MuJoCo shake test (ACRONYM's files have no attributes).

@@ -31,6 +31,9 @@ struct TriangleMesh {
 // Convex hull of a point set, outward oriented. Throws Error if the points are degenerate
 // (fewer than 4, or all on a plane).
 TriangleMesh convex_hull(std::span<const Vec3> points);
+// Why `mesh` is not a closed convex hull (outward, every vertex on or behind every face up to
+// float rounding), or "" if it is one.
+std::string convex_part_problem(const TriangleMesh& mesh);
 
 struct MassProperties {
   double volume_m3 = 0;
