@@ -30,6 +30,7 @@ TEST(ChildProcesses, EachJobsExitSignalOrTimeoutComesBackAndTheRunGoesOn) {
           case 1:
             return 3;
           case 2:
+            signal(SIGSEGV, SIG_DFL);  // a sanitizer's own handler would exit instead
             raise(SIGSEGV);
             return 0;
           case 3:
