@@ -273,10 +273,13 @@ TEST(AcronymRelabel, KeepsTheInputAddsMujocoLabelsAsLabelPosesAndReportsBadFiles
       (out / fx.box.file).string(), (tmp / "py.log").string());
   EXPECT_EQ(std::system(check.c_str()), 0) << read_bytes(tmp / "py.log");
 
-  // A rerun skips the complete outputs (not rewritten) and redoes the one whose input changed.
+  // A rerun skips the complete outputs (not rewritten) and redoes the one whose input changed;
+  // a killed run's temporary file goes.
   const std::string box_bytes = read_bytes(out / fx.box.file);
   const std::string can_bytes = read_bytes(out / fx.can.file);
+  std::ofstream(out / (fx.can.file + ".tmp.host.123.0")) << "half an output";
   ASSERT_EQ(run_graspflow(fx.args(out), &err, &stdout_text), 0) << err;
+  EXPECT_FALSE(fs::exists(out / (fx.can.file + ".tmp.host.123.0")));
   json rerun = read_json(out / "relabel_report.json");
   EXPECT_EQ(file_entry(rerun, fx.box.file)["status"], "complete");
   EXPECT_EQ(file_entry(rerun, fx.can.file)["status"], "complete");

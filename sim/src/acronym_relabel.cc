@@ -353,6 +353,12 @@ RelabelSummary relabel_acronym(const LabelConfig& config, const RelabelOptions& 
       task ? DatasetLock::task(options.out_dir, options.task_index, options.task_count, what)
            : DatasetLock::whole_folder(options.out_dir, what);
   const std::string config_yaml = config_to_yaml(config);
+  // A run alone in OUT (not a cluster task, whose neighbours may be writing) removes what killed
+  // runs left: their outputs' temporary files (core/atomic_file.h names them *.h5.tmp.*).
+  if (!task)
+    for (const auto& entry : fs::directory_iterator(options.out_dir))
+      if (entry.path().filename().string().find(".h5.tmp.") != std::string::npos)
+        fs::remove(entry.path(), ec);
 
   // First the files' state (cheap), so the progress display knows its total.
   struct Pending {
