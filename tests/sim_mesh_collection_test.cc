@@ -206,7 +206,7 @@ TEST(MeshCollection, GoodAndBadMeshesEachEndWithAnOutcomeAndTheGoodOnesAreASet) 
   options.out_dir = dir / "objects";
   options.table = dir / "table.csv";
   options.parallel = 2;
-  options.max_memory_bytes = 512ull << 20;
+  options.import.max_memory_mb = 512;
   options.progress = false;
   const MeshCollectionSummary s = import_mesh_collection(options);
 
@@ -287,7 +287,7 @@ TEST(MeshCollection, AMeshOverItsTimeIsKilledAndNamedAndTheOthersGoOn) {
   options.meshes_dir = dir / "meshes";
   options.out_dir = dir / "objects";
   options.progress = false;
-  options.timeout_s = 1e-4;  // a mesh import takes milliseconds at least
+  options.import.timeout_s = 1e-4;  // a mesh import takes milliseconds at least
   const MeshCollectionSummary s = import_mesh_collection(options);
   for (const auto& r : s.records) {
     EXPECT_EQ(r.outcome, "timeout");
@@ -295,7 +295,7 @@ TEST(MeshCollection, AMeshOverItsTimeIsKilledAndNamedAndTheOthersGoOn) {
   }
   EXPECT_FALSE(fs::exists(dir / "objects/index.json"));  // nothing imported: not a set
   EXPECT_TRUE(fs::exists(dir / "objects/import_report.json"));
-  options.timeout_s = 60;  // the settings changed: both are tried again
+  options.import.timeout_s = 60;  // the settings changed: both are tried again
   const MeshCollectionSummary retried = import_mesh_collection(options);
   EXPECT_EQ(retried.imported, 2u);
   EXPECT_EQ(read_object_set(dir / "objects").size(), 2u);

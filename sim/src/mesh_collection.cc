@@ -14,6 +14,7 @@
 
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/child_process.h"
+#include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/file_lock.h"
 #include "graspflow/core/hash.h"
@@ -254,8 +255,7 @@ std::string file_digest(const fs::path& file) {
 }
 
 // Everything an import's result depends on besides the file's bytes.
-std::string settings_digest(const PlannedMesh& m, double timeout_s,
-                            std::uint64_t max_memory_bytes) {
+std::string settings_digest(const PlannedMesh& m) {
   const MeshImportOptions& o = m.import;
   const DecompositionOptions& d = o.decomposition;
   const json settings = {{"name", m.name},
@@ -266,7 +266,7 @@ std::string settings_digest(const PlannedMesh& m, double timeout_s,
                          {"convex_tolerance", o.convex_tolerance},
                          {"deviation_samples", o.deviation_samples},
                          {"size", {o.min_size_m, o.max_size_m}},
-                         {"max_file_bytes", o.max_file_bytes},
+                         {"max_file_mb", o.max_file_mb},
                          {"max_triangles", o.max_triangles},
                          {"max_hull_vertices", o.max_hull_vertices},
                          {"repair", o.repair},
@@ -274,8 +274,8 @@ std::string settings_digest(const PlannedMesh& m, double timeout_s,
                          {"decomposition",
                           {d.resolution, d.target_volume_error, d.target_surface_deviation_m,
                            d.deviation_samples_per_part, d.max_parts}},
-                         {"timeout_s", timeout_s},
-                         {"max_memory_bytes", max_memory_bytes},
+                         {"timeout_s", o.timeout_s},
+                         {"max_memory_mb", o.max_memory_mb},
                          {"version", project_version()}};
   Fnv1a hash;
   hash.mix_string(settings.dump());
@@ -332,7 +332,7 @@ std::vector<PlannedMesh> plan(const MeshCollectionOptions& options) {
   }
   for (auto& m : meshes) {
     m.source_digest = file_digest(options.meshes_dir / m.file);
-    m.settings_digest = settings_digest(m, options.timeout_s, options.max_memory_bytes);
+    m.settings_digest = settings_digest(m);
   }
   return meshes;
 }
@@ -451,7 +451,7 @@ int import_one(const PlannedMesh& m, const MeshCollectionOptions& options,
     r.outcome = "failed";
     r.failure = "out_of_memory";
     r.reason = fmt::format("{}: the import needed more than the memory limit of {} MiB",
-                           (options.meshes_dir / m.file).string(), options.max_memory_bytes >> 20);
+                           (options.meshes_dir / m.file).string(), options.import.max_memory_mb);
   } catch (const std::exception& e) {
     r.outcome = "failed";
     r.failure = "error";
@@ -473,9 +473,7 @@ void remove_object_files(const fs::path& dir, const std::string& name) {
 MeshCollectionSummary import_mesh_collection(const MeshCollectionOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   if (options.parallel < 1) fail("--threads", "must be at least 1, got {}", options.parallel);
-  if (!(options.timeout_s > 0)) fail("--timeout", "must be positive, got {}", options.timeout_s);
-  if (!(options.unseen_fraction >= 0 && options.unseen_fraction < 1))
-    fail("--unseen-fraction", "must be in [0, 1), got {}", options.unseen_fraction);
+  validate_config(options.import);
   const fs::path& out = options.out_dir;
   const fs::path records_dir = out / kRecordFolder;
   std::error_code ec;
@@ -528,7 +526,8 @@ MeshCollectionSummary import_mesh_collection(const MeshCollectionOptions& option
 
   Progress progress("import meshes", todo.size(), options.progress);
   run_in_child_processes(
-      todo.size(), options.parallel, options.timeout_s, options.max_memory_bytes,
+      todo.size(), options.parallel, options.import.timeout_s,
+      static_cast<std::uint64_t>(options.import.max_memory_mb * (1 << 20)),
       [&](std::size_t k) {
         const PlannedMesh& m = meshes[todo[k]];
         return import_one(m, options, records_dir / (m.name + ".json"));
@@ -545,7 +544,7 @@ MeshCollectionSummary import_mesh_collection(const MeshCollectionOptions& option
           r.outcome = outcome.kind == ChildOutcome::Kind::timed_out ? "timeout" : "crashed";
           r.failure = r.outcome;
           r.reason = fmt::format("{}: the import {}", (options.meshes_dir / m.file).string(),
-                                 describe(outcome, options.timeout_s));
+                                 describe(outcome, options.import.timeout_s));
           r.seconds = outcome.seconds;
           remove_object_files(out, m.name);
           write_record(record_file, r);
@@ -566,7 +565,7 @@ MeshCollectionSummary import_mesh_collection(const MeshCollectionOptions& option
   for (std::size_t i = 0; i < meshes.size(); ++i)
     if (meshes[i].split.empty() && summary.records[i].imported())
       category_by_id[meshes[i].id] = meshes[i].category;
-  const auto splits = assign_splits(category_by_id, options.seed, options.unseen_fraction);
+  const auto splits = assign_splits(category_by_id, options.seed, options.import.unseen_fraction);
   for (std::size_t i = 0; i < meshes.size(); ++i) {
     MeshImportRecord& r = summary.records[i];
     const auto it = splits.find(meshes[i].id);
@@ -597,9 +596,7 @@ MeshCollectionSummary import_mesh_collection(const MeshCollectionOptions& option
                  {"meshes_dir", fs::absolute(options.meshes_dir).string()},
                  {"table", options.table.empty() ? json(nullptr) : json(options.table.string())},
                  {"seed", options.seed},
-                 {"unseen_fraction", options.unseen_fraction},
-                 {"timeout_s", options.timeout_s},
-                 {"max_memory_bytes", options.max_memory_bytes},
+                 {"import_config", config_to_yaml(options.import)},
                  {"parallel", options.parallel},
                  {"counts",
                   {{"meshes", summary.records.size()},

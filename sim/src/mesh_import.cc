@@ -861,9 +861,9 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
   const std::string where = file.string();
   std::error_code ec;
   if (const auto bytes = std::filesystem::file_size(file, ec);
-      !ec && bytes > options.max_file_bytes)
-    refuse(MeshFailure::too_large, where, "file is {} bytes, over the limit of {}", bytes,
-           options.max_file_bytes);
+      !ec && static_cast<double>(bytes) > options.max_file_mb * (1 << 20))
+    refuse(MeshFailure::too_large, where, "file is {:.1f} MiB, over the limit of {} MiB",
+           static_cast<double>(bytes) / (1 << 20), options.max_file_mb);
   std::vector<NamedMesh> meshes = read_mesh_file(file, options.scale);
   Eigen::AlignedBox3d bounds;
   std::size_t triangles = 0;

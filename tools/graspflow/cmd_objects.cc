@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -29,31 +30,25 @@ struct ObjectsOptions {
   double scale = 1.0;
   std::optional<double> density_kg_m3, friction;
   bool force = false;
-  sim::DecompositionOptions decomposition;
+  // Import settings given on the command line; each overrides the config's `import` field
+  // (`overrides` copies those that were given).
+  sim::MeshImportOptions import;
+  bool no_repair = false;
+  std::vector<std::function<void(sim::MeshImportOptions&)>> overrides;
   // --meshes: a folder of meshes
   std::string meshes, table;
   int threads = 0;
-  double timeout_s = sim::MeshCollectionOptions{}.timeout_s;
-  double max_memory_mb =
-      static_cast<double>(sim::MeshCollectionOptions{}.max_memory_bytes) / (1 << 20);
-  double unseen_fraction = sim::MeshCollectionOptions{}.unseen_fraction;
-  std::size_t max_triangles = sim::MeshImportOptions{}.max_triangles;
-  std::size_t max_hull_vertices = sim::MeshImportOptions{}.max_hull_vertices;
-  double max_file_mb = static_cast<double>(sim::MeshImportOptions{}.max_file_bytes) / (1 << 20);
-  bool no_repair = false, retry_failed = false, quiet = false;
+  bool retry_failed = false, quiet = false;
 };
 
 sim::MeshImportOptions import_options(const ObjectsOptions& opt,
                                       const sim::ObjectSetConfig& config) {
-  sim::MeshImportOptions import;
+  sim::MeshImportOptions import = config.import;
+  for (const auto& apply : opt.overrides) apply(import);
   import.scale = opt.scale;
   import.density_kg_m3 = opt.density_kg_m3.value_or(config.density_kg_m3);
   import.friction = opt.friction.value_or(config.friction);
-  import.decomposition = opt.decomposition;
-  import.max_triangles = opt.max_triangles;
-  import.max_hull_vertices = opt.max_hull_vertices;
-  import.max_file_bytes = static_cast<std::uint64_t>(opt.max_file_mb * (1 << 20));
-  import.repair = !opt.no_repair;
+  validate_config(import);
   return import;
 }
 
@@ -67,10 +62,7 @@ void run_collection(const ObjectsOptions& opt, const sim::ObjectSetConfig& confi
   options.parallel = opt.threads > 0
                          ? opt.threads
                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  options.timeout_s = opt.timeout_s;
-  options.max_memory_bytes = static_cast<std::uint64_t>(opt.max_memory_mb * (1 << 20));
   options.seed = config.seed;
-  options.unseen_fraction = opt.unseen_fraction;
   options.retry_failed = opt.retry_failed;
   options.progress = !opt.quiet;
   const sim::MeshCollectionSummary summary = sim::import_mesh_collection(options);
@@ -207,67 +199,82 @@ void add_objects_command(CLI::App& app) {
                   "With --meshes: meshes imported at once (default: all cores)")
       ->check(CLI::PositiveNumber)
       ->needs(meshes);
-  cmd->add_option("--timeout", opt->timeout_s,
-                  "With --meshes: seconds one mesh may take before its import is killed")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber)
-      ->needs(meshes);
-  cmd->add_option("--max-memory-mb", opt->max_memory_mb,
-                  "With --meshes: memory one mesh's import may allocate, MiB")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber)
-      ->needs(meshes);
-  cmd->add_option("--unseen-fraction", opt->unseen_fraction,
-                  "With --meshes: share of each category held out as unseen where the table "
-                  "gives no split (seeded by the config's seed; at least one of two or more)")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 0.99))
-      ->needs(meshes);
   cmd->add_flag("--retry-failed", opt->retry_failed,
                 "With --meshes: import again the unchanged meshes that failed in an earlier run")
       ->needs(meshes);
   cmd->add_flag("--quiet,-q", opt->quiet, "No progress display");
-  CLI::Option* max_triangles = cmd->add_option("--max-triangles", opt->max_triangles,
-                                               "Refuse a mesh with more triangles than this")
-                                   ->capture_default_str()
-                                   ->check(CLI::PositiveNumber);
-  CLI::Option* max_hull_vertices =
-      cmd->add_option("--max-hull-vertices", opt->max_hull_vertices,
+  // Import settings: defaults from the config's `import` section (configs/objects.yaml).
+  std::vector<CLI::Option*> import_only{scale, density, friction};
+  std::vector<std::pair<CLI::Option*, std::function<void(sim::MeshImportOptions&)>>> settings;
+  auto setting = [&](CLI::Option* option, auto field) {
+    option->capture_default_str();
+    import_only.push_back(option);
+    settings.emplace_back(
+        option, [opt, field](sim::MeshImportOptions& to) { to.*field = opt->import.*field; });
+    return option;
+  };
+  setting(cmd->add_option("--timeout", opt->import.timeout_s,
+                          "With --meshes: seconds one mesh may take before its import is killed"),
+          &sim::MeshImportOptions::timeout_s)
+      ->needs(meshes);
+  setting(cmd->add_option("--max-memory-mb", opt->import.max_memory_mb,
+                          "With --meshes: memory one mesh's import may allocate, MiB"),
+          &sim::MeshImportOptions::max_memory_mb)
+      ->needs(meshes);
+  setting(cmd->add_option("--unseen-fraction", opt->import.unseen_fraction,
+                          "With --meshes: share of each category held out as unseen where the "
+                          "table gives no split (seeded by the config's seed; at least one of two "
+                          "or more)"),
+          &sim::MeshImportOptions::unseen_fraction)
+      ->needs(meshes);
+  setting(cmd->add_option("--max-triangles", opt->import.max_triangles,
+                          "Refuse a mesh with more triangles than this"),
+          &sim::MeshImportOptions::max_triangles);
+  setting(
+      cmd->add_option("--max-hull-vertices", opt->import.max_hull_vertices,
                       "Vertices of each convex part at most (a larger hull is replaced by an "
-                      "inscribed one of its farthest vertices; collision time grows with them)")
-          ->capture_default_str()
-          ->check(CLI::Range(4, 100000));
-  CLI::Option* max_file =
-      cmd->add_option("--max-file-mb", opt->max_file_mb, "Refuse a mesh file larger than this, MiB")
-          ->capture_default_str()
-          ->check(CLI::PositiveNumber);
+                      "inscribed one of its farthest vertices; collision time grows with them)"),
+      &sim::MeshImportOptions::max_hull_vertices);
+  setting(cmd->add_option("--max-file-mb", opt->import.max_file_mb,
+                          "Refuse a mesh file larger than this, MiB"),
+          &sim::MeshImportOptions::max_file_mb);
   CLI::Option* no_repair = cmd->add_flag(
       "--no-repair", opt->no_repair,
       "Refuse a mesh that is not closed instead of repairing it (dropping degenerate and "
       "duplicate faces, sewing borders, filling holes up to 20 % of its area)");
-  std::vector<CLI::Option*> import_only{scale,    density,   friction,         max_triangles,
-                                        max_file, no_repair, max_hull_vertices};
-  auto add_decomposition = [&](CLI::Option* option) {
+  import_only.push_back(no_repair);
+  auto decomposition = [&](const char* name, auto field, const char* help) {
+    CLI::Option* option = cmd->add_option(name, opt->import.decomposition.*field, help);
     option->capture_default_str();
     import_only.push_back(option);
+    settings.emplace_back(option, [opt, field](sim::MeshImportOptions& to) {
+      to.decomposition.*field = opt->import.decomposition.*field;
+    });
   };
-  add_decomposition(cmd->add_option("--resolution", opt->decomposition.resolution,
-                                    "Decomposition: scanlines across the largest extent"));
-  add_decomposition(
-      cmd->add_option("--max-parts", opt->decomposition.max_parts,
-                      "Decomposition: maximum number of convex parts (a file of more meshes, "
-                      "each a part, is refused)"));
-  add_decomposition(cmd->add_option(
-      "--target-error", opt->decomposition.target_volume_error,
-      "Decomposition: stop once the parts exceed the mesh volume by this fraction"));
-  add_decomposition(cmd->add_option(
-      "--target-deviation", opt->decomposition.target_surface_deviation_m,
-      "Decomposition: and once no part's surface is farther than this from the mesh's, m"));
-  cmd->callback([opt, seed, mesh, meshes, import_only] {
+  decomposition("--resolution", &sim::DecompositionOptions::resolution,
+                "Decomposition: scanlines across the largest extent");
+  decomposition("--max-parts", &sim::DecompositionOptions::max_parts,
+                "Decomposition: maximum number of convex parts (a file of more meshes, each a "
+                "closed convex part, is refused)");
+  decomposition("--target-error", &sim::DecompositionOptions::target_volume_error,
+                "Decomposition: stop once the parts exceed the mesh volume by this fraction");
+  decomposition("--target-deviation", &sim::DecompositionOptions::target_surface_deviation_m,
+                "Decomposition: and once no part's surface is farther than this from the mesh's, "
+                "m");
+  cmd->footer(
+      "The import settings (--timeout ... --target-deviation) default to the `import` section of "
+      "the object config (configs/objects.yaml; `graspflow config objects` prints it); an option "
+      "given here overrides it.");
+  cmd->callback([opt, seed, mesh, meshes, import_only, settings, no_repair] {
     run_guarded("objects", [&] {
       if (mesh->count() == 0 && meshes->count() == 0)
         for (CLI::Option* option : import_only)
           if (option->count() > 0) fail(option->get_name(), "applies to --mesh or --meshes only");
+      opt->overrides.clear();
+      for (const auto& [option, apply] : settings)
+        if (option->count() > 0) opt->overrides.push_back(apply);
+      if (no_repair->count() > 0)
+        opt->overrides.push_back([](sim::MeshImportOptions& to) { to.repair = false; });
       run_objects(*opt, seed->count() > 0);
     });
   });

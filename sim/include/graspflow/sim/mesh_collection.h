@@ -66,14 +66,11 @@ struct MeshCollectionOptions {
   std::filesystem::path meshes_dir;
   std::filesystem::path out_dir;
   std::filesystem::path table;  // optional
-  MeshImportOptions import;     // defaults for every mesh (scale, density, friction, limits)
-  int parallel = 1;             // meshes imported at once (child processes)
-  double timeout_s = 300;       // per mesh, then the child is killed
-  // What one mesh's import may allocate (its child process's address space beyond the
-  // parent's); past it the mesh fails as out_of_memory.
-  std::uint64_t max_memory_bytes = 4ull << 30;
-  std::uint64_t seed = 0;  // of the split rule
-  double unseen_fraction = 0.1;
+  // Defaults for every mesh (scale, density, friction) and the limits, timeout and memory cap
+  // of each mesh's import (its child process), the split rule's unseen_fraction.
+  MeshImportOptions import;
+  int parallel = 1;           // meshes imported at once (child processes)
+  std::uint64_t seed = 0;     // of the split rule
   bool retry_failed = false;  // re-import unchanged meshes that failed before
   bool progress = true;
 };

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
 #include "graspflow/sim/object.h"
 
@@ -30,7 +31,7 @@ enum class MeshFailure {
   degenerate,          // NaN or infinite vertices, zero volume, a flat part
   not_closed,          // open or non-manifold, and the repair could not close it
   too_many_parts,      // more convex parts (meshes of a given decomposition) than allowed
-  too_large,           // larger than max_size_m after scaling (or the file over max_file_bytes)
+  too_large,           // larger than max_size_m after scaling (or the file over max_file_mb)
   too_small,           // smaller than min_size_m after scaling
   too_many_triangles,  // over max_triangles
 };
@@ -82,6 +83,15 @@ struct DecompositionOptions {
   double target_surface_deviation_m = 0.002;
   int deviation_samples_per_part = 400;
   int max_parts = 64;
+
+  template <class V>
+  void visit(V& v) {
+    v("resolution", resolution, in_range(4, 4096));
+    v("target_volume_error", target_volume_error, in_range(0, 10));
+    v("target_surface_deviation_m", target_surface_deviation_m, positive());
+    v("deviation_samples_per_part", deviation_samples_per_part, in_range(1, 1e6));
+    v("max_parts", max_parts, in_range(1, 4096));
+  }
 };
 
 struct DecompositionReport {
@@ -122,6 +132,11 @@ struct MeshRepairOptions {
   // Holes are filled only while their filling adds at most this share of the mesh's area: a
   // larger opening is a shape (a bowl modelled as one sheet), not a defect.
   double max_filled_area_fraction = 0.2;
+
+  template <class V>
+  void visit(V& v) {
+    v("max_filled_area_fraction", max_filled_area_fraction, in_range(0, 1));
+  }
 };
 
 struct MeshRepairReport {
@@ -142,6 +157,9 @@ struct MeshRepairReport {
 // a volume. `mesh` is replaced by the repaired surface only when it came out closed.
 MeshRepairReport repair_mesh(TriangleMesh& mesh, const MeshRepairOptions& options);
 
+// How meshes are imported (graspflow objects --mesh and --meshes): the `import` section of
+// configs/objects.yaml (ObjectSetConfig), which the command's options override. Scale, density
+// and friction are per mesh (the table, the options, the object config's density and friction).
 struct MeshImportOptions {
   double scale = 1.0;
   double density_kg_m3 = 150.0;
@@ -156,9 +174,12 @@ struct MeshImportOptions {
   double max_size_m = 2.0;
   // Limits that keep one pathological file from stalling a collection: the file's size, its
   // triangles, and the meshes of a given decomposition (decomposition.max_parts caps the parts
-  // of a decomposed mesh).
-  std::uint64_t max_file_bytes = 512ull << 20;
+  // of a decomposed mesh); with --meshes also the time and memory of each mesh's import (its
+  // child process is killed past timeout_s; an allocation past max_memory_mb fails).
+  double max_file_mb = 512;
   std::size_t max_triangles = 2000000;
+  double timeout_s = 300;
+  double max_memory_mb = 4096;
   // Vertices of each convex part at most (V-HACD's default): a part's hull with more is replaced
   // by an inscribed hull of this many of its vertices (the farthest first; the surface deviation
   // reports what that costs). Collision time grows with a part's vertices and edges.
@@ -166,6 +187,26 @@ struct MeshImportOptions {
   // A single mesh that is not closed is repaired (repair_mesh) when true, else refused.
   bool repair = true;
   MeshRepairOptions repair_options;
+  // --meshes: the share of each category held out as unseen where the table gives no split
+  // (assign_splits in mesh_collection.h).
+  double unseen_fraction = 0.1;
+
+  template <class V>
+  void visit(V& v) {
+    v("convex_tolerance", convex_tolerance, in_range(0, 1));
+    v("deviation_samples", deviation_samples, in_range(1, 1e8));
+    v("min_size_m", min_size_m, positive());
+    v("max_size_m", max_size_m, positive());
+    v("max_file_mb", max_file_mb, positive());
+    v("max_triangles", max_triangles, in_range(4, 1e9));
+    v("timeout_s", timeout_s, positive());
+    v("max_memory_mb", max_memory_mb, positive());
+    v("max_hull_vertices", max_hull_vertices, in_range(4, 100000));
+    v("repair", repair);
+    v.section("repair_options", repair_options);
+    v("unseen_fraction", unseen_fraction, in_range(0, 0.99));
+    v.section("decomposition", decomposition);
+  }
 };
 
 struct ImportedObject {

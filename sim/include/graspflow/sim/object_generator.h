@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "graspflow/core/config.h"
+#include "graspflow/sim/mesh_import.h"
 #include "graspflow/sim/object.h"
 
 namespace graspflow::sim {
@@ -38,6 +39,9 @@ struct ObjectSetConfig {
   double density_kg_m3 = 150.0;  // ACRONYM's
   double friction = 1.0;
   std::vector<std::string> categories = object_categories();
+  // How `objects --mesh` and `--meshes` import meshes (limits, repair, decomposition, splits);
+  // its scale, density and friction are not read from here (density_kg_m3 and friction above).
+  MeshImportOptions import;
 
   template <class V>
   void visit(V& v) {
@@ -47,6 +51,7 @@ struct ObjectSetConfig {
     v("density_kg_m3", density_kg_m3, positive());
     v("friction", friction, positive());
     v("categories", categories);
+    v.section("import", import);
   }
 };
 
