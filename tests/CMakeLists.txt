@@ -60,3 +60,6 @@ graspflow_test(learn_tests SOURCES learn_test.cc LIBS graspflow_learn USES_TOOL)
 graspflow_test(bench_smoke_tests SOURCES bench_smoke_test.cc
                LIBS graspflow_bench nlohmann_json::nlohmann_json fmt::fmt
                USES_TOOL)
+# PyTorch both ways (tests/torch_roundtrip.py and tools/torch_models.py with Debian's
+# /usr/bin/python3 and python3-torch).
+graspflow_test(torch_interop_tests SOURCES torch_interop_test.cc LIBS graspflow_learn USES_TOOL)

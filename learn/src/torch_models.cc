@@ -261,7 +261,7 @@ torch::jit::Module load_module(const std::filesystem::path& path, const std::str
     if (!m.hasattr(name) || !m.attr(name).isInt())
       fail(path.string(), "model without the integer attribute '{}'", name);
   if (m.attr("contract_version").toInt() != kContractVersion)
-    fail(path.string(), "model contract version {} is not the supported version {}",
+    fail(path.string(), "model contract_version {} is not the supported version {}",
          m.attr("contract_version").toInt(), kContractVersion);
   m.eval();
   for (torch::Tensor p : m.parameters()) p.requires_grad_(false);
