@@ -16,6 +16,7 @@
 #include "graspflow/core/rng.h"
 #include "graspflow/learn/models.h"
 #include "graspflow/learn/train.h"
+#include "graspflow/refine/refine.h"
 #include "graspflow/sim/object_io.h"
 #include "graspflow/sim/primitives.h"
 #include "test_support.h"
@@ -238,6 +239,33 @@ TEST_F(PyTorchModels, RunInGraspflowSampleAndRefine) {
   ASSERT_EQ(initial.size(), logits.size());
   for (std::size_t i = 0; i < logits.size(); ++i)
     EXPECT_NEAR(initial[i], logits[i], 1e-9) << "grasp " << i;
+}
+
+TEST_F(PyTorchModels, StabilityPoseGradientMatchesFiniteDifferences) {
+  // refine's gradient of the PyTorch model (autograd through the TorchScript, float64).
+  const StabilityModel m = StabilityModel::load(path("stability.pt"), /*double_precision=*/true);
+  TrainConfig config;
+  const std::vector<Vec3> cloud =
+      observe_cloud(sim::load_object(path("objs") + "/box_000"), config.clouds, 0);
+  const std::vector<Pose> X = grasps_near_box(8, 9);
+  std::vector<double> d(X.size());
+  std::vector<refine::Tangent> grads(X.size());
+  m.evaluate(cloud, X, d, grads);
+  const double h = 1e-6;
+  double norm = 0;
+  for (std::size_t i = 0; i < X.size(); ++i) {
+    norm += grads[i].norm();
+    for (int k = 0; k < 6; ++k) {
+      refine::Tangent e = refine::Tangent::Zero();
+      e[k] = h;
+      const std::vector<Pose> Xp{refine::retract(X[i], e), refine::retract(X[i], -e)};
+      std::vector<double> dp(2);
+      m.evaluate(cloud, Xp, dp, {});
+      const double fd = (dp[0] - dp[1]) / (2 * h);
+      EXPECT_NEAR(grads[i][k], fd, 1e-5 * (1 + std::abs(fd))) << "grasp " << i << " axis " << k;
+    }
+  }
+  EXPECT_GT(norm / static_cast<double>(X.size()), 1e-3) << "the gradient is not zero";
 }
 
 TEST_F(PyTorchModels, ModelsBreakingTheContractAreRefusedNamingFileAndAttribute) {

@@ -42,15 +42,15 @@ def mlp(widths: List[int], last_linear: bool) -> nn.Sequential:
     for i in range(len(widths) - 1):
         layers.append(nn.Linear(widths[i], widths[i + 1]))
         if not (last_linear and i + 2 == len(widths)):
-            layers.append(nn.ReLU())
+            layers.append(nn.SiLU())  # smooth: the pose gradient refine takes is continuous
     return nn.Sequential(*layers)
 
 
 class Stability(nn.Module):
     """Logit of "held in the shake test" from the cloud seen in the grasp frame: points are
     weighted by a Gaussian about the hand (palm and fingers), a per-point MLP is pooled with those
-    weights, a head MLP gives the logit. Smooth in the grasp, so autograd gives the pose gradient
-    refine uses."""
+    weights, a head MLP gives the logit (SiLU activations). Smooth in the grasp, so autograd gives
+    the pose gradient refine uses."""
 
     def __init__(self, num_points: int, seed: int, contract_version: int = CONTRACT_VERSION):
         super().__init__()
