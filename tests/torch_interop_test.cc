@@ -100,7 +100,7 @@ std::vector<double> check_in_pytorch(const fs::path& dir, const std::vector<Vec3
   return logits;
 }
 
-// Grasps about a box (the antipodal-ish poses of learn_test.cc's tiny set), seeded.
+// Random grasps about a box, their hands near its centre (as in learn_test.cc's tiny set), seeded.
 std::vector<Pose> grasps_near_box(std::size_t n, std::uint64_t seed) {
   Rng rng(seed, {7});
   std::vector<Pose> X(n, Pose::Identity());
