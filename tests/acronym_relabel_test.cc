@@ -17,6 +17,7 @@
 #include "graspflow/sim/dataset_lock.h"
 #include "graspflow/sim/grasp_frame.h"
 #include "graspflow/sim/grasp_io.h"
+#include "graspflow/core/hash.h"
 #include "graspflow/sim/label_compare.h"
 #include "graspflow/sim/mesh_import.h"
 #include "graspflow/sim/object_io.h"

@@ -255,19 +255,6 @@ std::vector<fs::path> task_files(const std::vector<fs::path>& files, int index, 
   return out;
 }
 
-std::string file_digest(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) fail(file.string(), "cannot read the file");
-  Fnv1a hash;
-  std::vector<char> buffer(1 << 20);
-  while (in) {
-    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-    hash.mix(buffer.data(), static_cast<std::size_t>(in.gcount()));
-  }
-  if (in.bad()) fail(file.string(), "read error");
-  return hash.hex();
-}
-
 std::string relabel_output_problem(const fs::path& input, const fs::path& output,
                                    const fs::path& meshes_dir, const std::string& config_yaml) {
   try {

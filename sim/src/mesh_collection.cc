@@ -243,17 +243,6 @@ std::string safe_name(const std::string& text) {
   return out;
 }
 
-std::string file_digest(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  Fnv1a hash;
-  std::vector<char> buffer(1 << 16);
-  while (in) {
-    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-    hash.mix(buffer.data(), static_cast<std::size_t>(in.gcount()));
-  }
-  return hash.hex();
-}
-
 // Everything an import's result depends on besides the file's bytes.
 std::string settings_digest(const PlannedMesh& m) {
   const MeshImportOptions& o = m.import;
@@ -331,7 +320,11 @@ std::vector<PlannedMesh> plan(const MeshCollectionOptions& options) {
            m.file.string());
   }
   for (auto& m : meshes) {
-    m.source_digest = file_digest(options.meshes_dir / m.file);
+    try {
+      m.source_digest = file_digest(options.meshes_dir / m.file);
+    } catch (const Error&) {
+      m.source_digest = "unreadable";  // its import says why, as that mesh's failure
+    }
     m.settings_digest = settings_digest(m);
   }
   return meshes;

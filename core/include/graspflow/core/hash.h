@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <string_view>
 
@@ -32,5 +33,8 @@ class Fnv1a {
  private:
   std::uint64_t hash_ = 0xcbf29ce484222325ULL;
 };
+
+// Fnv1a of a file's bytes (hex); throws Error naming the file if it cannot be read.
+std::string file_digest(const std::filesystem::path& file);
 
 }  // namespace graspflow

@@ -43,9 +43,6 @@ std::vector<std::filesystem::path> list_acronym_files(const std::filesystem::pat
 std::vector<std::filesystem::path> task_files(const std::vector<std::filesystem::path>& files,
                                               int index, int count);
 
-// FNV-1a (16 hex digits) of a file's bytes.
-std::string file_digest(const std::filesystem::path& file);
-
 // Why `output` is not a complete relabeling of `input` under `config_yaml` with the meshes of
 // `meshes_dir` ("" when it is complete: a rerun skips it). Never throws for a damaged output:
 // says what is wrong.
