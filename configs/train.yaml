@@ -40,6 +40,15 @@ stability:
     per_positive: 2
     sigma_translation_m: 0.04
     sigma_rotation_rad: 0.6
+  far_mining:
+    large_per_positive: 1
+    large_sigma_translation_m: 0.1
+    beyond_per_positive: 1
+    beyond_min_m: 0.05
+    beyond_max_m: 0.25
+    inside_per_positive: 1
+    inside_min_m: 0.02
+    inside_max_m: 0.1
   validation_per_category: 1
 vae:
   latent_size: 2

@@ -57,6 +57,81 @@ TEST(LearnMetrics, AveragePrecisionByHand) {
   EXPECT_NEAR(average_precision(std::vector<double>(4, 0.0), labels), 0.5, 1e-12);
 }
 
+TEST(LearnMetrics, CalibrationBinsAndErrorByHand) {
+  // Bin [0, 0.5): 0.1, 0.3 (one positive); bin [0.5, 1]: 0.6, 1.0 (both positive).
+  const std::vector<double> p{0.1, 0.3, 0.6, 1.0};
+  const std::vector<std::int8_t> labels{0, 1, 1, 1};
+  const auto bins = reliability_bins(p, labels, 2);
+  ASSERT_EQ(bins.size(), 2u);
+  EXPECT_EQ(bins[0].count, 2u);
+  EXPECT_NEAR(bins[0].mean_probability, 0.2, 1e-12);
+  EXPECT_NEAR(bins[0].positive_rate, 0.5, 1e-12);
+  EXPECT_EQ(bins[1].count, 2u);  // 1.0 falls in the last, closed bin
+  EXPECT_NEAR(bins[1].mean_probability, 0.8, 1e-12);
+  EXPECT_NEAR(expected_calibration_error(bins), 0.5 * 0.3 + 0.5 * 0.2, 1e-12);
+  EXPECT_THROW(reliability_bins(std::vector<double>{1.5}, std::vector<std::int8_t>{1}), Error);
+}
+
+TEST(LearnMetrics, CalibratedPredictionsHaveSmallErrorAndShiftedOnesTheShift) {
+  Rng rng(5, {0});
+  std::vector<double> p, shifted;
+  std::vector<std::int8_t> labels;
+  for (int i = 0; i < 200000; ++i) {
+    p.push_back(rng.uniform(0.0, 0.8));
+    labels.push_back(rng.uniform() < p.back());
+    shifted.push_back(p.back() + 0.2);
+  }
+  EXPECT_LT(expected_calibration_error(reliability_bins(p, labels)), 0.01);
+  EXPECT_NEAR(expected_calibration_error(reliability_bins(shifted, labels)), 0.2, 0.01);
+}
+
+TEST(LearnMining, FarGraspsAreBeyondOrInsideTheObjectAndNeverHeld) {
+  // A held-looking grasp: from above, TCP at the centre of a 5 x 4 x 8 cm box, closing across
+  // its 5 cm side; the palm face is 5 mm above the top.
+  const sim::ObjectModel box = sim::make_box_object("box", Vec3(0.05, 0.04, 0.08));
+  Sample source;
+  source.X_OG.linear() = Mat3(Eigen::AngleAxisd(M_PI, Vec3::UnitY()));  // z_G = -z_O
+  source.X_OG.translation() = Vec3(0, 0, grasp_frame::kTcpZ);
+  FarMiningConfig config;
+  config.large_per_positive = 5;
+  config.beyond_per_positive = 40;
+  config.inside_per_positive = 40;
+  Rng rng(3, {1});
+  const std::vector<Sample> far = far_samples(source, box, config, rng);
+  ASSERT_EQ(far.size(), 85u);
+  const double radius = 0.5 * box.bounds().diagonal().norm();
+  std::vector<Pose> beyond, inside;
+  for (std::size_t i = 5; i < 45; ++i) {
+    const double tcp_distance =
+        (far[i].X_OG * Vec3(0, 0, grasp_frame::kTcpZ) - box.bounds().center()).norm();
+    EXPECT_GE(tcp_distance, radius + config.beyond_min_m - 1e-12);
+    EXPECT_LE(tcp_distance, radius + config.beyond_max_m + 1e-12);
+    EXPECT_TRUE(far[i].X_OG.linear().isApprox(source.X_OG.linear()));
+    beyond.push_back(far[i].X_OG);
+  }
+  for (std::size_t i = 45; i < 85; ++i) {
+    const Vec3 step = far[i].X_OG.translation() - source.X_OG.translation();
+    const double along = step.dot(source.X_OG.linear().col(2));
+    EXPECT_NEAR(step.norm(), along, 1e-12) << "pushed along the approach axis only";
+    EXPECT_GE(along, config.inside_min_m);
+    EXPECT_LE(along, config.inside_max_m);
+    inside.push_back(far[i].X_OG);
+  }
+  // Our own checks agree: nothing beyond is held, everything pushed 2 cm or more is in
+  // collision (the palm passes the top face after 5 mm).
+  sim::LabelConfig label;
+  sim::Labeler labeler({box}, label);
+  for (const sim::GraspRecord& r : labeler.label_poses(0, beyond))
+    EXPECT_NE(r.result.outcome, sim::Outcome::kHeld);
+  for (const sim::GraspRecord& r : labeler.label_poses(0, inside))
+    EXPECT_EQ(r.result.outcome, sim::Outcome::kCollision);
+  // The source itself holds (else the test says nothing about the far grasps' labels).
+  EXPECT_EQ(labeler.label_poses(0, {source.X_OG})[0].result.outcome, sim::Outcome::kHeld);
+
+  config.inside_min_m = 0.2;
+  EXPECT_THROW_MESSAGE(far_samples(source, box, config, rng), "inside_min_m");
+}
+
 // A box, its observed clouds and random grasps near it labelled by a rule or at random.
 struct TinySet {
   TrainingData data;

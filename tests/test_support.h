@@ -2,6 +2,7 @@
 #pragma once
 
 #include <fmt/format.h>
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -10,6 +11,18 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+
+// Expects `statement` to throw a std::exception whose what() contains `substring`.
+#define EXPECT_THROW_MESSAGE(statement, substring)                                     \
+  do {                                                                                 \
+    try {                                                                              \
+      statement;                                                                       \
+      ADD_FAILURE() << "expected an exception from: " #statement;                      \
+    } catch (const std::exception& e_) {                                               \
+      EXPECT_NE(std::string(e_.what()).find(substring), std::string::npos)             \
+          << "message '" << e_.what() << "' does not contain '" << (substring) << "'"; \
+    }                                                                                  \
+  } while (false)
 
 namespace graspflow::testing {
 
@@ -43,8 +56,8 @@ inline std::string read_bytes(const fs::path& p) {
 // Runs `graspflow ARGS`; returns its exit status, with stdout and stderr in `out`, `err`.
 inline int run_graspflow(const std::string& args, std::string* err, std::string* out = nullptr) {
   TempDir log;
-  const std::string cmd = fmt::format("{} {} >{} 2>{}", GRASPFLOW_BIN, args,
-                                      (log / "out").string(), (log / "err").string());
+  const std::string cmd = fmt::format("{} {} >{} 2>{}", GRASPFLOW_BIN, args, (log / "out").string(),
+                                      (log / "err").string());
   const int status = std::system(cmd.c_str());
   if (err) *err = read_bytes(log / "err");
   if (out) *out = read_bytes(log / "out");

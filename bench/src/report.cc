@@ -1,15 +1,10 @@
 #include "graspflow/bench/report.h"
 
 #include <fmt/format.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <cstdlib>
-#include <cstring>
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -17,10 +12,9 @@
 #include <tuple>
 
 #include "graspflow/core/atomic_file.h"
+#include "graspflow/core/child_process.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/version.h"
-
-extern char** environ;
 
 namespace graspflow::bench {
 namespace {
@@ -351,9 +345,9 @@ void write_results_csv(const std::filesystem::path& path, const std::vector<Benc
         "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_field(r.object),
         csv_field(r.category), csv_field(r.sampler), csv_field(r.method), csv_field(r.classifiers),
         r.grasps, r.stable_before, r.stable_after, r.success_before, r.success_after, executable,
-        stable_executable, ri, r.value_evaluations, r.gradient_evaluations, csv_number(r.cost_units),
-        csv_number(r.budget_cost_units), csv_number(r.wall_s), csv_number(r.budget_wall_s),
-        csv_field(r.note), r.skipped ? "true" : "false");
+        stable_executable, ri, r.value_evaluations, r.gradient_evaluations,
+        csv_number(r.cost_units), csv_number(r.budget_cost_units), csv_number(r.wall_s),
+        csv_number(r.budget_wall_s), csv_field(r.note), r.skipped ? "true" : "false");
   }
   write_file_atomically(path, out);
 }
@@ -443,54 +437,12 @@ void write_markdown_report(const std::filesystem::path& path, const BenchReport&
 }
 
 void write_plots(const std::filesystem::path& results_json, const std::filesystem::path& out_dir) {
-  constexpr const char* python = "/usr/bin/python3";
   const char* env = std::getenv("GRASPFLOW_PLOT_SCRIPT");
   const std::string script = (env && *env) ? env : GRASPFLOW_PLOT_SCRIPT_DEFAULT;
-  if (::access(python, X_OK) != 0)
-    fail("write_plots", "{} is missing: run tools/install-deps", python);
   if (!std::filesystem::is_regular_file(script))
     fail("write_plots", "plot script {} not found (GRASPFLOW_PLOT_SCRIPT overrides it)", script);
   require_writable_dir(out_dir, true);
-
-  // The script's stdout and stderr go to one pipe, read until the script exits.
-  int fds[2];
-  if (::pipe(fds) != 0) fail("write_plots", "pipe: {}", std::strerror(errno));
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_adddup2(&actions, fds[1], STDOUT_FILENO);
-  posix_spawn_file_actions_adddup2(&actions, fds[1], STDERR_FILENO);
-  posix_spawn_file_actions_addclose(&actions, fds[0]);
-  posix_spawn_file_actions_addclose(&actions, fds[1]);
-  std::string json_arg = results_json.string(), dir_arg = out_dir.string();
-  std::string python_arg = python, script_arg = script;
-  char* argv[] = {python_arg.data(), script_arg.data(), json_arg.data(), dir_arg.data(), nullptr};
-  pid_t pid = 0;
-  const int spawn_error = posix_spawn(&pid, python, &actions, nullptr, argv, environ);
-  posix_spawn_file_actions_destroy(&actions);
-  ::close(fds[1]);
-  if (spawn_error != 0) {
-    ::close(fds[0]);
-    fail("write_plots", "cannot start {}: {}", python, std::strerror(spawn_error));
-  }
-  std::string output;
-  char buffer[4096];
-  for (;;) {
-    const ssize_t got = ::read(fds[0], buffer, sizeof buffer);
-    if (got > 0) {
-      output.append(buffer, static_cast<std::size_t>(got));
-    } else if (got == 0 || errno != EINTR) {
-      break;
-    }
-  }
-  ::close(fds[0]);
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
-  const std::string how = WIFEXITED(status) ? fmt::format("exit status {}", WEXITSTATUS(status))
-                                            : fmt::format("signal {}", WTERMSIG(status));
-  fail("write_plots", "{} {} {} failed ({}): {}", python, script, results_json.string(), how,
-       output);
+  run_python_script("write_plots", script, {results_json.string(), out_dir.string()});
 }
 
 }  // namespace graspflow::bench

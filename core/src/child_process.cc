@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <signal.h>
+#include <spawn.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -11,6 +12,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <string>
 #include <thread>
 #include <vector>
@@ -128,6 +130,70 @@ void run_in_child_processes(std::size_t count, int parallel, double timeout_s,
     }
     if (!reaped && !running.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
+}
+
+ProgramResult run_program(const std::vector<std::string>& argv) {
+  if (argv.empty()) fail("run_program", "no program given");
+  // The program's stdout and stderr go to one pipe, read until it exits.
+  int fds[2];
+  if (::pipe(fds) != 0) fail("run_program", "pipe: {}", std::strerror(errno));
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, fds[1], STDOUT_FILENO);
+  posix_spawn_file_actions_adddup2(&actions, fds[1], STDERR_FILENO);
+  posix_spawn_file_actions_addclose(&actions, fds[0]);
+  posix_spawn_file_actions_addclose(&actions, fds[1]);
+  std::vector<std::string> args = argv;
+  std::vector<char*> c_args;
+  for (std::string& a : args) c_args.push_back(a.data());
+  c_args.push_back(nullptr);
+  const auto start = std::chrono::steady_clock::now();
+  pid_t pid = 0;
+  const int spawn_error =
+      posix_spawn(&pid, args[0].c_str(), &actions, nullptr, c_args.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  ::close(fds[1]);
+  if (spawn_error != 0) {
+    ::close(fds[0]);
+    fail("run_program", "cannot start {}: {}", argv[0], std::strerror(spawn_error));
+  }
+  ProgramResult result;
+  char buffer[4096];
+  for (;;) {
+    const ssize_t got = ::read(fds[0], buffer, sizeof buffer);
+    if (got > 0) {
+      result.output.append(buffer, static_cast<std::size_t>(got));
+    } else if (got == 0 || errno != EINTR) {
+      break;
+    }
+  }
+  ::close(fds[0]);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  result.outcome.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (WIFEXITED(status)) {
+    result.outcome.exit_code = WEXITSTATUS(status);
+  } else {
+    result.outcome.kind = ChildOutcome::Kind::signaled;
+    result.outcome.signal = WTERMSIG(status);
+  }
+  return result;
+}
+
+void run_python_script(const std::string& where, const std::string& script,
+                       const std::vector<std::string>& args) {
+  constexpr const char* python = "/usr/bin/python3";
+  if (::access(python, X_OK) != 0) fail(where, "{} is missing: run tools/install-deps", python);
+  if (!std::filesystem::is_regular_file(script)) fail(where, "script {} not found", script);
+  std::vector<std::string> argv{python, script};
+  argv.insert(argv.end(), args.begin(), args.end());
+  const ProgramResult r = run_program(argv);
+  if (r.outcome.ok()) return;
+  std::string command;
+  for (const std::string& a : argv) command += (command.empty() ? "" : " ") + a;
+  fail(where, "{} failed ({}): {}", command, describe(r.outcome, 0), r.output);
 }
 
 }  // namespace graspflow

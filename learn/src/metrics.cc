@@ -66,4 +66,42 @@ double average_precision(std::span<const double> scores, std::span<const std::in
   return ap;
 }
 
+std::vector<CalibrationBin> reliability_bins(std::span<const double> probabilities,
+                                             std::span<const std::int8_t> labels, int bins) {
+  if (probabilities.size() != labels.size())
+    fail("reliability_bins", "{} probabilities for {} labels", probabilities.size(), labels.size());
+  if (bins < 1) fail("reliability_bins", "bins must be at least 1, not {}", bins);
+  std::vector<CalibrationBin> out(static_cast<std::size_t>(bins));
+  std::vector<double> positives(out.size(), 0.0);
+  for (std::size_t b = 0; b < out.size(); ++b) {
+    out[b].lower = static_cast<double>(b) / bins;
+    out[b].upper = static_cast<double>(b + 1) / bins;
+  }
+  for (std::size_t i = 0; i < probabilities.size(); ++i) {
+    const double p = probabilities[i];
+    if (!(p >= 0.0 && p <= 1.0))
+      fail("reliability_bins", "probability {} = {} is not in [0, 1]", i, p);
+    const auto b = std::min(out.size() - 1, static_cast<std::size_t>(p * bins));
+    out[b].count += 1;
+    out[b].mean_probability += p;
+    positives[b] += labels[i] != 0;
+  }
+  for (std::size_t b = 0; b < out.size(); ++b) {
+    const double n = static_cast<double>(out[b].count);
+    out[b].mean_probability = n > 0 ? out[b].mean_probability / n : std::nan("");
+    out[b].positive_rate = n > 0 ? positives[b] / n : std::nan("");
+  }
+  return out;
+}
+
+double expected_calibration_error(const std::vector<CalibrationBin>& bins) {
+  double total = 0, error = 0;
+  for (const CalibrationBin& b : bins) {
+    if (b.count == 0) continue;
+    total += static_cast<double>(b.count);
+    error += static_cast<double>(b.count) * std::abs(b.positive_rate - b.mean_probability);
+  }
+  return total > 0 ? error / total : std::numeric_limits<double>::quiet_NaN();
+}
+
 }  // namespace graspflow::learn

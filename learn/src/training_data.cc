@@ -2,6 +2,7 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <tuple>
 
 #include "graspflow/core/error.h"
 #include "graspflow/core/progress.h"
@@ -15,8 +16,9 @@ namespace graspflow::learn {
 namespace {
 
 // Random stream ids of this file (Rng(seed, {stream, ...})).
-constexpr std::uint64_t kMiningStream = 0x6d696e65;  // "mine"
-constexpr std::uint64_t kPaddingStream = 0x706164;   // "pad"
+constexpr std::uint64_t kMiningStream = 0x6d696e65;   // "mine"
+constexpr std::uint64_t kPaddingStream = 0x706164;    // "pad"
+constexpr std::uint64_t kFarMiningStream = 0x666172;  // "far"
 
 // Objects held out for validation: the last `per_category` train instances of each category,
 // by name order.
@@ -141,6 +143,47 @@ TrainingData load_training_data(const std::filesystem::path& shards_dir,
   return data;
 }
 
+std::vector<Sample> far_samples(const Sample& source, const sim::ObjectModel& object,
+                                const FarMiningConfig& config, Rng& rng) {
+  for (const auto& [lo, hi, what] :
+       {std::tuple{config.beyond_min_m, config.beyond_max_m, "beyond"},
+        std::tuple{config.inside_min_m, config.inside_max_m, "inside"}})
+    if (lo > hi)
+      fail("stability.far_mining", "{}_min_m {} exceeds {}_max_m {}", what, lo, what, hi);
+  std::vector<Sample> out;
+  auto add = [&](const Pose& X_OG) {
+    Sample& s = out.emplace_back();
+    s.object = source.object;
+    s.X_OG = X_OG;
+  };
+  for (int k = 0; k < config.large_per_positive; ++k) {
+    Pose X = source.X_OG;
+    X.linear() = rng.rotation().toRotationMatrix() * X.linear();
+    X.translation() += rng.normal3() * config.large_sigma_translation_m;
+    add(X);
+  }
+  const Eigen::AlignedBox3d box = object.bounds();
+  const double radius = 0.5 * box.diagonal().norm();
+  for (int k = 0; k < config.beyond_per_positive; ++k) {
+    // The hand keeps its orientation; its TCP leaves the bounding sphere in a random direction.
+    const Pose& X0 = source.X_OG;
+    const Vec3 tcp = X0 * Vec3(0, 0, grasp_frame::kTcpZ);
+    const Vec3 direction = rng.normal3().normalized();
+    const Vec3 target =
+        box.center() + direction * (radius + rng.uniform(config.beyond_min_m, config.beyond_max_m));
+    Pose X = X0;
+    X.translation() += target - tcp;
+    add(X);
+  }
+  for (int k = 0; k < config.inside_per_positive; ++k) {
+    Pose X = source.X_OG;
+    X.translation() +=
+        X.linear().col(2) * rng.uniform(config.inside_min_m, config.inside_max_m);  // approach
+    add(X);
+  }
+  return out;
+}
+
 std::size_t mine_samples(TrainingData& data, sim::Labeler& labeler, const TrainConfig& config,
                          bool progress_on) {
   const StabilityTrainConfig& st = config.stability;
@@ -150,6 +193,7 @@ std::size_t mine_samples(TrainingData& data, sim::Labeler& labeler, const TrainC
     const Sample& source = data.train[i];
     if (!source.label) continue;
     Rng rng(config.seed, {kMiningStream, static_cast<std::uint64_t>(i)});
+    auto& of_object = mined[static_cast<std::size_t>(source.object)];
     for (const MiningConfig* m : {&st.positive_mining, &st.negative_mining})
       for (int k = 0; k < m->per_positive; ++k) {
         refine::Tangent xi;
@@ -163,8 +207,13 @@ std::size_t mine_samples(TrainingData& data, sim::Labeler& labeler, const TrainC
         s.aux_target.head<3>() =
             -(s.X_OG.linear().transpose() * xi.head<3>()) / st.coordinate_scale_m;
         s.aux_target.tail<3>() = -xi.tail<3>();
-        mined[static_cast<std::size_t>(s.object)].push_back(s);
+        of_object.push_back(s);
       }
+    // Far grasps from their own stream: adding them leaves the near perturbations unchanged.
+    Rng far_rng(config.seed, {kFarMiningStream, static_cast<std::uint64_t>(i)});
+    for (const Sample& s : far_samples(
+             source, data.objects[static_cast<std::size_t>(source.object)], st.far_mining, far_rng))
+      of_object.push_back(s);
   }
   std::size_t total = 0;
   for (const auto& m : mined) total += m.size();

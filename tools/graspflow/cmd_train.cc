@@ -7,9 +7,12 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "commands.h"
+#include "graspflow/core/atomic_file.h"
+#include "graspflow/core/child_process.h"
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
@@ -118,13 +121,149 @@ void run_train(const std::string& model, const TrainArgs& a) {
 
 struct EvaluateArgs {
   ObjectSource objects;
-  std::string shards, model, config;
+  std::string shards, model, config, out;
   int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::int64_t samples = 200;
   std::uint64_t seed = 0;
   double coverage_m = 0.02;
+  int bins = 10;
   bool quiet = false;
 };
+
+// One group of evaluated grasps: scores, labels and their calibration.
+struct EvaluatedGroup {
+  std::string name, meaning;
+  std::vector<double> logits;
+  std::vector<std::int8_t> labels;
+};
+
+nlohmann::ordered_json group_json(const EvaluatedGroup& g, int bins) {
+  std::vector<double> p;
+  for (double d : g.logits) p.push_back(1.0 / (1.0 + std::exp(-d)));
+  const auto calibration = learn::reliability_bins(p, g.labels, bins);
+  auto number = [](double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nullptr; };
+  nlohmann::ordered_json j;
+  j["name"] = g.name;
+  j["meaning"] = g.meaning;
+  j["grasps"] = g.labels.size();
+  j["held"] = std::count(g.labels.begin(), g.labels.end(), 1);
+  j["roc_auc"] = number(learn::roc_auc(g.logits, g.labels));
+  j["average_precision"] = number(learn::average_precision(g.logits, g.labels));
+  j["expected_calibration_error"] = number(learn::expected_calibration_error(calibration));
+  j["bins"] = nlohmann::ordered_json::array();
+  for (const learn::CalibrationBin& b : calibration)
+    j["bins"].push_back({{"lower", b.lower},
+                         {"upper", b.upper},
+                         {"count", b.count},
+                         {"mean_probability", number(b.mean_probability)},
+                         {"positive_rate", number(b.positive_rate)}});
+  return j;
+}
+
+// The stability model on the unseen objects: ranking and calibration on the dataset's grasps,
+// and on grasps mined around their positives exactly as training mines (near perturbations and
+// far-away grasps), labeled by the shake test. Prints a table; with `out`, writes
+// out/stability_calibration.json and out/stability_reliability.png.
+void evaluate_stability(const learn::TrainingData& data, const learn::TrainConfig& config,
+                        const EvaluateArgs& a) {
+  const learn::StabilityModel m = learn::StabilityModel::load(a.model);
+  learn::TrainingData mined;
+  mined.objects = data.objects;
+  mined.clouds = data.clouds;
+  mined.train = data.validation;
+  const std::size_t dataset_size = mined.train.size();
+  sim::Labeler labeler(data.objects, shards_label_config(a.shards));
+  learn::mine_samples(mined, labeler, config, !a.quiet);
+
+  EvaluatedGroup dataset{"dataset", "the shards' grasps on the unseen objects", {}, {}};
+  EvaluatedGroup near{"near",
+                      "small and large perturbations of their held grasps (training's "
+                      "positive and negative mining)",
+                      {},
+                      {}};
+  EvaluatedGroup far{
+      "far", "far-away grasps around their held grasps (training's far mining)", {}, {}};
+  nlohmann::ordered_json per_object = nlohmann::ordered_json::array();
+  std::printf("%-14s %7s %7s %7s %7s\n", "object", "grasps", "held", "AUC", "AP");
+  for (std::size_t o = 0; o < data.objects.size(); ++o) {
+    std::vector<Pose> X;
+    std::vector<std::size_t> index;
+    for (std::size_t i = 0; i < mined.train.size(); ++i)
+      if (static_cast<std::size_t>(mined.train[i].object) == o) {
+        X.push_back(mined.train[i].X_OG);
+        index.push_back(i);
+      }
+    std::vector<double> logit(X.size());
+    m.evaluate(data.clouds[o][0], X, logit, {});
+    std::vector<double> object_logits;
+    std::vector<std::int8_t> object_labels;
+    for (std::size_t k = 0; k < X.size(); ++k) {
+      const learn::Sample& s = mined.train[index[k]];
+      // Mined grasps come after the dataset's; of them, the far ones have no auxiliary target.
+      EvaluatedGroup& g = index[k] < dataset_size ? dataset : s.has_aux ? near : far;
+      g.logits.push_back(logit[k]);
+      g.labels.push_back(s.label);
+      if (index[k] < dataset_size) {
+        object_logits.push_back(logit[k]);
+        object_labels.push_back(s.label);
+      }
+    }
+    const double auc = learn::roc_auc(object_logits, object_labels);
+    const double ap = learn::average_precision(object_logits, object_labels);
+    const auto held = std::count(object_labels.begin(), object_labels.end(), 1);
+    std::printf("%-14s %7zu %7ld %7.3f %7.3f\n", data.objects[o].name.c_str(), object_labels.size(),
+                held, auc, ap);
+    per_object.push_back(
+        {{"object", data.objects[o].name},
+         {"grasps", object_labels.size()},
+         {"held", held},
+         {"roc_auc", std::isfinite(auc) ? nlohmann::ordered_json(auc) : nullptr},
+         {"average_precision", std::isfinite(ap) ? nlohmann::ordered_json(ap) : nullptr}});
+  }
+  nlohmann::ordered_json groups = nlohmann::ordered_json::array();
+  std::printf("\n%-8s %7s %7s %7s %7s %7s   (unseen objects)\n", "grasps", "count", "held", "AUC",
+              "AP", "ECE");
+  for (const EvaluatedGroup* g : {&dataset, &near, &far}) {
+    groups.push_back(group_json(*g, a.bins));
+    const auto& j = groups.back();
+    auto value = [](const nlohmann::ordered_json& v) {
+      return v.is_null() ? std::nan("") : v.get<double>();
+    };
+    std::printf("%-8s %7zu %6.1f%% %7.3f %7.3f %7.3f\n", g->name.c_str(), g->labels.size(),
+                100.0 * j["held"].get<double>() / std::max<std::size_t>(g->labels.size(), 1),
+                value(j["roc_auc"]), value(j["average_precision"]),
+                value(j["expected_calibration_error"]));
+  }
+  std::printf(
+      "unseen objects: %zu grasps, ROC-AUC %.4f, average precision %.4f (base rate %.3f), "
+      "expected calibration error %.4f\n",
+      dataset.labels.size(), learn::roc_auc(dataset.logits, dataset.labels),
+      learn::average_precision(dataset.logits, dataset.labels),
+      static_cast<double>(std::count(dataset.labels.begin(), dataset.labels.end(), 1)) /
+          static_cast<double>(std::max<std::size_t>(dataset.labels.size(), 1)),
+      groups[0]["expected_calibration_error"].is_null()
+          ? std::nan("")
+          : groups[0]["expected_calibration_error"].get<double>());
+  if (a.out.empty()) return;
+  const std::filesystem::path dir(a.out);
+  require_writable_dir(dir, true);
+  nlohmann::ordered_json j;
+  j["schema"] = "graspflow.calibration";
+  j["schema_version"] = 1;
+  j["model"] = a.model;
+  j["shards"] = a.shards;
+  j["objects"] = a.objects.dir;
+  j["seed"] = config.seed;
+  j["versions"] = core_versions_summary();
+  j["config"] = config_to_yaml(config);
+  j["groups"] = groups;
+  j["per_object"] = per_object;
+  const std::filesystem::path json = dir / "stability_calibration.json";
+  write_file_atomically(json, j.dump(2) + "\n");
+  run_python_script("evaluate stability", GRASPFLOW_CALIBRATION_SCRIPT,
+                    {json.string(), (dir / "stability_reliability.png").string()});
+  std::printf("calibration: %s, %s\n", json.c_str(), (dir / "stability_reliability.png").c_str());
+}
 
 void run_evaluate(const std::string& model, const EvaluateArgs& a) {
   learn::TrainConfig config;
@@ -139,32 +278,7 @@ void run_evaluate(const std::string& model, const EvaluateArgs& a) {
   const learn::TrainingData data =
       learn::load_training_data(a.shards, load_objects(a.objects), config, load);
   if (model == "stability") {
-    const learn::StabilityModel m = learn::StabilityModel::load(a.model);
-    std::vector<double> all_scores;
-    std::vector<std::int8_t> all_labels;
-    std::printf("%-14s %7s %7s %7s %7s\n", "object", "grasps", "held", "AUC", "AP");
-    for (std::size_t o = 0; o < data.objects.size(); ++o) {
-      std::vector<Pose> X;
-      std::vector<std::int8_t> labels;
-      for (const learn::Sample& s : data.validation)
-        if (static_cast<std::size_t>(s.object) == o) {
-          X.push_back(s.X_OG);
-          labels.push_back(s.label);
-        }
-      std::vector<double> logit(X.size());
-      m.evaluate(data.clouds[o][0], X, logit, {});
-      std::printf("%-14s %7zu %7ld %7.3f %7.3f\n", data.objects[o].name.c_str(), X.size(),
-                  std::count(labels.begin(), labels.end(), 1), learn::roc_auc(logit, labels),
-                  learn::average_precision(logit, labels));
-      all_scores.insert(all_scores.end(), logit.begin(), logit.end());
-      all_labels.insert(all_labels.end(), labels.begin(), labels.end());
-    }
-    std::printf(
-        "unseen objects: %zu grasps, ROC-AUC %.4f, average precision %.4f (base rate %.3f)\n",
-        all_scores.size(), learn::roc_auc(all_scores, all_labels),
-        learn::average_precision(all_scores, all_labels),
-        static_cast<double>(std::count(all_labels.begin(), all_labels.end(), 1)) /
-            static_cast<double>(all_labels.size()));
+    evaluate_stability(data, config, a);
     return;
   }
   // VAE: samples on each unseen object judged by the shake test, and their coverage of the
@@ -301,8 +415,10 @@ void add_train_command(CLI::App& app) {
   for (const std::string model : {"stability", "vae"}) {
     auto a = std::make_shared<EvaluateArgs>();
     CLI::App* sub = ev->add_subcommand(
-        model, model == "stability" ? "ROC-AUC and average precision of the shake-test label"
-                                    : "Share of samples held in the shake test, and coverage");
+        model, model == "stability"
+                   ? "ROC-AUC, average precision and calibration of the shake-test "
+                     "label, on the dataset's and on mined grasps"
+                   : "Share of samples held in the shake test, and coverage");
     add_object_source_options(*sub, a->objects);
     sub->add_option("--shards", a->shards, "Labeled dataset folder")
         ->required()
@@ -312,6 +428,11 @@ void add_train_command(CLI::App& app) {
         ->check(CLI::ExistingFile);
     sub->add_option("--threads,-j", a->threads, "Threads")->check(CLI::PositiveNumber);
     sub->add_flag("--quiet,-q", a->quiet, "No progress display");
+    if (model == "stability") {
+      sub->add_option("--out", a->out,
+                      "Folder for stability_calibration.json and stability_reliability.png");
+      sub->add_option("--bins", a->bins, "Calibration bins")->check(CLI::Range(1, 1000));
+    }
     if (model == "vae") {
       sub->add_option("-n,--samples", a->samples, "Samples per object")->check(CLI::PositiveNumber);
       sub->add_option("--seed", a->seed, "Random seed of the latents");

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace graspflow {
 
@@ -43,5 +44,20 @@ void run_in_child_processes(std::size_t count, int parallel, double timeout_s,
                             std::uint64_t max_memory_bytes,
                             const std::function<int(std::size_t)>& job,
                             const std::function<void(std::size_t, const ChildOutcome&)>& on_done);
+
+// Runs the program argv[0] (a path, not searched in PATH) with arguments argv[1..] and waits
+// for it. Its stdout and stderr, interleaved, are returned in `output`. Throws Error if it cannot
+// be started.
+struct ProgramResult {
+  ChildOutcome outcome;
+  std::string output;
+};
+ProgramResult run_program(const std::vector<std::string>& argv);
+
+// Runs /usr/bin/python3 SCRIPT ARGS... (Debian's python3, with its packages: matplotlib, h5py),
+// failing with `where`, the command, its exit status and its output when it does not succeed,
+// and saying to run tools/install-deps when python3 or the script is missing.
+void run_python_script(const std::string& where, const std::string& script,
+                       const std::vector<std::string>& args);
 
 }  // namespace graspflow

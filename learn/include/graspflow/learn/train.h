@@ -10,6 +10,8 @@
 // simulator (the same checks and shake test as the shards): small ones (positive mining: many
 // stay stable) and large ones (negative mining: hard negatives near the positives). The
 // auxiliary target of a perturbed grasp is the tangent step back to the positive it came from.
+// Far mining adds grasps far from any positive (FarMiningConfig), so the classifier has seen
+// what lies beyond the data and does not extrapolate confidence there.
 //
 // Every default is in configs/train.yaml (a test checks it).
 #pragma once
@@ -21,6 +23,7 @@
 
 #include "graspflow/core/config.h"
 #include "graspflow/core/pose.h"
+#include "graspflow/core/rng.h"
 #include "graspflow/refine/classifier.h"
 #include "graspflow/sim/labeler.h"
 #include "graspflow/sim/object.h"
@@ -54,6 +57,37 @@ struct MiningConfig {
   }
 };
 
+// Far-away grasps, so the classifier is confident only near what it was shown: for every
+// training positive, `large_per_positive` large perturbations (Gaussian translation, uniform
+// rotation), `beyond_per_positive` poses whose TCP is moved in a random direction to between
+// beyond_min_m and beyond_max_m outside the object's bounding sphere (at 0.05 m no object point
+// can reach the pads, which lie within 0.042 m of the TCP), and `inside_per_positive` poses pushed
+// along the approach axis by inside_min_m..inside_max_m (the hand into the object). All are labeled
+// by our checks and shake test like the other mined grasps; almost all are negatives (collision,
+// nothing between the fingers), cheap to label and without auxiliary target.
+struct FarMiningConfig {
+  int large_per_positive = 1;
+  double large_sigma_translation_m = 0.1;
+  int beyond_per_positive = 1;
+  double beyond_min_m = 0.05;
+  double beyond_max_m = 0.25;
+  int inside_per_positive = 1;
+  double inside_min_m = 0.02;
+  double inside_max_m = 0.1;
+
+  template <class V>
+  void visit(V& v) {
+    v("large_per_positive", large_per_positive, in_range(0, 1000));
+    v("large_sigma_translation_m", large_sigma_translation_m, non_negative());
+    v("beyond_per_positive", beyond_per_positive, in_range(0, 1000));
+    v("beyond_min_m", beyond_min_m, non_negative());
+    v("beyond_max_m", beyond_max_m, non_negative());
+    v("inside_per_positive", inside_per_positive, in_range(0, 1000));
+    v("inside_min_m", inside_min_m, non_negative());
+    v("inside_max_m", inside_max_m, non_negative());
+  }
+};
+
 struct StabilityTrainConfig {
   // Architecture (grasp-local PointNet): the `neighbours` cloud points nearest the hand (by an
   // ellipsoidal distance about the palm and fingers), in G and divided by coordinate_scale_m, go
@@ -80,6 +114,7 @@ struct StabilityTrainConfig {
   double augment_translation_m = 0.1;
   MiningConfig positive_mining;
   MiningConfig negative_mining{2, 0.04, 0.6};
+  FarMiningConfig far_mining;
   int validation_per_category = 1;
 
   template <class V>
@@ -99,6 +134,7 @@ struct StabilityTrainConfig {
     v("augment_translation_m", augment_translation_m, non_negative());
     v.section("positive_mining", positive_mining);
     v.section("negative_mining", negative_mining);
+    v.section("far_mining", far_mining);
     v("validation_per_category", validation_per_category, in_range(0, 100000));
   }
 };
@@ -180,10 +216,13 @@ TrainingData load_training_data(const std::filesystem::path& shards_dir,
                                 std::vector<sim::ObjectModel> objects, const TrainConfig& config,
                                 const LoadOptions& options);
 
-// Adds the mined perturbations of the training positives, labeled by `labeler` (built on
-// data.objects). Returns the number of grasps simulated.
+// Adds the mined perturbations and far-away grasps of the training positives, labeled by
+// `labeler` (built on data.objects). Returns the number of grasps simulated.
 std::size_t mine_samples(TrainingData& data, sim::Labeler& labeler, const TrainConfig& config,
                          bool progress);
+// The far-away grasps of config.far_mining for positive `source` (unlabeled), drawn from `rng`.
+std::vector<Sample> far_samples(const Sample& source, const sim::ObjectModel& object,
+                                const FarMiningConfig& config, Rng& rng);
 
 struct EpochLog {
   int epoch = 0;
