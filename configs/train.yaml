@@ -19,8 +19,8 @@ clouds:
     points: 1024
     seed: 0
 stability:
-  neighbours: 128
-  point_layers: [64, 128, 128]
+  neighbours: 96
+  point_layers: [64, 64, 128]
   head_layers: [128, 64]
   coordinate_scale_m: 0.1
   epochs: 8
@@ -52,6 +52,9 @@ stability:
   validation_per_category: 1
 vae:
   latent_size: 2
+  conditioning: anchor
+  anchor_layers: [128]
+  anchor_weight: 0.02
   cloud_layers: [64, 128, 256]
   mlp_layers: [256, 256]
   coordinate_scale_m: 0.1

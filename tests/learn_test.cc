@@ -329,7 +329,10 @@ TEST_F(TrainedTiny, BadModelsAndCloudsAreRefused) {
   EXPECT_THROW(VaeModel::load(*dir_ / "m.pt"), Error) << "a stability model is not a VAE";
 }
 
-TEST(LearnVae, LearnsAndSamplesDeterministically) {
+class LearnVae : public ::testing::TestWithParam<std::string> {};
+
+// Both conditionings (train.h): on the cloud's mean, and on an anchor point.
+TEST_P(LearnVae, LearnsAndSamplesDeterministically) {
   TempDir dir;
   // Top-down grasps on the box's top face, a one-parameter family (the turn about the vertical).
   TinySet s = tiny_set(0, false, 3);
@@ -346,13 +349,15 @@ TEST(LearnVae, LearnsAndSamplesDeterministically) {
   }
   s.data.validation = s.data.train;
   s.config.vae.epochs = 150;
+  s.config.vae.conditioning = GetParam();
   TrainOptions options;
   options.out = dir / "vae.pt";
   options.progress = false;
   const auto log = train_vae(s.data, s.config, "test", options);
   EXPECT_LT(log.back().train_bce, 0.03) << "control-point L1 (m)";
   const VaeModel vae = VaeModel::load(options.out);
-  EXPECT_EQ(vae.latent_size(), 2);
+  // An anchored model's extra latent picks the anchor.
+  EXPECT_EQ(vae.latent_size(), GetParam() == "anchor" ? 3 : 2);
   const auto a = vae.sample(s.data.clouds[0][0], 50, 9), b = vae.sample(s.data.clouds[0][0], 50, 9);
   ASSERT_EQ(a.size(), 50u);
   double mean_tcp_distance = 0, widest_turn = 0;
@@ -369,6 +374,8 @@ TEST(LearnVae, LearnsAndSamplesDeterministically) {
   EXPECT_GT(widest_turn, 0.5) << "the latent spreads the samples over the turn about the vertical";
   EXPECT_THROW(StabilityModel::load(options.out), Error) << "a VAE is not a stability model";
 }
+
+INSTANTIATE_TEST_SUITE_P(Conditioning, LearnVae, ::testing::Values("global", "anchor"));
 
 // ---- the command line: a smoke recipe end to end, and bad input ----
 

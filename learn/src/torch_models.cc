@@ -181,23 +181,51 @@ torch::jit::Module build_stability_module(const StabilityTrainConfig& config, in
   return m;
 }
 
+namespace {
+// The decoder's tail: x[:, :4] a quaternion, x[:, 4:] the translation in scale units relative to
+// `origin` (B,3); returns (B,4,4) X_OG.
+constexpr const char* kDecodePose = R"(
+    def pose_from(self, x: Tensor, origin: Tensor) -> Tensor:
+        b = x.size(0)
+        q = x[:, :4]
+        q = q / (q * q).sum(dim=1, keepdim=True).sqrt().clamp_min(1e-8)
+        t = x[:, 4:] * self.scale + origin
+        w, i, j, k = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+        R = torch.stack([1 - 2 * (j * j + k * k), 2 * (i * j - w * k), 2 * (i * k + w * j),
+                         2 * (i * j + w * k), 1 - 2 * (i * i + k * k), 2 * (j * k - w * i),
+                         2 * (i * k - w * j), 2 * (j * k + w * i), 1 - 2 * (i * i + j * j)],
+                        dim=1).reshape(b, 3, 3)
+        top = torch.cat([R, t.unsqueeze(2)], dim=2)
+        bottom = torch.zeros(b, 1, 4, dtype=top.dtype)
+        bottom[:, 0, 3] = 1.0
+        return torch.cat([top, bottom], dim=1)
+)";
+}  // namespace
+
 torch::jit::Module build_vae_module(const VaeTrainConfig& config, int num_points, Rng& rng) {
   if (config.cloud_layers.empty() || config.mlp_layers.empty())
     fail("vae", "cloud_layers and mlp_layers need at least one layer each");
+  const bool anchored = config.conditioning == "anchor";
+  if (anchored && config.anchor_layers.empty())
+    fail("vae.anchor_layers", "needs at least one layer with conditioning: anchor");
   torch::jit::Module m("GraspflowVae");
   common_attributes(m, kVaeKind, num_points);
+  // An anchored model's last latent picks the anchor (train.h).
   m.register_attribute("latent_size", c10::IntType::get(),
-                       static_cast<std::int64_t>(config.latent_size));
+                       static_cast<std::int64_t>(config.latent_size + (anchored ? 1 : 0)));
   m.register_attribute("scale", c10::FloatType::get(), config.coordinate_scale_m);
+  m.register_attribute("conditioning", c10::StringType::get(), config.conditioning);
   const int code = config.cloud_layers.back();
   const int latent = config.latent_size;
+  const int position = anchored ? 3 : 0;  // the anchor's position joins code and grasp
   std::vector<int> encoder = config.mlp_layers, decoder = config.mlp_layers;
   encoder.push_back(2 * latent);
   decoder.push_back(7);
   const std::string cloud_mlp = mlp(m, rng, "c", "h", 3, config.cloud_layers, false);
-  const std::string encoder_mlp = mlp(m, rng, "e", "x", code + 9, encoder, true);
-  const std::string decoder_mlp = mlp(m, rng, "d", "x", code + latent, decoder, true);
-  define(m, R"(
+  const std::string encoder_mlp = mlp(m, rng, "e", "x", code + position + 9, encoder, true);
+  const std::string decoder_mlp = mlp(m, rng, "d", "x", code + position + latent, decoder, true);
+  if (!anchored) {
+    define(m, R"(
     def cloud_code(self, points: Tensor) -> Tuple[Tensor, Tensor]:
         mean = points.mean(dim=0)
         h = (points - mean) / self.scale
@@ -209,28 +237,15 @@ torch::jit::Module build_vae_module(const VaeTrainConfig& config, int num_points
         t = (grasps[:, :3, 3] - mean) / self.scale
         r = grasps[:, :3, :2].reshape(b, 6)
         x = torch.cat([code.unsqueeze(0).expand(b, -1), t, r], dim=1)
-)" + encoder_mlp +
-                R"(
+)" + encoder_mlp + R"(
         return x
 
     def decode_code(self, code: Tensor, mean: Tensor, z: Tensor) -> Tensor:
         b = z.size(0)
         x = torch.cat([code.unsqueeze(0).expand(b, -1), z], dim=1)
-)" + decoder_mlp +
-                R"(
-        q = x[:, :4]
-        q = q / (q * q).sum(dim=1, keepdim=True).sqrt().clamp_min(1e-8)
-        t = x[:, 4:] * self.scale + mean
-        w, i, j, k = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-        R = torch.stack([1 - 2 * (j * j + k * k), 2 * (i * j - w * k), 2 * (i * k + w * j),
-                         2 * (i * j + w * k), 1 - 2 * (i * i + k * k), 2 * (j * k - w * i),
-                         2 * (i * k - w * j), 2 * (j * k + w * i), 1 - 2 * (i * i + j * j)],
-                        dim=1).reshape(b, 3, 3)
-        top = torch.cat([R, t.unsqueeze(2)], dim=2)
-        bottom = torch.zeros(b, 1, 4, dtype=top.dtype)
-        bottom[:, 0, 3] = 1.0
-        return torch.cat([top, bottom], dim=1)
-
+)" + decoder_mlp + R"(
+        return self.pose_from(x, mean.unsqueeze(0).expand(b, -1))
+)" + kDecodePose + R"(
     def forward(self, points: Tensor, z: Tensor) -> Tensor:
         code, mean = self.cloud_code(points)
         return self.decode_code(code, mean, z)
@@ -238,6 +253,72 @@ torch::jit::Module build_vae_module(const VaeTrainConfig& config, int num_points
     def encode(self, points: Tensor, grasps: Tensor) -> Tensor:
         code, mean = self.cloud_code(points)
         return self.encode_code(code, mean, grasps)
+)");
+    return m;
+  }
+  std::vector<int> anchor = config.anchor_layers;
+  anchor.push_back(1);
+  const std::string anchor_mlp =
+      mlp(m, rng, "a", "a", config.cloud_layers.back() + code + 3, anchor, true);
+  m.register_attribute("tcp_z", c10::FloatType::get(), grasp_frame::kTcpZ);
+  define(m, R"(
+    def cloud_features(self, points: Tensor) -> Tuple[Tensor, Tensor, Tensor]:
+        # The code, the mean and every point's anchor logit (P,).
+        mean = points.mean(dim=0)
+        p = (points - mean) / self.scale
+        h = p
+)" + cloud_mlp + R"(
+        code = h.amax(dim=0)
+        a = torch.cat([h, code.unsqueeze(0).expand(h.size(0), -1), p], dim=1)
+)" + anchor_mlp + R"(
+        return code, mean, a.squeeze(-1)
+
+    def anchor_index(self, points: Tensor, grasps: Tensor) -> Tensor:
+        # The cloud point nearest each grasp's pad centre (B,).
+        tcp = grasps[:, :3, 3] + grasps[:, :3, 2] * self.tcp_z
+        d = ((tcp.unsqueeze(1) - points.unsqueeze(0)) ** 2).sum(-1)
+        return d.argmin(dim=1)
+
+    def encode_at(self, code: Tensor, mean: Tensor, anchors: Tensor, grasps: Tensor) -> Tensor:
+        b = grasps.size(0)
+        t = (grasps[:, :3, 3] - anchors) / self.scale
+        r = grasps[:, :3, :2].reshape(b, 6)
+        x = torch.cat([code.unsqueeze(0).expand(b, -1), (anchors - mean) / self.scale, t, r], dim=1)
+)" + encoder_mlp + R"(
+        return x
+
+    def decode_at(self, code: Tensor, mean: Tensor, anchors: Tensor, z: Tensor) -> Tensor:
+        b = z.size(0)
+        x = torch.cat([code.unsqueeze(0).expand(b, -1), (anchors - mean) / self.scale, z], dim=1)
+)" + decoder_mlp + R"(
+        return self.pose_from(x, anchors)
+)" + kDecodePose + R"(
+    def forward(self, points: Tensor, z: Tensor) -> Tensor:
+        code, mean, logits = self.cloud_features(points)
+        L = self.latent_size - 1
+        # The last latent's normal quantile u picks the anchor by the inverse of the softmax's CDF.
+        u = 0.5 * (1.0 + torch.erf(z[:, L] / 1.4142135623730951))
+        cdf = torch.cumsum(torch.softmax(logits, dim=0), dim=0)
+        index = torch.searchsorted(cdf, u.contiguous()).clamp(max=points.size(0) - 1)
+        return self.decode_at(code, mean, points[index], z[:, :L])
+
+    def quantile(self, u: Tensor) -> Tensor:
+        return 1.4142135623730951 * torch.erfinv(2.0 * u.clamp(1e-6, 1.0 - 1e-6) - 1.0)
+
+    def encode(self, points: Tensor, grasps: Tensor) -> Tensor:
+        # Mean and log variance of z; the anchor's latent is the normal quantile of the middle of
+        # its CDF interval, its spread half that interval's width in z.
+        code, mean, logits = self.cloud_features(points)
+        index = self.anchor_index(points, grasps)
+        stats = self.encode_at(code, mean, points[index], grasps)
+        L = self.latent_size - 1
+        p = torch.softmax(logits, dim=0)
+        hi = torch.cumsum(p, dim=0)[index]
+        lo = hi - p[index]
+        mid = self.quantile(0.5 * (lo + hi))
+        spread = (0.5 * (self.quantile(hi) - self.quantile(lo))).clamp_min(1e-6)
+        return torch.cat([stats[:, :L], mid.unsqueeze(1), stats[:, L:],
+                          (2.0 * torch.log(spread)).unsqueeze(1)], dim=1)
 )");
   return m;
 }

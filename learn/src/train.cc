@@ -12,12 +12,14 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <tuple>
 
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/progress.h"
 #include "graspflow/learn/metrics.h"
 #include "graspflow/learn/models.h"
+#include "graspflow/sim/grasp_frame.h"
 #include "torch_support.h"
 
 namespace graspflow::learn {
@@ -192,10 +194,20 @@ void report_epoch(const char* what, const EpochLog& e, int epochs) {
                e.validation_auc, e.validation_ap, e.seconds);
 }
 
+// The cloud point nearest the grasp's pad centre: the anchor of an anchored VAE (the model's
+// anchor_index() does the same in TorchScript).
+Vec3 nearest_point(const std::vector<Vec3>& cloud, const Pose& X_OG) {
+  const Vec3 tcp = X_OG * Vec3(0, 0, grasp_frame::kTcpZ);
+  return *std::min_element(cloud.begin(), cloud.end(), [&](const Vec3& a, const Vec3& b) {
+    return (a - tcp).squaredNorm() < (b - tcp).squaredNorm();
+  });
+}
+
 // Data-dependent start for the VAE's decoder: its output layer begins at the training grasps'
-// mean (Markley's quaternion average, mean offset from the cloud centre) with small weights, so
-// z only has to modulate it. From a random start the control-point loss has poor local minima
-// (a hand pointing away from the object fits the fingers and gives up the palm).
+// mean (Markley's quaternion average, mean offset from the cloud centre or the anchor) with
+// small weights, so z only has to modulate it. From a random start the control-point loss has
+// poor local minima (a hand pointing away from the object fits the fingers and gives up the
+// palm).
 void start_at_mean_grasp(torch::jit::Module& m, const TrainingData& data, const VaeTrainConfig& c) {
   Eigen::Matrix4d M = Eigen::Matrix4d::Zero();
   Vec3 offset = Vec3::Zero();
@@ -203,10 +215,15 @@ void start_at_mean_grasp(torch::jit::Module& m, const TrainingData& data, const 
     const Eigen::Quaterniond q(s.X_OG.linear());
     const Eigen::Vector4d v(q.w(), q.x(), q.y(), q.z());
     M += v * v.transpose();
-    Vec3 mean = Vec3::Zero();
-    for (const Vec3& p : data.clouds[static_cast<std::size_t>(s.object)][0]) mean += p;
-    mean /= static_cast<double>(data.clouds[static_cast<std::size_t>(s.object)][0].size());
-    offset += (s.X_OG.translation() - mean) / c.coordinate_scale_m;
+    const std::vector<Vec3>& cloud = data.clouds[static_cast<std::size_t>(s.object)][0];
+    Vec3 origin = Vec3::Zero();
+    if (c.conditioning == "anchor") {
+      origin = nearest_point(cloud, s.X_OG);
+    } else {
+      for (const Vec3& p : cloud) origin += p;
+      origin /= static_cast<double>(cloud.size());
+    }
+    offset += (s.X_OG.translation() - origin) / c.coordinate_scale_m;
   }
   offset /= static_cast<double>(data.train.size());
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(M);
@@ -341,14 +358,15 @@ std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& con
   set_provenance(m, provenance);
   start_at_mean_grasp(m, data, c);
   torch::optim::Adam optimizer(parameters(m), torch::optim::AdamOptions(c.learning_rate));
-  const auto L = static_cast<std::int64_t>(c.latent_size);
+  const auto L = static_cast<std::int64_t>(c.latent_size);  // the continuous latents
+  const bool anchored = c.conditioning == "anchor";
 
   // Loss of the grasps `idx` (any objects): per object, the cloud code once, then the grasps.
   auto batch_loss = [&](const std::vector<Sample>& samples, std::span<const std::size_t> idx,
                         Rng* rng) {
     std::map<std::int32_t, std::vector<std::size_t>> by_object;
     for (std::size_t i : idx) by_object[samples[i].object].push_back(i);
-    torch::Tensor recon = torch::zeros({}), kl = torch::zeros({});
+    torch::Tensor recon = torch::zeros({}), kl = torch::zeros({}), anchor_ce = torch::zeros({});
     for (const auto& [object, members] : by_object) {
       const std::int64_t row = clouds.first[static_cast<std::size_t>(object)] +
                                (rng ? static_cast<std::int64_t>(
@@ -360,9 +378,23 @@ std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& con
       const torch::Tensor R = motion_rotations({M})[0];
       const torch::Tensor points = torch::matmul(clouds.points[row], R.t());
       const torch::Tensor target = poses_tensor(grasps);
-      const auto code = m.run_method("cloud_code", points).toTuple();
-      const torch::Tensor f = code->elements()[0].toTensor(), mean = code->elements()[1].toTensor();
-      const torch::Tensor stats = m.run_method("encode_code", f, mean, target).toTensor();
+      torch::Tensor f, mean, stats, anchors;
+      if (anchored) {
+        const auto features = m.run_method("cloud_features", points).toTuple();
+        f = features->elements()[0].toTensor();
+        mean = features->elements()[1].toTensor();
+        const torch::Tensor index = m.run_method("anchor_index", points, target).toTensor();
+        anchors = points.index_select(0, index);
+        anchor_ce = anchor_ce - torch::log_softmax(features->elements()[2].toTensor(), 0)
+                                    .index_select(0, index)
+                                    .sum();
+        stats = m.run_method("encode_at", f, mean, anchors, target).toTensor();
+      } else {
+        const auto code = m.run_method("cloud_code", points).toTuple();
+        f = code->elements()[0].toTensor();
+        mean = code->elements()[1].toTensor();
+        stats = m.run_method("encode_code", f, mean, target).toTensor();
+      }
       const torch::Tensor mu = stats.slice(1, 0, L), logvar = stats.slice(1, L, 2 * L);
       torch::Tensor z = mu;
       if (rng) {
@@ -371,12 +403,14 @@ std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& con
         for (std::int64_t k = 0; k < eps.numel(); ++k) p[k] = static_cast<float>(rng->normal());
         z = mu + torch::exp(0.5 * logvar) * eps;
       }
-      const torch::Tensor predicted = m.run_method("decode_code", f, mean, z).toTensor();
+      const torch::Tensor predicted =
+          anchored ? m.run_method("decode_at", f, mean, anchors, z).toTensor()
+                   : m.run_method("decode_code", f, mean, z).toTensor();
       recon = recon + control_point_l1(predicted, target).sum();
       kl = kl + (-0.5 * (1 + logvar - mu.pow(2) - logvar.exp()).sum(1)).sum();
     }
     const double n = static_cast<double>(idx.size());
-    return std::pair{recon / n, kl / n};
+    return std::tuple{recon / n, kl / n, anchor_ce / n};
   };
 
   std::vector<EpochLog> log;
@@ -400,8 +434,8 @@ std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& con
           order.data() + first,
           std::min<std::size_t>(static_cast<std::size_t>(c.batch), order.size() - first));
       optimizer.zero_grad();
-      const auto [recon, kl] = batch_loss(data.train, idx, &rng);
-      const torch::Tensor loss = recon + kl_weight * kl;
+      const auto [recon, kl, anchor_ce] = batch_loss(data.train, idx, &rng);
+      const torch::Tensor loss = recon + kl_weight * kl + c.anchor_weight * anchor_ce;
       loss.backward();
       optimizer.step();
       const double w = static_cast<double>(idx.size()) / static_cast<double>(order.size());
@@ -416,8 +450,8 @@ std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& con
       std::vector<std::size_t> idx(data.validation.size());
       std::iota(idx.begin(), idx.end(), 0);
       Rng noise(config.seed, {kNoiseStream});
-      const auto [recon, kl] = batch_loss(data.validation, idx, &noise);
-      e.validation_loss = (recon + c.kl_weight * kl).item<double>();
+      const auto [recon, kl, anchor_ce] = batch_loss(data.validation, idx, &noise);
+      e.validation_loss = (recon + c.kl_weight * kl + c.anchor_weight * anchor_ce).item<double>();
     }
     e.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     log.push_back(e);

@@ -3,9 +3,11 @@
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -281,41 +283,64 @@ void run_evaluate(const std::string& model, const EvaluateArgs& a) {
     evaluate_stability(data, config, a);
     return;
   }
-  // VAE: samples on each unseen object judged by the shake test, and their coverage of the
-  // object's held grasps (a held grasp is covered when a sample's pad centre is within
-  // coverage_m of its pad centre).
+  // VAE: samples on each unseen object judged by the shake test (with what became of the
+  // others), and their coverage of the object's held grasps (a held grasp is covered when a
+  // sample's pad centre is within coverage_m of its pad centre); per object and per category.
   const learn::VaeModel m = learn::VaeModel::load(a.model);
   sim::Labeler labeler(data.objects, shards_label_config(a.shards));
   auto tcp = [](const Pose& X) { return X * Vec3(0, 0, grasp_frame::kTcpZ); };
-  std::size_t total = 0, held = 0, positives = 0, covered = 0;
-  std::printf("%-14s %7s %7s %9s\n", "object", "samples", "held", "coverage");
+  struct Tally {
+    std::size_t samples = 0, positives = 0, covered = 0;
+    std::array<std::size_t, sim::kOutcomeCount> outcomes{};
+  };
+  auto print_row = [](const std::string& name, const Tally& t) {
+    auto share = [&](sim::Outcome o) {
+      return 100.0 * static_cast<double>(t.outcomes[static_cast<std::size_t>(o)]) /
+             static_cast<double>(std::max<std::size_t>(t.samples, 1));
+    };
+    std::printf("%-14s %7zu %6.1f%% %8.1f%% %8.1f%% %8.1f%% %8.1f%%\n", name.c_str(), t.samples,
+                share(sim::Outcome::kHeld), share(sim::Outcome::kDropped),
+                share(sim::Outcome::kCollision), share(sim::Outcome::kEmpty),
+                t.positives ? 100.0 * static_cast<double>(t.covered) / t.positives : std::nan(""));
+  };
+  std::map<std::string, Tally> by_category;
+  Tally all;
+  std::printf("%-14s %7s %7s %9s %9s %9s %9s\n", "object", "samples", "held", "dropped",
+              "collision", "empty", "coverage");
   for (std::size_t o = 0; o < data.objects.size(); ++o) {
     const std::vector<Pose> X =
         m.sample(data.clouds[o][0], static_cast<std::size_t>(a.samples), a.seed, o);
-    const auto records = labeler.label_poses(static_cast<int>(o), X);
-    const auto h = std::count_if(records.begin(), records.end(), [](const sim::GraspRecord& r) {
-      return r.result.outcome == sim::Outcome::kHeld;
-    });
-    std::size_t pos = 0, cov = 0;
+    Tally t;
+    t.samples = X.size();
+    for (const sim::GraspRecord& r : labeler.label_poses(static_cast<int>(o), X))
+      ++t.outcomes[static_cast<std::size_t>(r.result.outcome)];
     for (const learn::Sample& s : data.validation) {
       if (static_cast<std::size_t>(s.object) != o) continue;
-      ++pos;
-      cov += std::any_of(X.begin(), X.end(), [&](const Pose& x) {
+      ++t.positives;
+      t.covered += std::any_of(X.begin(), X.end(), [&](const Pose& x) {
         return (tcp(x) - tcp(s.X_OG)).norm() <= a.coverage_m;
       });
     }
-    std::printf("%-14s %7zu %6.1f%% %8.1f%%\n", data.objects[o].name.c_str(), X.size(),
-                100.0 * h / X.size(), pos ? 100.0 * cov / pos : std::nan(""));
-    total += X.size();
-    held += static_cast<std::size_t>(h);
-    positives += pos;
-    covered += cov;
+    print_row(data.objects[o].name, t);
+    for (Tally* sum : {&by_category[data.objects[o].category], &all}) {
+      sum->samples += t.samples;
+      sum->positives += t.positives;
+      sum->covered += t.covered;
+      for (std::size_t k = 0; k < t.outcomes.size(); ++k) sum->outcomes[k] += t.outcomes[k];
+    }
   }
+  std::printf("\n%-14s\n", "category");
+  for (const auto& [category, t] : by_category) print_row(category, t);
+  print_row("all", all);
   std::printf(
       "unseen objects: %zu samples, %.1f%% held in the shake test; coverage of %zu held "
       "grasps within %.3f m: %.1f%%\n",
-      total, 100.0 * held / total, positives, a.coverage_m,
-      100.0 * covered / std::max<std::size_t>(positives, 1));
+      all.samples,
+      100.0 * static_cast<double>(all.outcomes[static_cast<std::size_t>(sim::Outcome::kHeld)]) /
+          static_cast<double>(std::max<std::size_t>(all.samples, 1)),
+      all.positives, a.coverage_m,
+      100.0 * static_cast<double>(all.covered) /
+          static_cast<double>(std::max<std::size_t>(all.positives, 1)));
 }
 
 struct ModelBenchArgs {
@@ -323,6 +348,7 @@ struct ModelBenchArgs {
   std::string object, model;
   std::int64_t grasps = 1000;
   int repeats = 5, threads_max = 2;
+  std::vector<std::size_t> chunks{learn::kDefaultStabilityChunk};
 };
 
 // Stability logits (and pose gradients) for N grasps of one object, per thread count, against
@@ -355,15 +381,17 @@ void run_model_benchmark(const ModelBenchArgs& a) {
   };
   std::printf("stability model %s on %s: %zu grasps, %d cloud points (median of %d)\n",
               a.model.c_str(), object.name.c_str(), X.size(), m.num_points(), a.repeats);
-  std::printf("%7s %12s %12s %10s %14s %12s\n", "threads", "logits (s)", "+grad (s)", "grad/val",
-              "matmul GFLOP/s", "grasps/s");
+  std::printf("%7s %6s %12s %12s %10s %14s %12s\n", "threads", "chunk", "logits (s)", "+grad (s)",
+              "grad/val", "matmul GFLOP/s", "grasps/s");
   for (int threads = 1; threads <= a.threads_max; ++threads) {
     learn::set_torch_threads(threads);
-    m.evaluate(cloud, X, logit, grad);  // warm-up
-    const double tv = median([&] { m.evaluate(cloud, X, logit, {}); });
-    const double tg = median([&] { m.evaluate(cloud, X, logit, grad); });
-    std::printf("%7d %12.4f %12.4f %10.2f %14.1f %12.0f\n", threads, tv, tg, tg / tv,
-                learn::matmul_gflops(), static_cast<double>(X.size()) / tg);
+    for (std::size_t chunk : a.chunks) {
+      m.evaluate(cloud, X, logit, grad, chunk);  // warm-up
+      const double tv = median([&] { m.evaluate(cloud, X, logit, {}, chunk); });
+      const double tg = median([&] { m.evaluate(cloud, X, logit, grad, chunk); });
+      std::printf("%7d %6zu %12.4f %12.4f %10.2f %14.1f %12.0f\n", threads, chunk, tv, tg, tg / tv,
+                  learn::matmul_gflops(), static_cast<double>(X.size()) / tg);
+    }
   }
 }
 
@@ -379,6 +407,8 @@ void add_model_benchmark_commands(CLI::App& benchmark) {
   cmd->add_option("-n,--grasps", a->grasps, "Grasps")->check(CLI::PositiveNumber);
   cmd->add_option("--repeats", a->repeats, "Timed repeats")->check(CLI::PositiveNumber);
   cmd->add_option("--threads-max", a->threads_max, "Measure 1..N threads")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--chunks", a->chunks, "Grasps per model call to measure (default: the default)")
       ->check(CLI::PositiveNumber);
   cmd->callback([a] { run_guarded("benchmark stability", [&] { run_model_benchmark(*a); }); });
 }

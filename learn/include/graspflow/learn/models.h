@@ -33,6 +33,8 @@ namespace graspflow::learn {
 inline constexpr const char* kStabilityKind = "graspflow.stability";
 inline constexpr const char* kVaeKind = "graspflow.vae";
 inline constexpr std::int64_t kContractVersion = 1;
+// Grasps per stability-model call (StabilityModel::evaluate).
+inline constexpr std::size_t kDefaultStabilityChunk = 200;
 
 // Sets LibTorch's intra-op threads (call once per process before using a model).
 void set_torch_threads(int threads);
@@ -61,7 +63,8 @@ class StabilityModel {
   // Grasps go through the model in chunks of `batch` (its tensors then stay under glibc's
   // mmap threshold and are reused; larger chunks are slower here).
   void evaluate(std::span<const Vec3> cloud_O, std::span<const Pose> X_OG, std::span<double> logit,
-                std::span<refine::Tangent> gradient, std::size_t batch = 200) const;
+                std::span<refine::Tangent> gradient,
+                std::size_t batch = kDefaultStabilityChunk) const;
 
   struct Impl;
 

@@ -93,8 +93,10 @@ struct StabilityTrainConfig {
   // ellipsoidal distance about the palm and fingers), in G and divided by coordinate_scale_m, go
   // through a shared per-point MLP (point_layers), are max-pooled, joined with the cloud centroid
   // in G, and go through the head MLP (head_layers) to the logit and the 6-vector auxiliary output.
-  int neighbours = 128;
-  std::vector<int> point_layers{64, 128, 128};
+  // 96 neighbours and a 64-wide middle layer: 2.6x less per-point work than 128 and
+  // {64, 128, 128}, for the refinement's 0.2 s per 1000 grasps with gradients (README).
+  int neighbours = 96;
+  std::vector<int> point_layers{64, 64, 128};
   std::vector<int> head_layers{128, 64};
   double coordinate_scale_m = 0.1;
   // Optimisation.
@@ -143,7 +145,17 @@ struct VaeTrainConfig {
   // GraspNet's VAE on a global cloud code: a PointNet over the mean-centred cloud
   // (cloud_layers, max-pooled) conditions an MLP encoder of the grasp (9 numbers: translation,
   // first two rotation columns) and an MLP decoder of z to a unit quaternion and a translation.
+  // conditioning "global": the translation is relative to the cloud's mean. "anchor": relative
+  // to a cloud point, the anchor (in training the point nearest the grasp's pad centre); the
+  // encoder and decoder also see the anchor's position, and a head (anchor_layers over each
+  // point's feature, the code and its position) learns which points anchor held grasps (a
+  // softmax over the cloud, cross-entropy weighted by anchor_weight). A sample draws its anchor
+  // from that softmax by one more latent: z has latent_size + 1 entries, the last one's normal
+  // quantile picks the point, so forward(points, z) keeps the contract of models.h.
   int latent_size = 2;
+  std::string conditioning = "anchor";
+  std::vector<int> anchor_layers{128};
+  double anchor_weight = 0.02;
   std::vector<int> cloud_layers{64, 128, 256};
   std::vector<int> mlp_layers{256, 256};
   double coordinate_scale_m = 0.1;
@@ -158,6 +170,9 @@ struct VaeTrainConfig {
   template <class V>
   void visit(V& v) {
     v("latent_size", latent_size, in_range(1, 1024));
+    v.choice("conditioning", conditioning, {"global", "anchor"});
+    v("anchor_layers", anchor_layers);
+    v("anchor_weight", anchor_weight, non_negative());
     v("cloud_layers", cloud_layers);
     v("mlp_layers", mlp_layers);
     v("coordinate_scale_m", coordinate_scale_m, positive());
