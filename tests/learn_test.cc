@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <regex>
 
 #include "graspflow/core/error.h"
@@ -421,14 +422,39 @@ TEST_F(LearnCli, SmokeRecipeBeatsChanceOnUnseenObjects) {
       << err;
   ASSERT_EQ(testing::run_graspflow(
                 fmt::format("evaluate stability --objects {} --shards {} "
-                            "--config {} --model {} -q",
-                            path("objs"), path("shards"), path("train.yaml"), path("stability.pt")),
+                            "--config {} --model {} -q --out {}",
+                            path("objs"), path("shards"), path("train.yaml"), path("stability.pt"),
+                            path("evaluation")),
                 &err, &out),
             0)
       << err;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(out, m, std::regex(R"(ROC-AUC ([0-9.]+))"))) << out;
   EXPECT_GT(std::stod(m[1]), 0.6) << out;
+  // The calibration file: the three groups, bins that count every grasp, an ECE that is the
+  // bins' weighted gap; far-away grasps are almost never held. The diagram is a PNG.
+  const auto calibration =
+      nlohmann::json::parse(testing::read_bytes(*dir_ / "evaluation/stability_calibration.json"));
+  EXPECT_EQ(calibration["schema"], "graspflow.calibration");
+  ASSERT_EQ(calibration["groups"].size(), 3u);
+  for (const auto& group : calibration["groups"]) {
+    std::size_t counted = 0;
+    double gap = 0;
+    for (const auto& bin : group["bins"]) {
+      counted += bin["count"].get<std::size_t>();
+      if (bin["count"].get<std::size_t>() > 0)
+        gap += bin["count"].get<double>() *
+               std::abs(bin["positive_rate"].get<double>() - bin["mean_probability"].get<double>());
+    }
+    EXPECT_EQ(counted, group["grasps"].get<std::size_t>()) << group["name"];
+    ASSERT_GT(counted, 0u) << group["name"];
+    EXPECT_NEAR(group["expected_calibration_error"].get<double>(), gap / counted, 1e-9);
+  }
+  EXPECT_EQ(calibration["groups"][2]["name"], "far");
+  EXPECT_LT(calibration["groups"][2]["held"].get<double>(),
+            0.05 * calibration["groups"][2]["grasps"].get<double>());
+  EXPECT_EQ(testing::read_bytes(*dir_ / "evaluation/stability_reliability.png").substr(1, 3),
+            "PNG");
   ASSERT_EQ(testing::run_graspflow(
                 fmt::format("train vae --objects {} --shards {} --config {} "
                             "--out {} -q",
