@@ -128,3 +128,19 @@ snapshots:
   grasps: 12
   width: 480
   height: 360
+# Coverage beside success (bench/include/graspflow/bench/coverage.h): per object, a reference of
+# reference_candidates candidates from the labeler's sampler (these candidates settings, as in
+# configs/label.yaml), judged like the samples; a grasp's coverage neighbourhood is radius_m
+# between pad centres and angle_deg of rotation (a turn by pi about the approach axis is the
+# same grasp).
+coverage:
+  enabled: true
+  reference_candidates: 2000
+  radius_m: 0.02
+  angle_deg: 30
+  candidates:
+    antipodal_fraction: 0.5
+    rolls: 12
+    max_width_m: 0.08
+    uniform_margin_m: 0.02
+    max_attempts: 200

@@ -4,3 +4,5 @@ grasps_per_object: 40
 models:
   stability: out/quick/models/stability.pt
   vae: out/quick/models/vae.pt
+coverage:
+  reference_candidates: 600  # a smaller reference for the small pipeline (default 2000)

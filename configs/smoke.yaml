@@ -18,3 +18,6 @@ snapshots:
   grasps: 8
   width: 320
   height: 240
+coverage:
+  # A small reference keeps the smoke run short (the default: 2000 candidates per object).
+  reference_candidates: 240

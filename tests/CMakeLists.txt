@@ -34,7 +34,7 @@ graspflow_test(sim_shard_tools_tests SOURCES sim_shard_tools_test.cc
 graspflow_test(sim_render_tests SOURCES sim_render_test.cc LIBS graspflow_render USES_TOOL)
 graspflow_test(sim_trace_tests SOURCES sim_trace_test.cc LIBS graspflow_render USES_TOOL)
 graspflow_test(bench_sampler_tests SOURCES bench_sampler_test.cc LIBS graspflow_bench)
-graspflow_test(bench_report_tests SOURCES bench_report_test.cc
+graspflow_test(bench_report_tests SOURCES bench_report_test.cc bench_coverage_test.cc
                LIBS graspflow_bench nlohmann_json::nlohmann_json)
 graspflow_test(refine_tests SOURCES refine_panda_test.cc refine_test.cc refine_cli_test.cc
                LIBS graspflow_refine USES_TOOL)

@@ -469,7 +469,7 @@ TEST(BenchReport, JsonHasTheDocumentedKeys) {
   write_results_json(dir / "results.json", hand_made_report());
   const auto j = nlohmann::json::parse(read_bytes(dir / "results.json"));
   EXPECT_EQ(j.at("schema"), "graspflow.bench");
-  EXPECT_EQ(j.at("schema_version"), 1);
+  EXPECT_EQ(j.at("schema_version"), 2);
   EXPECT_EQ(j.at("seed"), 7);
   EXPECT_EQ(j.at("config"), "iterations: 50\n");
   for (const char* key : {"graspflow", "project_revision", "hdf5"})
@@ -503,8 +503,10 @@ TEST(BenchReport, CsvHasHeaderOneLinePerRowAndQuotes) {
   EXPECT_EQ(lines[0],
             "object,category,sampler,method,classifiers,grasps,stable_before,stable_after,"
             "success_before,success_after,executable_after,stable_executable_after,"
-            "relative_improvement,value_evaluations,gradient_evaluations,cost_units,budget_cost_units,wall_s,"
-            "budget_wall_s,note,skipped");
+            "relative_improvement,value_evaluations,gradient_evaluations,cost_units,budget_cost_"
+            "units,wall_s,"
+            "budget_wall_s,note,skipped,reference_held,reference_successes,coverage_before,"
+            "coverage_after,distinct_before,distinct_after");
   EXPECT_EQ(lines[1].rfind("o1,mug,vae,kl,S,100,10,20,10,20,7,,2,", 0), 0u) << lines[1];
   // -1 and absent relative improvement are empty cells; the note is quoted, quotes doubled.
   EXPECT_NE(lines[2].find(",\"has, comma and \"\"quote\"\"\",false"), std::string::npos)
@@ -516,7 +518,7 @@ TEST(BenchReport, CsvHasHeaderOneLinePerRowAndQuotes) {
   with_nan[0].wall_s = std::numeric_limits<double>::quiet_NaN();
   write_results_csv(dir / "nan.csv", with_nan);
   const std::string text = read_bytes(dir / "nan.csv");
-  EXPECT_NE(text.find("\no1,mug,vae,kl,S,100,10,20,10,20,7,,2,0,0,100,0,,0,,false\n"),
+  EXPECT_NE(text.find("\no1,mug,vae,kl,S,100,10,20,10,20,7,,2,0,0,100,0,,0,,false,,,,,,\n"),
             std::string::npos)
       << text;
 }
@@ -549,6 +551,83 @@ TEST(BenchReport, MarkdownHasTheTables) {
   EXPECT_EQ(one_md.find("| vae | S | kl | logd |"), std::string::npos);
 }
 
+// Coverage on the S kl rows of the hand-made benchmark (the other rows have none):
+//   object             o1    o2    o3    o4    o5
+//   reference          40    30    20    10     0  (held: 40 each)
+//   coverage before   0.1   0.2   0.3   0.4     -  (o5: no reference grasp)
+//   coverage after    0.5   0.6   0.7   0.8     -
+//   distinct before     5     5     2     2     0  = 14 of 29 successes
+//   distinct after      2     2     2     2     2  = 10 of 62
+std::vector<BenchRow> rows_with_coverage() {
+  std::vector<BenchRow> rows = hand_made_rows();
+  for (int i = 0; i < 5; ++i) {
+    BenchRow& r = rows[static_cast<std::size_t>(i)];
+    r.reference_held = 40;
+    r.reference_successes = 40 - 10 * i;
+    if (i < 4) {
+      r.coverage_before = 0.1 * (i + 1);
+      r.coverage_after = 0.5 + 0.1 * i;
+    }
+    r.distinct_before = r.success_before / 2;
+    r.distinct_after = 2;
+  }
+  return rows;
+}
+
+TEST(BenchReport, CoverageSummaryLeavesObjectsWithoutReferenceOut) {
+  const auto groups = summarize_groups(rows_with_coverage());
+  const GroupSummary& kl = groups[0];
+  ASSERT_EQ(kl.method, "kl");
+  EXPECT_EQ(kl.coverage_before.n, 4u);
+  EXPECT_NEAR(kl.coverage_before.median, 0.25, 1e-12);
+  EXPECT_NEAR(kl.coverage_before.q1, 0.175, 1e-12);
+  EXPECT_NEAR(kl.coverage_after.median, 0.65, 1e-12);
+  EXPECT_EQ(kl.objects_without_reference, std::vector<std::string>{"o5"});
+  EXPECT_EQ(kl.distinct_before, 14);
+  EXPECT_EQ(kl.distinct_after, 10);
+  // No coverage computed: -1 and empty summaries.
+  EXPECT_EQ(groups[1].distinct_after, -1);
+  EXPECT_EQ(groups[1].coverage_after.n, 0u);
+  EXPECT_TRUE(groups[1].objects_without_reference.empty());
+}
+
+TEST(BenchReport, CoverageInJsonCsvAndMarkdown) {
+  TempDir dir;
+  BenchReport report = hand_made_report();
+  report.rows = rows_with_coverage();
+  write_results_json(dir / "results.json", report);
+  const auto j = nlohmann::json::parse(read_bytes(dir / "results.json"));
+  EXPECT_EQ(j["rows"][1].at("reference_successes"), 30);
+  EXPECT_EQ(j["rows"][0].at("reference_held"), 40);
+  EXPECT_DOUBLE_EQ(j["rows"][1].at("coverage_after").get<double>(), 0.6);
+  EXPECT_TRUE(j["rows"][4].at("coverage_after").is_null());  // o5: no reference grasp
+  EXPECT_TRUE(j["rows"][5].at("distinct_after").is_null());  // not computed
+  EXPECT_NEAR(j["summary"][0]["coverage_after"]["median"].get<double>(), 0.65, 1e-12);
+  EXPECT_EQ(j["summary"][0]["distinct_before"], 14);
+  EXPECT_EQ(j["summary"][0]["objects_without_reference"], nlohmann::json::array({"o5"}));
+  EXPECT_TRUE(j["summary"][1]["distinct_after"].is_null());
+
+  write_results_csv(dir / "results.csv", report.rows);
+  const std::string csv = read_bytes(dir / "results.csv");
+  EXPECT_NE(csv.find(",false,40,30,0.2,0.6,5,2\n"), std::string::npos) << csv;  // o2 kl
+  EXPECT_NE(csv.find(",false,40,0,,,0,2\n"), std::string::npos) << csv;         // o5 kl
+
+  write_markdown_report(dir / "report.md", report);
+  const std::string md = read_bytes(dir / "report.md");
+  EXPECT_NE(md.find("## Coverage"), std::string::npos) << md;
+  EXPECT_NE(md.find("| vae | S | before | 5.8 % | 0.25 [0.175, 0.325] | 4 | 14 / 29 |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| vae | S | kl | 12.4 % | 0.65 [0.575, 0.725] | 4 | 10 / 62 |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| `o2` | 40 | 30 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("left out of the medians: `o5` (S)."), std::string::npos) << md;
+  // Without coverage the section is not there.
+  write_markdown_report(dir / "plain.md", hand_made_report());
+  EXPECT_EQ(read_bytes(dir / "plain.md").find("## Coverage"), std::string::npos);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Plots
 
@@ -569,6 +648,7 @@ TEST(BenchReportPlots, BoxPlotIsAPngThatDecodes) {
   EXPECT_EQ(read_bytes(png).substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
   for (const auto& entry : fs::directory_iterator(dir / "plots"))
     EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "plots" / "coverage.png")) << "no coverage in these rows";
   std::string out;
   ASSERT_EQ(run("/usr/bin/python3 -c \"import matplotlib.image as m; print(m.imread('" +
                     png.string() + "').shape)\"",
@@ -579,6 +659,23 @@ TEST(BenchReportPlots, BoxPlotIsAPngThatDecodes) {
   ASSERT_TRUE(std::regex_search(out, m, std::regex(R"(\((\d+), (\d+), (\d+)\))"))) << out;
   EXPECT_GT(std::stoi(m[1]), 0);
   EXPECT_GT(std::stoi(m[2]), 0);
+}
+
+TEST(BenchReportPlots, CoveragePlotIsAPngWhenTheRowsHoldCoverage) {
+  TempDir dir;
+  BenchReport report = hand_made_report();
+  report.rows = rows_with_coverage();
+  write_results_json(dir / "results.json", report);
+  write_plots(dir / "results.json", dir / "plots");
+  const fs::path png = dir / "plots" / "coverage.png";
+  ASSERT_TRUE(fs::exists(png));
+  EXPECT_EQ(read_bytes(png).substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+  std::string out;
+  EXPECT_EQ(run("/usr/bin/python3 -c \"import matplotlib.image as m; assert m.imread('" +
+                    png.string() + "').shape[0] > 100\"",
+                &out),
+            0)
+      << out;
 }
 
 TEST(BenchReportPlots, BadJsonFailsAndNamesTheFile) {

@@ -3,7 +3,9 @@
 // the thresholds and the output-folder rules hold.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "graspflow/bench/benchmark.h"
@@ -23,6 +25,26 @@ TEST(BenchConfigFiles, ShippedConfigEqualsTheDefaultsAndTheOthersLoad) {
   bench::BenchConfig no_flow;
   no_flow.methods = {"mh"};
   EXPECT_THROW(bench::check_bench_config(no_flow), Error) << "MH needs the flow's budget";
+}
+
+TEST(BenchConfigFiles, BadCoverageValuesNameTheKey) {
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {"coverage:\n  radius_m: 0\n", "radius_m"},
+      {"coverage:\n  angle_deg: 0\n", "angle_deg"},
+      {"coverage:\n  angle_deg: 181\n", "angle_deg"},
+      {"coverage:\n  reference_candidates: 0\n", "reference_candidates"},
+      {"coverage:\n  candidates:\n    rolls: 0\n", "rolls"},
+      {"coverage:\n  radius: 0.02\n", "radius"}};
+  for (const auto& [text, key] : cases) {
+    bench::BenchConfig config;
+    try {
+      load_config_text(text, "bad.yaml", config);
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("bad.yaml"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << key << ": " << e.what();
+    }
+  }
 }
 
 class SmokeBench : public ::testing::Test {
@@ -64,7 +86,7 @@ TEST_F(SmokeBench, RunsWritesAParsableReportAndMatchesCompute) {
   std::string err, out;
   ASSERT_EQ(run_graspflow(bench_args("report"), &err, &out), 0) << err << out;
   const fs::path report = *dir_ / "report";
-  for (const char* f : {"results.json", "results.csv", "report.md", "boxplots.png",
+  for (const char* f : {"results.json", "results.csv", "report.md", "boxplots.png", "coverage.png",
                         "snapshot_before.png", "snapshot_after.png", "config.yaml"})
     EXPECT_TRUE(fs::exists(report / f)) << f;
   const auto json = nlohmann::json::parse(read_bytes(report / "results.json"));
@@ -82,6 +104,34 @@ TEST_F(SmokeBench, RunsWritesAParsableReportAndMatchesCompute) {
     EXPECT_LE(r["stable_after"].get<std::int64_t>(), r["grasps"].get<std::int64_t>());
     EXPECT_LE(r["success_before"].get<std::int64_t>(), r["stable_before"].get<std::int64_t>());
   }
+  // Coverage: in [0, 1], defined exactly when the object has a reference grasp; distinct
+  // successes at most the successes; the object's held reference the same in all its rows.
+  std::map<std::string, std::int64_t> held;
+  for (const auto& r : json["rows"]) {
+    const auto reference = r["reference_successes"].get<std::int64_t>();
+    const auto reference_held = r["reference_held"].get<std::int64_t>();
+    EXPECT_LE(reference, reference_held) << r.dump();
+    EXPECT_LE(reference_held, 240) << "configs/smoke.yaml's reference_candidates";
+    const auto [it, added] = held.emplace(r["object"].get<std::string>(), reference_held);
+    EXPECT_EQ(it->second, reference_held) << r.dump();
+    std::vector<const char*> phases{"before"};
+    if (!r["skipped"].get<bool>()) phases.push_back("after");
+    for (const std::string phase : phases) {
+      const auto& c = r["coverage_" + phase];
+      EXPECT_EQ(c.is_null(), reference == 0) << phase << " " << r.dump();
+      if (!c.is_null()) {
+        EXPECT_GE(c.get<double>(), 0.0) << r.dump();
+        EXPECT_LE(c.get<double>(), 1.0) << r.dump();
+      }
+      const auto distinct = r["distinct_" + phase].get<std::int64_t>();
+      EXPECT_GE(distinct, 0);
+      EXPECT_LE(distinct, r["success_" + phase].get<std::int64_t>()) << r.dump();
+      EXPECT_EQ(distinct == 0, r["success_" + phase].get<std::int64_t>() == 0) << r.dump();
+    }
+  }
+  EXPECT_TRUE(std::any_of(held.begin(), held.end(), [](const auto& h) { return h.second > 0; }))
+      << "no object has a held reference grasp";
+  EXPECT_EQ(json["schema_version"], 2);
   const std::string csv = read_bytes(report / "results.csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')).find("object,category,sampler,method,classifiers"), 0u)
       << csv.substr(0, 200);
@@ -94,7 +144,12 @@ TEST_F(SmokeBench, RunsWritesAParsableReportAndMatchesCompute) {
                                     (report / "snapshot_after.png").string())
                             .c_str()),
             0);
-  EXPECT_NE(read_bytes(report / "report.md").find("| vae | S | kl |"), std::string::npos);
+  const std::string md = read_bytes(report / "report.md");
+  EXPECT_NE(md.find("| vae | S | kl |"), std::string::npos);
+  EXPECT_NE(md.find("## Coverage"), std::string::npos);
+  EXPECT_NE(md.find("| vae | S | before |"), std::string::npos);
+  EXPECT_NE(md.find("![coverage](coverage.png)"), std::string::npos);
+  EXPECT_EQ(read_bytes(report / "coverage.png").substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
 
   // The same folder again is refused without --force; nothing else is left behind.
   EXPECT_EQ(run_graspflow(bench_args("report"), &err), 1);

@@ -9,11 +9,14 @@
 #include <cstdio>
 #include <map>
 #include <memory>
+#include <numbers>
 #include <optional>
 
+#include "graspflow/bench/coverage.h"
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/progress.h"
+#include "graspflow/core/rng.h"
 #include "graspflow/learn/models.h"
 #include "graspflow/refine/execution.h"
 #include "graspflow/refine/handover.h"
@@ -55,7 +58,26 @@ std::vector<const sim::ObjectModel*> select_objects(const std::vector<sim::Objec
 // The judge: shake test, and the executability and handover tests of the classifier sets.
 struct Judged {
   std::vector<std::uint8_t> stable, executable, handover_ok;
+
+  // Whether grasp i meets the success criterion of classifier set `set`.
+  bool success(std::size_t i, const std::string& set) const {
+    return stable[i] && (set == "S" || executable[i]) && (set != "S+E+H" || handover_ok[i]);
+  }
+  std::int64_t successes(const std::string& set) const {
+    std::int64_t n = 0;
+    for (std::size_t i = 0; i < stable.size(); ++i) n += success(i, set);
+    return n;
+  }
+  std::vector<Pose> successful(const std::vector<Pose>& X, const std::string& set) const {
+    std::vector<Pose> out;
+    for (std::size_t i = 0; i < X.size(); ++i)
+      if (success(i, set)) out.push_back(X[i]);
+    return out;
+  }
 };
+
+// The stream of the coverage reference's candidate seed (ASCII "coverage").
+constexpr std::uint64_t kReferenceStream = 0x636f766572616765;
 
 struct ObjectContext {
   const sim::ObjectModel* object = nullptr;
@@ -161,7 +183,15 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
   sim::LabelConfig label;
   label.world = config.judge.world;
   label.shake = config.judge.shake;
+  // The labeler's own candidates are the coverage reference (label_range); the judged samples
+  // and refined grasps are given poses (label_poses), which these fields do not affect.
+  const BenchCoverage& cov = config.coverage;
+  const double cov_angle_rad = cov.angle_deg * std::numbers::pi / 180;
+  label.seed = Rng(config.seed, {kReferenceStream}).next_u64();
+  label.grasps_per_object = cov.reference_candidates;
+  label.candidates = cov.candidates;
   sim::Labeler labeler(judged_objects, label);
+  double reference_s = 0;
   const refine::ExecutionClassifier execution(config.execution);
 
   // The runs to do, for the progress display.
@@ -190,23 +220,32 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
                                                                  *ctx.handle_O)
                      : std::nullopt;
 
-    auto judge = [&](const std::vector<Pose>& X) {
+    auto judge_records = [&](const std::vector<sim::GraspRecord>& records) {
       Judged j;
-      const auto records = labeler.label_poses(ctx.labeler_index, X);
-      for (std::size_t i = 0; i < X.size(); ++i) {
-        j.stable.push_back(records[i].result.outcome == sim::Outcome::kHeld);
-        const auto s = execution.solve(refine::ExecutionClassifier::flange_pose(X[i], ctx.obs));
+      for (const sim::GraspRecord& r : records) {
+        j.stable.push_back(r.result.outcome == sim::Outcome::kHeld);
+        const auto s = execution.solve(refine::ExecutionClassifier::flange_pose(r.X_OG, ctx.obs));
         j.executable.push_back(s.reachable && s.w >= config.execution.w_th);
-        j.handover_ok.push_back(handover ? handover->logit(X[i], ctx.obs) > 0 : 0);
+        j.handover_ok.push_back(handover ? handover->logit(r.X_OG, ctx.obs) > 0 : 0);
       }
       return j;
     };
-    auto successes = [](const Judged& j, const std::string& set) {
-      std::int64_t n = 0;
-      for (std::size_t i = 0; i < j.stable.size(); ++i)
-        n += j.stable[i] && (set == "S" || j.executable[i]) && (set != "S+E+H" || j.handover_ok[i]);
-      return n;
+    auto judge = [&](const std::vector<Pose>& X) {
+      return judge_records(labeler.label_poses(ctx.labeler_index, X));
     };
+
+    // The coverage reference: the labeler's candidates for this object, judged.
+    std::vector<Pose> X_reference;
+    Judged reference;
+    if (cov.enabled) {
+      progress.set_label(fmt::format("bench {} reference", ctx.object->name));
+      const auto reference_start = Clock::now();
+      const auto per_object = static_cast<std::uint64_t>(cov.reference_candidates);
+      const auto records = labeler.label_range(oi * per_object, (oi + 1) * per_object);
+      for (const sim::GraspRecord& r : records) X_reference.push_back(r.X_OG);
+      reference = judge_records(records);
+      reference_s += seconds_since(reference_start);
+    }
 
     for (std::size_t si = 0; si < config.samplers.size(); ++si) {
       const std::string& sampler = config.samplers[si];
@@ -228,6 +267,15 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
                                     sampler, X0.size(), n));
 
       for (const std::string& set : config.classifier_sets) {
+        std::vector<Pose> reference_set;
+        std::optional<double> coverage_before;
+        std::int64_t distinct_before = -1;
+        if (cov.enabled) {
+          reference_set = reference.successful(X_reference, set);
+          const std::vector<Pose> ok = before.successful(X0, set);
+          coverage_before = coverage(reference_set, ok, cov.radius_m, cov_angle_rad);
+          distinct_before = distinct_count(ok, cov.radius_m, cov_angle_rad);
+        }
         auto row_base = [&] {
           BenchRow row;
           row.object = ctx.object->name;
@@ -235,8 +283,14 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
           row.sampler = sampler;
           row.classifiers = set;
           row.grasps = static_cast<std::int64_t>(X0.size());
-          row.stable_before = successes(before, "S");
-          row.success_before = successes(before, set);
+          row.stable_before = before.successes("S");
+          row.success_before = before.successes(set);
+          if (cov.enabled) {
+            row.reference_held = reference.successes("S");
+            row.reference_successes = static_cast<std::int64_t>(reference_set.size());
+            row.coverage_before = coverage_before;
+            row.distinct_before = distinct_before;
+          }
           return row;
         };
         if (set == "S+E+H" && !ctx.handle_O) {
@@ -317,8 +371,13 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
           }
           const refine::RefineResult r = refine::refine(X0, classifiers, ctx.obs, ro);
           const Judged after = judge(r.X_OG);
-          row.stable_after = successes(after, "S");
-          row.success_after = successes(after, set);
+          row.stable_after = after.successes("S");
+          row.success_after = after.successes(set);
+          if (cov.enabled) {
+            const std::vector<Pose> ok = after.successful(r.X_OG, set);
+            row.coverage_after = coverage(reference_set, ok, cov.radius_m, cov_angle_rad);
+            row.distinct_after = distinct_count(ok, cov.radius_m, cov_angle_rad);
+          }
           // Executability after refinement for every set, so S can be compared with S+E.
           row.executable_after = row.stable_executable_after = 0;
           for (std::size_t i = 0; i < after.executable.size(); ++i) {
@@ -410,6 +469,14 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
       {"objects with no success before", config.zero_before == "exclude"
                                              ? "excluded from medians and tests (listed)"
                                              : "counted as (after + 1) / (before + 1)"},
+      {"coverage",
+       cov.enabled
+           ? fmt::format("reference of {} candidates per object from the labeler's sampler, "
+                         "judged as the samples ({:.0f} s in all); same grasp: pad centres "
+                         "within {} cm and rotation within {} deg, a turn by pi about the "
+                         "approach axis being the same grasp",
+                         cov.reference_candidates, reference_s, 100 * cov.radius_m, cov.angle_deg)
+           : "not computed (coverage.enabled: false)"},
       {"models", fmt::format("{}, {}", config.models.stability, config.models.vae)},
       {"threads", std::to_string(options.threads)},
       {"wall time", fmt::format("{:.0f} s", outcome.wall_s)},
@@ -424,6 +491,7 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
   write_results_csv(fs::path(temp) / "results.csv", report.rows);
   write_plots(fs::path(temp) / "results.json", temp);
   report.images.insert(report.images.begin(), "boxplots.png");
+  if (cov.enabled) report.images.insert(report.images.begin() + 1, "coverage.png");
   write_markdown_report(fs::path(temp) / "report.md", report);
   outcome.report = std::move(report);
   return outcome;

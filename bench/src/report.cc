@@ -51,6 +51,7 @@ std::size_t index_of(std::vector<Key>& keys, const Key& key) {
 
 Json number(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 Json number(const std::optional<double>& v) { return v ? number(*v) : Json(nullptr); }
+Json count(std::int64_t v) { return v < 0 ? Json(nullptr) : Json(v); }  // -1: not computed
 
 Json to_json(const Summary& s) {
   return {{"n", s.n},           {"median", number(s.median)}, {"q1", number(s.q1)},
@@ -86,7 +87,13 @@ Json to_json(const BenchRow& r) {
           {"wall_s", number(r.wall_s)},
           {"budget_wall_s", number(r.budget_wall_s)},
           {"note", r.note},
-          {"skipped", r.skipped}};
+          {"skipped", r.skipped},
+          {"reference_held", count(r.reference_held)},
+          {"reference_successes", count(r.reference_successes)},
+          {"coverage_before", number(r.coverage_before)},
+          {"coverage_after", number(r.coverage_after)},
+          {"distinct_before", count(r.distinct_before)},
+          {"distinct_after", count(r.distinct_after)}};
 }
 
 Json to_json(const GroupSummary& g) {
@@ -102,7 +109,12 @@ Json to_json(const GroupSummary& g) {
           {"success_before", g.success_before},
           {"success_after", g.success_after},
           {"success_rate_before", number(g.success_rate_before)},
-          {"success_rate_after", number(g.success_rate_after)}};
+          {"success_rate_after", number(g.success_rate_after)},
+          {"coverage_before", to_json(g.coverage_before)},
+          {"coverage_after", to_json(g.coverage_after)},
+          {"objects_without_reference", g.objects_without_reference},
+          {"distinct_before", count(g.distinct_before)},
+          {"distinct_after", count(g.distinct_after)}};
 }
 
 Json to_json(const Comparison& c) {
@@ -143,6 +155,8 @@ std::string csv_field(const std::string& s) {
 
 // Absent or undefined numbers are empty cells.
 std::string csv_number(double v) { return std::isfinite(v) ? fmt::format("{}", v) : ""; }
+std::string csv_number(const std::optional<double>& v) { return v ? csv_number(*v) : ""; }
+std::string csv_count(std::int64_t v) { return v < 0 ? "" : fmt::format("{}", v); }
 
 std::string md(const std::string& s) {  // a Markdown table cell: a '|' would end the cell
   std::string out;
@@ -161,6 +175,77 @@ std::string median_range(std::vector<double> v) {
   if (v.empty()) return "n/a";
   std::sort(v.begin(), v.end());
   return fmt::format("{} [{}, {}]", g3(quantile_sorted(v, 0.5)), g3(v.front()), g3(v.back()));
+}
+
+// The coverage tables (README "Refinement benchmark"); empty when no row has coverage.
+std::string coverage_markdown(const std::vector<GroupSummary>& groups,
+                              const std::vector<BenchRow>& rows) {
+  if (std::none_of(rows.begin(), rows.end(),
+                   [](const BenchRow& r) { return r.reference_successes >= 0; }))
+    return "";
+  std::string out =
+      "\n## Coverage\n\n"
+      "Per object, the share of its reference grasps (shake-tested candidates of the labeler's "
+      "sampler that meet the row's criterion) that some successful grasp reaches, the same grasp "
+      "being as in the coverage setting above: median [q1, q3] across the objects with a "
+      "reference grasp. Distinct: the successful grasps left when each one that is the same "
+      "grasp as an earlier kept one is dropped, summed over objects, against the successes. A "
+      "method that gains success by collapsing its grasps onto a few shows lower coverage and "
+      "few distinct grasps.\n\n"
+      "| sampler | classifiers | method | success rate | coverage median [q1, q3] | objects | "
+      "distinct / successes |\n"
+      "|---|---|---|---|---|---:|---|\n";
+  const auto line = [&](const GroupSummary& g, const std::string& method, double rate,
+                        const Summary& c, std::int64_t distinct, std::int64_t successes) {
+    out += fmt::format("| {} | {} | {} | {} | {} [{}, {}] | {} | {} / {} |\n", md(g.sampler),
+                       md(g.classifiers), md(method), percent(rate), g3(c.median), g3(c.q1),
+                       g3(c.q3), c.n, distinct < 0 ? "n/a" : std::to_string(distinct), successes);
+  };
+  std::vector<Setting> settings;  // "before" once per sampler and classifier set
+  for (const GroupSummary& g : groups) {
+    const std::size_t before = settings.size();
+    index_of(settings, Setting{g.sampler, g.classifiers});
+    if (settings.size() > before)
+      line(g, "before", g.success_rate_before, g.coverage_before, g.distinct_before,
+           g.success_before);
+    line(g, g.method, g.success_rate_after, g.coverage_after, g.distinct_after, g.success_after);
+  }
+
+  // The reference per object: held, and meeting each classifier set's criterion.
+  std::vector<std::string> objects, sets;
+  std::map<std::string, std::int64_t> held;
+  std::map<std::pair<std::string, std::string>, std::int64_t> reference;
+  for (const BenchRow& r : rows) {
+    if (r.reference_successes < 0) continue;
+    index_of(objects, r.object);
+    index_of(sets, r.classifiers);
+    held[r.object] = r.reference_held;
+    reference[{r.object, r.classifiers}] = r.reference_successes;
+  }
+  out +=
+      "\nReference grasps per object: held in the shake test, and meeting each classifier "
+      "set's criterion (the coverage reference).\n\n| object | held |";
+  for (const std::string& set : sets) out += fmt::format(" {} |", md(set));
+  out += "\n|---|---:|";
+  for (std::size_t i = 0; i < sets.size(); ++i) out += "---:|";
+  out += "\n";
+  std::vector<std::string> without;
+  for (const std::string& object : objects) {
+    out += fmt::format("| `{}` | {} |", object, held[object]);
+    for (const std::string& set : sets) {
+      const auto it = reference.find({object, set});
+      out += it == reference.end() ? std::string(" |") : fmt::format(" {} |", it->second);
+      if (it != reference.end() && it->second == 0)
+        without.push_back(fmt::format("`{}` ({})", object, set));
+    }
+    out += "\n";
+  }
+  out += without.empty() ? "\nEvery object has a reference grasp.\n"
+                         : fmt::format(
+                               "\nNo reference grasp, so coverage undefined and left out of the "
+                               "medians: {}.\n",
+                               fmt::join(without, ", "));
+  return out;
 }
 
 }  // namespace
@@ -186,7 +271,10 @@ std::vector<GroupSummary> summarize_groups(const std::vector<BenchRow>& rows) {
   require_unique_rows(rows);
   std::vector<std::tuple<std::string, std::string, std::string>> keys;
   std::vector<GroupSummary> groups;
-  std::vector<std::vector<double>> values;
+  std::vector<std::vector<double>> values, covered_before, covered_after;
+  const auto add_count = [](std::int64_t& sum, std::int64_t v) {
+    if (v >= 0) sum = std::max<std::int64_t>(sum, 0) + v;
+  };
   for (const BenchRow& r : rows) {
     const std::size_t i = index_of(keys, {r.sampler, r.classifiers, r.method});
     if (i == groups.size()) {
@@ -195,6 +283,8 @@ std::vector<GroupSummary> summarize_groups(const std::vector<BenchRow>& rows) {
       added.classifiers = r.classifiers;
       added.method = r.method;
       values.emplace_back();
+      covered_before.emplace_back();
+      covered_after.emplace_back();
     }
     GroupSummary& g = groups[i];
     if (r.skipped) {
@@ -204,6 +294,11 @@ std::vector<GroupSummary> summarize_groups(const std::vector<BenchRow>& rows) {
     g.grasps += r.grasps;
     g.success_before += r.success_before;
     g.success_after += r.success_after;
+    add_count(g.distinct_before, r.distinct_before);
+    add_count(g.distinct_after, r.distinct_after);
+    if (r.reference_successes == 0) g.objects_without_reference.push_back(r.object);
+    if (r.coverage_before) covered_before[i].push_back(*r.coverage_before);
+    if (r.coverage_after) covered_after[i].push_back(*r.coverage_after);
     if (r.relative_improvement) {
       values[i].push_back(*r.relative_improvement);
     } else {
@@ -213,6 +308,8 @@ std::vector<GroupSummary> summarize_groups(const std::vector<BenchRow>& rows) {
   for (std::size_t i = 0; i < groups.size(); ++i) {
     GroupSummary& g = groups[i];
     g.relative_improvement = summarize(values[i]);
+    g.coverage_before = summarize(covered_before[i]);
+    g.coverage_after = summarize(covered_after[i]);
     g.objects_used = values[i].size();
     g.objects_excluded = g.excluded_objects.size();
     g.success_rate_before = ratio(static_cast<double>(g.success_before), g.grasps);
@@ -340,7 +437,9 @@ void write_results_csv(const std::filesystem::path& path, const std::vector<Benc
       "object,category,sampler,method,classifiers,grasps,stable_before,stable_after,"
       "success_before,success_after,executable_after,stable_executable_after,"
       "relative_improvement,value_evaluations,"
-      "gradient_evaluations,cost_units,budget_cost_units,wall_s,budget_wall_s,note,skipped\n";
+      "gradient_evaluations,cost_units,budget_cost_units,wall_s,budget_wall_s,note,skipped,"
+      "reference_held,reference_successes,coverage_before,coverage_after,distinct_before,"
+      "distinct_after\n";
   for (const BenchRow& r : rows) {
     const std::string executable =
         r.executable_after < 0 ? "" : fmt::format("{}", r.executable_after);
@@ -348,12 +447,15 @@ void write_results_csv(const std::filesystem::path& path, const std::vector<Benc
         r.stable_executable_after < 0 ? "" : fmt::format("{}", r.stable_executable_after);
     const std::string ri = r.relative_improvement ? csv_number(*r.relative_improvement) : "";
     out += fmt::format(
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_field(r.object),
-        csv_field(r.category), csv_field(r.sampler), csv_field(r.method), csv_field(r.classifiers),
-        r.grasps, r.stable_before, r.stable_after, r.success_before, r.success_after, executable,
-        stable_executable, ri, r.value_evaluations, r.gradient_evaluations, csv_number(r.cost_units),
-        csv_number(r.budget_cost_units), csv_number(r.wall_s), csv_number(r.budget_wall_s),
-        csv_field(r.note), r.skipped ? "true" : "false");
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+        csv_field(r.object), csv_field(r.category), csv_field(r.sampler), csv_field(r.method),
+        csv_field(r.classifiers), r.grasps, r.stable_before, r.stable_after, r.success_before,
+        r.success_after, executable, stable_executable, ri, r.value_evaluations,
+        r.gradient_evaluations, csv_number(r.cost_units), csv_number(r.budget_cost_units),
+        csv_number(r.wall_s), csv_number(r.budget_wall_s), csv_field(r.note),
+        r.skipped ? "true" : "false", csv_count(r.reference_held), csv_count(r.reference_successes),
+        csv_number(r.coverage_before), csv_number(r.coverage_after), csv_count(r.distinct_before),
+        csv_count(r.distinct_after));
   }
   write_file_atomically(path, out);
 }
@@ -382,6 +484,8 @@ void write_markdown_report(const std::filesystem::path& path, const BenchReport&
                        g3(s.q1), g3(s.q3), g3(s.mean), g3(s.sd), percent(g.success_rate_before),
                        percent(g.success_rate_after), g.objects_excluded);
   }
+
+  out += coverage_markdown(groups, report.rows);
 
   out += fmt::format(
       "\n## Method comparisons\n\n"

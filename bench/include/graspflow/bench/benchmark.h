@@ -19,6 +19,15 @@
 // default, deterministic) or the flow's wall time (mh_match: time). The gradient baseline runs
 // gradient_iterations (by default the flow's, hence the same cost).
 //
+// Coverage (coverage.h; coverage: section): for each object, a reference set of
+// reference_candidates candidates from the labeler's candidate sampler (sim/candidates.h, the
+// one `graspflow label` uses, with the coverage.candidates settings), seeded by the bench seed's
+// own stream and the object's index in the run, judged by the same judge. For each row the
+// reference is the candidates that meet the row's criterion (held; held and executable; also
+// outside the handover radius), so that every classifier set can reach 1. coverage_before /
+// _after = share of the reference within radius_m and angle_deg of a successful grasp of the
+// samples / of the refined grasps; distinct_before / _after = distinct successful grasps.
+//
 // Every default is in configs/bench.yaml (a test checks it); configs/smoke.yaml is the CI smoke
 // benchmark and configs/paper.yaml the paper's scale.
 #pragma once
@@ -33,6 +42,7 @@
 #include "graspflow/core/config.h"
 #include "graspflow/learn/train.h"
 #include "graspflow/refine/config.h"
+#include "graspflow/sim/candidates.h"
 #include "graspflow/sim/object.h"
 #include "graspflow/sim/world.h"
 
@@ -99,6 +109,23 @@ struct BenchSnapshots {
   }
 };
 
+struct BenchCoverage {
+  bool enabled = true;
+  int reference_candidates = 2000;  // per object (ACRONYM's count)
+  double radius_m = 0.02;           // same grasp: pad centres at most this far apart ...
+  double angle_deg = 30;            // ... and rotated at most this much (coverage.h)
+  sim::CandidateConfig candidates;  // the reference's candidate sampler (configs/label.yaml's)
+
+  template <class V>
+  void visit(V& v) {
+    v("enabled", enabled);
+    v("reference_candidates", reference_candidates, in_range(1, 10000000));
+    v("radius_m", radius_m, positive());
+    v("angle_deg", angle_deg, Bounds{0.0, 180.0, true, false});
+    v.section("candidates", candidates);
+  }
+};
+
 struct BenchConfig {
   std::uint64_t seed = 1;
   int grasps_per_object = 200;  // the paper: 5000 (configs/paper.yaml)
@@ -125,6 +152,7 @@ struct BenchConfig {
   BenchJudge judge;
   BenchThresholds thresholds;
   BenchSnapshots snapshots;
+  BenchCoverage coverage;
 
   template <class V>
   void visit(V& v) {
@@ -150,6 +178,7 @@ struct BenchConfig {
     v.section("judge", judge);
     v.section("thresholds", thresholds);
     v.section("snapshots", snapshots);
+    v.section("coverage", coverage);
   }
 };
 

@@ -2,6 +2,12 @@
 // compute checks and the files (results.json, results.csv, report.md, boxplots.png) out.
 // Pure data: no LibTorch, no simulator.
 //
+// Coverage (coverage.h) beside success: per row, the share of the object's reference grasps
+// (shake-tested candidates of the labeler's sampler that meet the row's success criterion) that
+// a successful grasp reaches, before and after refinement, and the number of distinct successful
+// grasps. An object without a reference grasp has no coverage: it is left out of the coverage
+// medians and named.
+//
 // Relative improvement of an object (the paper's measure) = successful grasps after refinement /
 // successful grasps before, on the same grasps. An object with no success before has no ratio;
 // ZeroBefore says what to do with it:
@@ -41,6 +47,11 @@ struct BenchRow {
   double wall_s = 0, budget_wall_s = 0;
   std::string note;  // e.g. "skipped: no handle part"
   bool skipped = false;
+  // Coverage; -1 and empty: not computed (coverage disabled; after: skipped rows).
+  std::int64_t reference_held = -1;       // the object's reference candidates held (shake test)
+  std::int64_t reference_successes = -1;  // of those, meeting this row's criterion: the reference
+  std::optional<double> coverage_before, coverage_after;  // also empty with no reference grasp
+  std::int64_t distinct_before = -1, distinct_after = -1;
 };
 
 // Sets relative_improvement of every row that is not skipped from its success counts.
@@ -74,6 +85,11 @@ struct GroupSummary {
   std::vector<std::string> excluded_objects;
   std::int64_t grasps = 0, success_before = 0, success_after = 0;
   double success_rate_before = 0, success_rate_after = 0;  // NaN when grasps = 0
+  // Coverage across the objects that have one; objects run without a reference grasp are named.
+  // Distinct successes are summed over the objects run, as the successes are (-1: not computed).
+  Summary coverage_before, coverage_after;
+  std::vector<std::string> objects_without_reference;
+  std::int64_t distinct_before = -1, distinct_after = -1;
 };
 
 // Groups in order of first appearance. Fails on two rows for the same object in one group.
@@ -110,7 +126,7 @@ std::vector<ComputeCheck> compute_checks(const std::vector<BenchRow>& rows,
                                          const std::string& reference = "kl");
 
 inline constexpr const char* kBenchSchema = "graspflow.bench";
-inline constexpr int kBenchSchemaVersion = 1;
+inline constexpr int kBenchSchemaVersion = 2;  // 2: coverage fields (rows, summary)
 
 // The writers compute the summary, the comparisons (of report.method_pairs) and the compute
 // checks (against "kl") from report.rows.
@@ -119,17 +135,20 @@ inline constexpr int kBenchSchemaVersion = 1;
 // images. Field names are those of the structs above; NaN and absent values are null.
 void write_results_json(const std::filesystem::path& path, const BenchReport& report);
 // results.csv: a header naming BenchRow's fields in order, one line per row; absent values
-// (relative_improvement, executable_after = -1) are empty; fields with a comma, quote or line
-// break are quoted (RFC 4180).
+// (relative_improvement, executable_after = -1, coverage not computed) are empty; fields with a
+// comma, quote or line break are quoted (RFC 4180).
 void write_results_csv(const std::filesystem::path& path, const std::vector<BenchRow>& rows);
-// report.md: title, settings, summary, comparisons, compute, excluded and skipped objects, images.
+// report.md: title, settings, summary, coverage (when computed: success rate, median coverage and
+// distinct successes before and per method, the reference grasps per object), comparisons,
+// compute, excluded and skipped objects, images.
 void write_markdown_report(const std::filesystem::path& path, const BenchReport& report);
 
 // Runs tools/bench_plots.py with /usr/bin/python3 on `results_json`, writing
-// out_dir/boxplots.png (created if needed). The script is the source tree's unless the
-// environment variable GRASPFLOW_PLOT_SCRIPT names another. Fails with the script's exit status
-// and output if it fails, and says to run tools/install-deps when python3 or matplotlib is
-// missing.
+// out_dir/boxplots.png (created if needed), and out_dir/coverage.png (success rate against median
+// coverage, one point per method and sampler, before included) when the rows hold coverage. The
+// script is the source tree's unless the environment variable GRASPFLOW_PLOT_SCRIPT names another.
+// Fails with the script's exit status and output if it fails, and says to run tools/install-deps
+// when python3 or matplotlib is missing.
 void write_plots(const std::filesystem::path& results_json, const std::filesystem::path& out_dir);
 
 }  // namespace graspflow::bench
