@@ -558,6 +558,7 @@ TEST(BenchReport, MarkdownHasTheTables) {
 //   coverage after    0.5   0.6   0.7   0.8     -
 //   distinct before     5     5     2     2     0  = 14 of 29 successes
 //   distinct after      2     2     2     2     2  = 10 of 62
+// and the skipped S gradient row of o1 has an empty reference.
 std::vector<BenchRow> rows_with_coverage() {
   std::vector<BenchRow> rows = hand_made_rows();
   for (int i = 0; i < 5; ++i) {
@@ -571,6 +572,9 @@ std::vector<BenchRow> rows_with_coverage() {
     r.distinct_before = r.success_before / 2;
     r.distinct_after = 2;
   }
+  // A skipped row with an empty reference (as S+E+H without a handle): not reported as one.
+  rows[15].reference_held = 40;
+  rows[15].reference_successes = 0;
   return rows;
 }
 
@@ -589,6 +593,7 @@ TEST(BenchReport, CoverageSummaryLeavesObjectsWithoutReferenceOut) {
   EXPECT_EQ(groups[1].distinct_after, -1);
   EXPECT_EQ(groups[1].coverage_after.n, 0u);
   EXPECT_TRUE(groups[1].objects_without_reference.empty());
+  EXPECT_TRUE(groups[3].objects_without_reference.empty()) << "o1 gradient is skipped";
 }
 
 TEST(BenchReport, CoverageInJsonCsvAndMarkdown) {

@@ -216,7 +216,8 @@ std::string coverage_markdown(const std::vector<GroupSummary>& groups,
   std::map<std::string, std::int64_t> held;
   std::map<std::pair<std::string, std::string>, std::int64_t> reference;
   for (const BenchRow& r : rows) {
-    if (r.reference_successes < 0) continue;
+    // Skipped rows (e.g. S+E+H on an object without a handle) have no coverage to explain.
+    if (r.reference_successes < 0 || r.skipped) continue;
     index_of(objects, r.object);
     index_of(sets, r.classifiers);
     held[r.object] = r.reference_held;
