@@ -420,12 +420,11 @@ TEST_F(LearnCli, SmokeRecipeBeatsChanceOnUnseenObjects) {
                 &err, &out),
             0)
       << err;
-  ASSERT_EQ(testing::run_graspflow(
-                fmt::format("evaluate stability --objects {} --shards {} "
-                            "--config {} --model {} -q --out {}",
-                            path("objs"), path("shards"), path("train.yaml"), path("stability.pt"),
-                            path("evaluation")),
-                &err, &out),
+  ASSERT_EQ(testing::run_graspflow(fmt::format("evaluate stability --objects {} --shards {} "
+                                               "--config {} --model {} -q --out {}",
+                                               path("objs"), path("shards"), path("train.yaml"),
+                                               path("stability.pt"), path("evaluation")),
+                                   &err, &out),
             0)
       << err;
   std::smatch m;

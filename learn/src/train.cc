@@ -385,9 +385,9 @@ std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& con
         mean = features->elements()[1].toTensor();
         const torch::Tensor index = m.run_method("anchor_index", points, target).toTensor();
         anchors = points.index_select(0, index);
-        anchor_ce = anchor_ce - torch::log_softmax(features->elements()[2].toTensor(), 0)
-                                    .index_select(0, index)
-                                    .sum();
+        anchor_ce =
+            anchor_ce -
+            torch::log_softmax(features->elements()[2].toTensor(), 0).index_select(0, index).sum();
         stats = m.run_method("encode_at", f, mean, anchors, target).toTensor();
       } else {
         const auto code = m.run_method("cloud_code", points).toTuple();
