@@ -1,6 +1,7 @@
 // The learned models: metrics, pose gradients, TorchScript round trips, invariance, determinism,
 // overfitting a tiny set, a smoke training recipe end to end, and bad input.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <algorithm>
 #include <cmath>
@@ -377,6 +378,22 @@ TEST_P(LearnVae, LearnsAndSamplesDeterministically) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Conditioning, LearnVae, ::testing::Values("global", "anchor"));
+
+TEST(LearnCalibrationPlot, BadInputIsNamedAndWritesNothing) {
+  TempDir dir;
+  std::ofstream(dir / "wrong.json") << R"({"schema": "graspflow.bench", "groups": []})";
+  const std::string command =
+      fmt::format("/usr/bin/python3 {}/tools/calibration_plot.py {} {} > {} 2>&1",
+                  GRASPFLOW_SOURCE_DIR, (dir / "wrong.json").string(), (dir / "out.png").string(),
+                  (dir / "log").string());
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_NE(testing::read_bytes(dir / "log").find("wrong.json: not a graspflow calibration file"),
+            std::string::npos)
+      << testing::read_bytes(dir / "log");
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.png"));
+}
 
 // ---- the command line: a smoke recipe end to end, and bad input ----
 
