@@ -11,26 +11,14 @@ each method (a method that buys success with coverage points up and to the left)
 Each file is written under a temporary name and renamed when complete.
 Exit status: 0 done, 2 bad input, 3 matplotlib missing.
 """
-import json
 import os
 import sys
 
-
-def die(status, message):
-    print(f"bench_plots.py: {message}", file=sys.stderr)
-    sys.exit(status)
+from plot_support import die, load_json, pyplot, save
 
 
 def load_rows(path):
-    try:
-        with open(path, encoding="utf-8") as f:
-            doc = json.load(f)
-    except OSError as e:
-        die(2, f"{path}: cannot read: {e.strerror}")
-    except ValueError as e:
-        die(2, f"{path}: not valid JSON: {e}")
-    if not isinstance(doc, dict) or doc.get("schema") != "graspflow.bench":
-        die(2, f"{path}: not a graspflow benchmark result (schema is not 'graspflow.bench')")
+    doc = load_json(path, "graspflow.bench", "benchmark result")
     rows = doc.get("rows")
     if not isinstance(rows, list):
         die(2, f"{path}: 'rows' is missing or not a list")
@@ -104,17 +92,6 @@ def plot_coverage(plt, panels, final):
     save(fig, final)
 
 
-def save(fig, final):
-    temp = f"{final}.tmp.{os.getpid()}"
-    try:
-        fig.savefig(temp, format="png", dpi=100)
-        os.replace(temp, final)
-    except OSError as e:
-        if os.path.exists(temp):
-            os.remove(temp)
-        die(2, f"{final}: cannot write: {e.strerror}")
-
-
 def main():
     if len(sys.argv) != 3:
         die(2, "usage: bench_plots.py RESULTS.json OUT_DIR")
@@ -123,13 +100,7 @@ def main():
     has_coverage = any(isinstance(r, dict) and r.get("reference_successes") is not None
                        for r in rows)
     coverage = coverage_points(path, doc) if has_coverage else None
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        die(3, f"matplotlib is missing for {sys.executable}: run tools/install-deps")
+    plt = pyplot()
 
     FLOOR = 1 / 32
     # Panels and boxes in order of first appearance, as in the report's tables.

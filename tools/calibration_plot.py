@@ -8,26 +8,14 @@ expected calibration error (ECE) in the legend; right, how many predictions fall
 scale). Written under a temporary name and renamed when complete.
 Exit status: 0 done, 2 bad input, 3 matplotlib missing.
 """
-import json
 import os
 import sys
 
-
-def die(status, message):
-    print(f"calibration_plot.py: {message}", file=sys.stderr)
-    sys.exit(status)
+from plot_support import die, load_json, pyplot, save
 
 
 def load(path):
-    try:
-        with open(path, encoding="utf-8") as f:
-            doc = json.load(f)
-    except OSError as e:
-        die(2, f"{path}: cannot read: {e.strerror}")
-    except ValueError as e:
-        die(2, f"{path}: not valid JSON: {e}")
-    if not isinstance(doc, dict) or doc.get("schema") != "graspflow.calibration":
-        die(2, f"{path}: not a graspflow calibration file (schema is not 'graspflow.calibration')")
+    doc = load_json(path, "graspflow.calibration", "calibration file")
     groups = doc.get("groups")
     if not isinstance(groups, list) or not groups:
         die(2, f"{path}: 'groups' is missing, empty or not a list")
@@ -47,13 +35,7 @@ def main():
         die(2, "usage: calibration_plot.py CALIBRATION.json OUT.png")
     doc = load(sys.argv[1])
     out = sys.argv[2]
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        die(3, "matplotlib is missing: run tools/install-deps (python3-matplotlib)")
+    plt = pyplot()
 
     fig, (ax, hist) = plt.subplots(1, 2, figsize=(10, 4.5))
     ax.plot([0, 1], [0, 1], color="0.6", linestyle="--", linewidth=1, label="perfectly calibrated")
@@ -81,9 +63,7 @@ def main():
     hist.legend(fontsize=8)
     fig.suptitle(os.path.basename(str(doc.get("model", ""))), fontsize=9)
     fig.tight_layout()
-    tmp = f"{out}.partial-{os.getpid()}.png"
-    fig.savefig(tmp, dpi=100)
-    os.replace(tmp, out)
+    save(fig, out)
 
 
 if __name__ == "__main__":

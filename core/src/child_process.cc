@@ -193,7 +193,10 @@ void run_python_script(const std::string& where, const std::string& script,
   if (r.outcome.ok()) return;
   std::string command;
   for (const std::string& a : argv) command += (command.empty() ? "" : " ") + a;
-  fail(where, "{} failed ({}): {}", command, describe(r.outcome, 0), r.output);
+  const std::string how = r.outcome.kind == ChildOutcome::Kind::exited
+                              ? fmt::format("exit status {}", r.outcome.exit_code)
+                              : describe(r.outcome, 0);
+  fail(where, "{} failed ({}): {}", command, how, r.output);
 }
 
 }  // namespace graspflow
