@@ -117,5 +117,24 @@ TEST(ChildProcesses, BadArgumentsAreErrors) {
   EXPECT_THROW(run_in_child_processes(1, 1, 0.0, 0, job, done), Error);
 }
 
+TEST(ChildProcesses, AProgramsExitStatusAndBothStreamsComeBack) {
+  const ProgramResult r =
+      run_program({"/bin/sh", "-c", "echo to-stdout; echo to-stderr >&2; exit 3"});
+  EXPECT_EQ(r.outcome.kind, Kind::exited);
+  EXPECT_EQ(r.outcome.exit_code, 3);
+  EXPECT_NE(r.output.find("to-stdout"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("to-stderr"), std::string::npos) << r.output;
+  const ProgramResult killed = run_program({"/bin/sh", "-c", "kill -9 $$"});
+  EXPECT_EQ(killed.outcome.kind, Kind::signaled);
+  EXPECT_EQ(killed.outcome.signal, SIGKILL);
+  try {
+    run_program({"/nonexistent/program"});
+    FAIL() << "no error for a program that does not exist";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/program"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(run_program({}), Error);
+}
+
 }  // namespace
 }  // namespace graspflow
