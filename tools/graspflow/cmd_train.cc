@@ -139,11 +139,18 @@ struct EvaluatedGroup {
   std::vector<std::int8_t> labels;
 };
 
+// JSON has no NaN: undefined figures are null.
+nlohmann::ordered_json number(double v) {
+  return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
+}
+double number_of(const nlohmann::ordered_json& v) {
+  return v.is_null() ? std::nan("") : v.get<double>();
+}
+
 nlohmann::ordered_json group_json(const EvaluatedGroup& g, int bins) {
   std::vector<double> p;
   for (double d : g.logits) p.push_back(1.0 / (1.0 + std::exp(-d)));
   const auto calibration = learn::reliability_bins(p, g.labels, bins);
-  auto number = [](double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nullptr; };
   nlohmann::ordered_json j;
   j["name"] = g.name;
   j["meaning"] = g.meaning;
@@ -162,6 +169,32 @@ nlohmann::ordered_json group_json(const EvaluatedGroup& g, int bins) {
   return j;
 }
 
+// a.out/stability_calibration.json (schema graspflow.calibration, README "Output formats") and
+// its reliability diagram a.out/stability_reliability.png, each written atomically.
+void write_calibration(const EvaluateArgs& a, const learn::TrainConfig& config,
+                       const nlohmann::ordered_json& groups,
+                       const nlohmann::ordered_json& per_object) {
+  const std::filesystem::path dir(a.out);
+  require_writable_dir(dir, true);
+  nlohmann::ordered_json j;
+  j["schema"] = "graspflow.calibration";
+  j["schema_version"] = 1;
+  j["model"] = a.model;
+  j["shards"] = a.shards;
+  j["objects"] = a.objects.dir;
+  j["seed"] = config.seed;
+  j["versions"] = core_versions_summary();
+  j["config"] = config_to_yaml(config);
+  j["groups"] = groups;
+  j["per_object"] = per_object;
+  const std::filesystem::path json = dir / "stability_calibration.json";
+  const std::filesystem::path png = dir / "stability_reliability.png";
+  write_file_atomically(json, j.dump(2) + "\n");
+  run_python_script("evaluate stability", GRASPFLOW_CALIBRATION_SCRIPT,
+                    {json.string(), png.string()});
+  std::printf("calibration: %s, %s\n", json.c_str(), png.c_str());
+}
+
 // The stability model on the unseen objects: ranking and calibration on the dataset's grasps,
 // and on grasps mined around their positives exactly as training mines (near perturbations and
 // far-away grasps), labeled by the shake test. Prints a table; with `out`, writes
@@ -171,7 +204,6 @@ void evaluate_stability(const learn::TrainingData& data, const learn::TrainConfi
   const learn::StabilityModel m = learn::StabilityModel::load(a.model);
   learn::TrainingData mined;
   mined.objects = data.objects;
-  mined.clouds = data.clouds;
   mined.train = data.validation;
   const std::size_t dataset_size = mined.train.size();
   sim::Labeler labeler(data.objects, shards_label_config(a.shards));
@@ -215,12 +247,11 @@ void evaluate_stability(const learn::TrainingData& data, const learn::TrainConfi
     const auto held = std::count(object_labels.begin(), object_labels.end(), 1);
     std::printf("%-14s %7zu %7ld %7.3f %7.3f\n", data.objects[o].name.c_str(), object_labels.size(),
                 held, auc, ap);
-    per_object.push_back(
-        {{"object", data.objects[o].name},
-         {"grasps", object_labels.size()},
-         {"held", held},
-         {"roc_auc", std::isfinite(auc) ? nlohmann::ordered_json(auc) : nullptr},
-         {"average_precision", std::isfinite(ap) ? nlohmann::ordered_json(ap) : nullptr}});
+    per_object.push_back({{"object", data.objects[o].name},
+                          {"grasps", object_labels.size()},
+                          {"held", held},
+                          {"roc_auc", number(auc)},
+                          {"average_precision", number(ap)}});
   }
   nlohmann::ordered_json groups = nlohmann::ordered_json::array();
   std::printf("\n%-8s %7s %7s %7s %7s %7s   (unseen objects)\n", "grasps", "count", "held", "AUC",
@@ -228,13 +259,10 @@ void evaluate_stability(const learn::TrainingData& data, const learn::TrainConfi
   for (const EvaluatedGroup* g : {&dataset, &near, &far}) {
     groups.push_back(group_json(*g, a.bins));
     const auto& j = groups.back();
-    auto value = [](const nlohmann::ordered_json& v) {
-      return v.is_null() ? std::nan("") : v.get<double>();
-    };
     std::printf("%-8s %7zu %6.1f%% %7.3f %7.3f %7.3f\n", g->name.c_str(), g->labels.size(),
                 100.0 * j["held"].get<double>() / std::max<std::size_t>(g->labels.size(), 1),
-                value(j["roc_auc"]), value(j["average_precision"]),
-                value(j["expected_calibration_error"]));
+                number_of(j["roc_auc"]), number_of(j["average_precision"]),
+                number_of(j["expected_calibration_error"]));
   }
   std::printf(
       "unseen objects: %zu grasps, ROC-AUC %.4f, average precision %.4f (base rate %.3f), "
@@ -243,28 +271,8 @@ void evaluate_stability(const learn::TrainingData& data, const learn::TrainConfi
       learn::average_precision(dataset.logits, dataset.labels),
       static_cast<double>(std::count(dataset.labels.begin(), dataset.labels.end(), 1)) /
           static_cast<double>(std::max<std::size_t>(dataset.labels.size(), 1)),
-      groups[0]["expected_calibration_error"].is_null()
-          ? std::nan("")
-          : groups[0]["expected_calibration_error"].get<double>());
-  if (a.out.empty()) return;
-  const std::filesystem::path dir(a.out);
-  require_writable_dir(dir, true);
-  nlohmann::ordered_json j;
-  j["schema"] = "graspflow.calibration";
-  j["schema_version"] = 1;
-  j["model"] = a.model;
-  j["shards"] = a.shards;
-  j["objects"] = a.objects.dir;
-  j["seed"] = config.seed;
-  j["versions"] = core_versions_summary();
-  j["config"] = config_to_yaml(config);
-  j["groups"] = groups;
-  j["per_object"] = per_object;
-  const std::filesystem::path json = dir / "stability_calibration.json";
-  write_file_atomically(json, j.dump(2) + "\n");
-  run_python_script("evaluate stability", GRASPFLOW_CALIBRATION_SCRIPT,
-                    {json.string(), (dir / "stability_reliability.png").string()});
-  std::printf("calibration: %s, %s\n", json.c_str(), (dir / "stability_reliability.png").c_str());
+      number_of(groups[0]["expected_calibration_error"]));
+  if (!a.out.empty()) write_calibration(a, config, groups, per_object);
 }
 
 void run_evaluate(const std::string& model, const EvaluateArgs& a) {
