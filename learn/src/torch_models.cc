@@ -161,7 +161,7 @@ torch::jit::Module build_stability_module(const StabilityTrainConfig& config, in
         # points (B,P,3) in O, grasps (B,4,4) X_OG: everything below is in the grasp frame.
         # The neighbours are chosen on detached poses (the choice has no gradient), and only
         # they and the centroid are moved into G with gradient: autograd then tracks B x K
-        # points, not B x P (measured 0.26 -> 0.17 s for 1000 grasps with gradients).
+        # points, not B x P (measured 0.25 -> 0.18 s for 1000 grasps with gradients).
         R = grasps[:, :3, :3]
         t = grasps[:, :3, 3]
         all_local = torch.matmul(points - t.detach().unsqueeze(1), R.detach())

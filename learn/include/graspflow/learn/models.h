@@ -13,6 +13,8 @@
 //     `grasps` (the pose gradient is taken by autograd through it).
 // Grasp VAE (kind "graspflow.vae"):
 //   forward(points: Tensor[P,3], z: Tensor[B,L]) -> Tensor[B,4,4]   decoder: X_OG for each z
+//     (samplers draw z ~ N(0, I); graspflow's anchored VAE turns its last latent into the choice
+//     of an anchor point, train.h, so L = latent_size + 1 of its training config)
 //   encode(points: Tensor[P,3], grasps: Tensor[B,4,4]) -> Tensor[B,2L]   [mean, log variance]
 // Attributes on both: kind (str), contract_version (int, 1), num_points (int), provenance (str:
 // YAML with the training config, seed, data and versions); the VAE also has latent_size (int).
