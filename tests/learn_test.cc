@@ -356,7 +356,7 @@ TEST_P(LearnVae, LearnsAndSamplesDeterministically) {
   options.out = dir / "vae.pt";
   options.progress = false;
   const auto log = train_vae(s.data, s.config, "test", options);
-  EXPECT_LT(log.back().train_bce, 0.03) << "control-point L1 (m)";
+  EXPECT_LT(log.back().train_reconstruction_m, 0.03) << "control-point L1 (m)";
   const VaeModel vae = VaeModel::load(options.out);
   // An anchored model's extra latent picks the anchor.
   EXPECT_EQ(vae.latent_size(), GetParam() == "anchor" ? 3 : 2);
@@ -382,10 +382,9 @@ INSTANTIATE_TEST_SUITE_P(Conditioning, LearnVae, ::testing::Values("global", "an
 TEST(LearnCalibrationPlot, BadInputIsNamedAndWritesNothing) {
   TempDir dir;
   std::ofstream(dir / "wrong.json") << R"({"schema": "graspflow.bench", "groups": []})";
-  const std::string command =
-      fmt::format("/usr/bin/python3 {}/tools/calibration_plot.py {} {} > {} 2>&1",
-                  GRASPFLOW_SOURCE_DIR, (dir / "wrong.json").string(), (dir / "out.png").string(),
-                  (dir / "log").string());
+  const std::string command = fmt::format(
+      "/usr/bin/python3 {}/tools/calibration_plot.py {} {} > {} 2>&1", GRASPFLOW_SOURCE_DIR,
+      (dir / "wrong.json").string(), (dir / "out.png").string(), (dir / "log").string());
   const int status = std::system(command.c_str());
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 2);
@@ -478,6 +477,14 @@ TEST_F(LearnCli, SmokeRecipeBeatsChanceOnUnseenObjects) {
                 &err, &out),
             0)
       << err;
+  // A VAE has no ROC-AUC: its summary and log give its own loss terms, nothing undefined.
+  EXPECT_NE(out.find("reconstruction"), std::string::npos) << out;
+  EXPECT_EQ(out.find("nan"), std::string::npos) << out;
+  const std::string vae_log = testing::read_bytes(*dir_ / "vae.pt.log.csv");
+  EXPECT_EQ(
+      vae_log.substr(0, vae_log.find('\n')),
+      "epoch,train_loss,train_reconstruction_m,train_kl,train_anchor_ce,validation_loss,seconds");
+  EXPECT_EQ(vae_log.find("nan"), std::string::npos) << vae_log;
   ASSERT_EQ(testing::run_graspflow(
                 fmt::format("evaluate vae --objects {} --shards {} --config {} "
                             "--model {} -n 40 -q",

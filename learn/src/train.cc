@@ -33,13 +33,19 @@ std::filesystem::path log_path(const TrainOptions& options) {
                                  : options.log_csv;
 }
 
-void write_log(const TrainOptions& options, const std::vector<EpochLog>& log) {
-  std::string csv =
-      "epoch,train_loss,train_bce,train_aux,validation_loss,validation_auc,validation_ap,seconds\n";
+// The log's columns: the stability model's losses and ranking, or the VAE's loss terms.
+void write_log(const TrainOptions& options, const std::vector<EpochLog>& log, bool vae) {
+  std::string csv = vae ? "epoch,train_loss,train_reconstruction_m,train_kl,train_anchor_ce,"
+                          "validation_loss,seconds\n"
+                        : "epoch,train_loss,train_bce,train_aux,validation_loss,validation_auc,"
+                          "validation_ap,seconds\n";
   for (const EpochLog& e : log)
-    csv += fmt::format("{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.3f}\n", e.epoch,
-                       e.train_loss, e.train_bce, e.train_aux, e.validation_loss, e.validation_auc,
-                       e.validation_ap, e.seconds);
+    csv += vae ? fmt::format("{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.3f}\n", e.epoch,
+                             e.train_loss, e.train_reconstruction_m, e.train_kl, e.train_anchor_ce,
+                             e.validation_loss, e.seconds)
+               : fmt::format("{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.3f}\n", e.epoch,
+                             e.train_loss, e.train_bce, e.train_aux, e.validation_loss,
+                             e.validation_auc, e.validation_ap, e.seconds);
   write_file_atomically(log_path(options), csv);
 }
 
@@ -186,12 +192,21 @@ void set_provenance(torch::jit::Module& m, const std::string& provenance) {
   m.setattr("provenance", provenance);
 }
 
-void report_epoch(const char* what, const EpochLog& e, int epochs) {
+void report_stability_epoch(const EpochLog& e, int epochs) {
+  std::fprintf(
+      stderr,
+      "stability epoch %d/%d  loss %.4f (bce %.4f aux %.4f)  validation loss %.4f auc %.4f "
+      "ap %.4f  %.1f s\n",
+      e.epoch, epochs, e.train_loss, e.train_bce, e.train_aux, e.validation_loss, e.validation_auc,
+      e.validation_ap, e.seconds);
+}
+
+void report_vae_epoch(const EpochLog& e, int epochs) {
   std::fprintf(stderr,
-               "%s epoch %d/%d  loss %.4f (bce %.4f aux %.4f)  validation loss %.4f auc %.4f "
-               "ap %.4f  %.1f s\n",
-               what, e.epoch, epochs, e.train_loss, e.train_bce, e.train_aux, e.validation_loss,
-               e.validation_auc, e.validation_ap, e.seconds);
+               "vae epoch %d/%d  loss %.4f (reconstruction %.4f m, kl %.3f, anchor %.3f)  "
+               "validation loss %.4f  %.1f s\n",
+               e.epoch, epochs, e.train_loss, e.train_reconstruction_m, e.train_kl,
+               e.train_anchor_ce, e.validation_loss, e.seconds);
 }
 
 // The cloud point nearest the grasp's pad centre: the anchor of an anchored VAE (the model's
@@ -329,10 +344,10 @@ std::vector<EpochLog> train_stability(const TrainingData& data, const TrainConfi
     }
     e.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     log.push_back(e);
-    if (options.progress) report_epoch("stability", e, c.epochs);
+    if (options.progress) report_stability_epoch(e, c.epochs);
     const std::string bytes = module_bytes(m);
     write_file_atomically(options.out.string() + ".checkpoint.pt", bytes);
-    write_log(options, log);
+    write_log(options, log, false);
     // Best epoch by validation AUC (the last epoch when there is no validation set).
     const double score = std::isnan(e.validation_auc) ? epoch : e.validation_auc;
     if (score > best_score) {
@@ -440,8 +455,9 @@ std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& con
       optimizer.step();
       const double w = static_cast<double>(idx.size()) / static_cast<double>(order.size());
       e.train_loss += w * loss.item<double>();
-      e.train_bce += w * recon.item<double>();  // reconstruction (control-point L1, m)
-      e.train_aux += w * kl.item<double>();     // KL divergence
+      e.train_reconstruction_m += w * recon.item<double>();  // control-point L1
+      e.train_kl += w * kl.item<double>();
+      e.train_anchor_ce += w * anchor_ce.item<double>();
       progress.add();
     }
     e.validation_auc = e.validation_ap = e.validation_loss = std::nan("");
@@ -455,10 +471,10 @@ std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& con
     }
     e.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     log.push_back(e);
-    if (options.progress) report_epoch("vae", e, c.epochs);
+    if (options.progress) report_vae_epoch(e, c.epochs);
     const std::string bytes = module_bytes(m);
     write_file_atomically(options.out.string() + ".checkpoint.pt", bytes);
-    write_log(options, log);
+    write_log(options, log, true);
     const double score = std::isnan(e.validation_loss) ? -epoch : e.validation_loss;
     if (score < best_loss) {
       best_loss = score;

@@ -63,8 +63,15 @@ std::string provenance(const char* model, const learn::TrainConfig& config,
 void print_summary(const char* model, const std::vector<learn::EpochLog>& log,
                    const std::string& out, double load_s, double mine_s, double train_s) {
   const learn::EpochLog& last = log.back();
-  std::printf("trained %s: %zu epochs; last: loss %.4f, validation AUC %.4f, AP %.4f\n", model,
-              log.size(), last.train_loss, last.validation_auc, last.validation_ap);
+  if (std::string(model) == "vae")
+    std::printf(
+        "trained vae: %zu epochs; last: loss %.4f (reconstruction %.4f m, kl %.3f), validation "
+        "loss %.4f\n",
+        log.size(), last.train_loss, last.train_reconstruction_m, last.train_kl,
+        last.validation_loss);
+  else
+    std::printf("trained stability: %zu epochs; last: loss %.4f, validation AUC %.4f, AP %.4f\n",
+                log.size(), last.train_loss, last.validation_auc, last.validation_ap);
   std::printf("time: data and clouds %.1f s, mining (simulation) %.1f s, training %.1f s\n", load_s,
               mine_s, train_s);
   std::printf("model: %s (log: %s.log.csv)\n", out.c_str(), out.c_str());

@@ -239,10 +239,15 @@ std::size_t mine_samples(TrainingData& data, sim::Labeler& labeler, const TrainC
 std::vector<Sample> far_samples(const Sample& source, const sim::ObjectModel& object,
                                 const FarMiningConfig& config, Rng& rng);
 
+// One epoch of training. Stability: the BCE and auxiliary losses, validation ROC-AUC and AP.
+// VAE: the control-point reconstruction (m), the KL divergence and, when anchored, the anchor
+// cross-entropy. The other model's fields are unused.
 struct EpochLog {
   int epoch = 0;
-  double train_loss = 0, train_bce = 0, train_aux = 0;
-  double validation_auc = 0, validation_ap = 0, validation_loss = 0;
+  double train_loss = 0, validation_loss = 0;
+  double train_bce = 0, train_aux = 0;
+  double validation_auc = 0, validation_ap = 0;
+  double train_reconstruction_m = 0, train_kl = 0, train_anchor_ce = 0;
   double seconds = 0;
 };
 
