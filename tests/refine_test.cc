@@ -100,7 +100,6 @@ TEST(RefineClassifiers, ExecutionGradientMatchesCentralDifferences) {
   const ExecutionClassifier c{ExecutionConfig{}};
   const Observation obs = default_observation();
   Rng rng(3, {0});
-  int checked = 0;
   for (int trial = 0; trial < 100; ++trial) {
     const Pose X = reachable_grasp(rng, obs);
     Tangent g;
@@ -109,9 +108,7 @@ TEST(RefineClassifiers, ExecutionGradientMatchesCentralDifferences) {
     EXPECT_LT((g - fd).norm(), 1e-4 * fd.norm()) << "trial " << trial << " d " << d << "\n"
                                                  << g.transpose() << "\n"
                                                  << fd.transpose();
-    ++checked;
   }
-  EXPECT_EQ(checked, 100);
 }
 
 TEST(RefineClassifiers, ExecutionGradientNearJointLimits) {

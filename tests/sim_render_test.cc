@@ -9,6 +9,7 @@
 #include <numbers>
 #include <thread>
 
+#include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
 #include "graspflow/sim/object_generator.h"
 #include "graspflow/sim/object_io.h"
@@ -20,6 +21,12 @@ namespace graspflow::sim {
 namespace {
 
 namespace fs = std::filesystem;
+
+TEST(ObservationConfigFile, ShippedConfigEqualsTheDefaults) {
+  const auto loaded =
+      load_config<ObservationConfig>(fs::path(GRASPFLOW_SOURCE_DIR) / "configs/observation.yaml");
+  EXPECT_EQ(config_to_yaml(loaded), config_to_yaml(ObservationConfig{}));
+}
 
 fs::path temp_dir(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / ("graspflow_render_test_" + name);
