@@ -64,3 +64,10 @@ graspflow_test(bench_smoke_tests SOURCES bench_smoke_test.cc
 # PyTorch both ways (tests/torch_roundtrip.py and tools/torch_models.py with Debian's
 # /usr/bin/python3 and python3-torch).
 graspflow_test(torch_interop_tests SOURCES torch_interop_test.cc LIBS graspflow_learn USES_TOOL)
+
+# Same seed, same bytes: a seeded recipe of every command that writes data, its outputs' digests
+# against tests/golden/output_digests.json (tools/output-identity --update records a deliberate
+# change).
+add_test(NAME output_identity
+         COMMAND ${PROJECT_SOURCE_DIR}/tools/output-identity --graspflow $<TARGET_FILE:graspflow>)
+set_tests_properties(output_identity PROPERTIES TIMEOUT 300)
