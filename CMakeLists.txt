@@ -18,7 +18,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(mujoco REQUIRED)
 find_package(fcl REQUIRED)
 find_package(assimp REQUIRED)
-find_package(CGAL REQUIRED)  # header-only; used by sim/src/surface_distance.cc alone
+find_package(CGAL REQUIRED)  # header-only; used by objects/src/surface_distance.cc and mesh_repair.cc alone
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(TBB REQUIRED)
 find_package(CLI11 REQUIRED)
@@ -31,7 +31,9 @@ pkg_check_modules(QHULL REQUIRED IMPORTED_TARGET qhull_r)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 
 add_subdirectory(core)
+add_subdirectory(objects)
 add_subdirectory(sim)
+add_subdirectory(render)
 add_subdirectory(refine)
 add_subdirectory(learn)
 add_subdirectory(bench)

@@ -18,10 +18,11 @@ graspflow_test(core_tests SOURCES core_config_test.cc core_child_process_test.cc
 graspflow_test(sim_hand_tests SOURCES sim_hand_test.cc LIBS graspflow_sim)
 graspflow_test(sim_shake_tests SOURCES sim_shake_test.cc LIBS graspflow_sim)
 graspflow_test(sim_physics_tests SOURCES sim_physics_test.cc LIBS graspflow_sim)
-graspflow_test(sim_objects_tests SOURCES sim_objects_test.cc LIBS graspflow_sim assimp::assimp
+# The objects tests link graspflow_objects alone: objects need no physics.
+graspflow_test(objects_tests SOURCES objects_test.cc LIBS graspflow_objects assimp::assimp
                USES_TOOL)
-graspflow_test(sim_mesh_collection_tests SOURCES sim_mesh_collection_test.cc
-               LIBS graspflow_sim nlohmann_json::nlohmann_json USES_TOOL)
+graspflow_test(objects_mesh_collection_tests SOURCES objects_mesh_collection_test.cc
+               LIBS graspflow_objects nlohmann_json::nlohmann_json USES_TOOL)
 graspflow_test(sim_label_tests SOURCES sim_label_test.cc
                LIBS graspflow_sim nlohmann_json::nlohmann_json)
 graspflow_test(cli_label_tests SOURCES cli_label_test.cc LIBS graspflow_sim USES_TOOL)
@@ -31,7 +32,7 @@ graspflow_test(acronym_relabel_tests SOURCES acronym_relabel_test.cc
                LIBS graspflow_sim nlohmann_json::nlohmann_json USES_TOOL)
 graspflow_test(sim_shard_tools_tests SOURCES sim_shard_tools_test.cc
                LIBS graspflow_sim nlohmann_json::nlohmann_json)
-graspflow_test(sim_render_tests SOURCES sim_render_test.cc LIBS graspflow_render USES_TOOL)
+graspflow_test(render_tests SOURCES render_test.cc LIBS graspflow_render USES_TOOL)
 graspflow_test(sim_trace_tests SOURCES sim_trace_test.cc LIBS graspflow_render USES_TOOL)
 graspflow_test(bench_sampler_tests SOURCES bench_sampler_test.cc LIBS graspflow_bench)
 graspflow_test(bench_report_tests SOURCES bench_report_test.cc bench_coverage_test.cc

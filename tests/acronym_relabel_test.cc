@@ -15,13 +15,13 @@
 
 #include "graspflow/core/h5.h"
 #include "graspflow/sim/dataset_lock.h"
-#include "graspflow/sim/grasp_frame.h"
-#include "graspflow/sim/grasp_io.h"
+#include "graspflow/objects/grasp_frame.h"
+#include "graspflow/objects/grasp_io.h"
 #include "graspflow/core/hash.h"
 #include "graspflow/sim/label_compare.h"
-#include "graspflow/sim/mesh_import.h"
-#include "graspflow/sim/object_io.h"
-#include "graspflow/sim/primitives.h"
+#include "graspflow/objects/mesh_import.h"
+#include "graspflow/objects/object_io.h"
+#include "graspflow/objects/primitives.h"
 #include "test_support.h"
 
 namespace graspflow::sim {
@@ -80,7 +80,7 @@ struct FixtureObject {
 void write_acronym_file(const fs::path& path, const FixtureObject& o, std::uint64_t seed = 1) {
   h5::File file = h5::File::create(path);
   const h5::Location root = file.root();
-  write_grasp_poses(h5::group(root, "grasps"), o.poses);
+  objects::write_grasp_poses(h5::group(root, "grasps"), o.poses);
   const h5::Location flex = h5::group(root, "grasps/qualities/flex");
   const std::size_t n = o.poses.size();
   std::vector<std::int64_t> held;
@@ -129,11 +129,11 @@ struct Fixture {
     fs::create_directories(meshes / "meshes/Box");
     fs::create_directories(meshes / "meshes/Can");
     // The box's mesh file is in units of half a metre: scale 0.5 gives 5 x 4 x 6 cm.
-    const ObjectModel box_model = make_box_object("b", Vec3(0.10, 0.08, 0.12));
-    write_mesh_file(std::vector<NamedMesh>{{"box", box_model.parts.at(0).hull}},
+    const objects::ObjectModel box_model = objects::make_box_object("b", Vec3(0.10, 0.08, 0.12));
+    objects::write_mesh_file(std::vector<objects::NamedMesh>{{"box", box_model.parts.at(0).hull}},
                     meshes / box.mesh_file, "objnomtl");
-    const ObjectModel can_model = make_cylinder_object("c", 0.025, 0.1, 24);
-    write_mesh_file(std::vector<NamedMesh>{{"can", can_model.parts.at(0).hull}},
+    const objects::ObjectModel can_model = objects::make_cylinder_object("c", 0.025, 0.1, 24);
+    objects::write_mesh_file(std::vector<objects::NamedMesh>{{"can", can_model.parts.at(0).hull}},
                     meshes / can.mesh_file, "objnomtl");
     write_acronym_file(in / box.file, box);
     write_acronym_file(in / can.file, can);
@@ -566,11 +566,11 @@ TEST(AcronymRelabel, SlurmArrayOverTheFiles) {
 // outputs are the same bytes for any thread count.
 TEST(AcronymRelabel, OurOwnExportRelabeledGivesItsLabelsForAnyThreadCount) {
   TempDir tmp;
-  ObjectModel box = make_box_object("box_a", Vec3(0.05, 0.04, 0.06));
+  objects::ObjectModel box = objects::make_box_object("box_a", Vec3(0.05, 0.04, 0.06));
   box.category = "box";
-  ObjectModel can = make_cylinder_object("can_a", 0.03, 0.1, 24);
+  objects::ObjectModel can = objects::make_cylinder_object("can_a", 0.03, 0.1, 24);
   can.category = "cylinder";
-  write_object_set({box, can}, tmp / "objects");
+  objects::write_object_set({box, can}, tmp / "objects");
   std::string err, out;
   ASSERT_EQ(run_graspflow(fmt::format("label --objects {} -n 24 --threads 1 -q --shards {}",
                                       (tmp / "objects").string(), (tmp / "shards").string()),

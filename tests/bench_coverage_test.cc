@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "graspflow/bench/coverage.h"
-#include "graspflow/sim/grasp_frame.h"
+#include "graspflow/objects/grasp_frame.h"
 
 namespace graspflow::bench {
 namespace {

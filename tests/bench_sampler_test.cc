@@ -10,9 +10,9 @@
 #include "graspflow/bench/antipodal_sampler.h"
 #include "graspflow/bench/grasp_file.h"
 #include "graspflow/sim/grasp_checks.h"
-#include "graspflow/sim/grasp_frame.h"
-#include "graspflow/sim/mesh.h"
-#include "graspflow/sim/primitives.h"
+#include "graspflow/objects/grasp_frame.h"
+#include "graspflow/objects/mesh.h"
+#include "graspflow/objects/primitives.h"
 #include "graspflow/sim/world.h"
 
 namespace graspflow::bench {
@@ -21,7 +21,7 @@ namespace {
 // Where a flat finger closing along `dir` (+x or -x of G) first touches the object: among rays
 // along dir over the finger's face (heuristic finger: hand_depth back from the fingertips,
 // hand_height wide), the hit reached first. Returns false if no ray hits.
-bool first_contact(const sim::TriangleMesh& surface, const Pose& X_OG, double dir,
+bool first_contact(const objects::TriangleMesh& surface, const Pose& X_OG, double dir,
                    const AntipodalConfig& config, Vec3& normal_G) {
   double best = 1e9;
   bool found = false;
@@ -33,18 +33,18 @@ bool first_contact(const sim::TriangleMesh& surface, const Pose& X_OG, double di
       const double y = 0.5 * config.hand_height_m * iy / 4.0;
       const Vec3 origin_G(-dir * start, y, z);
       const Vec3 dir_G(dir, 0, 0);
-      const auto hits = sim::ray_hits(surface, X_OG * origin_G, X_OG.linear() * dir_G);
+      const auto hits = objects::ray_hits(surface, X_OG * origin_G, X_OG.linear() * dir_G);
       if (hits.empty() || hits.front().distance > 2 * start) continue;
       if (hits.front().distance < best) {
         best = hits.front().distance;
-        normal_G = X_GO.linear() * sim::triangle_normal(surface, hits.front().triangle);
+        normal_G = X_GO.linear() * objects::triangle_normal(surface, hits.front().triangle);
         found = true;
       }
     }
   return found;
 }
 
-void expect_antipodal_and_free(const sim::ObjectModel& object, std::size_t count) {
+void expect_antipodal_and_free(const objects::ObjectModel& object, std::size_t count) {
   const AntipodalConfig config;
   const AntipodalSampler sampler(object, mesh_cloud(object, config.cloud_points, 11), config);
   SamplerStats stats;
@@ -52,7 +52,7 @@ void expect_antipodal_and_free(const sim::ObjectModel& object, std::size_t count
   ASSERT_EQ(grasps.size(), count) << "samples " << stats.samples;
   const sim::World world(object, sim::WorldConfig{});
   const sim::GraspChecker checker(world);
-  const sim::TriangleMesh surface = object.surface();
+  const objects::TriangleMesh surface = object.surface();
   const double cos_cone = std::cos(config.friction_cone_deg * std::numbers::pi / 180);
   for (std::size_t i = 0; i < grasps.size(); ++i) {
     const Pose& X = grasps[i].X_OG;
@@ -70,15 +70,15 @@ void expect_antipodal_and_free(const sim::ObjectModel& object, std::size_t count
 }
 
 TEST(AntipodalSampler, GraspsOnABoxAreAntipodalAndCollisionFree) {
-  expect_antipodal_and_free(sim::make_box_object("box", Vec3(0.05, 0.07, 0.12)), 150);
+  expect_antipodal_and_free(objects::make_box_object("box", Vec3(0.05, 0.07, 0.12)), 150);
 }
 
 TEST(AntipodalSampler, GraspsOnACylinderAreAntipodalAndCollisionFree) {
-  expect_antipodal_and_free(sim::make_cylinder_object("cylinder", 0.03, 0.14, 32), 150);
+  expect_antipodal_and_free(objects::make_cylinder_object("cylinder", 0.03, 0.14, 32), 150);
 }
 
 TEST(AntipodalSampler, DeterministicBySeedWhateverTheThreads) {
-  const sim::ObjectModel object = sim::make_cylinder_object("cylinder", 0.03, 0.1, 32);
+  const objects::ObjectModel object = objects::make_cylinder_object("cylinder", 0.03, 0.1, 32);
   AntipodalConfig config;
   config.batch_samples = 64;
   const AntipodalSampler sampler(object, mesh_cloud(object, config.cloud_points, 1), config);

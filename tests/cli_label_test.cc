@@ -8,9 +8,9 @@
 #include <algorithm>
 
 #include "graspflow/sim/dataset.h"
-#include "graspflow/sim/grasp_io.h"
-#include "graspflow/sim/object_io.h"
-#include "graspflow/sim/primitives.h"
+#include "graspflow/objects/grasp_io.h"
+#include "graspflow/objects/object_io.h"
+#include "graspflow/objects/primitives.h"
 #include "test_support.h"
 
 namespace graspflow::sim {
@@ -23,11 +23,11 @@ namespace fs = std::filesystem;
 
 // A two-object set on disk.
 void write_small_set(const fs::path& dir) {
-  ObjectModel box = make_box_object("box_a", Vec3(0.05, 0.04, 0.06));
+  objects::ObjectModel box = objects::make_box_object("box_a", Vec3(0.05, 0.04, 0.06));
   box.category = "box";
-  ObjectModel can = make_cylinder_object("can_a", 0.03, 0.1, 24);
+  objects::ObjectModel can = objects::make_cylinder_object("can_a", 0.03, 0.1, 24);
   can.category = "cylinder";
-  write_object_set({box, can}, dir);
+  objects::write_object_set({box, can}, dir);
 }
 
 bool has_shards(const fs::path& dir) {
@@ -231,7 +231,7 @@ TEST(LabelPoses, AShardOfSeveralObjectsNeedsObjectAndGivesOnlyThatObjectsRows) {
       << err;
   EXPECT_NE(out.find("labeled 8 given poses on can_a"), std::string::npos) << out;
   const std::vector<Pose> expected = shard_poses_of(mixed, "can_a");
-  const std::vector<Pose> labeled = read_grasp_poses(tmp / "can.h5");
+  const std::vector<Pose> labeled = objects::read_grasp_poses(tmp / "can.h5");
   ASSERT_EQ(labeled.size(), expected.size());
   for (std::size_t i = 0; i < labeled.size(); ++i)
     EXPECT_TRUE(labeled[i].matrix() == expected[i].matrix()) << "row " << i;
@@ -245,8 +245,8 @@ TEST(LabelPoses, AShardOfSeveralObjectsNeedsObjectAndGivesOnlyThatObjectsRows) {
             std::string::npos)
       << err;
   // A set of one other object, no --object: the same refusal (the poses are box_a's).
-  ObjectModel other = make_box_object("box_b", Vec3(0.05, 0.04, 0.06));
-  write_object_set({other}, tmp / "other");
+  objects::ObjectModel other = objects::make_box_object("box_b", Vec3(0.05, 0.04, 0.06));
+  objects::write_object_set({other}, tmp / "other");
   EXPECT_EQ(
       run_graspflow(
           fmt::format("label --objects {} --poses {} --out {} -q", (tmp / "other").string(),

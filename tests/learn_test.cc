@@ -15,8 +15,8 @@
 #include "graspflow/learn/models.h"
 #include "graspflow/learn/train.h"
 #include "graspflow/refine/refine.h"
-#include "graspflow/sim/grasp_frame.h"
-#include "graspflow/sim/primitives.h"
+#include "graspflow/objects/grasp_frame.h"
+#include "graspflow/objects/primitives.h"
 #include "test_support.h"
 
 namespace graspflow::learn {
@@ -90,7 +90,7 @@ TEST(LearnMetrics, CalibratedPredictionsHaveSmallErrorAndShiftedOnesTheShift) {
 TEST(LearnMining, FarGraspsAreBeyondOrInsideTheObjectAndNeverHeld) {
   // A held-looking grasp: from above, TCP at the centre of a 5 x 4 x 8 cm box, closing across
   // its 5 cm side; the palm face is 5 mm above the top.
-  const sim::ObjectModel box = sim::make_box_object("box", Vec3(0.05, 0.04, 0.08));
+  const objects::ObjectModel box = objects::make_box_object("box", Vec3(0.05, 0.04, 0.08));
   Sample source;
   source.X_OG.linear() = Mat3(Eigen::AngleAxisd(M_PI, Vec3::UnitY()));  // z_G = -z_O
   source.X_OG.translation() = Vec3(0, 0, grasp_frame::kTcpZ);
@@ -158,7 +158,7 @@ TinySet tiny_set(std::size_t grasps, bool random_labels, std::uint64_t seed) {
   vae.cloud_layers = {16, 32};
   vae.mlp_layers = {64};
   vae.batch = 64;
-  s.data.objects.push_back(sim::make_box_object("box", Vec3(0.05, 0.04, 0.08)));
+  s.data.objects.push_back(objects::make_box_object("box", Vec3(0.05, 0.04, 0.08)));
   s.data.clouds.push_back({observe_cloud(s.data.objects[0], s.config.clouds, 0)});
   Rng rng(seed, {7});
   for (std::size_t i = 0; i < grasps; ++i) {

@@ -8,7 +8,7 @@
 
 #include "graspflow/core/h5.h"
 #include "graspflow/core/rng.h"
-#include "graspflow/sim/grasp_io.h"
+#include "graspflow/objects/grasp_io.h"
 
 namespace graspflow {
 namespace {
@@ -63,7 +63,7 @@ TEST_F(RefineCli, WritesTheRefinedGraspsScoresAndCompute) {
                 " --method kl --iterations 3 --seed 1 --threads 2 --out " +
                 out("kl.h5").string()),
             0);
-  EXPECT_EQ(sim::read_grasp_poses(out("kl.h5")).size(), 20u);
+  EXPECT_EQ(objects::read_grasp_poses(out("kl.h5")).size(), 20u);
   const h5::File f = h5::File::open_read(out("kl.h5"));
   std::vector<hsize_t> shape;
   h5::read<double>(f.root(), "scores", &shape);

@@ -16,7 +16,7 @@
 #include "graspflow/refine/execution.h"
 #include "graspflow/refine/handover.h"
 #include "graspflow/refine/output.h"
-#include "graspflow/sim/grasp_io.h"
+#include "graspflow/objects/grasp_io.h"
 
 namespace graspflow::refine {
 namespace {
@@ -613,7 +613,7 @@ TEST(RefineOutput, FileHoldsTheResultAndIsAtomic) {
   rep.warnings = {"every initial grasp is unreachable"};
   rep.config_yaml = config_to_yaml(RefineConfig{});
   write_refine_file(path, rep);
-  EXPECT_EQ(sim::read_grasp_poses(path).size(), 5u);
+  EXPECT_EQ(objects::read_grasp_poses(path).size(), 5u);
   const h5::File f = h5::File::open_read(path);
   std::vector<hsize_t> shape;
   const auto scores = h5::read<double>(f.root(), "scores", &shape);

@@ -10,11 +10,11 @@
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
 #include "graspflow/sim/dataset.h"
-#include "graspflow/sim/grasp_frame.h"
-#include "graspflow/sim/grasp_io.h"
+#include "graspflow/objects/grasp_frame.h"
+#include "graspflow/objects/grasp_io.h"
 #include "graspflow/sim/label_compare.h"
-#include "graspflow/sim/object_io.h"
-#include "graspflow/sim/primitives.h"
+#include "graspflow/objects/object_io.h"
+#include "graspflow/objects/primitives.h"
 #include "test_support.h"
 
 namespace graspflow::sim {
@@ -53,7 +53,7 @@ void write_acronym(const fs::path& path, const std::vector<Pose>& X_OG,
                    const Vec3& com_O) {
   h5::File file = h5::File::create(path);
   const h5::Location root = file.root();
-  write_grasp_poses(h5::group(root, "grasps"), X_OG);
+  objects::write_grasp_poses(h5::group(root, "grasps"), X_OG);
   for (const auto& [name, labels] : groups)
     h5::write<std::int64_t>(h5::group(root, "grasps/qualities/" + name), "object_in_gripper",
                             labels, {labels.size()});
@@ -62,15 +62,15 @@ void write_acronym(const fs::path& path, const std::vector<Pose>& X_OG,
   file.close();
 }
 
-ObjectModel test_box(const std::string& name) {
-  ObjectModel box = make_box_object(name, Vec3(0.05, 0.04, 0.06));
+objects::ObjectModel test_box(const std::string& name) {
+  objects::ObjectModel box = objects::make_box_object(name, Vec3(0.05, 0.04, 0.06));
   box.category = "box";
   return box;
 }
 
 // A shard of grasps with the given outcomes (label = outcome is held), object `object_index`.
 void write_test_shard(const fs::path& path, const std::vector<Pose>& X_OG,
-                      const std::vector<Outcome>& outcomes, const std::vector<ObjectModel>& objects,
+                      const std::vector<Outcome>& outcomes, const std::vector<objects::ObjectModel>& objects,
                       const std::vector<std::int32_t>& object_index = {},
                       const std::vector<std::int64_t>& grasp_index = {}) {
   std::vector<GraspRecord> records(X_OG.size());
@@ -231,7 +231,7 @@ TEST(CompareRead, AcronymQualityGroupsAndFormats) {
   // A float copy of the labels (0.0 / 1.0) reads the same.
   {
     h5::File f = h5::File::create(tmp / "float.h5");
-    write_grasp_poses(h5::group(f.root(), "grasps"), poses);
+    objects::write_grasp_poses(h5::group(f.root(), "grasps"), poses);
     const std::vector<double> labels{0.0, 1.0, 0.0};
     h5::write<double>(h5::group(f.root(), "grasps/qualities/flex"), "object_in_gripper", labels,
                       {3});
@@ -257,7 +257,7 @@ TEST(CompareRead, AcronymQualityGroupsAndFormats) {
 
 TEST(CompareRead, ShardObjectSelectionAndPoseMatching) {
   TempDir tmp;
-  const std::vector<ObjectModel> objects{test_box("box_a"), test_box("box_b")};
+  const std::vector<objects::ObjectModel> objects{test_box("box_a"), test_box("box_b")};
   // Rows of two objects, box_a's out of grasp_index order.
   const std::vector<Pose> poses{grasp_at(0, 0.01), grasp_at(10, 0.01), grasp_at(20, 0.01),
                                 grasp_at(30, 0.01)};
@@ -427,7 +427,7 @@ TEST(CompareCommand, ShardAgainstAcronymJsonAndErrors) {
 
 TEST(CompareCommand, LabelPosesOutputAgainstItsAcronymInput) {
   TempDir tmp;
-  write_object_set({test_box("box_a")}, tmp / "objects");
+  objects::write_object_set({test_box("box_a")}, tmp / "objects");
   // Top-down and tilted grasps around the box's centre, closing across its 5 cm side.
   std::vector<Pose> poses;
   for (int i = 0; i < 8; ++i) poses.push_back(grasp_at(15.0 * i, 0.005 * (i % 3)));

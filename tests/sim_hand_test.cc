@@ -10,9 +10,9 @@
 
 #include "graspflow/core/error.h"
 #include "graspflow/core/rng.h"
-#include "graspflow/sim/grasp_frame.h"
-#include "graspflow/sim/mesh.h"
-#include "graspflow/sim/primitives.h"
+#include "graspflow/objects/grasp_frame.h"
+#include "graspflow/objects/mesh.h"
+#include "graspflow/objects/primitives.h"
 #include "graspflow/sim/world.h"
 
 namespace graspflow::sim {
@@ -31,8 +31,8 @@ Vec3 geom_position(const WorldData& data, int geom) {
 }
 
 // A box far away from the hand, so the hand moves freely.
-ObjectModel distant_box() {
-  ObjectModel box = make_box_object("box", Vec3(0.02, 0.02, 0.02));
+objects::ObjectModel distant_box() {
+  objects::ObjectModel box = objects::make_box_object("box", Vec3(0.02, 0.02, 0.02));
   for (auto& part : box.parts)
     for (Vec3& v : part.hull.vertices) v += Vec3(1.0, 1.0, 1.0);
   box.update_mass();
@@ -90,7 +90,7 @@ std::vector<mjContact> pad_contacts_with_crossed_cube(double gap_m, Vec3* normal
   const double a = 0.02;  // m, the cube's side
   WorldConfig config;
   config.physics.contact_margin_m = 0.0002;
-  const World world(make_box_object("cube", Vec3(a, a, a)), config);
+  const World world(objects::make_box_object("cube", Vec3(a, a, a)), config);
   WorldData data(world);
   data.reset(Pose::Identity(), 0.04);
   const mjModel* m = world.model();
@@ -143,13 +143,13 @@ TEST(PandaHand, CrossedEdgesTouchOnlyWhenTheyMeet) {
 // and both shapes projected whole onto it. Returns the least overlap (the penetration depth
 // when positive).
 double brute_force_least_overlap(const Vec3& p_box, const Eigen::Matrix3d& R_box, const Vec3& half,
-                                 const std::vector<Vec3>& hull_W, const TriangleMesh& hull_M,
+                                 const std::vector<Vec3>& hull_W, const objects::TriangleMesh& hull_M,
                                  const Eigen::Matrix3d& R_hull) {
   std::vector<Vec3> axes;
   std::vector<Vec3> hull_edges;
   for (int k = 0; k < 3; ++k) axes.push_back(R_box.col(k));
   for (std::size_t t = 0; t < hull_M.triangles.size(); ++t) {
-    axes.push_back(R_hull * triangle_normal(hull_M, static_cast<int>(t)));
+    axes.push_back(R_hull * objects::triangle_normal(hull_M, static_cast<int>(t)));
     for (int e = 0; e < 3; ++e)
       hull_edges.push_back(R_hull * (hull_M.vertices[hull_M.triangles[t][(e + 1) % 3]] -
                                      hull_M.vertices[hull_M.triangles[t][e]]));
@@ -185,13 +185,13 @@ TEST(PandaHand, PadContactDepthsMatchTheBruteForceSeparatingAxisTest) {
       if (trial % 3 == 0) p.normalize();  // round: points on a sphere
       points.push_back(0.012 * p);
     }
-    ObjectModel part;
+    objects::ObjectModel part;
     part.name = "part";
-    part.parts.push_back({"body_0", "body", convex_hull(points)});
+    part.parts.push_back({"body_0", "body", objects::convex_hull(points)});
     if (trial % 3 == 0) {  // as imports cap their parts
       std::vector<Vec3> capped(part.parts[0].hull.vertices.begin(),
                                part.parts[0].hull.vertices.begin() + 64);
-      part.parts[0].hull = convex_hull(capped);
+      part.parts[0].hull = objects::convex_hull(capped);
     }
     part.update_mass();
     const World world(part, WorldConfig{});
@@ -216,7 +216,7 @@ TEST(PandaHand, PadContactDepthsMatchTheBruteForceSeparatingAxisTest) {
     const Vec3 p_hull = Eigen::Map<const Vec3>(raw->geom_xpos + 3 * object_geom);
     // The hull as MuJoCo holds it: its vertices in the geom frame (about the centroid).
     const int mesh = m->geom_dataid[object_geom];
-    TriangleMesh hull_M;
+    objects::TriangleMesh hull_M;
     for (int v = 0; v < m->mesh_vertnum[mesh]; ++v) {
       const float* x = m->mesh_vert + 3 * (m->mesh_vertadr[mesh] + v);
       hull_M.vertices.emplace_back(x[0], x[1], x[2]);
@@ -277,9 +277,9 @@ TEST(PandaHand, FingersGoToTheCommandedWidthAndClose) {
 }
 
 // A box centred between the pads at the pad height.
-ObjectModel box_between_pads(double width_m, double mass_kg) {
+objects::ObjectModel box_between_pads(double width_m, double mass_kg) {
   const Vec3 size(width_m, 0.04, 0.04);
-  ObjectModel box = make_box_object("held_box", size, mass_kg / size.prod());
+  objects::ObjectModel box = objects::make_box_object("held_box", size, mass_kg / size.prod());
   for (auto& part : box.parts)
     for (Vec3& v : part.hull.vertices) v.z() += gf::kTcpZ;
   box.update_mass();

@@ -13,19 +13,19 @@
 #include "graspflow/core/h5.h"
 #include "graspflow/sim/acronym.h"
 #include "graspflow/sim/dataset.h"
-#include "graspflow/sim/grasp_io.h"
-#include "graspflow/sim/object_io.h"
-#include "graspflow/sim/primitives.h"
+#include "graspflow/objects/grasp_io.h"
+#include "graspflow/objects/object_io.h"
+#include "graspflow/objects/primitives.h"
 
 namespace graspflow::sim {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<ObjectModel> small_set() {
-  ObjectModel box = make_box_object("box_a", Vec3(0.05, 0.04, 0.06));
+std::vector<objects::ObjectModel> small_set() {
+  objects::ObjectModel box = objects::make_box_object("box_a", Vec3(0.05, 0.04, 0.06));
   box.category = "box";
-  ObjectModel can = make_cylinder_object("can_a", 0.03, 0.1, 24, 300.0, 0.8);
+  objects::ObjectModel can = objects::make_cylinder_object("can_a", 0.03, 0.1, 24, 300.0, 0.8);
   can.category = "cylinder";
   return {box, can};
 }
@@ -113,9 +113,9 @@ TEST(Labeling, FolderOfAnotherDatasetIsRefused) {
 
 TEST(Labeling, ShardsAndAcronymExportReadBackInH5py) {
   const fs::path dir = fresh_dir("h5py"), objects_dir = fresh_dir("h5py_objects");
-  std::vector<ObjectModel> objects = small_set();
-  write_object_set(objects, objects_dir);
-  objects = read_object_set(objects_dir);  // as a user's run would load them
+  std::vector<objects::ObjectModel> objects = small_set();
+  objects::write_object_set(objects, objects_dir);
+  objects = objects::read_object_set(objects_dir);  // as a user's run would load them
   Labeler labeler(objects, small_config());
   label_dataset(labeler, {dir, 0, 1, false});
   const ShardContents shard = read_shard(shard_path(dir, 1));
@@ -150,7 +150,7 @@ TEST(Labeling, ShardsAndAcronymExportReadBackInH5py) {
               0)
         << o.name;
   // Our own reader takes the ACRONYM file's poses back (label --poses accepts it).
-  EXPECT_EQ(read_grasp_poses(acronym / "box_a.h5").size(), 36u);
+  EXPECT_EQ(objects::read_grasp_poses(acronym / "box_a.h5").size(), 36u);
 }
 
 TEST(Labeling, BadPosesAreRefusedWithTheRow) {
@@ -173,7 +173,7 @@ TEST(Labeling, BadPosesAreRefusedWithTheRow) {
   for (const auto& [file, problem] : std::vector<std::pair<std::string, std::string>>{
            {"nan.h5", "NaN"}, {"skewed.h5", "not orthonormal"}}) {
     try {
-      read_grasp_poses(dir / file);
+      objects::read_grasp_poses(dir / file);
       FAIL() << file;
     } catch (const Error& e) {
       const std::string message = e.what();
@@ -182,9 +182,9 @@ TEST(Labeling, BadPosesAreRefusedWithTheRow) {
       EXPECT_NE(message.find(problem), std::string::npos) << message;
     }
   }
-  EXPECT_THROW(read_grasp_poses(dir / "missing.h5"), Error);
+  EXPECT_THROW(objects::read_grasp_poses(dir / "missing.h5"), Error);
   std::ofstream(dir / "garbage.h5") << "not hdf5";
-  EXPECT_THROW(read_grasp_poses(dir / "garbage.h5"), Error);
+  EXPECT_THROW(objects::read_grasp_poses(dir / "garbage.h5"), Error);
 }
 
 TEST(Labeling, InvalidConfigValuesAreRefused) {

@@ -9,11 +9,11 @@
 #include <numbers>
 
 #include "graspflow/sim/candidates.h"
-#include "graspflow/sim/grasp_frame.h"
-#include "graspflow/sim/mesh.h"
-#include "graspflow/sim/mesh_import.h"
-#include "graspflow/sim/object_generator.h"
-#include "graspflow/sim/primitives.h"
+#include "graspflow/objects/grasp_frame.h"
+#include "graspflow/objects/mesh.h"
+#include "graspflow/objects/mesh_import.h"
+#include "graspflow/objects/object_generator.h"
+#include "graspflow/objects/primitives.h"
 #include "graspflow/sim/shake_test.h"
 
 namespace graspflow::sim {
@@ -52,7 +52,7 @@ struct Trial {
   double max_penetration_m = 0;
 };
 
-Trial label(const ObjectModel& object, const Pose& X_OG) {
+Trial label(const objects::ObjectModel& object, const Pose& X_OG) {
   const World world(object, WorldConfig{});
   const GraspChecker checker(world);
   const ShakeTest test(ShakeConfig{});
@@ -67,8 +67,8 @@ Trial label(const ObjectModel& object, const Pose& X_OG) {
 // The cup of the label-fidelity case: ShapeNet-mug-like, 13 g at a 3 mm wall.
 constexpr double kCupRadius = 0.04, kCupHeight = 0.09, kWall = 0.003;
 constexpr int kCupSides = 32;
-ObjectModel thin_cup(double mass_kg) {
-  return make_cup_object("cup", kCupRadius, kCupHeight, kWall, kWall, kCupSides, mass_kg);
+objects::ObjectModel thin_cup(double mass_kg) {
+  return objects::make_cup_object("cup", kCupRadius, kCupHeight, kWall, kWall, kCupSides, mass_kg);
 }
 
 // Top-down rim grasp on the wall segment centred at `azimuth`, pads `depth_m` below the rim:
@@ -91,7 +91,7 @@ void expect_held_cleanly(const Trial& trial, double thickness_m, const std::stri
 // is 100x below what two pads at 70 N with friction 1 give (140 N, 0.7 N m of torsion).
 TEST(PhysicsAcceptance, ThinCupHeldAtItsRimAtEveryAzimuth) {
   for (double mass_kg : {0.013, 0.13}) {
-    const ObjectModel cup = thin_cup(mass_kg);
+    const objects::ObjectModel cup = thin_cup(mass_kg);
     for (int k = 0; k < 4; ++k)
       for (double depth : {0.012, 0.03}) {
         const Trial trial = label(cup, rim_grasp(k * kPi / 2, depth));
@@ -105,8 +105,8 @@ TEST(PhysicsAcceptance, ThinCupHeldAtItsRimAtEveryAzimuth) {
 
 TEST(PhysicsAcceptance, CentredGraspAcrossALightCupBarelyMovesIt) {
   const double radius = 0.03;
-  const ObjectModel cup =
-      make_cup_object("cup", radius, kCupHeight, kWall, kWall, kCupSides, 0.013);
+  const objects::ObjectModel cup =
+      objects::make_cup_object("cup", radius, kCupHeight, kWall, kWall, kCupSides, 0.013);
   const double apothem = radius * std::cos(kPi / kCupSides);
   // From the side at half height, closing across the body along y (flat faces at +-90 deg).
   const Trial trial = label(cup, grasp(Vec3::UnitY(), -Vec3::UnitX(), Vec3(0, 0, kCupHeight / 2)));
@@ -116,8 +116,8 @@ TEST(PhysicsAcceptance, CentredGraspAcrossALightCupBarelyMovesIt) {
 }
 
 TEST(PhysicsAcceptance, PlateHeldAtItsEdge) {
-  ObjectModel plate = make_box_object("plate", Vec3(0.15, 0.15, 0.005));
-  set_object_mass(plate, 0.1);
+  objects::ObjectModel plate = objects::make_box_object("plate", Vec3(0.15, 0.15, 0.005));
+  objects::set_object_mass(plate, 0.1);
   // Approaching the edge at x = 0.075 along -x, closing across the 5 mm thickness, pads 12 mm
   // onto the plate. Pitch about the plate's normal through the pads: I ~ 9e-4 kg m^2 at
   // 165 rad/s^2 = 0.15 N m, against 0.7 N m of torsional friction.
@@ -129,8 +129,8 @@ TEST(PhysicsAcceptance, ThinLightRodHeldAcrossItsMiddle) {
   // A 6 mm, 2 g, 10 cm rod along z, closed across from the side. Forward shake: 3.2 g on 2 g is
   // 0.06 N; pitch about the pads' axis: I = m L^2 / 12 = 1.7e-6 kg m^2 at 165 rad/s^2 is
   // 3e-4 N m; against 140 N of friction and 0.7 N m of torsion.
-  ObjectModel rod = make_cylinder_object("rod", 0.003, 0.1, 16);
-  set_object_mass(rod, 0.002);
+  objects::ObjectModel rod = objects::make_cylinder_object("rod", 0.003, 0.1, 16);
+  objects::set_object_mass(rod, 0.002);
   const Trial trial = label(rod, grasp(Vec3::UnitX(), -Vec3::UnitY(), Vec3::Zero()));
   expect_held_cleanly(trial, 0.006, "rod middle");
   EXPECT_LT(trial.result.closing_linear_m, 0.01) << "moved while closing";
@@ -138,8 +138,8 @@ TEST(PhysicsAcceptance, ThinLightRodHeldAcrossItsMiddle) {
 
 TEST(PhysicsAcceptance, LightBoxHeldWithItsWidth) {
   for (double mass_kg : {0.019, 0.2}) {
-    ObjectModel box = make_box_object("box", Vec3(0.05, 0.05, 0.05));
-    set_object_mass(box, mass_kg);
+    objects::ObjectModel box = objects::make_box_object("box", Vec3(0.05, 0.05, 0.05));
+    objects::set_object_mass(box, mass_kg);
     const Trial trial = label(box, grasp(Vec3::UnitX(), -Vec3::UnitZ(), Vec3(0, 0, 0.01)));
     expect_held_cleanly(trial, 0.05, fmt::format("{} g box", mass_kg * 1e3));
     EXPECT_LT(trial.result.closing_linear_m, 0.001);
@@ -149,8 +149,8 @@ TEST(PhysicsAcceptance, LightBoxHeldWithItsWidth) {
 // A prism whose two faces meet the closing axis at 45 degrees, narrowing towards the palm.
 // Squeezed, each face pushes the object towards the fingertips with the same force it presses
 // on the pad: it stays only if the friction coefficient exceeds tan 45 = 1.
-ObjectModel wedge(double friction) {
-  ObjectModel object;
+objects::ObjectModel wedge(double friction) {
+  objects::ObjectModel object;
   object.name = "wedge";
   object.friction = friction;
   std::vector<Vec3> points;
@@ -158,13 +158,13 @@ ObjectModel wedge(double friction) {
   // fingertips), 2 mm wide top at z = +0.0095 (towards the palm): faces at 45 degrees, all
   // within the pads' height.
   for (double y : {-0.02, 0.02}) {
-    points.push_back(round_to_file_precision(Vec3(-0.02, y, -0.0095)));
-    points.push_back(round_to_file_precision(Vec3(0.02, y, -0.0095)));
-    points.push_back(round_to_file_precision(Vec3(-0.001, y, 0.0095)));
-    points.push_back(round_to_file_precision(Vec3(0.001, y, 0.0095)));
+    points.push_back(objects::round_to_file_precision(Vec3(-0.02, y, -0.0095)));
+    points.push_back(objects::round_to_file_precision(Vec3(0.02, y, -0.0095)));
+    points.push_back(objects::round_to_file_precision(Vec3(-0.001, y, 0.0095)));
+    points.push_back(objects::round_to_file_precision(Vec3(0.001, y, 0.0095)));
   }
-  object.parts.push_back({"body_0", "body", convex_hull(points)});
-  set_object_mass(object, 0.05);
+  object.parts.push_back({"body_0", "body", objects::convex_hull(points)});
+  objects::set_object_mass(object, 0.05);
   return object;
 }
 
@@ -179,13 +179,13 @@ TEST(PhysicsAcceptance, WedgeSqueezedOutBelowTheFrictionItNeedsAndHeldAbove) {
 
 TEST(PhysicsAcceptance, PadsBeyondTheEdgeHoldNothing) {
   // The fingertips end 3 mm above the rim: the pads cannot squeeze it.
-  const ObjectModel cup = thin_cup(0.013);
+  const objects::ObjectModel cup = thin_cup(0.013);
   const double tip_below_tcp = gf::kPadBottomZ + gf::kPadSize.z() - gf::kTcpZ;
   const Trial above_rim = label(cup, rim_grasp(0, -tip_below_tcp - 0.003));
   EXPECT_FALSE(above_rim.result.held()) << outcome_name(above_rim.result.outcome);
   // The plate's edge likewise, 3 mm short of the pads.
-  ObjectModel plate = make_box_object("plate", Vec3(0.15, 0.15, 0.005));
-  set_object_mass(plate, 0.1);
+  objects::ObjectModel plate = objects::make_box_object("plate", Vec3(0.15, 0.15, 0.005));
+  objects::set_object_mass(plate, 0.1);
   const double tcp_x = 0.075 + tip_below_tcp + 0.003;
   const Trial beyond = label(plate, grasp(Vec3::UnitZ(), -Vec3::UnitX(), Vec3(tcp_x, 0, 0)));
   EXPECT_FALSE(beyond.result.held()) << outcome_name(beyond.result.outcome);
@@ -207,8 +207,8 @@ TEST(PhysicsAcceptance, TopDownAntipodalGraspsOnLightBuiltInMugsHold) {
   antipodal.antipodal_fraction = 1.0;
   int trials = 0, held = 0, crossed = 0, deep = 0;
   for (int instance = 0; instance < 3; ++instance) {
-    ObjectModel mug = generate_object("mug", instance, 1);
-    set_object_mass(mug, 0.013);
+    objects::ObjectModel mug = objects::generate_object("mug", instance, 1);
+    objects::set_object_mass(mug, 0.013);
     const World world(mug, WorldConfig{});
     const GraspChecker checker(world);
     const ShakeTest test(ShakeConfig{});
@@ -240,10 +240,10 @@ TEST(PhysicsAcceptance, TenfoldMassFlipsFewLabelsOnBuiltInMugs) {
   int trials = 0, clean = 0, flips = 0, held = 0;
   CandidateConfig candidates;
   for (int instance = 0; instance < 3; ++instance) {
-    ObjectModel light = generate_object("mug", instance, 1);
-    set_object_mass(light, 0.013);
-    ObjectModel heavy = light;
-    set_object_mass(heavy, 0.13);
+    objects::ObjectModel light = objects::generate_object("mug", instance, 1);
+    objects::set_object_mass(light, 0.013);
+    objects::ObjectModel heavy = light;
+    objects::set_object_mass(heavy, 0.13);
     const World light_world(light, WorldConfig{}), heavy_world(heavy, WorldConfig{});
     const GraspChecker checker(light_world);
     const ShakeTest test(ShakeConfig{});

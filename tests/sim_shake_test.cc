@@ -3,8 +3,8 @@
 
 #include <numbers>
 
-#include "graspflow/sim/grasp_frame.h"
-#include "graspflow/sim/primitives.h"
+#include "graspflow/objects/grasp_frame.h"
+#include "graspflow/objects/primitives.h"
 #include "graspflow/sim/shake_test.h"
 
 namespace graspflow::sim {
@@ -21,7 +21,7 @@ Pose top_down_grasp(const Vec3& tcp_O) {
 }
 
 struct Labeler {
-  explicit Labeler(const ObjectModel& object, ShakeConfig shake = {})
+  explicit Labeler(const objects::ObjectModel& object, ShakeConfig shake = {})
       : world(object, WorldConfig{}), checker(world), test(shake), data(world) {}
   TrialResult label(const Pose& X_OG) { return label_grasp(checker, test, data, X_OG); }
   World world;
@@ -31,7 +31,7 @@ struct Labeler {
 };
 
 TEST(ShakeTest, BoxCentredBetweenTheFingersIsHeld) {
-  Labeler labeler(make_box_object("box", Vec3(0.05, 0.05, 0.05)));
+  Labeler labeler(objects::make_box_object("box", Vec3(0.05, 0.05, 0.05)));
   const TrialResult result = labeler.label(top_down_grasp(Vec3::Zero()));
   EXPECT_EQ(result.outcome, Outcome::kHeld) << outcome_name(result.outcome);
   EXPECT_LT(result.shaking_linear_m, 0.005);
@@ -42,7 +42,7 @@ TEST(ShakeTest, BoxCentredBetweenTheFingersIsHeld) {
 }
 
 TEST(ShakeTest, PoseInEmptySpaceIsEmpty) {
-  Labeler labeler(make_box_object("box", Vec3(0.05, 0.05, 0.05)));
+  Labeler labeler(objects::make_box_object("box", Vec3(0.05, 0.05, 0.05)));
   const TrialResult result = labeler.label(top_down_grasp(Vec3(0.3, 0, 0)));
   EXPECT_EQ(result.outcome, Outcome::kEmpty) << outcome_name(result.outcome);
   EXPECT_EQ(result.steps, 0);
@@ -50,14 +50,14 @@ TEST(ShakeTest, PoseInEmptySpaceIsEmpty) {
 
 TEST(ShakeTest, PoseThroughTheObjectIsCollision) {
   // A box wider than the hand opens: the fingers land inside it.
-  Labeler labeler(make_box_object("wide_box", Vec3(0.12, 0.05, 0.05)));
+  Labeler labeler(objects::make_box_object("wide_box", Vec3(0.12, 0.05, 0.05)));
   const TrialResult result = labeler.label(top_down_grasp(Vec3::Zero()));
   EXPECT_EQ(result.outcome, Outcome::kCollision) << outcome_name(result.outcome);
 }
 
 TEST(ShakeTest, HandSwallowedByALargeObjectIsCollision) {
   // The whole hand lies inside a 1 m box: no surface touches it, the solid does.
-  Labeler labeler(make_box_object("huge_box", Vec3(1.0, 1.0, 1.0)));
+  Labeler labeler(objects::make_box_object("huge_box", Vec3(1.0, 1.0, 1.0)));
   EXPECT_TRUE(labeler.checker.hand_collides(top_down_grasp(Vec3::Zero())));
   EXPECT_EQ(labeler.label(top_down_grasp(Vec3::Zero())).outcome, Outcome::kCollision);
 }
@@ -71,7 +71,7 @@ TEST(ShakeTest, RodHeldAtItsTipSlipsAsCoulombTorsionPredicts) {
   // again. Held at its middle, I = 2.9e-3 kg m^2 needs 0.48 N m: it sticks and ends where it
   // was.
   const double length = 0.4;
-  ObjectModel rod = make_box_object("rod", Vec3(0.03, 0.03, length), 600.0, 0.5);
+  objects::ObjectModel rod = objects::make_box_object("rod", Vec3(0.03, 0.03, length), 600.0, 0.5);
   Labeler labeler(rod);
   // Approach along +x_O, fingers closing along y_O across the rod.
   auto side_grasp = [](double z) {
@@ -94,7 +94,7 @@ TEST(ShakeTest, RodHeldAtItsTipSlipsAsCoulombTorsionPredicts) {
 }
 
 TEST(ShakeTest, SameGraspSameResult) {
-  Labeler labeler(make_cylinder_object("can", 0.03, 0.1));
+  Labeler labeler(objects::make_cylinder_object("can", 0.03, 0.1));
   const Pose X_OG = top_down_grasp(Vec3(0.005, 0.002, 0.03));
   const TrialResult a = labeler.label(X_OG);
   labeler.label(top_down_grasp(Vec3(0.01, 0, 0)));  // state from another trial must not leak

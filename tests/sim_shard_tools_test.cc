@@ -17,7 +17,7 @@
 #include "graspflow/sim/dataset.h"
 #include "graspflow/sim/dataset_lock.h"
 #include "graspflow/sim/labeler.h"
-#include "graspflow/sim/object_generator.h"
+#include "graspflow/objects/object_generator.h"
 #include "graspflow/sim/shard_tools.h"
 
 namespace graspflow::sim {
@@ -25,12 +25,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<ObjectModel> small_objects() {
-  ObjectSetConfig config;
+std::vector<objects::ObjectModel> small_objects() {
+  objects::ObjectSetConfig config;
   config.instances_per_category = 1;
   config.unseen_per_category = 0;
   config.categories = {"box", "cylinder"};
-  return generate_object_set(config);
+  return objects::generate_object_set(config);
 }
 
 LabelConfig small_config(std::uint64_t seed) {

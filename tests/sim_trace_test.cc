@@ -8,11 +8,11 @@
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
 #include "graspflow/sim/grasp_checks.h"
-#include "graspflow/sim/grasp_frame.h"
-#include "graspflow/sim/grasp_io.h"
-#include "graspflow/sim/object_io.h"
-#include "graspflow/sim/primitives.h"
-#include "graspflow/sim/trace_sheet.h"
+#include "graspflow/objects/grasp_frame.h"
+#include "graspflow/objects/grasp_io.h"
+#include "graspflow/objects/object_io.h"
+#include "graspflow/objects/primitives.h"
+#include "graspflow/render/trace_sheet.h"
 #include "graspflow/sim/trial_trace.h"
 #include "test_support.h"
 
@@ -36,7 +36,7 @@ struct TracedBox {
     result = label_grasp(checker, test, data, X_OG, &recorder);
   }
   // Not a cube: a 50 mm cube turns about the closing axis under pitch and is dropped.
-  ObjectModel box = make_box_object("box", Vec3(0.05, 0.04, 0.06));
+  objects::ObjectModel box = objects::make_box_object("box", Vec3(0.05, 0.04, 0.06));
   Pose X_OG = top_down_grasp(Vec3::Zero());
   World world;
   GraspChecker checker;
@@ -118,27 +118,27 @@ TEST(TrialTrace, FileAndContactSheet) {
     EXPECT_NEAR(width.back(), run.result.final_width_m, 1e-12);
   }
   // 8 frames: start, closing, closed, settled, three motion peaks, end.
-  const std::vector<SheetFrame> frames = trace_sheet_frames(trace, meta.motions);
+  const std::vector<render::SheetFrame> frames = render::trace_sheet_frames(trace, meta.motions);
   ASSERT_EQ(frames.size(), 8u);
   EXPECT_EQ(frames.front().step, 0);
   EXPECT_EQ(frames.back().step, run.result.steps - 1);
-  TraceSheetOptions options;
+  render::TraceSheetOptions options;
   options.frame_width = 160;
   options.frame_height = 120;
-  const Image sheet =
-      render_trace_sheet(run.box, trace, run.X_OG, run.result, meta.motions, options);
+  const render::Image sheet =
+      render::render_trace_sheet(run.box, trace, run.X_OG, run.result, meta.motions, options);
   EXPECT_EQ(sheet.width, 4 * 160);
   EXPECT_EQ(sheet.height, 2 * 120);
 }
 
 void write_box_set_and_poses(const fs::path& dir, int count) {
-  ObjectModel box = make_box_object("box_a", Vec3(0.05, 0.04, 0.06));
+  objects::ObjectModel box = objects::make_box_object("box_a", Vec3(0.05, 0.04, 0.06));
   box.category = "box";
-  write_object_set({box}, dir / "objects");
+  objects::write_object_set({box}, dir / "objects");
   std::vector<Pose> poses;
   for (int i = 0; i < count; ++i) poses.push_back(top_down_grasp(Vec3(0.002 * i, 0, 0)));
   h5::File file = h5::File::create(dir / "poses.h5");
-  write_grasp_poses(file.root(), poses);
+  objects::write_grasp_poses(file.root(), poses);
   file.close();
 }
 
@@ -158,7 +158,7 @@ TEST(LabelTrace, WritesTraceAndSheet) {
   EXPECT_NE(out.find("max penetration"), std::string::npos) << out;
   for (const char* name : {"trace-0.h5", "trace-0.png", "trace-3.h5", "trace-3.png"})
     EXPECT_TRUE(fs::exists(tmp / "traces" / name)) << name;
-  const Image sheet = read_png(tmp / "traces" / "trace-0.png");
+  const render::Image sheet = render::read_png(tmp / "traces" / "trace-0.png");
   EXPECT_EQ(sheet.width, 4 * 320);
   EXPECT_EQ(sheet.height, 2 * 240);
   // The file as Python users read it.

@@ -17,8 +17,8 @@
 #include "graspflow/learn/models.h"
 #include "graspflow/learn/train.h"
 #include "graspflow/refine/refine.h"
-#include "graspflow/sim/object_io.h"
-#include "graspflow/sim/primitives.h"
+#include "graspflow/objects/object_io.h"
+#include "graspflow/objects/primitives.h"
 #include "test_support.h"
 
 namespace graspflow::learn {
@@ -129,7 +129,7 @@ TEST(TorchInterop, GraspflowModelsReproduceInPyTorch) {
   config.vae.batch = 64;
   config.vae.epochs = 3;
   TrainingData data;
-  data.objects.push_back(sim::make_box_object("box", Vec3(0.05, 0.04, 0.08)));
+  data.objects.push_back(objects::make_box_object("box", Vec3(0.05, 0.04, 0.08)));
   data.clouds.push_back({observe_cloud(data.objects[0], config.clouds, 0)});
   const std::vector<Pose> X = grasps_near_box(64, 5);
   for (std::size_t i = 0; i < X.size(); ++i) {
@@ -225,7 +225,7 @@ TEST_F(PyTorchModels, RunInGraspflowSampleAndRefine) {
   // Exactness: graspflow's outputs for the PyTorch models are PyTorch's own, on the VAE's
   // grasps and a 1024-point cloud of the box.
   TrainConfig config;
-  const sim::ObjectModel box = sim::load_object(path("objs") + "/box_000");
+  const objects::ObjectModel box = objects::load_object(path("objs") + "/box_000");
   const std::vector<Vec3> cloud = observe_cloud(box, config.clouds, 0);
   ASSERT_EQ(cloud.size(), 1024u);
   const std::vector<Pose> again = VaeModel::load(path("vae.pt")).sample(cloud, 24, 4);
@@ -246,7 +246,7 @@ TEST_F(PyTorchModels, StabilityPoseGradientMatchesFiniteDifferences) {
   const StabilityModel m = StabilityModel::load(path("stability.pt"), /*double_precision=*/true);
   TrainConfig config;
   const std::vector<Vec3> cloud =
-      observe_cloud(sim::load_object(path("objs") + "/box_000"), config.clouds, 0);
+      observe_cloud(objects::load_object(path("objs") + "/box_000"), config.clouds, 0);
   const std::vector<Pose> X = grasps_near_box(8, 9);
   std::vector<double> d(X.size());
   std::vector<refine::Tangent> grads(X.size());

@@ -11,8 +11,8 @@
 #include "graspflow/core/rng.h"
 #include "graspflow/sim/candidates.h"
 #include "graspflow/sim/grasp_checks.h"
-#include "graspflow/sim/grasp_frame.h"
-#include "graspflow/sim/point_grid.h"
+#include "graspflow/objects/grasp_frame.h"
+#include "graspflow/objects/point_grid.h"
 #include "graspflow/sim/world.h"
 
 namespace graspflow::bench {
@@ -39,7 +39,7 @@ void check_antipodal_config(const AntipodalConfig& config) {
          config.hand_depth_m);
 }
 
-OrientedCloud mesh_cloud(const sim::ObjectModel& object, int count, std::uint64_t seed) {
+OrientedCloud mesh_cloud(const objects::ObjectModel& object, int count, std::uint64_t seed) {
   if (count <= 0) fail("mesh_cloud", "count must be positive (got {})", count);
   const sim::SurfaceSampler surface(object);
   Rng rng(seed, {kCloudStream});
@@ -51,14 +51,14 @@ OrientedCloud mesh_cloud(const sim::ObjectModel& object, int count, std::uint64_
 }
 
 struct AntipodalSampler::Impl {
-  Impl(const sim::ObjectModel& object, const OrientedCloud& cloud, double cell)
+  Impl(const objects::ObjectModel& object, const OrientedCloud& cloud, double cell)
       : world(object, sim::WorldConfig{}), checker(world), grid(cloud.points, cell) {}
   sim::World world;
   sim::GraspChecker checker;
-  sim::PointGrid grid;
+  objects::PointGrid grid;
 };
 
-AntipodalSampler::AntipodalSampler(const sim::ObjectModel& object, OrientedCloud cloud,
+AntipodalSampler::AntipodalSampler(const objects::ObjectModel& object, OrientedCloud cloud,
                                    const AntipodalConfig& config)
     : cloud_(std::move(cloud)), config_(config) {
   check_antipodal_config(config_);

@@ -22,8 +22,8 @@
 #include "graspflow/refine/handover.h"
 #include "graspflow/refine/refine.h"
 #include "graspflow/sim/labeler.h"
-#include "graspflow/sim/observation.h"
-#include "graspflow/sim/render.h"
+#include "graspflow/render/observation.h"
+#include "graspflow/render/render.h"
 
 namespace graspflow::bench {
 namespace {
@@ -39,9 +39,9 @@ bool contains(const std::vector<std::string>& list, const std::string& x) {
   return std::find(list.begin(), list.end(), x) != list.end();
 }
 
-std::vector<const sim::ObjectModel*> select_objects(const std::vector<sim::ObjectModel>& objects,
+std::vector<const objects::ObjectModel*> select_objects(const std::vector<objects::ObjectModel>& objects,
                                                     const BenchObjects& config) {
-  std::vector<const sim::ObjectModel*> out;
+  std::vector<const objects::ObjectModel*> out;
   std::map<std::string, int> taken;
   for (const auto& o : objects) {
     if (config.split != "all" && o.split != config.split) continue;
@@ -80,7 +80,7 @@ struct Judged {
 constexpr std::uint64_t kReferenceStream = 0x636f766572616765;
 
 struct ObjectContext {
-  const sim::ObjectModel* object = nullptr;
+  const objects::ObjectModel* object = nullptr;
   int labeler_index = 0;
   std::vector<Vec3> cloud;
   std::optional<Vec3> handle_O;  // centroid of the handover part, when the object has one
@@ -116,26 +116,26 @@ std::string temp_folder_for(const fs::path& out) {
       .string();
 }
 
-void render_snapshot(const sim::ObjectModel& object, const std::vector<Pose>& X,
+void render_snapshot(const objects::ObjectModel& object, const std::vector<Pose>& X,
                      const std::vector<std::uint8_t>& stable, const BenchSnapshots& config,
                      const fs::path& path) {
-  sim::RenderSceneOptions scene;
+  render::RenderSceneOptions scene;
   scene.max_width = config.width;
   scene.max_height = config.height;
-  sim::OffscreenRenderer renderer(object, scene);
-  sim::CameraSpec camera;
+  render::OffscreenRenderer renderer(object, scene);
+  render::CameraSpec camera;
   camera.lookat = object.bounds().center();
   camera.distance_m = std::max(0.4, 3.0 * object.bounds().sizes().norm());
   camera.width = config.width;
   camera.height = config.height;
-  std::vector<sim::HandOverlay> hands;
+  std::vector<render::HandOverlay> hands;
   for (std::size_t i = 0; i < X.size() && i < static_cast<std::size_t>(config.grasps); ++i) {
-    sim::HandOverlay h;
+    render::HandOverlay h;
     h.X_OG = X[i];
-    h.color = stable[i] ? sim::Rgba{0.2f, 0.8f, 0.2f, 0.45f} : sim::Rgba{0.9f, 0.2f, 0.2f, 0.45f};
+    h.color = stable[i] ? render::Rgba{0.2f, 0.8f, 0.2f, 0.45f} : render::Rgba{0.9f, 0.2f, 0.2f, 0.45f};
     hands.push_back(h);
   }
-  sim::write_png(path, renderer.render(camera, hands));
+  render::write_png(path, renderer.render(camera, hands));
 }
 
 }  // namespace
@@ -161,13 +161,13 @@ void check_bench_config(const BenchConfig& config) {
 
 namespace {
 
-BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const BenchConfig& config,
+BenchOutcome run_into(const std::vector<objects::ObjectModel>& all_objects, const BenchConfig& config,
                       const BenchOptions& options, const std::string& temp) {
   const auto start = Clock::now();
   const ZeroBefore zero_before =
       config.zero_before == "exclude" ? ZeroBefore::exclude : ZeroBefore::add_one;
 
-  const std::vector<const sim::ObjectModel*> objects = select_objects(all_objects, config.objects);
+  const std::vector<const objects::ObjectModel*> objects = select_objects(all_objects, config.objects);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                             static_cast<std::size_t>(options.threads));
   // One LibTorch thread: on 200-grasp chunks its intra-op threads cost more than they give
@@ -178,7 +178,7 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
   std::optional<learn::VaeModel> vae;
   if (contains(config.samplers, "vae")) vae = learn::VaeModel::load(config.models.vae);
 
-  std::vector<sim::ObjectModel> judged_objects;
+  std::vector<objects::ObjectModel> judged_objects;
   for (const auto* o : objects) judged_objects.push_back(*o);
   sim::LabelConfig label;
   label.world = config.judge.world;
@@ -255,8 +255,8 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
       if (sampler == "vae") {
         X0 = vae->sample(ctx.cloud, n, config.seed, oi);
       } else {
-        sim::ObservationConfig observation = config.clouds.observation;
-        const sim::Observation fused = sim::observe_fused(*ctx.object, observation);
+        render::ObservationConfig observation = config.clouds.observation;
+        const render::Observation fused = render::observe_fused(*ctx.object, observation);
         OrientedCloud cloud{fused.points, fused.normals};
         const AntipodalSampler antipodal(*ctx.object, std::move(cloud), config.antipodal);
         for (const SampledGrasp& g : antipodal.sample(n, config.seed + oi)) X0.push_back(g.X_OG);
@@ -499,7 +499,7 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
 
 }  // namespace
 
-BenchOutcome run_benchmark(const std::vector<sim::ObjectModel>& objects, const BenchConfig& config,
+BenchOutcome run_benchmark(const std::vector<objects::ObjectModel>& objects, const BenchConfig& config,
                            const BenchOptions& options) {
   check_bench_config(config);
   if (options.out.empty()) fail("bench", "no output folder (--out)");

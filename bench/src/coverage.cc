@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <vector>
 
-#include "graspflow/sim/grasp_frame.h"
+#include "graspflow/objects/grasp_frame.h"
 
 namespace graspflow::bench {
 namespace {

@@ -4,7 +4,7 @@
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
 #include "graspflow/core/version.h"
-#include "graspflow/sim/grasp_io.h"
+#include "graspflow/objects/grasp_io.h"
 #include "graspflow/sim/provenance.h"
 #include "graspflow/sim/world.h"
 
@@ -17,7 +17,7 @@ void write_grasp_file(const std::filesystem::path& path, const GraspFile& g) {
   {
     h5::File file = h5::File::create(out.temp_path());
     const h5::Location root = file.root();
-    sim::write_grasp_poses(root, g.X_OG);
+    objects::write_grasp_poses(root, g.X_OG);
     if (!g.scores.empty()) h5::write<double>(root, "scores", g.scores, {g.scores.size()});
     h5::set_attr(root, "schema", std::string(kGraspSchema));
     h5::set_attr(root, "schema_version", kGraspSchemaVersion);
@@ -39,7 +39,7 @@ GraspFile read_grasp_file(const std::filesystem::path& path) {
     fail(path.string(), "not a graspflow grasp file (attribute 'schema' is not '{}')",
          kGraspSchema);
   GraspFile g;
-  g.X_OG = sim::read_grasp_poses(root, "transforms");
+  g.X_OG = objects::read_grasp_poses(root, "transforms");
   if (h5::exists(root, "scores")) {
     g.scores = h5::read<double>(root, "scores");
     if (g.scores.size() != g.X_OG.size())

@@ -12,7 +12,7 @@
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/error.h"
 #include "graspflow/learn/models.h"
-#include "graspflow/sim/grasp_frame.h"
+#include "graspflow/objects/grasp_frame.h"
 #include "torch_support.h"
 
 namespace graspflow::learn {

@@ -19,7 +19,7 @@
 #include "graspflow/core/progress.h"
 #include "graspflow/learn/metrics.h"
 #include "graspflow/learn/models.h"
-#include "graspflow/sim/grasp_frame.h"
+#include "graspflow/objects/grasp_frame.h"
 #include "torch_support.h"
 
 namespace graspflow::learn {

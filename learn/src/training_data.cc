@@ -9,8 +9,8 @@
 #include "graspflow/core/rng.h"
 #include "graspflow/learn/train.h"
 #include "graspflow/sim/dataset.h"
-#include "graspflow/sim/grasp_frame.h"
-#include "graspflow/sim/render.h"
+#include "graspflow/objects/grasp_frame.h"
+#include "graspflow/render/render.h"
 
 namespace graspflow::learn {
 namespace {
@@ -22,7 +22,7 @@ constexpr std::uint64_t kFarMiningStream = 0x666172;  // "far"
 
 // Objects held out for validation: the last `per_category` train instances of each category,
 // by name order.
-std::vector<bool> validation_objects(const std::vector<sim::ObjectModel>& objects,
+std::vector<bool> validation_objects(const std::vector<objects::ObjectModel>& objects,
                                      int per_category) {
   std::map<std::string, std::vector<std::size_t>> by_category;
   for (std::size_t i = 0; i < objects.size(); ++i)
@@ -50,19 +50,19 @@ void require_both_classes(const std::vector<Sample>& samples, const std::string&
 
 }  // namespace
 
-std::vector<Vec3> observe_cloud(const sim::ObjectModel& object, const CloudConfig& config, int c,
-                                sim::OffscreenRenderer* renderer) {
-  sim::ObservationConfig observation = config.observation;
+std::vector<Vec3> observe_cloud(const objects::ObjectModel& object, const CloudConfig& config, int c,
+                                render::OffscreenRenderer* renderer) {
+  render::ObservationConfig observation = config.observation;
   observation.seed += static_cast<std::uint64_t>(c);
   observation.azimuth_offset_deg =
       std::fmod(observation.azimuth_offset_deg + c * config.azimuth_step_deg, 360.0);
   // Thin objects (scissors, forks) can give fewer fused points than the model takes: then every
   // point is kept and seeded repeats fill the cloud (GraspNet's padding).
-  const sim::Observation fused = sim::observe_fused(object, observation, renderer);
+  const render::Observation fused = render::observe_fused(object, observation, renderer);
   const auto count = static_cast<std::size_t>(observation.points);
   std::vector<Vec3> cloud;
   if (fused.points.size() >= count) {
-    for (std::size_t i : sim::farthest_point_sample(fused.points, count, observation.seed))
+    for (std::size_t i : render::farthest_point_sample(fused.points, count, observation.seed))
       cloud.push_back(fused.points[i]);
   } else {
     cloud = fused.points;
@@ -73,7 +73,7 @@ std::vector<Vec3> observe_cloud(const sim::ObjectModel& object, const CloudConfi
 }
 
 TrainingData load_training_data(const std::filesystem::path& shards_dir,
-                                std::vector<sim::ObjectModel> objects, const TrainConfig& config,
+                                std::vector<objects::ObjectModel> objects, const TrainConfig& config,
                                 const LoadOptions& options) {
   validate_config(config);
   std::map<std::string, std::int32_t> index_of;
@@ -96,7 +96,7 @@ TrainingData load_training_data(const std::filesystem::path& shards_dir,
       const auto it = index_of.find(name);
       if (it == index_of.end())
         fail(path.string(), "object '{}' is not in the object set given (--objects)", name);
-      const sim::ObjectModel& object = objects[static_cast<std::size_t>(it->second)];
+      const objects::ObjectModel& object = objects[static_cast<std::size_t>(it->second)];
       const bool unseen = object.split == "unseen";
       if (unseen != options.unseen_only) continue;
       Sample s;
@@ -129,11 +129,11 @@ TrainingData load_training_data(const std::filesystem::path& shards_dir,
     for (Sample& s : *set) s.object = new_index[static_cast<std::size_t>(s.object)];
 
   Progress progress("clouds", data.objects.size(), options.progress);
-  for (const sim::ObjectModel& object : data.objects) {
-    sim::RenderSceneOptions scene;
+  for (const objects::ObjectModel& object : data.objects) {
+    render::RenderSceneOptions scene;
     scene.max_width = config.clouds.observation.width;
     scene.max_height = config.clouds.observation.height;
-    sim::OffscreenRenderer renderer(object, scene);
+    render::OffscreenRenderer renderer(object, scene);
     auto& clouds = data.clouds.emplace_back();
     for (int c = 0; c < config.clouds.clouds; ++c)
       clouds.push_back(observe_cloud(object, config.clouds, c, &renderer));
@@ -143,7 +143,7 @@ TrainingData load_training_data(const std::filesystem::path& shards_dir,
   return data;
 }
 
-std::vector<Sample> far_samples(const Sample& source, const sim::ObjectModel& object,
+std::vector<Sample> far_samples(const Sample& source, const objects::ObjectModel& object,
                                 const FarMiningConfig& config, Rng& rng) {
   for (const auto& [lo, hi, what] :
        {std::tuple{config.beyond_min_m, config.beyond_max_m, "beyond"},

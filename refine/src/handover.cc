@@ -35,7 +35,7 @@ void HandoverClassifier::evaluate(std::span<const Pose> X_OG, std::span<const st
   }
 }
 
-Vec3 handover_centroid(const sim::ObjectModel& object, const HandoverConfig& config) {
+Vec3 handover_centroid(const objects::ObjectModel& object, const HandoverConfig& config) {
   const auto c = object.part_centroid(config.part);
   if (!c)
     fail("handover classifier", "object '{}' has no part labelled '{}' (its parts: {})",

@@ -9,7 +9,7 @@
 #include "graspflow/core/h5.h"
 #include "graspflow/core/version.h"
 #include "graspflow/refine/execution.h"
-#include "graspflow/sim/grasp_io.h"
+#include "graspflow/objects/grasp_io.h"
 #include "graspflow/sim/provenance.h"
 
 namespace graspflow::refine {
@@ -74,8 +74,8 @@ void write_refine_file(const std::filesystem::path& path, const RefineReport& re
   {
     h5::File f = h5::File::create(out.temp_path());
     const h5::Location root = f.root();
-    sim::write_grasp_poses(root, r.X_OG, "transforms");
-    sim::write_grasp_poses(root, rep.initial, "initial_transforms");
+    objects::write_grasp_poses(root, r.X_OG, "transforms");
+    objects::write_grasp_poses(root, rep.initial, "initial_transforms");
     h5::write<double>(root, "scores", r.scores, {n, cols});
     std::vector<double> final_scores(r.n);
     for (std::size_t i = 0; i < r.n; ++i) final_scores[i] = r.final_score(i);

@@ -303,7 +303,7 @@ RefineResult refine(std::span<const Pose> X_OG, std::span<const ClassifierPtr> c
 
 std::vector<ClassifierPtr> make_classifiers(const std::vector<std::string>& names,
                                             const RefineConfig& config,
-                                            const sim::ObjectModel* object,
+                                            const objects::ObjectModel* object,
                                             std::optional<Vec3> handover_point_O) {
   if (names.empty()) fail("classifiers", "no classifier named (known: execution, handover)");
   std::vector<ClassifierPtr> out;

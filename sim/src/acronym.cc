@@ -11,9 +11,9 @@
 #include "graspflow/core/h5.h"
 #include "graspflow/core/version.h"
 #include "graspflow/sim/dataset.h"
-#include "graspflow/sim/grasp_frame.h"
-#include "graspflow/sim/grasp_io.h"
-#include "graspflow/sim/object_io.h"
+#include "graspflow/objects/grasp_frame.h"
+#include "graspflow/objects/grasp_io.h"
+#include "graspflow/objects/object_io.h"
 #include "graspflow/sim/world.h"
 
 namespace graspflow::sim {
@@ -23,8 +23,8 @@ AcronymExportSummary export_acronym(const std::filesystem::path& shards_dir,
                                     const std::filesystem::path& out_dir) {
   const std::vector<std::filesystem::path> shards = list_shards(shards_dir);
 
-  const std::vector<ObjectModel> objects = read_object_set(objects_dir);
-  std::map<std::string, const ObjectModel*> by_name;
+  const std::vector<objects::ObjectModel> objects = objects::read_object_set(objects_dir);
+  std::map<std::string, const objects::ObjectModel*> by_name;
   for (const auto& o : objects) by_name[o.name] = &o;
 
   // Group every record by object name, in shard order.
@@ -41,7 +41,7 @@ AcronymExportSummary export_acronym(const std::filesystem::path& shards_dir,
   require_writable_dir(out_dir, true);
   AcronymExportSummary summary;
   for (const auto& [name, records] : grasps) {
-    const ObjectModel& object = *by_name[name];
+    const objects::ObjectModel& object = *by_name[name];
     AtomicOutput out(out_dir / (name + ".h5"));
     {
       h5::File file = h5::File::create(out.temp_path());
@@ -58,7 +58,7 @@ AcronymExportSummary export_acronym(const std::filesystem::path& shards_dir,
         shaking_linear.push_back(r.result.shaking_linear_m);
         shaking_angular.push_back(r.result.shaking_angular_rad);
       }
-      write_grasp_poses(h5::group(root, "grasps"), poses);
+      objects::write_grasp_poses(h5::group(root, "grasps"), poses);
       const h5::Location flex = h5::group(root, "grasps/qualities/flex");
       h5::write<std::int64_t>(flex, "object_in_gripper", in_gripper, {n});
       h5::write<double>(flex, "object_motion_during_closing_linear", closing_linear, {n});

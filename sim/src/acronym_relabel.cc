@@ -20,8 +20,8 @@
 #include "graspflow/core/progress.h"
 #include "graspflow/core/version.h"
 #include "graspflow/sim/dataset_lock.h"
-#include "graspflow/sim/grasp_io.h"
-#include "graspflow/sim/mesh_import.h"
+#include "graspflow/objects/grasp_io.h"
+#include "graspflow/objects/mesh_import.h"
 #include "graspflow/sim/provenance.h"
 #include "graspflow/sim/world.h"
 
@@ -48,7 +48,7 @@ struct AcronymInput {
   std::string mesh_file;  // /object/file as stored
   double scale = 1, density = 150, friction = 1;
   // /object/mass, /object/com, /object/inertia when all are there: what FleX simulated.
-  std::optional<MassProperties> mass;
+  std::optional<objects::MassProperties> mass;
   bool has_mujoco = false;
 };
 
@@ -69,7 +69,7 @@ AcronymInput read_acronym_input(const fs::path& file) {
   AcronymInput in;
   if (!h5::exists(root, "grasps/transforms"))
     fail(file.string(), "not an ACRONYM file: no dataset 'grasps/transforms'");
-  in.X_OG = read_grasp_poses(root, "grasps/transforms");
+  in.X_OG = objects::read_grasp_poses(root, "grasps/transforms");
   if (in.X_OG.empty()) fail(file.string(), "dataset 'grasps/transforms' holds no grasps");
   if (!h5::exists(root, "object/file"))
     fail(file.string(), "not an ACRONYM file: no dataset 'object/file' (the mesh)");
@@ -80,7 +80,7 @@ AcronymInput read_acronym_input(const fs::path& file) {
   in.friction = positive_scalar(root, "object/friction");
   if (h5::exists(root, "object/mass") && h5::exists(root, "object/com") &&
       h5::exists(root, "object/inertia")) {
-    MassProperties mass;
+    objects::MassProperties mass;
     mass.mass_kg = positive_scalar(root, "object/mass");
     mass.volume_m3 = mass.mass_kg / in.density;
     const std::vector<double> com = h5::read<double>(root, "object/com");
@@ -162,7 +162,7 @@ std::uint64_t held_in_output(const fs::path& output) {
 struct Provenance {
   std::string config_yaml, source_file, source_digest, mesh_file, mesh_path, mesh_digest;
   std::uint64_t seed = 0;
-  DecompositionReport mesh_report;
+  objects::DecompositionReport mesh_report;
   std::string mass_from;  // "file" (/object/mass, com, inertia) or "mesh"
 };
 
@@ -427,13 +427,13 @@ RelabelSummary relabel_acronym(const LabelConfig& config, const RelabelOptions& 
       if (!fs::exists(mesh))
         fail(input.string(), "its mesh '{}' (dataset 'object/file') is missing: no file {}",
              in.mesh_file, mesh.string());
-      MeshImportOptions import;
+      objects::MeshImportOptions import;
       import.scale = in.scale;
       import.density_kg_m3 = in.density;
       import.friction = in.friction;
-      ImportedObject imported = [&] {
+      objects::ImportedObject imported = [&] {
         try {
-          return import_mesh(mesh, import);
+          return objects::import_mesh(mesh, import);
         } catch (const Error& e) {
           fail(input.string(), "its mesh could not be imported: {}", e.what());
         }

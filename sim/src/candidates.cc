@@ -5,7 +5,7 @@
 #include <numbers>
 
 #include "graspflow/core/error.h"
-#include "graspflow/sim/grasp_frame.h"
+#include "graspflow/objects/grasp_frame.h"
 
 namespace graspflow::sim {
 namespace {
@@ -43,9 +43,9 @@ const char* candidate_source_name(CandidateSource source) {
   return "unknown";
 }
 
-SurfaceSampler::SurfaceSampler(const ObjectModel& object) : object_(object) {
+SurfaceSampler::SurfaceSampler(const objects::ObjectModel& object) : object_(object) {
   for (std::size_t p = 0; p < object.parts.size(); ++p) {
-    const TriangleMesh& hull = object.parts[p].hull;
+    const objects::TriangleMesh& hull = object.parts[p].hull;
     surface_.append(hull);
     triangle_part_.insert(triangle_part_.end(), hull.triangles.size(), static_cast<int>(p));
   }
@@ -77,13 +77,13 @@ void SurfaceSampler::sample(Rng& rng, Vec3& point, Vec3& normal) const {
     point = a + u * (surface_.vertices[tri[1]] - a) + v * (surface_.vertices[tri[2]] - a);
     // A triangle partly covered by a touching part: reject the covered samples.
     if (object_.on_outer_surface(point, triangle_part_[t], 1e-6)) {
-      normal = triangle_normal(surface_, static_cast<int>(t));
+      normal = objects::triangle_normal(surface_, static_cast<int>(t));
       return;
     }
   }
 }
 
-CandidateGenerator::CandidateGenerator(const ObjectModel& object, const CandidateConfig& config)
+CandidateGenerator::CandidateGenerator(const objects::ObjectModel& object, const CandidateConfig& config)
     : object_(object), config_(config), surface_(object) {
   validate_config(config_);
 }
@@ -116,7 +116,7 @@ Candidate CandidateGenerator::candidate(std::uint64_t seed, std::uint64_t object
     Vec3 p1, n1;
     surface_.sample(rng, p1, n1);
     const double roll_offset = rng.uniform(0.0, 2.0 * std::numbers::pi);
-    std::vector<RayHit> hits = ray_hits(surface_.surface(), p1 - 1e-6 * n1, -n1);
+    std::vector<objects::RayHit> hits = objects::ray_hits(surface_.surface(), p1 - 1e-6 * n1, -n1);
     if (hits.empty()) continue;
     const Vec3 p2 = p1 - (hits.back().distance + 1e-6) * n1;  // the farthest hit
     const double width = (p2 - p1).norm();

@@ -15,7 +15,7 @@
 #include "graspflow/core/progress.h"
 #include "graspflow/core/version.h"
 #include "graspflow/sim/dataset_lock.h"
-#include "graspflow/sim/grasp_io.h"
+#include "graspflow/objects/grasp_io.h"
 #include "graspflow/sim/provenance.h"
 #include "graspflow/sim/shard_tools.h"
 
@@ -110,7 +110,7 @@ std::filesystem::path shard_path(const std::filesystem::path& dir, std::int64_t 
 }
 
 void write_shard(const std::filesystem::path& path, const std::vector<GraspRecord>& records,
-                 const std::vector<ObjectModel>& objects, const ShardMetadata& metadata,
+                 const std::vector<objects::ObjectModel>& objects, const ShardMetadata& metadata,
                  int deflate_level, const std::string& dataset_identity) {
   AtomicOutput out(path);
   {
@@ -119,7 +119,7 @@ void write_shard(const std::filesystem::path& path, const std::vector<GraspRecor
     const std::uint64_t n = records.size();
     const h5::WriteOptions options{.chunk_rows = 4096, .deflate_level = deflate_level};
     std::vector<Pose> poses = column<Pose>(records, [](const auto& r) { return r.X_OG; });
-    write_grasp_poses(root, poses);
+    objects::write_grasp_poses(root, poses);
     auto write1 = [&](const char* name, const auto& values) {
       using T = typename std::decay_t<decltype(values)>::value_type;
       h5::write<T>(root, name, values, {n}, options);
@@ -154,17 +154,17 @@ void write_shard(const std::filesystem::path& path, const std::vector<GraspRecor
       for (const auto& o : objects) values.push_back(get(o));
       h5::write<double>(table, name, values, {objects.size()});
     };
-    strings("name", [](const ObjectModel& o) { return o.name; });
-    strings("category", [](const ObjectModel& o) { return o.category; });
-    strings("split", [](const ObjectModel& o) { return o.split; });
-    strings("geometry_hash", [](const ObjectModel& o) { return o.geometry_hash(); });
+    strings("name", [](const objects::ObjectModel& o) { return o.name; });
+    strings("category", [](const objects::ObjectModel& o) { return o.category; });
+    strings("split", [](const objects::ObjectModel& o) { return o.split; });
+    strings("geometry_hash", [](const objects::ObjectModel& o) { return o.geometry_hash(); });
     std::vector<std::uint64_t> seeds;
     for (const auto& o : objects) seeds.push_back(o.instance_seed);
     h5::write<std::uint64_t>(table, "instance_seed", seeds, {objects.size()});
-    numbers("scale", [](const ObjectModel& o) { return o.scale; });
-    numbers("mass", [](const ObjectModel& o) { return o.mass.mass_kg; });
-    numbers("friction", [](const ObjectModel& o) { return o.friction; });
-    numbers("density", [](const ObjectModel& o) { return o.density_kg_m3; });
+    numbers("scale", [](const objects::ObjectModel& o) { return o.scale; });
+    numbers("mass", [](const objects::ObjectModel& o) { return o.mass.mass_kg; });
+    numbers("friction", [](const objects::ObjectModel& o) { return o.friction; });
+    numbers("density", [](const objects::ObjectModel& o) { return o.density_kg_m3; });
 
     h5::set_attr(root, "schema", std::string(kShardSchema));
     h5::set_attr(root, "schema_version", kShardSchemaVersion);
@@ -199,7 +199,7 @@ ShardContents read_shard(const std::filesystem::path& path) {
   contents.metadata.shard_index = h5::attr_int(root, "shard_index");
   contents.metadata.shard_count = h5::attr_int(root, "shard_count");
   contents.metadata.first_grasp = h5::attr_int(root, "first_grasp");
-  const std::vector<Pose> poses = read_grasp_poses(root, "transforms");
+  const std::vector<Pose> poses = objects::read_grasp_poses(root, "transforms");
   const std::size_t n = poses.size();
   auto read1 = [&]<class T>(const char* name, T) {
     std::vector<T> values = h5::read<T>(root, name);

@@ -2,7 +2,7 @@
 
 #include <fcl/narrowphase/collision.h>
 
-#include "graspflow/sim/grasp_frame.h"
+#include "graspflow/objects/grasp_frame.h"
 
 namespace graspflow::sim {
 
@@ -68,7 +68,7 @@ GraspChecker::GraspChecker(const World& world) : geometry_(std::make_unique<Geom
   region.X_GB = Pose::Identity();
   region.X_GB.translation() = grasp_frame::kClosingRegionCenter;
 
-  for (const ConvexPart& part : world.object().parts) {
+  for (const objects::ConvexPart& part : world.object().parts) {
     auto vertices = std::make_shared<std::vector<Vec3>>(part.hull.vertices);
     auto faces = std::make_shared<std::vector<int>>();
     for (const auto& t : part.hull.triangles) faces->insert(faces->end(), {3, t[0], t[1], t[2]});

@@ -13,8 +13,8 @@
 #include "graspflow/core/h5.h"
 #include "graspflow/sim/acronym_relabel.h"
 #include "graspflow/sim/dataset.h"
-#include "graspflow/sim/grasp_frame.h"
-#include "graspflow/sim/grasp_io.h"
+#include "graspflow/objects/grasp_frame.h"
+#include "graspflow/objects/grasp_io.h"
 
 namespace graspflow::sim {
 namespace {
@@ -51,7 +51,7 @@ LabelSet read_shard_labels(const std::filesystem::path& file, const LabelReadOpt
     object_index.push_back(r.object_index);
     grasp_index.push_back(r.grasp_index);
   }
-  const ObjectRows selected = select_object_rows(file.string(), contents.object_names, object_index,
+  const objects::ObjectRows selected = objects::select_object_rows(file.string(), contents.object_names, object_index,
                                                  grasp_index, options.object);
   const std::vector<std::size_t>& rows = selected.rows;
   const std::string& object = selected.object;
@@ -102,7 +102,7 @@ LabelSet read_acronym_labels(const std::filesystem::path& file, const h5::Locati
            options.quality, kQualities, options.quality, join(groups));
     set.quality = options.quality;
   }
-  set.X_OG = read_grasp_poses(root, "grasps/transforms");
+  set.X_OG = objects::read_grasp_poses(root, "grasps/transforms");
   const std::string dataset = fmt::format("{}/{}/object_in_gripper", kQualities, set.quality);
   // ACRONYM's own files and ours store integers; tolerate a float copy (0.0 / 1.0).
   std::vector<double> values;

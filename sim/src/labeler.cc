@@ -9,7 +9,7 @@
 namespace graspflow::sim {
 
 struct Labeler::ObjectContext {
-  ObjectContext(const ObjectModel& object, const LabelConfig& config)
+  ObjectContext(const objects::ObjectModel& object, const LabelConfig& config)
       : world(object, config.world),
         checker(world),
         candidates(world.object(), config.candidates) {}
@@ -18,7 +18,7 @@ struct Labeler::ObjectContext {
   CandidateGenerator candidates;
 };
 
-Labeler::Labeler(std::vector<ObjectModel> objects, LabelConfig config)
+Labeler::Labeler(std::vector<objects::ObjectModel> objects, LabelConfig config)
     : objects_(std::move(objects)), config_(std::move(config)), shake_(config_.shake) {
   validate_config(config_);
   if (objects_.empty()) fail("Labeler", "no objects to label");

@@ -4,7 +4,7 @@
 #include <numbers>
 
 #include "graspflow/core/error.h"
-#include "graspflow/sim/grasp_frame.h"
+#include "graspflow/objects/grasp_frame.h"
 
 namespace graspflow::sim {
 namespace {

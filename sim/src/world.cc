@@ -60,7 +60,7 @@ std::mutex& mujoco_compile_mutex() {
 
 std::string mujoco_version() { return mj_versionString(); }
 
-std::string world_mjcf(const ObjectModel& object, const WorldConfig& config) {
+std::string world_mjcf(const objects::ObjectModel& object, const WorldConfig& config) {
   const PhysicsConfig& physics = config.physics;
   std::string xml = panda_hand_mjcf();
   const std::string option = fmt::format(
@@ -77,7 +77,7 @@ std::string world_mjcf(const ObjectModel& object, const WorldConfig& config) {
   std::ostringstream assets, body;
   assets << "\n  <asset>\n";
   body << "    <body name=\"object\">\n      <freejoint name=\"object_free\"/>\n";
-  const MassProperties& mass = object.mass;
+  const objects::MassProperties& mass = object.mass;
   const Mat3& I = mass.inertia_about_com;
   body << fmt::format(
       "      <inertial pos=\"{} {} {}\" mass=\"{}\" fullinertia=\"{} {} {} {} {} {}\"/>\n",
@@ -103,7 +103,7 @@ std::string world_mjcf(const ObjectModel& object, const WorldConfig& config) {
   return xml;
 }
 
-World::World(const ObjectModel& object, const WorldConfig& config)
+World::World(const objects::ObjectModel& object, const WorldConfig& config)
     : object_(object), config_(config) {
   validate_config(config_);
   const auto& solimp = config_.physics.contact_solimp;

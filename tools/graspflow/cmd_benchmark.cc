@@ -38,7 +38,7 @@ struct CategoryFigures {
 
 // Labels `n` candidates of one object on one thread, timing the shake tests apart, then steps
 // the same compiled model bare (mj_step only) for as many steps, from a held grasp.
-CategoryFigures measure_object(const sim::ObjectModel& object, const sim::LabelConfig& config,
+CategoryFigures measure_object(const objects::ObjectModel& object, const sim::LabelConfig& config,
                                int n) {
   CategoryFigures f;
   f.object = object.name;
@@ -93,17 +93,17 @@ CategoryFigures measure_object(const sim::ObjectModel& object, const sim::LabelC
 }
 
 void run_benchmark(const ObjectSource& source, int per_object, int threads_max) {
-  const std::vector<sim::ObjectModel> objects = load_objects(source);
+  const std::vector<objects::ObjectModel> objects = load_objects(source);
   sim::LabelConfig config;
   config.grasps_per_object = per_object;
   // One object per category: the first of each.
-  std::map<std::string, const sim::ObjectModel*> first_of;
+  std::map<std::string, const objects::ObjectModel*> first_of;
   for (const auto& o : objects) first_of.try_emplace(o.category, &o);
   std::printf("graspflow benchmark label: %d candidates per object, one thread\n", per_object);
   std::printf("%-12s %-14s %10s %11s %12s %12s %12s %6s\n", "category", "object", "cand/s",
               "shake/s", "steps/s", "bare steps/s", "ratio", "shakes");
   std::vector<double> shake_rates, ratios;
-  std::vector<const sim::ObjectModel*> chosen;
+  std::vector<const objects::ObjectModel*> chosen;
   for (const auto& [category, object] : first_of) {
     const CategoryFigures f = measure_object(*object, config, per_object);
     const double steps_per_s = f.steps / std::max(f.shake_s, 1e-9);
@@ -124,7 +124,7 @@ void run_benchmark(const ObjectSource& source, int per_object, int threads_max) 
               median(shake_rates), median(ratios));
 
   // Thread scaling on the chosen objects: the same grasps on 1 and on threads_max threads.
-  std::vector<sim::ObjectModel> subset;
+  std::vector<objects::ObjectModel> subset;
   for (const auto* o : chosen) subset.push_back(*o);
   sim::Labeler labeler(subset, config);
   labeler.label_range(0, std::min<std::uint64_t>(labeler.total_grasps(), 24));  // compile first

@@ -13,8 +13,8 @@
 #include "commands.h"
 #include "graspflow/bench/antipodal_sampler.h"
 #include "graspflow/core/error.h"
-#include "graspflow/sim/object_generator.h"
-#include "graspflow/sim/observation.h"
+#include "graspflow/objects/object_generator.h"
+#include "graspflow/render/observation.h"
 
 namespace graspflow::cli {
 namespace {
@@ -23,7 +23,7 @@ struct BenchmarkOptions {
   ObjectSource objects;
   std::string object_name, what;
   int repeats = 5, grasps = 5000, threads = 1;
-  sim::ObservationConfig observation;
+  render::ObservationConfig observation;
 };
 
 double seconds_since(std::chrono::steady_clock::time_point t) {
@@ -39,27 +39,27 @@ void run_benchmark(const BenchmarkOptions& o) {
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                             static_cast<std::size_t>(o.threads));
   // Default object: the first generated mug (as 'graspflow objects' makes it with seed 0).
-  const sim::ObjectModel object = o.objects.dir.empty() && o.objects.mesh.empty()
-                                      ? sim::generate_object("mug", 0, 0)
+  const objects::ObjectModel object = o.objects.dir.empty() && o.objects.mesh.empty()
+                                      ? objects::generate_object("mug", 0, 0)
                                       : load_one_object(o.objects, o.object_name);
   std::printf("object %s, %d thread(s)\n", object.name.c_str(), o.threads);
   if (o.what == "render") {
     auto t = std::chrono::steady_clock::now();
-    sim::RenderSceneOptions scene;
+    render::RenderSceneOptions scene;
     scene.max_width = o.observation.width;
     scene.max_height = o.observation.height;
-    sim::OffscreenRenderer renderer(object, scene);
+    render::OffscreenRenderer renderer(object, scene);
     std::printf("renderer setup (compile scene, OSMesa context): %.3f s\n", seconds_since(t));
     std::vector<double> total, render, cpu;
     for (int r = 0; r < o.repeats; ++r) {
       t = std::chrono::steady_clock::now();
       const std::clock_t cpu_start = std::clock();
-      std::vector<sim::DepthImage> depth;
-      for (const auto& spec : sim::observation_cameras(object, o.observation))
+      std::vector<render::DepthImage> depth;
+      for (const auto& spec : render::observation_cameras(object, o.observation))
         depth.push_back(renderer.render_depth(spec));
       render.push_back(seconds_since(t));
-      const sim::Observation fused = sim::fuse_depth_views(depth, o.observation);
-      const auto keep = sim::farthest_point_sample(
+      const render::Observation fused = render::fuse_depth_views(depth, o.observation);
+      const auto keep = render::farthest_point_sample(
           fused.points, std::min<std::size_t>(fused.points.size(), o.observation.points), 0);
       total.push_back(seconds_since(t));
       cpu.push_back(cpu_s(cpu_start));

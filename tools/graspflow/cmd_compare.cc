@@ -77,7 +77,7 @@ void run_compare(const CompareOptions& options) {
   } else if (!options.objects_dir.empty()) {
     std::string name = options.object;
     if (name.empty()) name = !a.object.empty() ? a.object : b.object;
-    const sim::ObjectModel object = load_one_object({options.objects_dir, "", 1.0}, name);
+    const objects::ObjectModel object = load_one_object({options.objects_dir, "", 1.0}, name);
     compare.com_O = object.mass.com;
     compare.com_source = fmt::format("object '{}' of {}", object.name, options.objects_dir);
   } else {

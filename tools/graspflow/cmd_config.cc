@@ -13,8 +13,8 @@
 #include "graspflow/sim/labeler.h"
 #include "graspflow/bench/antipodal_sampler.h"
 #include "graspflow/bench/benchmark.h"
-#include "graspflow/sim/object_generator.h"
-#include "graspflow/sim/observation.h"
+#include "graspflow/objects/object_generator.h"
+#include "graspflow/render/observation.h"
 
 namespace graspflow::cli {
 
@@ -22,9 +22,9 @@ const std::map<std::string, std::function<std::string()>>& default_configs() {
   static const std::map<std::string, std::function<std::string()>> configs{
       {"bench", [] { return config_to_yaml(bench::BenchConfig{}); }},
       {"label", [] { return config_to_yaml(sim::LabelConfig{}); }},
-      {"objects", [] { return config_to_yaml(sim::ObjectSetConfig{}); }},
+      {"objects", [] { return config_to_yaml(objects::ObjectSetConfig{}); }},
       {"refine", [] { return config_to_yaml(refine::RefineConfig{}); }},
-      {"observation", [] { return config_to_yaml(sim::ObservationConfig{}); }},
+      {"observation", [] { return config_to_yaml(render::ObservationConfig{}); }},
       {"sampler", [] { return config_to_yaml(bench::AntipodalConfig{}); }},
       {"train", [] { return config_to_yaml(learn::TrainConfig{}); }},
   };

@@ -16,9 +16,9 @@
 #include "graspflow/sim/acronym_relabel.h"
 #include "graspflow/sim/dataset.h"
 #include "graspflow/sim/grasp_checks.h"
-#include "graspflow/sim/grasp_io.h"
-#include "graspflow/sim/object_io.h"
-#include "graspflow/sim/trace_sheet.h"
+#include "graspflow/objects/grasp_io.h"
+#include "graspflow/objects/object_io.h"
+#include "graspflow/render/trace_sheet.h"
 #include "graspflow/sim/trial_trace.h"
 
 namespace graspflow::cli {
@@ -45,7 +45,7 @@ struct LabelOptions {
 
 // Re-runs the labeled trial of pose `k` with a recorder and writes DIR/trace-K.h5 and .png. The
 // trial is deterministic, so the re-run must reproduce the label; anything else is a bug.
-void trace_grasp(const sim::ObjectModel& object, const sim::LabelConfig& config,
+void trace_grasp(const objects::ObjectModel& object, const sim::LabelConfig& config,
                  const std::string& poses_file, int k, const sim::GraspRecord& record,
                  const std::filesystem::path& dir) {
   const sim::World world(object, config.world);
@@ -72,8 +72,8 @@ void trace_grasp(const sim::ObjectModel& object, const sim::LabelConfig& config,
   meta.config_yaml = config_to_yaml(config);
   meta.seed = config.seed;
   sim::write_trial_trace(h5_path, trace, meta);
-  sim::write_png(png_path,
-                 sim::render_trace_sheet(object, trace, record.X_OG, result, config.shake.motions));
+  render::write_png(png_path,
+                 render::render_trace_sheet(object, trace, record.X_OG, result, config.shake.motions));
   if (trace.steps() == 0) {
     std::printf("trace %d: %s (the geometric checks rejected the pose; not simulated) -> %s, %s\n",
                 k, sim::outcome_name(result.outcome), h5_path.c_str(), png_path.c_str());
@@ -183,10 +183,10 @@ void run_label(const LabelOptions& options) {
     // file of several objects needs --object (refused first, naming the objects it holds).
     bool names_objects = false;
     std::vector<Pose> poses =
-        sim::read_object_poses(options.poses_file, options.object_name, &names_objects);
-    std::vector<sim::ObjectModel> one{load_one_object(options.objects, options.object_name)};
+        objects::read_object_poses(options.poses_file, options.object_name, &names_objects);
+    std::vector<objects::ObjectModel> one{load_one_object(options.objects, options.object_name)};
     if (names_objects && one[0].name != options.object_name)  // --mesh, or a set of one object
-      poses = sim::read_object_poses(options.poses_file, one[0].name);
+      poses = objects::read_object_poses(options.poses_file, one[0].name);
     if (poses.empty()) fail(options.poses_file, "holds no grasp poses");
     for (int k : options.trace)
       if (k < 0 || k >= static_cast<int>(poses.size()))
@@ -214,7 +214,7 @@ void run_label(const LabelOptions& options) {
   }
   if (options.shards_dir.empty()) fail("label", "give --shards DIR (or --poses FILE --out FILE)");
   // --object NAME labels that one object of the set (as with --poses); otherwise all of them.
-  std::vector<sim::ObjectModel> objects =
+  std::vector<objects::ObjectModel> objects =
       options.object_name.empty()
           ? load_objects(options.objects)
           : std::vector{load_one_object(options.objects, options.object_name)};

@@ -14,10 +14,10 @@
 #include "commands.h"
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
-#include "graspflow/sim/mesh_collection.h"
-#include "graspflow/sim/mesh_import.h"
-#include "graspflow/sim/object_generator.h"
-#include "graspflow/sim/object_io.h"
+#include "graspflow/objects/mesh_collection.h"
+#include "graspflow/objects/mesh_import.h"
+#include "graspflow/objects/object_generator.h"
+#include "graspflow/objects/object_io.h"
 
 namespace graspflow::cli {
 namespace {
@@ -32,18 +32,18 @@ struct ObjectsOptions {
   bool force = false;
   // Import settings given on the command line; each overrides the config's `import` field
   // (`overrides` copies those that were given).
-  sim::MeshImportOptions import;
+  objects::MeshImportOptions import;
   bool no_repair = false;
-  std::vector<std::function<void(sim::MeshImportOptions&)>> overrides;
+  std::vector<std::function<void(objects::MeshImportOptions&)>> overrides;
   // --meshes: a folder of meshes
   std::string meshes, table;
   int threads = 0;
   bool retry_failed = false, quiet = false;
 };
 
-sim::MeshImportOptions import_options(const ObjectsOptions& opt,
-                                      const sim::ObjectSetConfig& config) {
-  sim::MeshImportOptions import = config.import;
+objects::MeshImportOptions import_options(const ObjectsOptions& opt,
+                                      const objects::ObjectSetConfig& config) {
+  objects::MeshImportOptions import = config.import;
   for (const auto& apply : opt.overrides) apply(import);
   import.scale = opt.scale;
   import.density_kg_m3 = opt.density_kg_m3.value_or(config.density_kg_m3);
@@ -53,8 +53,8 @@ sim::MeshImportOptions import_options(const ObjectsOptions& opt,
 }
 
 // Exit status 0 with a warning count when some meshes failed; 1 when none could be imported.
-void run_collection(const ObjectsOptions& opt, const sim::ObjectSetConfig& config) {
-  sim::MeshCollectionOptions options;
+void run_collection(const ObjectsOptions& opt, const objects::ObjectSetConfig& config) {
+  objects::MeshCollectionOptions options;
   options.meshes_dir = opt.meshes;
   options.out_dir = opt.out;
   options.table = opt.table;
@@ -65,8 +65,8 @@ void run_collection(const ObjectsOptions& opt, const sim::ObjectSetConfig& confi
   options.seed = config.seed;
   options.retry_failed = opt.retry_failed;
   options.progress = !opt.quiet;
-  const sim::MeshCollectionSummary summary = sim::import_mesh_collection(options);
-  std::fputs(sim::format_import_table(summary).c_str(), stdout);
+  const objects::MeshCollectionSummary summary = objects::import_mesh_collection(options);
+  std::fputs(objects::format_import_table(summary).c_str(), stdout);
   std::printf("report: %s/import_report.json\n", opt.out.c_str());
   if (summary.imported + summary.reused == 0)
     fail(opt.meshes, "no mesh could be imported (reasons in {}/import_report.json)", opt.out);
@@ -77,7 +77,7 @@ void run_collection(const ObjectsOptions& opt, const sim::ObjectSetConfig& confi
   std::printf("object set: %s (%zu objects)\n", opt.out.c_str(), summary.imported + summary.reused);
 }
 
-void print_set_summary(const std::vector<sim::ObjectModel>& objects, double seconds,
+void print_set_summary(const std::vector<objects::ObjectModel>& objects, double seconds,
                        const std::filesystem::path& dir) {
   struct Row {
     int count = 0, unseen = 0;
@@ -107,13 +107,13 @@ void print_set_summary(const std::vector<sim::ObjectModel>& objects, double seco
 
 void run_objects(const ObjectsOptions& opt, bool seed_given) {
   const auto start = std::chrono::steady_clock::now();
-  sim::ObjectSetConfig config;
-  if (!opt.config.empty()) config = load_config<sim::ObjectSetConfig>(opt.config);
+  objects::ObjectSetConfig config;
+  if (!opt.config.empty()) config = load_config<objects::ObjectSetConfig>(opt.config);
   if (seed_given) config.seed = opt.seed;
-  sim::check_object_set_config(config);
+  objects::check_object_set_config(config);
   const std::filesystem::path dir(opt.out);
   if (opt.meshes.empty())  // before the work; checked again at the end
-    sim::check_object_set_destination(dir, opt.force);
+    objects::check_object_set_destination(dir, opt.force);
 
   if (!opt.meshes.empty()) {
     if (opt.force) fail("--force", "does not apply to --meshes (a rerun resumes the import)");
@@ -121,10 +121,10 @@ void run_objects(const ObjectsOptions& opt, bool seed_given) {
     return;
   }
   if (!opt.mesh.empty()) {
-    const sim::MeshImportOptions import = import_options(opt, config);
+    const objects::MeshImportOptions import = import_options(opt, config);
     // Everything is computed before the first file is written: a bad mesh leaves no output.
-    const sim::ImportedObject imported = sim::import_mesh(opt.mesh, import);
-    sim::write_object_set({imported.object}, dir, opt.force);
+    const objects::ImportedObject imported = objects::import_mesh(opt.mesh, import);
+    objects::write_object_set({imported.object}, dir, opt.force);
     const auto& r = imported.report;
     const auto& o = imported.object;
     std::printf("%s: %zu mesh(es), %zu triangles, method %s\n", opt.mesh.c_str(), r.mesh_count,
@@ -142,8 +142,8 @@ void run_objects(const ObjectsOptions& opt, bool seed_given) {
     std::printf("written %s/%s.{obj,json}\n", dir.c_str(), o.name.c_str());
     return;
   }
-  const std::vector<sim::ObjectModel> objects = sim::generate_object_set(config);
-  sim::write_object_set(objects, dir, opt.force);
+  const std::vector<objects::ObjectModel> objects = objects::generate_object_set(config);
+  objects::write_object_set(objects, dir, opt.force);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   print_set_summary(objects, seconds, dir);
@@ -205,39 +205,39 @@ void add_objects_command(CLI::App& app) {
   cmd->add_flag("--quiet,-q", opt->quiet, "No progress display");
   // Import settings: defaults from the config's `import` section (configs/objects.yaml).
   std::vector<CLI::Option*> import_only{scale, density, friction};
-  std::vector<std::pair<CLI::Option*, std::function<void(sim::MeshImportOptions&)>>> settings;
+  std::vector<std::pair<CLI::Option*, std::function<void(objects::MeshImportOptions&)>>> settings;
   auto setting = [&](CLI::Option* option, auto field) {
     option->capture_default_str();
     import_only.push_back(option);
     settings.emplace_back(
-        option, [opt, field](sim::MeshImportOptions& to) { to.*field = opt->import.*field; });
+        option, [opt, field](objects::MeshImportOptions& to) { to.*field = opt->import.*field; });
     return option;
   };
   setting(cmd->add_option("--timeout", opt->import.timeout_s,
                           "With --meshes: seconds one mesh may take before its import is killed"),
-          &sim::MeshImportOptions::timeout_s)
+          &objects::MeshImportOptions::timeout_s)
       ->needs(meshes);
   setting(cmd->add_option("--max-memory-mb", opt->import.max_memory_mb,
                           "With --meshes: memory one mesh's import may allocate, MiB"),
-          &sim::MeshImportOptions::max_memory_mb)
+          &objects::MeshImportOptions::max_memory_mb)
       ->needs(meshes);
   setting(cmd->add_option("--unseen-fraction", opt->import.unseen_fraction,
                           "With --meshes: share of each category held out as unseen where the "
                           "table gives no split (seeded by the config's seed; at least one of two "
                           "or more)"),
-          &sim::MeshImportOptions::unseen_fraction)
+          &objects::MeshImportOptions::unseen_fraction)
       ->needs(meshes);
   setting(cmd->add_option("--max-triangles", opt->import.max_triangles,
                           "Refuse a mesh with more triangles than this"),
-          &sim::MeshImportOptions::max_triangles);
+          &objects::MeshImportOptions::max_triangles);
   setting(
       cmd->add_option("--max-hull-vertices", opt->import.max_hull_vertices,
                       "Vertices of each convex part at most (a larger hull is replaced by an "
                       "inscribed one of its farthest vertices; collision time grows with them)"),
-      &sim::MeshImportOptions::max_hull_vertices);
+      &objects::MeshImportOptions::max_hull_vertices);
   setting(cmd->add_option("--max-file-mb", opt->import.max_file_mb,
                           "Refuse a mesh file larger than this, MiB"),
-          &sim::MeshImportOptions::max_file_mb);
+          &objects::MeshImportOptions::max_file_mb);
   CLI::Option* no_repair = cmd->add_flag(
       "--no-repair", opt->no_repair,
       "Refuse a mesh that is not closed instead of repairing it (dropping degenerate and "
@@ -247,18 +247,18 @@ void add_objects_command(CLI::App& app) {
     CLI::Option* option = cmd->add_option(name, opt->import.decomposition.*field, help);
     option->capture_default_str();
     import_only.push_back(option);
-    settings.emplace_back(option, [opt, field](sim::MeshImportOptions& to) {
+    settings.emplace_back(option, [opt, field](objects::MeshImportOptions& to) {
       to.decomposition.*field = opt->import.decomposition.*field;
     });
   };
-  decomposition("--resolution", &sim::DecompositionOptions::resolution,
+  decomposition("--resolution", &objects::DecompositionOptions::resolution,
                 "Decomposition: scanlines across the largest extent");
-  decomposition("--max-parts", &sim::DecompositionOptions::max_parts,
+  decomposition("--max-parts", &objects::DecompositionOptions::max_parts,
                 "Decomposition: maximum number of convex parts (a file of more meshes, each a "
                 "closed convex part, is refused)");
-  decomposition("--target-error", &sim::DecompositionOptions::target_volume_error,
+  decomposition("--target-error", &objects::DecompositionOptions::target_volume_error,
                 "Decomposition: stop once the parts exceed the mesh volume by this fraction");
-  decomposition("--target-deviation", &sim::DecompositionOptions::target_surface_deviation_m,
+  decomposition("--target-deviation", &objects::DecompositionOptions::target_surface_deviation_m,
                 "Decomposition: and once no part's surface is farther than this from the mesh's, "
                 "m");
   cmd->footer(
@@ -274,7 +274,7 @@ void add_objects_command(CLI::App& app) {
       for (const auto& [option, apply] : settings)
         if (option->count() > 0) opt->overrides.push_back(apply);
       if (no_repair->count() > 0)
-        opt->overrides.push_back([](sim::MeshImportOptions& to) { to.repair = false; });
+        opt->overrides.push_back([](objects::MeshImportOptions& to) { to.repair = false; });
       run_objects(*opt, seed->count() > 0);
     });
   });

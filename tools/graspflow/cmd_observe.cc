@@ -9,7 +9,7 @@
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
-#include "graspflow/sim/observation.h"
+#include "graspflow/render/observation.h"
 
 namespace graspflow::cli {
 namespace {
@@ -17,7 +17,7 @@ namespace {
 struct ObserveOptions {
   ObjectSource objects;
   std::string object_name, config_file, out_file, ply_file;
-  sim::ObservationConfig overrides;
+  render::ObservationConfig overrides;
   bool views = false, distance = false, width = false, height = false, fovy = false, noise = false,
        points = false, seed = false, elevation = false;
 };
@@ -25,9 +25,9 @@ struct ObserveOptions {
 void run_observe(const ObserveOptions& o) {
   if (o.out_file.empty() && o.ply_file.empty())
     fail("observe", "give --out FILE.h5 and/or --ply FILE.ply");
-  sim::ObservationConfig config;
-  if (!o.config_file.empty()) config = load_config<sim::ObservationConfig>(o.config_file);
-  const sim::ObservationConfig& v = o.overrides;
+  render::ObservationConfig config;
+  if (!o.config_file.empty()) config = load_config<render::ObservationConfig>(o.config_file);
+  const render::ObservationConfig& v = o.overrides;
   if (o.views) config.views = v.views;
   if (o.distance) config.distance_m = v.distance_m;
   if (o.elevation) config.elevation_deg = v.elevation_deg;
@@ -44,13 +44,13 @@ void run_observe(const ObserveOptions& o) {
   if (!o.ply_file.empty()) {
     AtomicOutput check(o.ply_file);
   }
-  const sim::ObjectModel object = load_one_object(o.objects, o.object_name);
+  const objects::ObjectModel object = load_one_object(o.objects, o.object_name);
   const auto start = std::chrono::steady_clock::now();
-  const sim::Observation observation = sim::observe(object, config);
+  const render::Observation observation = render::observe(object, config);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (!o.out_file.empty()) sim::write_observation(o.out_file, observation, object, config);
-  if (!o.ply_file.empty()) sim::write_ply(o.ply_file, observation);
+  if (!o.out_file.empty()) render::write_observation(o.out_file, observation, object, config);
+  if (!o.ply_file.empty()) render::write_ply(o.ply_file, observation);
   std::printf("observed %s from %d views (%dx%d): %zu fused points, %zu kept, %.3f s%s%s%s%s\n",
               object.name.c_str(), config.views, config.width, config.height,
               observation.fused_points, observation.points.size(), seconds,

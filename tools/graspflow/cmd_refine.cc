@@ -13,9 +13,9 @@
 #include "graspflow/refine/execution.h"
 #include "graspflow/refine/output.h"
 #include "graspflow/refine/refine.h"
-#include "graspflow/sim/grasp_io.h"
-#include "graspflow/sim/object_io.h"
-#include "graspflow/sim/observation.h"
+#include "graspflow/objects/grasp_io.h"
+#include "graspflow/objects/object_io.h"
+#include "graspflow/render/observation.h"
 
 namespace graspflow::cli {
 
@@ -67,11 +67,11 @@ void run_refine(const RefineArgs& a) {
   const std::filesystem::path out = a.out;
   require_writable_dir(out.parent_path().empty() ? "." : out.parent_path(), false);
 
-  const std::vector<Pose> X = sim::read_grasp_poses(a.grasps);
+  const std::vector<Pose> X = objects::read_grasp_poses(a.grasps);
   refine::check_grasps(X);
 
-  std::optional<sim::ObjectModel> object;
-  if (!a.object.empty()) object = sim::load_object(a.object);
+  std::optional<objects::ObjectModel> object;
+  if (!a.object.empty()) object = objects::load_object(a.object);
   std::optional<Vec3> handover_point;
   if (!a.handover_point.empty()) {
     if (a.handover_point.size() != 3) fail("--handover-point", "expected x,y,z (m)");
@@ -91,7 +91,7 @@ void run_refine(const RefineArgs& a) {
     auto model = std::make_shared<const learn::StabilityModel>(
         learn::StabilityModel::load(a.stability_model));
     if (!a.cloud.empty()) {
-      cloud = sim::read_observation(a.cloud).points;
+      cloud = render::read_observation(a.cloud).points;
     } else {
       if (!object) fail("--classifiers", "'stability' needs --cloud C.h5 or --object");
       learn::CloudConfig clouds;

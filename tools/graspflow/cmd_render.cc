@@ -13,9 +13,9 @@
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
-#include "graspflow/sim/grasp_io.h"
-#include "graspflow/sim/observation.h"
-#include "graspflow/sim/render.h"
+#include "graspflow/objects/grasp_io.h"
+#include "graspflow/render/observation.h"
+#include "graspflow/render/render.h"
 
 namespace graspflow::cli {
 namespace {
@@ -30,16 +30,16 @@ struct RenderOptions {
 };
 
 // Score colour map: red (worst shown) through yellow to green (best shown).
-sim::Rgba score_color(double t) {
+render::Rgba score_color(double t) {
   t = std::clamp(t, 0.0, 1.0);
   return {static_cast<float>(t < 0.5 ? 0.9 : 0.9 * (1 - t) * 2),
           static_cast<float>(t < 0.5 ? 0.9 * t * 2 : 0.8), 0.1f, 0.35f};
 }
 
-std::vector<sim::HandOverlay> load_hands(const RenderOptions& o) {
-  std::vector<sim::HandOverlay> hands;
+std::vector<render::HandOverlay> load_hands(const RenderOptions& o) {
+  std::vector<render::HandOverlay> hands;
   if (o.grasps_file.empty()) return hands;
-  const std::vector<Pose> poses = sim::read_grasp_poses(o.grasps_file);
+  const std::vector<Pose> poses = objects::read_grasp_poses(o.grasps_file);
   std::vector<double> scores;
   std::vector<std::int8_t> labels;
   {
@@ -69,11 +69,11 @@ std::vector<sim::HandOverlay> load_hands(const RenderOptions& o) {
   for (std::size_t i : order)
     if (!scores.empty()) lo = std::min(lo, scores[i]), hi = std::max(hi, scores[i]);
   for (std::size_t i : order) {
-    sim::HandOverlay hand;
+    render::HandOverlay hand;
     hand.X_OG = poses[i];
     if (by == "label")
       hand.color =
-          labels[i] ? sim::Rgba{0.1f, 0.8f, 0.1f, 0.35f} : sim::Rgba{0.9f, 0.1f, 0.1f, 0.35f};
+          labels[i] ? render::Rgba{0.1f, 0.8f, 0.1f, 0.35f} : render::Rgba{0.9f, 0.1f, 0.1f, 0.35f};
     else if (by == "score")
       hand.color = score_color(hi > lo ? (scores[i] - lo) / (hi - lo) : 1.0);
     else
@@ -89,15 +89,15 @@ void run_render(const RenderOptions& o) {
   if (o.top <= 0) fail("--top", "must be positive (got {})", o.top);
   if (o.distance < 0) fail("--distance", "must be positive (got {})", o.distance);
   { AtomicOutput check(o.out_file); }
-  const sim::ObjectModel object = load_one_object(o.objects, o.object_name);
-  const std::vector<sim::HandOverlay> hands = load_hands(o);
-  std::vector<sim::PointOverlay> points;
+  const objects::ObjectModel object = load_one_object(o.objects, o.object_name);
+  const std::vector<render::HandOverlay> hands = load_hands(o);
+  std::vector<render::PointOverlay> points;
   if (!o.cloud_file.empty())
-    for (const Vec3& p : sim::read_observation(o.cloud_file).points)
-      points.push_back({p, sim::Rgba{0.1f, 0.35f, 0.9f, 1.0f}});
+    for (const Vec3& p : render::read_observation(o.cloud_file).points)
+      points.push_back({p, render::Rgba{0.1f, 0.35f, 0.9f, 1.0f}});
 
   const Eigen::AlignedBox3d box = object.bounds();
-  sim::CameraSpec camera;
+  render::CameraSpec camera;
   camera.lookat = box.center();
   camera.azimuth_deg = o.azimuth;
   camera.elevation_deg = o.elevation;
@@ -110,27 +110,27 @@ void run_render(const RenderOptions& o) {
   camera.distance_m =
       o.distance > 0 ? o.distance : 1.1 * radius / std::sin(0.5 * o.fovy * std::numbers::pi / 180);
 
-  sim::RenderSceneOptions scene;
+  render::RenderSceneOptions scene;
   scene.max_width = o.width;
   scene.max_height = o.height;
   scene.max_overlay_geoms =
-      static_cast<int>(hands.size() * sim::open_hand_boxes().size() + points.size() + 16);
+      static_cast<int>(hands.size() * render::open_hand_boxes().size() + points.size() + 16);
   if (!points.empty() && o.hide_object == false) scene.object_color.a = 0.35f;
-  sim::OffscreenRenderer renderer(object, scene);
+  render::OffscreenRenderer renderer(object, scene);
   const double point_radius = std::max(0.0015, 0.006 * radius);
-  sim::Image image;
+  render::Image image;
   if (o.grid) {
-    std::vector<sim::Image> views;
+    std::vector<render::Image> views;
     for (int k = 0; k < 4; ++k) {
-      sim::CameraSpec view = camera;
+      render::CameraSpec view = camera;
       view.azimuth_deg = o.azimuth + 90.0 * k;
       views.push_back(renderer.render(view, hands, points, point_radius, !o.hide_object));
     }
-    image = sim::tile_images(views, 2);
+    image = render::tile_images(views, 2);
   } else {
     image = renderer.render(camera, hands, points, point_radius, !o.hide_object);
   }
-  sim::write_png(o.out_file, image);
+  render::write_png(o.out_file, image);
   std::printf("rendered %s with %zu hands and %zu points (%dx%d) to %s\n", object.name.c_str(),
               hands.size(), points.size(), image.width, image.height, o.out_file.c_str());
 }

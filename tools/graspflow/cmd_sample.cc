@@ -15,7 +15,7 @@
 #include "graspflow/core/progress.h"
 #include "graspflow/learn/models.h"
 #include "graspflow/learn/train.h"
-#include "graspflow/sim/observation.h"
+#include "graspflow/render/observation.h"
 
 namespace graspflow::cli {
 namespace {
@@ -34,7 +34,7 @@ void run_vae_sample(const SampleOptions& options) {
   if (options.model.empty()) fail("--sampler vae", "needs --model VAE.pt (graspflow train vae)");
   { AtomicOutput check(options.out_file); }
   const learn::VaeModel vae = learn::VaeModel::load(options.model);
-  const sim::ObjectModel object = load_one_object(options.objects, options.object_name);
+  const objects::ObjectModel object = load_one_object(options.objects, options.object_name);
   learn::CloudConfig clouds;
   clouds.observation.points = vae.num_points();
   const std::vector<Vec3> cloud = learn::observe_cloud(object, clouds, 0);
@@ -64,16 +64,16 @@ void run_sample(const SampleOptions& options) {
   const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                             static_cast<std::size_t>(threads));
-  const sim::ObjectModel object = load_one_object(options.objects, options.object_name);
+  const objects::ObjectModel object = load_one_object(options.objects, options.object_name);
   const std::uint64_t seed = static_cast<std::uint64_t>(options.seed);
 
   bench::OrientedCloud cloud;
   if (options.cloud_from == "mesh") {
     cloud = bench::mesh_cloud(object, config.cloud_points, seed);
   } else {
-    sim::ObservationConfig observation;
+    render::ObservationConfig observation;
     observation.seed = seed;
-    const sim::Observation fused = sim::observe_fused(object, observation);
+    const render::Observation fused = render::observe_fused(object, observation);
     cloud.points = fused.points;
     cloud.normals = fused.normals;
   }

@@ -243,7 +243,7 @@ void run_slurm_label(SlurmLabelOptions o) {
       o.merge_out.empty() ? out / "dataset.h5" : std::filesystem::absolute(o.merge_out);
   const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe");
 
-  std::vector<sim::ObjectModel> objects = load_objects(o.objects);
+  std::vector<objects::ObjectModel> objects = load_objects(o.objects);
   check_shard_plan(objects.size(), config.grasps_per_object, config.shards.shard_size);
   sim::Labeler labeler(std::move(objects), config);
   const std::uint64_t shard_size = static_cast<std::uint64_t>(config.shards.shard_size);

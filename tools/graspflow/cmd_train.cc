@@ -24,7 +24,7 @@
 #include "graspflow/learn/models.h"
 #include "graspflow/learn/train.h"
 #include "graspflow/sim/dataset.h"
-#include "graspflow/sim/grasp_frame.h"
+#include "graspflow/objects/grasp_frame.h"
 
 namespace graspflow::cli {
 namespace {
@@ -369,7 +369,7 @@ struct ModelBenchArgs {
 // Stability logits (and pose gradients) for N grasps of one object, per thread count, against
 // LibTorch's own matrix-product rate in the same process.
 void run_model_benchmark(const ModelBenchArgs& a) {
-  const sim::ObjectModel object = load_one_object(a.objects, a.object);
+  const objects::ObjectModel object = load_one_object(a.objects, a.object);
   const learn::StabilityModel m = learn::StabilityModel::load(a.model);
   learn::CloudConfig clouds;
   clouds.observation.points = m.num_points();

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "graspflow/sim/object.h"
+#include "graspflow/objects/object.h"
 
 namespace graspflow::cli {
 
@@ -26,10 +26,10 @@ struct ObjectSource {
 };
 void add_object_source_options(CLI::App& cmd, ObjectSource& source);
 // Loads the objects; exactly one of --objects and --mesh must be given.
-std::vector<sim::ObjectModel> load_objects(const ObjectSource& source);
+std::vector<objects::ObjectModel> load_objects(const ObjectSource& source);
 // Loads one object: the --mesh, or the object `name` of the --objects set (a set of one object
 // needs no name). Errors name the folder and list a few known names.
-sim::ObjectModel load_one_object(const ObjectSource& source, const std::string& name);
+objects::ObjectModel load_one_object(const ObjectSource& source, const std::string& name);
 
 // A dataset plan of more shards than this is refused before anything is written: a resume looks
 // at every shard of the plan, and a folder of millions of files is a mistake (a shard size of 1).

@@ -1,6 +1,6 @@
 #include "commands.h"
 #include "graspflow/core/error.h"
-#include "graspflow/sim/object_io.h"
+#include "graspflow/objects/object_io.h"
 
 namespace graspflow::cli {
 
@@ -13,15 +13,15 @@ void add_object_source_options(CLI::App& cmd, ObjectSource& source) {
       ->check(CLI::PositiveNumber);
 }
 
-std::vector<sim::ObjectModel> load_objects(const ObjectSource& source) {
+std::vector<objects::ObjectModel> load_objects(const ObjectSource& source) {
   if (source.dir.empty() == source.mesh.empty())
     fail("objects", "give exactly one of --objects DIR and --mesh FILE");
-  if (!source.dir.empty()) return sim::read_object_set(source.dir);
-  return {sim::load_object(source.mesh, source.scale)};
+  if (!source.dir.empty()) return objects::read_object_set(source.dir);
+  return {objects::load_object(source.mesh, source.scale)};
 }
 
-sim::ObjectModel load_one_object(const ObjectSource& source, const std::string& name) {
-  std::vector<sim::ObjectModel> objects = load_objects(source);
+objects::ObjectModel load_one_object(const ObjectSource& source, const std::string& name) {
+  std::vector<objects::ObjectModel> objects = load_objects(source);
   if (!source.mesh.empty()) {
     if (!name.empty() && name != objects[0].name)
       fail("--object", "'{}' given with --mesh {} (whose object is '{}')", name, source.mesh,

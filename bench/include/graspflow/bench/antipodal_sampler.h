@@ -23,7 +23,7 @@
 //      min_contact_points on each side.
 //   5. Collision rejection with GraspChecker (the simulated hand, open, must not touch the
 //      object; the closing region must not be empty).
-// Output: X_OG in the grasp frame (sim/grasp_frame.h), the heuristic fingertips at
+// Output: X_OG in the grasp frame (objects/grasp_frame.h), the heuristic fingertips at
 // kFingertipZ, x the closing axis, z the approach axis; and a score in [0, 1]:
 // 1 - (the larger of the two sides' mean contact-normal angle) / friction_cone_deg.
 //
@@ -39,7 +39,7 @@
 
 #include "graspflow/core/config.h"
 #include "graspflow/core/pose.h"
-#include "graspflow/sim/object.h"
+#include "graspflow/objects/object.h"
 
 namespace graspflow::bench {
 
@@ -94,7 +94,7 @@ struct OrientedCloud {
 };
 
 // Area-weighted samples of the object's outer surface with their exact normals.
-OrientedCloud mesh_cloud(const sim::ObjectModel& object, int count, std::uint64_t seed);
+OrientedCloud mesh_cloud(const objects::ObjectModel& object, int count, std::uint64_t seed);
 
 struct SampledGrasp {
   Pose X_OG;
@@ -109,7 +109,7 @@ struct SamplerStats {
 
 class AntipodalSampler {
  public:
-  AntipodalSampler(const sim::ObjectModel& object, OrientedCloud cloud,
+  AntipodalSampler(const objects::ObjectModel& object, OrientedCloud cloud,
                    const AntipodalConfig& config);
   ~AntipodalSampler();
   AntipodalSampler(const AntipodalSampler&) = delete;

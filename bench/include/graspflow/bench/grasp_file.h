@@ -1,5 +1,5 @@
 // Sampled grasp files (graspflow sample):
-//   /transforms  float64 (N,4,4)  X_OG row-major (sim/grasp_io.h), metres
+//   /transforms  float64 (N,4,4)  X_OG row-major (objects/grasp_io.h), metres
 //   /scores      float64 (N,)     the sampler's score, higher is better (when it scores)
 // root attributes: schema "graspflow.grasps", schema_version 1, object, sampler, cloud_from, seed,
 // config (the sampler's YAML), graspflow_version, project_revision, mujoco_version,

@@ -26,15 +26,15 @@
 #include "graspflow/core/rng.h"
 #include "graspflow/refine/classifier.h"
 #include "graspflow/sim/labeler.h"
-#include "graspflow/sim/object.h"
-#include "graspflow/sim/observation.h"
+#include "graspflow/objects/object.h"
+#include "graspflow/render/observation.h"
 
 namespace graspflow::learn {
 
 struct CloudConfig {
   int clouds = 2;                      // observations per object (different seeds and azimuths)
   double azimuth_step_deg = 22.5;      // cloud c turns the cameras by c times this
-  sim::ObservationConfig observation;  // cloud c uses observation.seed + c
+  render::ObservationConfig observation;  // cloud c uses observation.seed + c
 
   template <class V>
   void visit(V& v) {
@@ -211,7 +211,7 @@ struct Sample {
 };
 
 struct TrainingData {
-  std::vector<sim::ObjectModel> objects;
+  std::vector<objects::ObjectModel> objects;
   std::vector<std::vector<std::vector<Vec3>>> clouds;  // [object][cloud] -> points, O
   std::vector<Sample> train, validation;
   std::string shards_description;  // folder and shard count, for the provenance
@@ -228,7 +228,7 @@ struct LoadOptions {
 // used. Fails on another shard schema, an object name not in `objects`, no shard, or (training)
 // a training set without both classes (positives for the VAE).
 TrainingData load_training_data(const std::filesystem::path& shards_dir,
-                                std::vector<sim::ObjectModel> objects, const TrainConfig& config,
+                                std::vector<objects::ObjectModel> objects, const TrainConfig& config,
                                 const LoadOptions& options);
 
 // Adds the mined perturbations and far-away grasps of the training positives, labeled by
@@ -236,7 +236,7 @@ TrainingData load_training_data(const std::filesystem::path& shards_dir,
 std::size_t mine_samples(TrainingData& data, sim::Labeler& labeler, const TrainConfig& config,
                          bool progress);
 // The far-away grasps of config.far_mining for positive `source` (unlabeled), drawn from `rng`.
-std::vector<Sample> far_samples(const Sample& source, const sim::ObjectModel& object,
+std::vector<Sample> far_samples(const Sample& source, const objects::ObjectModel& object,
                                 const FarMiningConfig& config, Rng& rng);
 
 // One epoch of training. Stability: the BCE and auxiliary losses, validation ROC-AUC and AP.
@@ -271,7 +271,7 @@ std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& con
                                 const std::string& provenance, const TrainOptions& options);
 
 // The clouds of one object as TrainingData renders them (cloud c of `config`).
-std::vector<Vec3> observe_cloud(const sim::ObjectModel& object, const CloudConfig& config, int c,
-                                sim::OffscreenRenderer* renderer = nullptr);
+std::vector<Vec3> observe_cloud(const objects::ObjectModel& object, const CloudConfig& config, int c,
+                                render::OffscreenRenderer* renderer = nullptr);
 
 }  // namespace graspflow::learn

@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "graspflow/core/pose.h"
-#include "graspflow/sim/object.h"
+#include "graspflow/objects/object.h"
 
 namespace graspflow::refine {
 
@@ -33,7 +33,7 @@ Mat3 reorthonormalize(const Mat3& R);
 
 // What the classifiers see besides the grasps.
 struct Observation {
-  const sim::ObjectModel* object = nullptr;    // may be null for analytic classifiers
+  const objects::ObjectModel* object = nullptr;    // may be null for analytic classifiers
   const std::vector<Vec3>* cloud_O = nullptr;  // object point cloud in O, m (optional)
   Pose X_OB = Pose::Identity();                // robot base B in the object frame O
 };

@@ -30,6 +30,6 @@ class HandoverClassifier : public Classifier {
 };
 
 // The centroid of `config.part` of the object; fails naming the object's parts if absent.
-Vec3 handover_centroid(const sim::ObjectModel& object, const HandoverConfig& config);
+Vec3 handover_centroid(const objects::ObjectModel& object, const HandoverConfig& config);
 
 }  // namespace graspflow::refine

@@ -89,7 +89,7 @@ RefineResult refine(std::span<const Pose> X_OG, std::span<const ClassifierPtr> c
 // given, else from `object`. Fails on unknown or repeated names, or a missing object or part.
 std::vector<ClassifierPtr> make_classifiers(const std::vector<std::string>& names,
                                             const RefineConfig& config,
-                                            const sim::ObjectModel* object,
+                                            const objects::ObjectModel* object,
                                             std::optional<Vec3> handover_point_O = std::nullopt);
 
 }  // namespace graspflow::refine

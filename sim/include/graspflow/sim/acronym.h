@@ -14,7 +14,7 @@
 #include <filesystem>
 #include <vector>
 
-#include "graspflow/sim/object.h"
+#include "graspflow/objects/object.h"
 
 namespace graspflow::sim {
 

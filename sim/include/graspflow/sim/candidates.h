@@ -13,7 +13,7 @@
 
 #include "graspflow/core/config.h"
 #include "graspflow/core/rng.h"
-#include "graspflow/sim/object.h"
+#include "graspflow/objects/object.h"
 
 namespace graspflow::sim {
 
@@ -46,26 +46,26 @@ struct Candidate {
 // excluded). Built once per object, read-only after.
 class SurfaceSampler {
  public:
-  explicit SurfaceSampler(const ObjectModel& object);
+  explicit SurfaceSampler(const objects::ObjectModel& object);
   // A point on the outer surface and its outward normal.
   void sample(Rng& rng, Vec3& point, Vec3& normal) const;
-  const TriangleMesh& surface() const { return surface_; }
+  const objects::TriangleMesh& surface() const { return surface_; }
 
  private:
-  const ObjectModel& object_;
-  TriangleMesh surface_;
+  const objects::ObjectModel& object_;
+  objects::TriangleMesh surface_;
   std::vector<int> triangle_part_;
   std::vector<double> cumulative_area_;
 };
 
 class CandidateGenerator {
  public:
-  CandidateGenerator(const ObjectModel& object, const CandidateConfig& config);
+  CandidateGenerator(const objects::ObjectModel& object, const CandidateConfig& config);
   // Candidate `index` of the object with index `object_index` in the run.
   Candidate candidate(std::uint64_t seed, std::uint64_t object_index, std::uint64_t index) const;
 
  private:
-  const ObjectModel& object_;
+  const objects::ObjectModel& object_;
   CandidateConfig config_;
   SurfaceSampler surface_;
 };

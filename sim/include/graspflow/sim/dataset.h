@@ -43,7 +43,7 @@ struct ShardMetadata {
 // Writes records as one shard, atomically; `dataset_identity` (a dataset folder's dataset.json
 // text, attribute dataset_identity) is left out when empty (a shard not in a dataset folder).
 void write_shard(const std::filesystem::path& path, const std::vector<GraspRecord>& records,
-                 const std::vector<ObjectModel>& objects, const ShardMetadata& metadata,
+                 const std::vector<objects::ObjectModel>& objects, const ShardMetadata& metadata,
                  int deflate_level, const std::string& dataset_identity = "");
 
 struct ShardContents {

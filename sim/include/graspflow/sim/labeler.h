@@ -61,10 +61,10 @@ struct GraspRecord {
 class Labeler {
  public:
   // Validates the config; compiles objects lazily (see prepare()).
-  Labeler(std::vector<ObjectModel> objects, LabelConfig config);
+  Labeler(std::vector<objects::ObjectModel> objects, LabelConfig config);
   ~Labeler();
 
-  const std::vector<ObjectModel>& objects() const { return objects_; }
+  const std::vector<objects::ObjectModel>& objects() const { return objects_; }
   const LabelConfig& config() const { return config_; }
   std::uint64_t total_grasps() const;
 
@@ -85,7 +85,7 @@ class Labeler {
                                const std::vector<Pose>* given,
                                const std::function<void()>& on_done);
 
-  std::vector<ObjectModel> objects_;
+  std::vector<objects::ObjectModel> objects_;
   LabelConfig config_;
   ShakeTest shake_;
   std::vector<std::unique_ptr<ObjectContext>> contexts_;

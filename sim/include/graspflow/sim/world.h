@@ -15,7 +15,7 @@
 
 #include "graspflow/core/config.h"
 #include "graspflow/core/pose.h"
-#include "graspflow/sim/object.h"
+#include "graspflow/objects/object.h"
 
 namespace graspflow::sim {
 
@@ -122,17 +122,17 @@ std::string mujoco_version();
 
 // MJCF text of the world: options, the hand (included) and the object as a free body of mesh
 // geoms, one per convex part, with its inertia from the object's mass properties.
-std::string world_mjcf(const ObjectModel& object, const WorldConfig& config);
+std::string world_mjcf(const objects::ObjectModel& object, const WorldConfig& config);
 
 class World {
  public:
-  World(const ObjectModel& object, const WorldConfig& config);
+  World(const objects::ObjectModel& object, const WorldConfig& config);
   World(const World&) = delete;
   World& operator=(const World&) = delete;
   ~World();
 
   const mjModel* model() const { return model_; }
-  const ObjectModel& object() const { return object_; }
+  const objects::ObjectModel& object() const { return object_; }
   const WorldConfig& config() const { return config_; }
 
   // Ids into the model.
@@ -145,7 +145,7 @@ class World {
   int object_first_geom = -1, object_geom_count = 0;
 
  private:
-  ObjectModel object_;
+  objects::ObjectModel object_;
   WorldConfig config_;
   mjModel* model_ = nullptr;
 };

@@ -1,0 +1,224 @@
+// Mesh files through assimp (OBJ, STL, PLY, glTF/GLB, DAE, ...) and the approximate convex
+// decomposition of a non-convex closed mesh into parts MuJoCo can collide.
+//
+// Import rules: a file with several meshes, each a closed convex solid (within
+// `convex_tolerance`), is taken as a convex decomposition (each mesh one part). Otherwise the
+// meshes are welded into one (ShapeNet's OBJ files group one surface by material). A single mesh
+// must be closed (or repaired); if it is not convex (its hull exceeds its volume by more than
+// `convex_tolerance`) it is decomposed. Mass properties come from the mesh
+// (a single mesh) or from the parts (a decomposition given in the file). Vertices are rounded to
+// float, as the OBJ files of the object set store them. Imported objects keep the file's frame
+// (scaled): grasps stored against it stay valid.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "graspflow/core/config.h"
+#include "graspflow/core/error.h"
+#include "graspflow/objects/object.h"
+
+namespace graspflow::objects {
+
+// Why a mesh could not be imported: the `failure` of import_report.json (graspflow objects
+// --meshes), and the kind of every error import_mesh throws.
+enum class MeshFailure {
+  unreadable,          // missing, not a file, or a format or content assimp cannot parse
+  empty,               // no triangles (points or lines only, or nothing at all)
+  degenerate,          // NaN or infinite vertices, zero volume, a flat part
+  not_closed,          // open or non-manifold, and the repair could not close it
+  too_many_parts,      // more convex parts (meshes of a given decomposition) than allowed
+  too_large,           // larger than max_size_m after scaling (or the file over max_file_mb)
+  too_small,           // smaller than min_size_m after scaling
+  too_many_triangles,  // over max_triangles
+};
+const char* mesh_failure_name(MeshFailure failure);
+
+// An Error that says which MeshFailure it is.
+class MeshImportError : public Error {
+ public:
+  MeshImportError(MeshFailure failure, const std::string& message)
+      : Error(message), failure_(failure) {}
+  MeshFailure failure() const { return failure_; }
+
+ private:
+  MeshFailure failure_;
+};
+
+// Rounds a coordinate to what an OBJ file written and re-read by assimp holds (a float printed
+// with 9 digits, parsed by assimp's own, not correctly rounded, parser). Object vertices are
+// rounded so, which makes a written object read back bit for bit.
+double round_to_file_precision(double x);
+Vec3 round_to_file_precision(const Vec3& v);
+
+struct NamedMesh {
+  std::string name;
+  TriangleMesh mesh;
+};
+
+// Every mesh of the file, node transforms applied, vertices welded (identical positions merged),
+// scaled by `scale`. Throws MeshImportError naming the file: missing, unreadable, no triangles,
+// NaN or infinite vertices.
+std::vector<NamedMesh> read_mesh_file(const std::filesystem::path& file, double scale = 1.0);
+
+// Serialises meshes (one aiMesh and one node per entry, both named after it) with assimp's
+// exporter. `format` is an assimp export id: "objnomtl", "stl", "stlb", "ply", "plyb",
+// "gltf2", "glb2", "collada", ...
+std::string export_meshes(std::span<const NamedMesh> meshes, const std::string& format);
+// The same, written atomically to `file`.
+void write_mesh_file(std::span<const NamedMesh> meshes, const std::filesystem::path& file,
+                     const std::string& format);
+
+struct DecompositionOptions {
+  // Scanlines along x across the largest extent of the mesh: sets the size (extent/resolution)
+  // of the smallest cut and of the volume estimates.
+  int resolution = 64;
+  // Stop splitting once the parts' hulls exceed the mesh volume by at most this fraction...
+  double target_volume_error = 0.02;
+  // ... and no part's surface lies farther than this from the mesh's surface (estimated on
+  // `deviation_samples_per_part` points of each part's surface off its cut faces).
+  double target_surface_deviation_m = 0.002;
+  int deviation_samples_per_part = 400;
+  int max_parts = 64;
+
+  template <class V>
+  void visit(V& v) {
+    v("resolution", resolution, in_range(4, 4096));
+    v("target_volume_error", target_volume_error, in_range(0, 10));
+    v("target_surface_deviation_m", target_surface_deviation_m, positive());
+    v("deviation_samples_per_part", deviation_samples_per_part, in_range(1, 1e6));
+    v("max_parts", max_parts, in_range(1, 4096));
+  }
+};
+
+struct DecompositionReport {
+  std::string method;  // "convex", "decomposed" or "given" (one part per mesh of the file)
+  std::size_t mesh_count = 0;
+  std::size_t part_count = 0;
+  std::size_t triangle_count = 0;
+  double mesh_volume_m3 = 0;   // of the closed mesh (0 for a given decomposition)
+  double parts_volume_m3 = 0;  // sum of the convex parts
+  // (parts - mesh) / mesh: > 0 where the parts' hulls cover the mesh's empty space.
+  double volume_error = 0;
+  // Largest distance of the parts' outer surface from the source mesh's surface (one-sided
+  // Hausdorff, estimated on `deviation_samples` points; see surface_deviation()).
+  double max_surface_deviation_m = 0;
+  std::size_t deviation_samples = 0;
+};
+
+// One-sided Hausdorff estimate from the parts to `source`: `samples` points drawn area-weighted
+// over the parts' surfaces (Rng(seed)), those on faces shared by touching parts dropped (they
+// lie inside the union), and the largest distance of the rest from the source's surface.
+struct SurfaceDeviation {
+  double max_m = 0;
+  double mean_m = 0;
+  std::size_t samples = 0;  // points measured (on the parts' outer surface)
+};
+SurfaceDeviation surface_deviation(std::span<const TriangleMesh> parts, const TriangleMesh& source,
+                                   std::size_t samples, std::uint64_t seed = 0);
+
+// Splits a closed, outward-oriented mesh into convex parts: recursive axis-aligned cuts (the cut
+// that most reduces the hulls' excess volume, among candidates at the mesh's vertex coordinates
+// and evenly spaced planes), each cell's part the exact hull of the solid clipped to the cell.
+// Parts never overlap (cells are disjoint) and cover the whole solid.
+std::vector<TriangleMesh> decompose_convex(const TriangleMesh& mesh,
+                                           const DecompositionOptions& options,
+                                           DecompositionReport* report = nullptr);
+
+struct MeshRepairOptions {
+  // Holes are filled only while their filling adds at most this share of the mesh's area: a
+  // larger opening is a shape (a bowl modelled as one sheet), not a defect.
+  double max_filled_area_fraction = 0.2;
+
+  template <class V>
+  void visit(V& v) {
+    v("max_filled_area_fraction", max_filled_area_fraction, in_range(0, 1));
+  }
+};
+
+struct MeshRepairReport {
+  bool attempted = false;           // the mesh was not closed
+  bool closed = false;              // and is now
+  std::size_t removed_faces = 0;    // duplicate and degenerate triangles dropped
+  std::size_t stitched_edges = 0;   // border edge pairs sewn together
+  std::size_t filled_holes = 0;     // boundary loops triangulated
+  std::size_t added_triangles = 0;  // by the hole filling
+  double filled_area_fraction = 0;  // added area / repaired mesh's area
+  std::string refused;              // why a closed result was not taken, if it was not
+  std::string summary() const;      // "removed 2 faces, filled 1 hole (14 triangles, 3.1 %)"
+};
+
+// Closes a triangle soup where it can (CGAL's Polygon Mesh Processing): drops degenerate and
+// duplicate faces, orients the soup consistently, sews borders that meet, fills the remaining
+// holes (each within max_filled_area_fraction of the area in all) and orients the result to bound
+// a volume. `mesh` is replaced by the repaired surface only when it came out closed.
+MeshRepairReport repair_mesh(TriangleMesh& mesh, const MeshRepairOptions& options);
+
+// How meshes are imported (graspflow objects --mesh and --meshes): the `import` section of
+// configs/objects.yaml (ObjectSetConfig), which the command's options override. Scale, density
+// and friction are per mesh (the table, the options, the object config's density and friction).
+struct MeshImportOptions {
+  double scale = 1.0;
+  double density_kg_m3 = 150.0;
+  double friction = 1.0;
+  // A single mesh whose hull exceeds its volume by at most this fraction is used as one part.
+  double convex_tolerance = 0.01;
+  DecompositionOptions decomposition;
+  // Surface samples of the reported deviation (DecompositionReport::max_surface_deviation_m).
+  std::size_t deviation_samples = 20000;
+  // Sizes allowed after scaling (largest bounding-box extent), m.
+  double min_size_m = 0.005;
+  double max_size_m = 2.0;
+  // Limits that keep one pathological file from stalling a collection: the file's size, its
+  // triangles, and the meshes of a given decomposition (decomposition.max_parts caps the parts
+  // of a decomposed mesh); with --meshes also the time and memory of each mesh's import (its
+  // child process is killed past timeout_s; an allocation past max_memory_mb fails).
+  double max_file_mb = 512;
+  std::size_t max_triangles = 2000000;
+  double timeout_s = 300;
+  double max_memory_mb = 4096;
+  // Vertices of each convex part at most (V-HACD's default): a part's hull with more is replaced
+  // by an inscribed hull of this many of its vertices (the farthest first; the surface deviation
+  // reports what that costs). Collision time grows with a part's vertices and edges.
+  std::size_t max_hull_vertices = 64;
+  // A single mesh that is not closed is repaired (repair_mesh) when true, else refused.
+  bool repair = true;
+  MeshRepairOptions repair_options;
+  // --meshes: the share of each category held out as unseen where the table gives no split
+  // (assign_splits in mesh_collection.h).
+  double unseen_fraction = 0.1;
+
+  template <class V>
+  void visit(V& v) {
+    v("convex_tolerance", convex_tolerance, in_range(0, 1));
+    v("deviation_samples", deviation_samples, in_range(1, 1e8));
+    v("min_size_m", min_size_m, positive());
+    v("max_size_m", max_size_m, positive());
+    v("max_file_mb", max_file_mb, positive());
+    v("max_triangles", max_triangles, in_range(4, 1e9));
+    v("timeout_s", timeout_s, positive());
+    v("max_memory_mb", max_memory_mb, positive());
+    v("max_hull_vertices", max_hull_vertices, in_range(4, 100000));
+    v("repair", repair);
+    v.section("repair_options", repair_options);
+    v("unseen_fraction", unseen_fraction, in_range(0, 0.99));
+    v.section("decomposition", decomposition);
+  }
+};
+
+struct ImportedObject {
+  ObjectModel object;
+  DecompositionReport report;
+  MeshRepairReport repair;  // what was done to close the mesh (nothing for a closed one)
+};
+
+// Imports a mesh file as an object named after the file's stem (category "mesh"). Throws
+// MeshImportError naming the file for: missing or unreadable file, empty mesh, NaN/inf
+// vertices, zero volume, a single mesh that is not closed (after the repair, if enabled), a size
+// outside [min_size_m, max_size_m] after scaling, a limit exceeded.
+ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOptions& options);
+
+}  // namespace graspflow::objects
