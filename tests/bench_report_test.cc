@@ -222,8 +222,8 @@ TEST(BenchWilcoxon, ExactAndNormalApproximationAgreeAtN25) {
     std::vector<double> d(25), zero(25, 0.0);
     for (int i = 1; i <= 25; ++i)
       d[i - 1] = std::find(neg.begin(), neg.end(), i) != neg.end() ? -i : i;
-    const PairedTest exact = wilcoxon_signed_rank(d, zero, WilcoxonMethod::exact);
-    const PairedTest normal = wilcoxon_signed_rank(d, zero, WilcoxonMethod::normal);
+    const PairedTest exact = wilcoxon_signed_rank(d, zero, WilcoxonMethod::kExact);
+    const PairedTest normal = wilcoxon_signed_rank(d, zero, WilcoxonMethod::kNormal);
     EXPECT_EQ(wilcoxon_signed_rank(d, zero).method, "exact");  // automatic at n = 25
     EXPECT_NEAR(exact.p_value, normal.p_value, 0.01) << exact.statistic;
     EXPECT_EQ(exact.statistic, normal.statistic);
@@ -237,7 +237,7 @@ TEST(BenchWilcoxon, NormalApproximationWithTiesAboveN25) {
   for (int i = 0; i < 40; ++i) d.push_back((i % 7 == 3 ? -1 : 1) * (1 + i / 4));
   const PairedTest automatic = wilcoxon_signed_rank(d, zero);
   EXPECT_EQ(automatic.method, "normal");
-  const PairedTest exact = wilcoxon_signed_rank(d, zero, WilcoxonMethod::exact);
+  const PairedTest exact = wilcoxon_signed_rank(d, zero, WilcoxonMethod::kExact);
   EXPECT_NEAR(automatic.p_value, exact.p_value, 0.01);
   EXPECT_GT(automatic.p_value, 0);
   EXPECT_LT(automatic.p_value, 1);
@@ -259,14 +259,14 @@ TEST(BenchWilcoxon, AllTiedReducesToTheSignTest) {
     below += choose;
     choose = choose * (30 - k) / (k + 1);
   }
-  EXPECT_NEAR(wilcoxon_signed_rank(d, zero, WilcoxonMethod::exact).p_value,
+  EXPECT_NEAR(wilcoxon_signed_rank(d, zero, WilcoxonMethod::kExact).p_value,
               2 * below / std::ldexp(1.0, 30), 1e-12);
 }
 
 TEST(BenchWilcoxon, SwappingSamplesKeepsP) {
   const std::vector<double> x = {1.2, 0.8, 2.5, 1.9, 1.1, 0.4, 3.0, 1.5};
   const std::vector<double> y = {1.0, 1.0, 1.0, 1.2, 1.3, 0.5, 1.0, 1.4};
-  for (auto method : {WilcoxonMethod::exact, WilcoxonMethod::normal}) {
+  for (auto method : {WilcoxonMethod::kExact, WilcoxonMethod::kNormal}) {
     const PairedTest a = wilcoxon_signed_rank(x, y, method), b = wilcoxon_signed_rank(y, x, method);
     EXPECT_EQ(a.statistic, b.statistic);
     EXPECT_DOUBLE_EQ(a.p_value, b.p_value);
@@ -288,13 +288,13 @@ TEST(BenchWilcoxon, AllEqualPairsGivePOne) {
 // Reports
 
 TEST(BenchReport, RelativeImprovementArithmetic) {
-  EXPECT_DOUBLE_EQ(*relative_improvement(10, 25, ZeroBefore::exclude), 2.5);
-  EXPECT_DOUBLE_EQ(*relative_improvement(8, 2, ZeroBefore::add_one), 0.25);  // before > 0: a/b
-  EXPECT_DOUBLE_EQ(*relative_improvement(5, 0, ZeroBefore::exclude), 0.0);
-  EXPECT_FALSE(relative_improvement(0, 3, ZeroBefore::exclude).has_value());
-  EXPECT_DOUBLE_EQ(*relative_improvement(0, 3, ZeroBefore::add_one), 4.0);  // (3 + 1) / (0 + 1)
-  EXPECT_DOUBLE_EQ(*relative_improvement(0, 0, ZeroBefore::add_one), 1.0);
-  EXPECT_THROW(relative_improvement(-1, 3, ZeroBefore::exclude), Error);
+  EXPECT_DOUBLE_EQ(*relative_improvement(10, 25, ZeroBefore::kExclude), 2.5);
+  EXPECT_DOUBLE_EQ(*relative_improvement(8, 2, ZeroBefore::kAddOne), 0.25);  // before > 0: a/b
+  EXPECT_DOUBLE_EQ(*relative_improvement(5, 0, ZeroBefore::kExclude), 0.0);
+  EXPECT_FALSE(relative_improvement(0, 3, ZeroBefore::kExclude).has_value());
+  EXPECT_DOUBLE_EQ(*relative_improvement(0, 3, ZeroBefore::kAddOne), 4.0);  // (3 + 1) / (0 + 1)
+  EXPECT_DOUBLE_EQ(*relative_improvement(0, 0, ZeroBefore::kAddOne), 1.0);
+  EXPECT_THROW(relative_improvement(-1, 3, ZeroBefore::kExclude), Error);
 }
 
 BenchRow row(const std::string& object, const std::string& classifiers, const std::string& method,
@@ -308,7 +308,7 @@ BenchRow row(const std::string& object, const std::string& classifiers, const st
   r.grasps = 100;
   r.success_before = r.stable_before = before;
   r.success_after = r.stable_after = after;
-  r.relative_improvement = relative_improvement(before, after, ZeroBefore::exclude);
+  r.relative_improvement = relative_improvement(before, after, ZeroBefore::kExclude);
   r.cost_units = method == "kl" || method == "logd" ? 100 : method == "mh" ? 110 : 50;
   r.budget_cost_units = method == "mh" ? 100 : 0;
   r.wall_s = method == "mh" ? 3.0 : method == "gradient" ? 1.0 : 2.0;
@@ -348,7 +348,7 @@ std::vector<BenchRow> hand_made_rows() {
 
 TEST(BenchReport, FillRelativeImprovementsLeavesSkippedRowsOut) {
   std::vector<BenchRow> rows = hand_made_rows();
-  fill_relative_improvements(rows, ZeroBefore::add_one);
+  fill_relative_improvements(rows, ZeroBefore::kAddOne);
   EXPECT_DOUBLE_EQ(*rows[4].relative_improvement, 4.0);  // o5 kl: (3 + 1) / (0 + 1)
   EXPECT_DOUBLE_EQ(*rows[0].relative_improvement, 2.0);
   EXPECT_FALSE(rows[15].relative_improvement.has_value());

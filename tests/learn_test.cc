@@ -302,12 +302,12 @@ TEST_F(TrainedTiny, IsARefineClassifier) {
       std::make_shared<StabilityClassifier>(model)};
   std::vector<Pose> X;
   for (const Sample& s : set_->data.validation) X.push_back(s.X_OG);
-  refine::Observation obs;
-  obs.cloud_O = &set_->data.clouds[0][0];
+  refine::Scene scene;
+  scene.cloud_O = &set_->data.clouds[0][0];
   refine::RefineOptions options;
-  options.method = refine::Method::gradient;
+  options.method = refine::Method::kGradient;
   options.iterations = 10;
-  const refine::RefineResult r = refine::refine(X, classifiers, obs, options);
+  const refine::RefineResult r = refine::refine(X, classifiers, scene, options);
   double before = 0, after = 0;
   for (std::size_t i = 0; i < r.n; ++i) {
     before += r.score(i, 0);

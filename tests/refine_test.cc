@@ -26,7 +26,7 @@ class Quadratic : public Classifier {
  public:
   Quadratic(double a, double b) : a_(a), b_(b) {}
   std::string name() const override { return "quadratic"; }
-  void evaluate(std::span<const Pose> X, std::span<const std::size_t>, const Observation&,
+  void evaluate(std::span<const Pose> X, std::span<const std::size_t>, const Scene&,
                 ClassifierState*, std::span<double> logit,
                 std::span<Tangent> gradient) const override {
     for (std::size_t k = 0; k < X.size(); ++k) {
@@ -44,19 +44,19 @@ class Quadratic : public Classifier {
 };
 
 // Central differences of a classifier's logit in the tangent space.
-Tangent numeric_gradient(const Classifier& c, const Pose& X, const Observation& obs, double h) {
+Tangent numeric_gradient(const Classifier& c, const Pose& X, const Scene& scene, double h) {
   Tangent g;
   for (int i = 0; i < 6; ++i) {
     Tangent e = Tangent::Zero();
     e[i] = h;
-    g[i] = (c.logit(retract(X, e), obs) - c.logit(retract(X, -e), obs)) / (2 * h);
+    g[i] = (c.logit(retract(X, e), scene) - c.logit(retract(X, -e), scene)) / (2 * h);
   }
   return g;
 }
 
 double kMarginFraction = 0.15;
 // A grasp the arm reaches (from random joints within the limits, kept away from them).
-Pose reachable_grasp(Rng& rng, const Observation& obs) {
+Pose reachable_grasp(Rng& rng, const Scene& scene) {
   panda::Joints q;
   for (int i = 0; i < 7; ++i) {
     const auto idx = static_cast<std::size_t>(i);
@@ -64,13 +64,13 @@ Pose reachable_grasp(Rng& rng, const Observation& obs) {
                  m = kMarginFraction * (hi - lo);
     q[i] = rng.uniform(lo + m, hi - m);
   }
-  return obs.X_OB * panda::forward_kinematics(q) * panda::flange_in_grasp().inverse();
+  return scene.X_OB * panda::forward_kinematics(q) * panda::flange_in_grasp().inverse();
 }
 
-Observation default_observation() {
-  Observation obs;
-  obs.X_OB = base_in_object(ExecutionConfig{});
-  return obs;
+Scene default_scene() {
+  Scene scene;
+  scene.X_OB = base_in_object(ExecutionConfig{});
+  return scene;
 }
 
 TEST(RefineTangent, So3UpdatesStayOrthonormalOverThousandsOfSteps) {
@@ -98,13 +98,13 @@ TEST(RefineTangent, RetractIsARightPerturbation) {
 
 TEST(RefineClassifiers, ExecutionGradientMatchesCentralDifferences) {
   const ExecutionClassifier c{ExecutionConfig{}};
-  const Observation obs = default_observation();
+  const Scene scene = default_scene();
   Rng rng(3, {0});
   for (int trial = 0; trial < 100; ++trial) {
-    const Pose X = reachable_grasp(rng, obs);
+    const Pose X = reachable_grasp(rng, scene);
     Tangent g;
-    const double d = c.logit(X, obs, &g);
-    const Tangent fd = numeric_gradient(c, X, obs, 1e-6);
+    const double d = c.logit(X, scene, &g);
+    const Tangent fd = numeric_gradient(c, X, scene, 1e-6);
     EXPECT_LT((g - fd).norm(), 1e-4 * fd.norm()) << "trial " << trial << " d " << d << "\n"
                                                  << g.transpose() << "\n"
                                                  << fd.transpose();
@@ -114,14 +114,14 @@ TEST(RefineClassifiers, ExecutionGradientMatchesCentralDifferences) {
 TEST(RefineClassifiers, ExecutionGradientNearJointLimits) {
   kMarginFraction = 0.0;
   const ExecutionClassifier c{ExecutionConfig{}};
-  const Observation obs = default_observation();
+  const Scene scene = default_scene();
   Rng rng(31, {0});
   int bad = 0;
   for (int trial = 0; trial < 100; ++trial) {
-    const Pose X = reachable_grasp(rng, obs);
+    const Pose X = reachable_grasp(rng, scene);
     Tangent g;
-    c.logit(X, obs, &g);
-    const Tangent fd = numeric_gradient(c, X, obs, 1e-6);
+    c.logit(X, scene, &g);
+    const Tangent fd = numeric_gradient(c, X, scene, 1e-6);
     if ((g - fd).norm() > 1e-4 * fd.norm()) ++bad;
   }
   kMarginFraction = 0.15;
@@ -130,18 +130,18 @@ TEST(RefineClassifiers, ExecutionGradientNearJointLimits) {
 
 TEST(RefineClassifiers, ExecutionUnreachablePenaltyGradientMatchesAndPointsBack) {
   const ExecutionClassifier c{ExecutionConfig{}};
-  const Observation obs = default_observation();
+  const Scene scene = default_scene();
   Rng rng(4, {0});
   for (int trial = 0; trial < 20; ++trial) {
-    Pose X = reachable_grasp(rng, obs);
+    Pose X = reachable_grasp(rng, scene);
     // Push it out of reach: 0.5 to 1 m further from the base.
-    const Vec3 away = (X.translation() - obs.X_OB.translation()).normalized();
+    const Vec3 away = (X.translation() - scene.X_OB.translation()).normalized();
     X.translation() += rng.uniform(0.5, 1.0) * away;
-    ASSERT_FALSE(c.reachable(X, obs));
+    ASSERT_FALSE(c.reachable(X, scene));
     Tangent g;
-    const double d = c.logit(X, obs, &g);
+    const double d = c.logit(X, scene, &g);
     EXPECT_LT(d, -ExecutionConfig{}.C * ExecutionConfig{}.w_th);
-    const Tangent fd = numeric_gradient(c, X, obs, 1e-6);
+    const Tangent fd = numeric_gradient(c, X, scene, 1e-6);
     EXPECT_LT((g - fd).norm(), 1e-4 * fd.norm()) << "trial " << trial;
     // The translation gradient points back towards the base.
     EXPECT_LT(g.head<3>().dot(away), 0.0);
@@ -151,15 +151,15 @@ TEST(RefineClassifiers, ExecutionUnreachablePenaltyGradientMatchesAndPointsBack)
 TEST(RefineClassifiers, ExecutionLogitAtTheReadyPose) {
   ExecutionConfig cfg;
   const ExecutionClassifier c{cfg};
-  Observation obs;  // base at the object frame
+  Scene scene;  // base at the object frame
   const Pose X_OG =
       panda::forward_kinematics(panda::ready_pose()) * panda::flange_in_grasp().inverse();
   // The best over the q7 sweep is at least the ready pose's own w = 0.080.
-  const auto s = c.solve(ExecutionClassifier::flange_pose(X_OG, obs));
+  const auto s = c.solve(ExecutionClassifier::flange_pose(X_OG, scene));
   ASSERT_TRUE(s.reachable);
   EXPECT_GE(s.w, panda::manipulability(panda::ready_pose()) - 1e-12);
   EXPECT_LT(s.w, 0.14);
-  EXPECT_NEAR(c.logit(X_OG, obs), cfg.C * (s.w - cfg.w_th), 1e-12);
+  EXPECT_NEAR(c.logit(X_OG, scene), cfg.C * (s.w - cfg.w_th), 1e-12);
   // Its hand points down: the grasp frame's approach axis z is -z of the base.
   EXPECT_NEAR(X_OG.linear().col(2).z(), -1.0, 1e-12);
 }
@@ -178,8 +178,8 @@ TEST(RefineClassifiers, HandoverGradientMatchesCentralDifferencesAndUnitsAreAsDo
         X.linear() = rng.rotation().toRotationMatrix();
         X.translation() = centroid + 0.1 * rng.direction() * rng.uniform();
         Tangent g;
-        c.logit(X, Observation{}, &g);
-        const Tangent fd = numeric_gradient(c, X, Observation{}, 1e-6);
+        c.logit(X, Scene{}, &g);
+        const Tangent fd = numeric_gradient(c, X, Scene{}, 1e-6);
         EXPECT_LT((g - fd).norm(), 1e-4 * fd.norm() + 1e-9) << form << " z " << z;
       }
     }
@@ -187,13 +187,13 @@ TEST(RefineClassifiers, HandoverGradientMatchesCentralDifferencesAndUnitsAreAsDo
   const HandoverClassifier c(HandoverConfig{}, centroid);
   Pose X = Pose::Identity();
   X.translation() = centroid + Vec3(0.04, 0, 0);  // 4 cm away: p = 1/2
-  EXPECT_NEAR(c.logit(X, Observation{}), 0.0, 1e-12);
+  EXPECT_NEAR(c.logit(X, Scene{}), 0.0, 1e-12);
   X.translation() = centroid;
-  EXPECT_NEAR(c.logit(X, Observation{}), -10.0, 1e-12);
+  EXPECT_NEAR(c.logit(X, Scene{}), -10.0, 1e-12);
   HandoverConfig literal;
   literal.form = "literal";
   X.translation() = centroid + Vec3(0.2, 0, 0);  // literal SI: boundary at sqrt(0.04) m
-  EXPECT_NEAR(HandoverClassifier(literal, centroid).logit(X, Observation{}), 0.0, 1e-12);
+  EXPECT_NEAR(HandoverClassifier(literal, centroid).logit(X, Scene{}), 0.0, 1e-12);
 }
 
 TEST(RefineDrift, CompositeDriftsAreTheGradientsOfTheirObjectives) {
@@ -205,10 +205,10 @@ TEST(RefineDrift, CompositeDriftsAreTheGradientsOfTheirObjectives) {
   auto objective = [&](Drift drift, const Tangent& xi) {
     std::vector<double> di{d[0] + g[0].dot(xi), d[1] + g[1].dot(xi)};
     const double lp = composite_log_score(di);
-    if (drift == Drift::kl) return lp - std::log(-std::expm1(lp));
+    if (drift == Drift::kKl) return lp - std::log(-std::expm1(lp));
     return lp;  // logD
   };
-  for (Drift drift : {Drift::kl, Drift::logd}) {
+  for (Drift drift : {Drift::kKl, Drift::kLogd}) {
     const Tangent v = composite_drift(drift, d, g);
     for (int i = 0; i < 6; ++i) {
       Tangent e = Tangent::Zero();
@@ -218,17 +218,17 @@ TEST(RefineDrift, CompositeDriftsAreTheGradientsOfTheirObjectives) {
     }
   }
   const double P = std::exp(composite_log_score(d));
-  EXPECT_LT((composite_drift(Drift::js, d, g) - P * composite_drift(Drift::kl, d, g)).norm(),
+  EXPECT_LT((composite_drift(Drift::kJs, d, g) - P * composite_drift(Drift::kKl, d, g)).norm(),
             1e-14);
   // One classifier: KL = g, logD = sigmoid(-d) g, JS = sigmoid(d) g.
   const std::vector<double> d1{0.4};
   const std::vector<Tangent> g1{g[0]};
-  EXPECT_LT((composite_drift(Drift::kl, d1, g1) - g[0]).norm(), 1e-12);
-  EXPECT_LT((composite_drift(Drift::logd, d1, g1) - sigmoid(-0.4) * g[0]).norm(), 1e-12);
-  EXPECT_LT((composite_drift(Drift::js, d1, g1) - sigmoid(0.4) * g[0]).norm(), 1e-12);
+  EXPECT_LT((composite_drift(Drift::kKl, d1, g1) - g[0]).norm(), 1e-12);
+  EXPECT_LT((composite_drift(Drift::kLogd, d1, g1) - sigmoid(-0.4) * g[0]).norm(), 1e-12);
+  EXPECT_LT((composite_drift(Drift::kJs, d1, g1) - sigmoid(0.4) * g[0]).norm(), 1e-12);
   // Saturated: all p_i = 1 in double precision; the KL drift stays finite.
   const std::vector<double> big{800, 900};
-  EXPECT_TRUE(composite_drift(Drift::kl, big, g).allFinite());
+  EXPECT_TRUE(composite_drift(Drift::kKl, big, g).allFinite());
 }
 
 // Kolmogorov-Smirnov statistic of samples against a CDF.
@@ -308,13 +308,13 @@ RefineResult run_flow(Method method, std::size_t n, int iterations, std::uint64_
   o.mh.translation_step_m = 0.4;
   o.seed = seed;
   o.threads = 2;
-  return refine(X, cs, Observation{}, o);
+  return refine(X, cs, Scene{}, o);
 }
 
 const double kKsCritical = 1.95;  // alpha = 0.001: D > 1.95 / sqrt(n) rejects
 
 TEST(RefineFlows, KlFlowSamplesFollowExpDOverGamma) {
-  const RefineResult r = run_flow(Method::kl, 2000, 2000, 11);
+  const RefineResult r = run_flow(Method::kKl, 2000, 2000, 11);
   const std::vector<double> s = coordinate_samples(r);
   const double crit = kKsCritical / std::sqrt(static_cast<double>(s.size()));
   // exp(d / gamma) = exp((a - b|t|^2) / gamma): each coordinate N(0, gamma / (2 b)).
@@ -329,7 +329,7 @@ TEST(RefineFlows, KlFlowSamplesFollowExpDOverGamma) {
 }
 
 TEST(RefineFlows, LogDFlowSamplesFollowSigmoidDToTheOneOverGamma) {
-  const RefineResult r = run_flow(Method::logd, 2000, 2000, 12);
+  const RefineResult r = run_flow(Method::kLogd, 2000, 2000, 12);
   const std::vector<double> s = coordinate_samples(r);
   const double crit = kKsCritical / std::sqrt(static_cast<double>(s.size()));
   const auto logd = numeric_cdf(
@@ -341,7 +341,7 @@ TEST(RefineFlows, LogDFlowSamplesFollowSigmoidDToTheOneOverGamma) {
 }
 
 TEST(RefineMh, SamplesItsTargetAndKeepsAcceptedMoves) {
-  const RefineResult r = run_flow(Method::mh, 2000, 600, 13);
+  const RefineResult r = run_flow(Method::kMh, 2000, 600, 13);
   const std::vector<double> s = coordinate_samples(r);
   const double crit = kKsCritical / std::sqrt(static_cast<double>(s.size()));
   // Target P = sigmoid(a - b|t|^2): x-marginal proportional to softplus(a - b x^2).
@@ -357,7 +357,7 @@ TEST(RefineMh, SamplesItsTargetAndKeepsAcceptedMoves) {
   for (std::size_t i = 0; i < r.n; ++i) {
     EXPECT_GT(r.accepted[i], 0);
     moved += r.X_OG[i].translation().norm() > 0;
-    EXPECT_DOUBLE_EQ(r.logits[i], q.logit(r.X_OG[i], Observation{}));
+    EXPECT_DOUBLE_EQ(r.logits[i], q.logit(r.X_OG[i], Scene{}));
     EXPECT_DOUBLE_EQ(r.final_score(i), sigmoid(r.logits[i]));
   }
   EXPECT_EQ(moved, r.n);
@@ -371,7 +371,7 @@ TEST(RefineMh, AcceptedStateReplacesTheOldOne) {
   class Ramp : public Classifier {
    public:
     std::string name() const override { return "ramp"; }
-    void evaluate(std::span<const Pose> X, std::span<const std::size_t>, const Observation&,
+    void evaluate(std::span<const Pose> X, std::span<const std::size_t>, const Scene&,
                   ClassifierState*, std::span<double> logit, std::span<Tangent>) const override {
       for (std::size_t k = 0; k < X.size(); ++k) logit[k] = -50.0 + 200.0 * X[k].translation().x();
     }
@@ -379,9 +379,9 @@ TEST(RefineMh, AcceptedStateReplacesTheOldOne) {
   std::vector<Pose> X(64, Pose::Identity());
   const std::vector<ClassifierPtr> cs{std::make_shared<Ramp>()};
   RefineOptions o;
-  o.method = Method::mh;
+  o.method = Method::kMh;
   o.iterations = 200;
-  const RefineResult r = refine(X, cs, Observation{}, o);
+  const RefineResult r = refine(X, cs, Scene{}, o);
   for (std::size_t i = 0; i < r.n; ++i) {
     // Written back, accepted moves accumulate (about +5 mm per iteration); had they
     // been dropped, every grasp would still be at x = 0.
@@ -395,9 +395,9 @@ TEST(RefineGradient, TranslationStepIsCappedAt1cm) {
   for (std::size_t i = 0; i < X.size(); ++i) X[i].translation() = Vec3(0.5 + 0.1 * i, 0.2, -0.1);
   const std::vector<ClassifierPtr> cs{std::make_shared<Quadratic>(kA, 100.0)};
   RefineOptions o;
-  o.method = Method::gradient;
+  o.method = Method::kGradient;
   o.iterations = 5;
-  const RefineResult r = refine(X, cs, Observation{}, o);
+  const RefineResult r = refine(X, cs, Scene{}, o);
   for (std::size_t i = 0; i < X.size(); ++i) {
     const double moved = (r.X_OG[i].translation() - X[i].translation()).norm();
     EXPECT_NEAR(moved, 0.05, 1e-12);  // 5 capped steps straight towards the optimum
@@ -410,10 +410,10 @@ TEST(RefineFlows, FreezingStopsGraspsAboveTheScore) {
   for (std::size_t i = 10; i < 20; ++i) X[i].translation() = Vec3(1, 0, 0);  // P = sigmoid(-1)
   const std::vector<ClassifierPtr> cs{std::make_shared<Quadratic>(kA, kB)};
   RefineOptions o;
-  o.method = Method::kl;
+  o.method = Method::kKl;
   o.iterations = 10;
   o.flow.freeze_above = 0.6;  // sigmoid(1) = 0.73 at the origin
-  const RefineResult r = refine(X, cs, Observation{}, o);
+  const RefineResult r = refine(X, cs, Scene{}, o);
   for (std::size_t i = 0; i < 10; ++i) {
     EXPECT_EQ(r.frozen[i], 1);
     EXPECT_TRUE(r.X_OG[i].isApprox(X[i], 0.0));
@@ -425,14 +425,14 @@ TEST(RefineFlows, FreezingStopsGraspsAboveTheScore) {
 }
 
 std::vector<Pose> tabletop_grasps(std::size_t n, std::uint64_t seed) {
-  const Observation obs = default_observation();
+  const Scene scene = default_scene();
   Rng rng(seed, {0});
   std::vector<Pose> X;
   for (std::size_t i = 0; i < n; ++i) {
     Pose g = Pose::Identity();
     g.linear() = rng.rotation().toRotationMatrix();
     g.translation() = Vec3(rng.uniform(-0.15, 0.15), rng.uniform(-0.15, 0.15), rng.uniform(0, 0.2));
-    X.push_back(i % 2 ? g : reachable_grasp(rng, obs));
+    X.push_back(i % 2 ? g : reachable_grasp(rng, scene));
   }
   return X;
 }
@@ -445,7 +445,7 @@ std::vector<ClassifierPtr> execution_and_handover() {
 TEST(RefineDeterminism, SameSeedSameResultForOneAndTwoThreads) {
   const std::vector<Pose> X = tabletop_grasps(48, 21);
   const auto cs = execution_and_handover();
-  for (Method m : {Method::kl, Method::logd, Method::js, Method::mh, Method::gradient}) {
+  for (Method m : {Method::kKl, Method::kLogd, Method::kJs, Method::kMh, Method::kGradient}) {
     RefineOptions o;
     o.method = m;
     o.iterations = 4;
@@ -454,17 +454,17 @@ TEST(RefineDeterminism, SameSeedSameResultForOneAndTwoThreads) {
     o.flow.gamma = 1e-3;
     o.seed = 99;
     o.threads = 1;
-    const RefineResult a = refine(X, cs, default_observation(), o);
+    const RefineResult a = refine(X, cs, default_scene(), o);
     o.threads = 2;
-    const RefineResult b = refine(X, cs, default_observation(), o);
+    const RefineResult b = refine(X, cs, default_scene(), o);
     ASSERT_EQ(a.scores.size(), b.scores.size());
     EXPECT_EQ(a.scores, b.scores) << method_name(m);
     EXPECT_EQ(a.logits, b.logits) << method_name(m);
     for (std::size_t i = 0; i < a.n; ++i)
       EXPECT_TRUE(a.X_OG[i].matrix() == b.X_OG[i].matrix()) << method_name(m) << " grasp " << i;
     o.seed = 100;
-    const RefineResult c = refine(X, cs, default_observation(), o);
-    if (m != Method::gradient) {
+    const RefineResult c = refine(X, cs, default_scene(), o);
+    if (m != Method::kGradient) {
       EXPECT_NE(a.scores, c.scores) << method_name(m);
     }
   }
@@ -474,12 +474,12 @@ TEST(RefineFlows, KlRefinementRaisesExecutionAndHandoverScores) {
   const std::vector<Pose> X = tabletop_grasps(64, 22);
   const auto cs = execution_and_handover();
   RefineOptions o;
-  o.method = Method::kl;
+  o.method = Method::kKl;
   o.iterations = 30;
   o.flow.eta_trans = 1e-4;
   o.flow.eta_rot = 1e-3;
   o.flow.gamma = 1e-5;
-  const RefineResult r = refine(X, cs, default_observation(), o);
+  const RefineResult r = refine(X, cs, default_scene(), o);
   double before = 0, after = 0;
   for (std::size_t i = 0; i < r.n; ++i) {
     before += r.score(i, 0);
@@ -492,15 +492,15 @@ TEST(RefineBudget, MhGivenTheFlowsEvaluationBudgetStopsWithinIt) {
   const auto X = std::vector<Pose>(100, Pose::Identity());
   const std::vector<ClassifierPtr> cs{std::make_shared<Quadratic>(kA, kB)};
   RefineOptions o;
-  o.method = Method::kl;
+  o.method = Method::kKl;
   o.iterations = 50;
-  const RefineResult flow = refine(X, cs, Observation{}, o);
+  const RefineResult flow = refine(X, cs, Scene{}, o);
   EXPECT_EQ(flow.used.gradient_evaluations, 100 * 50);
   EXPECT_EQ(flow.used.value_evaluations, 100);
-  o.method = Method::mh;
+  o.method = Method::kMh;
   o.iterations = 1000;
   o.budget = matched_budget(flow.used, "evaluations");
-  const RefineResult mh = refine(X, cs, Observation{}, o);
+  const RefineResult mh = refine(X, cs, Scene{}, o);
   EXPECT_EQ(mh.stop_reason, "evaluation budget");
   EXPECT_EQ(mh.used.total_evaluations(), flow.used.total_evaluations());
   EXPECT_EQ(mh.iterations, 50);
@@ -509,7 +509,7 @@ TEST(RefineBudget, MhGivenTheFlowsEvaluationBudgetStopsWithinIt) {
   o.budget = {};
   o.budget.max_wall_s = 0.05;
   o.iterations = 100000000;
-  const RefineResult timed = refine(X, cs, Observation{}, o);
+  const RefineResult timed = refine(X, cs, Scene{}, o);
   EXPECT_EQ(timed.stop_reason, "time budget");
   EXPECT_LT(timed.used.wall_s, 0.5);
   EXPECT_GT(timed.iterations, 1);
@@ -520,19 +520,19 @@ TEST(RefineBadInput, IsRejectedWithClearErrors) {
   const std::vector<ClassifierPtr> cs{std::make_shared<Quadratic>(kA, kB)};
   RefineOptions o;
   std::vector<Pose> X(3, Pose::Identity());
-  EXPECT_THROW(refine(std::vector<Pose>{}, cs, Observation{}, o), Error);
+  EXPECT_THROW(refine(std::vector<Pose>{}, cs, Scene{}, o), Error);
   X[1].translation().x() = std::nan("");
   try {
-    refine(X, cs, Observation{}, o);
+    refine(X, cs, Scene{}, o);
     ADD_FAILURE() << "NaN accepted";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("grasp 1"), std::string::npos) << e.what();
   }
   X[1] = Pose::Identity();
   X[2].linear()(0, 1) = 0.1;  // not orthonormal
-  EXPECT_THROW(refine(X, cs, Observation{}, o), Error);
+  EXPECT_THROW(refine(X, cs, Scene{}, o), Error);
   X[2] = Pose::Identity();
-  EXPECT_NO_THROW(refine(X, cs, Observation{}, o));
+  EXPECT_NO_THROW(refine(X, cs, Scene{}, o));
   for (auto set : std::vector<std::function<void(RefineOptions&)>>{
            [](RefineOptions& p) { p.iterations = 0; },
            [](RefineOptions& p) { p.flow.eta_trans = 0; },
@@ -542,7 +542,7 @@ TEST(RefineBadInput, IsRejectedWithClearErrors) {
            [](RefineOptions& p) { p.threads = 0; }}) {
     RefineOptions bad;
     set(bad);
-    EXPECT_THROW(refine(X, cs, Observation{}, bad), Error);
+    EXPECT_THROW(refine(X, cs, Scene{}, bad), Error);
   }
   EXPECT_THROW(parse_method("langevin"), Error);
   EXPECT_THROW(make_classifiers({"stability"}, RefineConfig{}, nullptr), Error);
@@ -558,13 +558,13 @@ TEST(RefineBadInput, AllUnreachableBasePoseIsDetectedAndPenalised) {
   ExecutionConfig cfg;
   cfg.object_position_in_base_m = {3.0, 0.0, 0.0};  // 3 m away
   const ExecutionClassifier c(cfg);
-  Observation obs;
-  obs.X_OB = base_in_object(cfg);
+  Scene scene;
+  scene.X_OB = base_in_object(cfg);
   const std::vector<Pose> X = tabletop_grasps(16, 23);
   for (const Pose& g : X) {
-    EXPECT_FALSE(c.reachable(g, obs));
+    EXPECT_FALSE(c.reachable(g, scene));
     Tangent grad;
-    EXPECT_LT(c.logit(g, obs, &grad), -cfg.C * cfg.w_th);
+    EXPECT_LT(c.logit(g, scene, &grad), -cfg.C * cfg.w_th);
     // Back towards the base (which is at -x from the object).
     EXPECT_LT(grad[0], 0.0);
   }
@@ -574,11 +574,11 @@ TEST(RefineOutput, AllUnreachableBasePoseIsReportedInTheOutput) {
   RefineConfig cfg;
   cfg.execution.object_position_in_base_m = {0.0, 3.0, 0.0};
   cfg.iterations = 2;
-  Observation obs;
-  obs.X_OB = base_in_object(cfg.execution);
+  Scene scene;
+  scene.X_OB = base_in_object(cfg.execution);
   const auto cs = make_classifiers({"execution", "handover"}, cfg, nullptr, Vec3::Zero());
   const std::vector<Pose> X = tabletop_grasps(8, 24);
-  const RefineReport rep = refine_with_report(X, cs, obs, options_from_config(cfg, 1, 2), cfg);
+  const RefineReport rep = refine_with_report(X, cs, scene, options_from_config(cfg, 1, 2), cfg);
   ASSERT_EQ(rep.warnings.size(), 1u);
   EXPECT_NE(rep.warnings[0].find("all 8 initial grasps are unreachable"), std::string::npos);
   const auto path = std::filesystem::temp_directory_path() / "graspflow_refine_unreachable.h5";
@@ -590,8 +590,8 @@ TEST(RefineOutput, AllUnreachableBasePoseIsReportedInTheOutput) {
   std::filesystem::remove(path);
   // A reachable placement: no warning.
   const RefineConfig ok;
-  obs.X_OB = base_in_object(ok.execution);
-  const RefineReport good = refine_with_report(X, cs, obs, options_from_config(cfg, 1, 2), ok);
+  scene.X_OB = base_in_object(ok.execution);
+  const RefineReport good = refine_with_report(X, cs, scene, options_from_config(cfg, 1, 2), ok);
   EXPECT_TRUE(good.warnings.empty());
 }
 
@@ -606,7 +606,7 @@ TEST(RefineOutput, FileHoldsTheResultAndIsAtomic) {
   o.iterations = 3;
   RefineReport rep;
   rep.initial = X;
-  rep.result = refine(X, cs, Observation{}, o);
+  rep.result = refine(X, cs, Scene{}, o);
   rep.classifier_names = {"quadratic"};
   rep.method = "kl";
   rep.reachable_initial = std::vector<std::uint8_t>(5, 0);

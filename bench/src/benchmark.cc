@@ -84,7 +84,7 @@ struct ObjectContext {
   int labeler_index = 0;
   std::vector<Vec3> cloud;
   std::optional<Vec3> handle_O;  // centroid of the handover part, when the object has one
-  refine::Observation obs;
+  refine::Scene scene;
 };
 
 // Time of one call of f, the median of `repeats`.
@@ -165,7 +165,7 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
                       const BenchOptions& options, const std::string& temp) {
   const auto start = Clock::now();
   const ZeroBefore zero_before =
-      config.zero_before == "exclude" ? ZeroBefore::exclude : ZeroBefore::add_one;
+      config.zero_before == "exclude" ? ZeroBefore::kExclude : ZeroBefore::kAddOne;
 
   const std::vector<const sim::ObjectModel*> objects = select_objects(all_objects, config.objects);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
@@ -211,9 +211,9 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
     ctx.object = objects[oi];
     ctx.labeler_index = static_cast<int>(oi);
     ctx.cloud = learn::observe_cloud(*ctx.object, config.clouds, 0);
-    ctx.obs.object = ctx.object;
-    ctx.obs.cloud_O = &ctx.cloud;
-    ctx.obs.X_OB = refine::base_in_object(config.execution);
+    ctx.scene.object = ctx.object;
+    ctx.scene.cloud_O = &ctx.cloud;
+    ctx.scene.X_OB = refine::base_in_object(config.execution);
     ctx.handle_O = ctx.object->part_centroid(config.handover.part);
     const std::optional<refine::HandoverClassifier> handover =
         ctx.handle_O ? std::optional<refine::HandoverClassifier>(std::in_place, config.handover,
@@ -224,9 +224,9 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
       Judged j;
       for (const sim::GraspRecord& r : records) {
         j.stable.push_back(r.result.outcome == sim::Outcome::kHeld);
-        const auto s = execution.solve(refine::ExecutionClassifier::flange_pose(r.X_OG, ctx.obs));
+        const auto s = execution.solve(refine::ExecutionClassifier::flange_pose(r.X_OG, ctx.scene));
         j.executable.push_back(s.reachable && s.w >= config.execution.w_th);
-        j.handover_ok.push_back(handover ? handover->logit(r.X_OG, ctx.obs) > 0 : 0);
+        j.handover_ok.push_back(handover ? handover->logit(r.X_OG, ctx.scene) > 0 : 0);
       }
       return j;
     };
@@ -326,7 +326,7 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
           auto eval = [&](bool with_gradient) {
             for (const auto& c : classifiers)
               c->evaluate(
-                  X0, ids, ctx.obs, nullptr, logit,
+                  X0, ids, ctx.scene, nullptr, logit,
                   with_gradient ? std::span<refine::Tangent>(grad) : std::span<refine::Tangent>());
           };
           // Warm-up first: LibTorch's graph executor profiles and optimises a graph on its
@@ -369,7 +369,7 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
               row.budget_wall_s = flow_used.wall_s;
             }
           }
-          const refine::RefineResult r = refine::refine(X0, classifiers, ctx.obs, ro);
+          const refine::RefineResult r = refine::refine(X0, classifiers, ctx.scene, ro);
           const Judged after = judge(r.X_OG);
           row.stable_after = after.successes("S");
           row.success_after = after.successes(set);

@@ -252,7 +252,7 @@ std::optional<double> relative_improvement(std::int64_t success_before, std::int
          success_after);
   if (success_before > 0)
     return static_cast<double>(success_after) / static_cast<double>(success_before);
-  if (policy == ZeroBefore::exclude) return std::nullopt;
+  if (policy == ZeroBefore::kExclude) return std::nullopt;
   return static_cast<double>(success_after + 1) / static_cast<double>(success_before + 1);
 }
 

@@ -137,7 +137,7 @@ PairedTest wilcoxon_signed_rank(std::span<const double> x, std::span<const doubl
   PairedTest result{n, static_cast<double>(min2) / 2, kNaN, ""};
 
   const bool exact =
-      method == WilcoxonMethod::exact || (method == WilcoxonMethod::automatic && n <= 25);
+      method == WilcoxonMethod::kExact || (method == WilcoxonMethod::kAutomatic && n <= 25);
   if (exact) {
     // Under the null each sign is +/- with probability 1/2 independently: count the subsets of
     // ranks by their doubled sum. Counts up to 2^n are exact in a double for n <= 53.

@@ -474,14 +474,14 @@ void StabilityModel::evaluate(std::span<const Vec3> cloud_O, std::span<const Pos
 }
 
 void StabilityClassifier::evaluate(std::span<const Pose> X_OG, std::span<const std::size_t> ids,
-                                   const refine::Observation& obs, refine::ClassifierState* state,
+                                   const refine::Scene& scene, refine::ClassifierState* state,
                                    std::span<double> logit,
                                    std::span<refine::Tangent> gradient) const {
   (void)ids;
   (void)state;
-  if (!obs.cloud_O || obs.cloud_O->empty())
+  if (!scene.cloud_O || scene.cloud_O->empty())
     fail("classifier 'stability'", "needs the object's observed cloud (graspflow observe)");
-  model_->evaluate(*obs.cloud_O, X_OG, logit, gradient);
+  model_->evaluate(*scene.cloud_O, X_OG, logit, gradient);
 }
 
 // ---- VaeModel ----

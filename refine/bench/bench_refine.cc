@@ -71,8 +71,8 @@ int main(int argc, char** argv) {
   }
   const std::vector<Pose> X = random_grasps(n, seed);
   RefineConfig cfg;
-  Observation obs;
-  obs.X_OB = base_in_object(cfg.execution);
+  Scene scene;
+  scene.X_OB = base_in_object(cfg.execution);
   fmt::print(
       "graspflow-bench-refine: {} grasps, {} iterations, object at (0.5, 0, 0.1) m in the "
       "base frame, hardware threads {}\n",
@@ -81,7 +81,7 @@ int main(int argc, char** argv) {
   // Kinematics.
   const ExecutionClassifier exec(cfg.execution);
   std::vector<Pose> X_BF;
-  for (const Pose& g : X) X_BF.push_back(ExecutionClassifier::flange_pose(g, obs));
+  for (const Pose& g : X) X_BF.push_back(ExecutionClassifier::flange_pose(g, scene));
   const int m = static_cast<int>(std::min<std::size_t>(n, 500));
   const double ik_sweep = seconds_per_call(
       [&](int i) {
@@ -134,7 +134,7 @@ int main(int argc, char** argv) {
       RefineOptions o = options_from_config(cfg, seed, threads);
       o.iterations = warm ? iterations : std::max(2, iterations / 10);
       const std::clock_t c0 = std::clock();
-      const RefineResult r = graspflow::refine::refine(X, cs, obs, o);
+      const RefineResult r = graspflow::refine::refine(X, cs, scene, o);
       const double cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
       const double gi = static_cast<double>(r.n) * r.iterations;
       fmt::print(

@@ -18,11 +18,11 @@ Pose retract(const Pose& X_OG, const Tangent& xi) {
   return X;
 }
 
-double Classifier::logit(const Pose& X_OG, const Observation& obs, Tangent* gradient) const {
+double Classifier::logit(const Pose& X_OG, const Scene& scene, Tangent* gradient) const {
   double d = 0;
   const std::size_t id = 0;
   Tangent g;
-  evaluate(std::span<const Pose>(&X_OG, 1), std::span<const std::size_t>(&id, 1), obs, nullptr,
+  evaluate(std::span<const Pose>(&X_OG, 1), std::span<const std::size_t>(&id, 1), scene, nullptr,
            std::span<double>(&d, 1), gradient ? std::span<Tangent>(&g, 1) : std::span<Tangent>());
   if (gradient) *gradient = g;
   return d;
@@ -48,7 +48,7 @@ Tangent composite_drift(Drift drift, std::span<const double> logits,
     fail("composite_drift", "{} logits and {} gradients", logits.size(), gradients.size());
   Tangent logd = Tangent::Zero();
   for (std::size_t i = 0; i < logits.size(); ++i) logd += sigmoid(-logits[i]) * gradients[i];
-  if (drift == Drift::logd) return logd;
+  if (drift == Drift::kLogd) return logd;
   const double log_p = composite_log_score(logits);
   const double one_minus_p = -std::expm1(log_p);
   Tangent kl;
@@ -68,7 +68,7 @@ Tangent composite_drift(Drift drift, std::span<const double> logits,
     }
     kl /= z;
   }
-  if (drift == Drift::kl) return kl;
+  if (drift == Drift::kKl) return kl;
   return std::exp(log_p) * kl;
 }
 

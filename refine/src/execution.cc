@@ -62,12 +62,12 @@ std::unique_ptr<ClassifierState> ExecutionClassifier::make_state(std::size_t n) 
   return std::make_unique<ExecutionState>(n);
 }
 
-Pose ExecutionClassifier::flange_pose(const Pose& X_OG, const Observation& obs) {
-  return obs.X_OB.inverse() * X_OG * panda::flange_in_grasp();
+Pose ExecutionClassifier::flange_pose(const Pose& X_OG, const Scene& scene) {
+  return scene.X_OB.inverse() * X_OG * panda::flange_in_grasp();
 }
 
-bool ExecutionClassifier::reachable(const Pose& X_OG, const Observation& obs) const {
-  const Pose X_BF = flange_pose(X_OG, obs);
+bool ExecutionClassifier::reachable(const Pose& X_OG, const Scene& scene) const {
+  const Pose X_BF = flange_pose(X_OG, scene);
   const int n = config_.q7_samples;
   for (int j = 0; j < n; ++j) {
     const panda::IkResult r =
@@ -230,7 +230,7 @@ ExecutionClassifier::Solution ExecutionClassifier::refine(const Pose& X_BF, Solu
   return best;
 }
 
-Tangent ExecutionClassifier::gradient_of(const Pose& X_OG, const Observation& obs,
+Tangent ExecutionClassifier::gradient_of(const Pose& X_OG, const Scene& scene,
                                          const Solution& s) const {
   Tangent g;
   if (s.reachable) {
@@ -241,7 +241,7 @@ Tangent ExecutionClassifier::gradient_of(const Pose& X_OG, const Observation& ob
     // dw = dw_dq6 . J_6^-1 [R_BO dt; R_BO R_OG dphi]
     const Eigen::Matrix<double, 6, 1> y =
         J.leftCols<6>().transpose().partialPivLu().solve(dw.head<6>());
-    const Mat3 R_BO = obs.X_OB.linear().transpose();
+    const Mat3 R_BO = scene.X_OB.linear().transpose();
     g.head<3>() = R_BO.transpose() * y.head<3>();
     g.tail<3>() = (R_BO * X_OG.linear()).transpose() * y.tail<3>();
     return config_.C * g;
@@ -250,19 +250,19 @@ Tangent ExecutionClassifier::gradient_of(const Pose& X_OG, const Observation& ob
   for (int i = 0; i < 6; ++i) {
     Tangent e = Tangent::Zero();
     e[i] = h;
-    const double up = branch_excess(flange_pose(retract(X_OG, e), obs), s.q[6], s.branch);
-    const double down = branch_excess(flange_pose(retract(X_OG, -e), obs), s.q[6], s.branch);
+    const double up = branch_excess(flange_pose(retract(X_OG, e), scene), s.q[6], s.branch);
+    const double down = branch_excess(flange_pose(retract(X_OG, -e), scene), s.q[6], s.branch);
     g[i] = (up - down) / (2 * h);
   }
   return -config_.unreachable_gain * g;
 }
 
 void ExecutionClassifier::evaluate(std::span<const Pose> X_OG, std::span<const std::size_t> ids,
-                                   const Observation& obs, ClassifierState* state,
+                                   const Scene& scene, ClassifierState* state,
                                    std::span<double> logit, std::span<Tangent> gradient) const {
   auto* hints = config_.warm_start ? dynamic_cast<ExecutionState*>(state) : nullptr;
   for (std::size_t k = 0; k < X_OG.size(); ++k) {
-    const Pose X_BF = flange_pose(X_OG[k], obs);
+    const Pose X_BF = flange_pose(X_OG[k], scene);
     Solution s;
     Hint* hint = hints ? &hints->hints.at(ids[k]) : nullptr;
     if (hint && hint->has) {
@@ -276,7 +276,7 @@ void ExecutionClassifier::evaluate(std::span<const Pose> X_OG, std::span<const s
     }
     if (hint) *hint = {s.reachable, s.q[6], s.branch};
     logit[k] = logit_of(s);
-    if (!gradient.empty()) gradient[k] = gradient_of(X_OG[k], obs, s);
+    if (!gradient.empty()) gradient[k] = gradient_of(X_OG[k], scene, s);
   }
 }
 

@@ -13,7 +13,7 @@ HandoverClassifier::HandoverClassifier(HandoverConfig config, const Vec3& centro
 }
 
 void HandoverClassifier::evaluate(std::span<const Pose> X_OG, std::span<const std::size_t>,
-                                  const Observation&, ClassifierState*, std::span<double> logit,
+                                  const Scene&, ClassifierState*, std::span<double> logit,
                                   std::span<Tangent> gradient) const {
   const bool relative = config_.form == "relative";
   const double p2 = config_.p_th_m * config_.p_th_m;

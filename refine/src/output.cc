@@ -17,12 +17,12 @@ namespace graspflow::refine {
 namespace {
 
 std::vector<std::uint8_t> reachability(const ExecutionClassifier& c, std::span<const Pose> X,
-                                       const Observation& obs, int threads) {
+                                       const Scene& scene, int threads) {
   std::vector<std::uint8_t> r(X.size());
   tbb::task_arena arena(threads);
   arena.execute([&] {
     tbb::parallel_for(std::size_t{0}, X.size(),
-                      [&](std::size_t i) { r[i] = c.reachable(X[i], obs) ? 1 : 0; });
+                      [&](std::size_t i) { r[i] = c.reachable(X[i], scene) ? 1 : 0; });
   });
   return r;
 }
@@ -30,7 +30,7 @@ std::vector<std::uint8_t> reachability(const ExecutionClassifier& c, std::span<c
 }  // namespace
 
 RefineReport refine_with_report(std::span<const Pose> X_OG,
-                                std::span<const ClassifierPtr> classifiers, const Observation& obs,
+                                std::span<const ClassifierPtr> classifiers, const Scene& scene,
                                 const RefineOptions& options, const RefineConfig& config) {
   check_grasps(X_OG);
   RefineReport rep;
@@ -45,11 +45,11 @@ RefineReport refine_with_report(std::span<const Pose> X_OG,
   for (const auto& c : classifiers)
     if (auto* e = dynamic_cast<const ExecutionClassifier*>(c.get())) execution = e;
   if (execution) {
-    rep.reachable_initial = reachability(*execution, X_OG, obs, std::max(1, options.threads));
+    rep.reachable_initial = reachability(*execution, X_OG, scene, std::max(1, options.threads));
     std::size_t reachable = 0;
     for (auto v : *rep.reachable_initial) reachable += v;
     if (reachable == 0) {
-      const Vec3 p = obs.X_OB.inverse().translation();
+      const Vec3 p = scene.X_OB.inverse().translation();
       rep.warnings.push_back(fmt::format(
           "all {} initial grasps are unreachable by the arm with the object frame at ({:.3f}, "
           "{:.3f}, {:.3f}) m in the robot base frame (execution.object_position_in_base_m): the "
@@ -57,10 +57,10 @@ RefineReport refine_with_report(std::span<const Pose> X_OG,
           X_OG.size(), p.x(), p.y(), p.z()));
     }
   }
-  rep.result = refine(X_OG, classifiers, obs, options);
+  rep.result = refine(X_OG, classifiers, scene, options);
   if (execution)
     rep.reachable_final =
-        reachability(*execution, rep.result.X_OG, obs, std::max(1, options.threads));
+        reachability(*execution, rep.result.X_OG, scene, std::max(1, options.threads));
   return rep;
 }
 

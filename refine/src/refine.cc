@@ -18,25 +18,25 @@
 namespace graspflow::refine {
 
 Method parse_method(std::string_view name) {
-  if (name == "kl") return Method::kl;
-  if (name == "logd") return Method::logd;
-  if (name == "js") return Method::js;
-  if (name == "mh") return Method::mh;
-  if (name == "gradient") return Method::gradient;
+  if (name == "kl") return Method::kKl;
+  if (name == "logd") return Method::kLogd;
+  if (name == "js") return Method::kJs;
+  if (name == "mh") return Method::kMh;
+  if (name == "gradient") return Method::kGradient;
   fail("method", "unknown method '{}' (known: kl, logd, js, mh, gradient)", name);
 }
 
 std::string method_name(Method method) {
   switch (method) {
-    case Method::kl:
+    case Method::kKl:
       return "kl";
-    case Method::logd:
+    case Method::kLogd:
       return "logd";
-    case Method::js:
+    case Method::kJs:
       return "js";
-    case Method::mh:
+    case Method::kMh:
       return "mh";
-    case Method::gradient:
+    case Method::kGradient:
       return "gradient";
   }
   return "?";
@@ -83,7 +83,7 @@ using Clock = std::chrono::steady_clock;
 // Per-run working set.
 struct Run {
   std::span<const ClassifierPtr> classifiers;
-  const Observation& obs;
+  const Scene& scene;
   std::vector<std::unique_ptr<ClassifierState>> states;
   std::size_t k;
 
@@ -97,7 +97,7 @@ struct Run {
     std::vector<Tangent> g(gradients ? ids.size() : 0);
     for (std::size_t c = 0; c < k; ++c) {
       if (classifiers[c]->batched() != batched) continue;
-      classifiers[c]->evaluate(X, ids, obs, states[c].get(), d, g);
+      classifiers[c]->evaluate(X, ids, scene, states[c].get(), d, g);
       for (std::size_t j = 0; j < ids.size(); ++j) {
         if (!std::isfinite(d[j]))
           fail("refine", "classifier '{}' gave a non-finite logit for grasp {}",
@@ -118,7 +118,7 @@ Tangent noise6(Rng& rng) {
 }  // namespace
 
 RefineResult refine(std::span<const Pose> X_OG, std::span<const ClassifierPtr> classifiers,
-                    const Observation& obs, const RefineOptions& o) {
+                    const Scene& scene, const RefineOptions& o) {
   check_grasps(X_OG);
   if (classifiers.empty()) fail("refine", "no classifiers");
   for (const auto& c : classifiers)
@@ -133,14 +133,14 @@ RefineResult refine(std::span<const Pose> X_OG, std::span<const ClassifierPtr> c
 
   const auto start = Clock::now();
   const std::size_t n = X_OG.size(), k = classifiers.size();
-  const bool flow = o.method == Method::kl || o.method == Method::logd || o.method == Method::js;
-  const bool uses_gradient = o.method != Method::mh;
-  const Drift drift = o.method == Method::logd ? Drift::logd
-                      : o.method == Method::js ? Drift::js
-                                               : Drift::kl;
-  const bool can_freeze = o.method != Method::mh;
+  const bool flow = o.method == Method::kKl || o.method == Method::kLogd || o.method == Method::kJs;
+  const bool uses_gradient = o.method != Method::kMh;
+  const Drift drift = o.method == Method::kLogd ? Drift::kLogd
+                      : o.method == Method::kJs ? Drift::kJs
+                                               : Drift::kKl;
+  const bool can_freeze = o.method != Method::kMh;
 
-  Run run{classifiers, obs, {}, k};
+  Run run{classifiers, scene, {}, k};
   for (const auto& c : classifiers) run.states.push_back(c->make_state(n));
 
   RefineResult r;
@@ -152,9 +152,9 @@ RefineResult refine(std::span<const Pose> X_OG, std::span<const ClassifierPtr> c
   const auto T = static_cast<std::size_t>(o.iterations);
   // One column of scores per iteration run (the requested count may be huge under a budget).
   std::vector<std::vector<double>> columns(1, std::vector<double>(n));
-  std::vector<double> logits(n * k), proposal_logits(o.method == Method::mh ? n * k : 0);
+  std::vector<double> logits(n * k), proposal_logits(o.method == Method::kMh ? n * k : 0);
   std::vector<Tangent> grads(uses_gradient ? n * k : 0);
-  std::vector<Pose> proposals(o.method == Method::mh ? n : 0);
+  std::vector<Pose> proposals(o.method == Method::kMh ? n : 0);
   std::vector<double> log_p(n);
   std::vector<Rng> rngs;
   rngs.reserve(n);
@@ -235,7 +235,7 @@ RefineResult refine(std::span<const Pose> X_OG, std::span<const ClassifierPtr> c
     parallel(active.size(), [&](std::size_t b, std::size_t e) {
       for (std::size_t j = b; j < e; ++j) {
         const std::size_t i = active[j];
-        if (o.method == Method::mh) {
+        if (o.method == Method::kMh) {
           Tangent xi;
           for (int q = 0; q < 3; ++q)
             xi[q] = rngs[i].uniform(-o.mh.translation_step_m, o.mh.translation_step_m);
@@ -263,7 +263,7 @@ RefineResult refine(std::span<const Pose> X_OG, std::span<const ClassifierPtr> c
         r.X_OG[i] = retract(r.X_OG[i], step);
       }
     });
-    if (o.method == Method::mh)
+    if (o.method == Method::kMh)
       evaluate(proposals, active, proposal_logits, nullptr);
     else
       evaluate(r.X_OG, active, logits, want_grad ? &grads : nullptr);
@@ -271,7 +271,7 @@ RefineResult refine(std::span<const Pose> X_OG, std::span<const ClassifierPtr> c
     parallel(active.size(), [&](std::size_t b, std::size_t e) {
       for (std::size_t j = b; j < e; ++j) {
         const std::size_t i = active[j];
-        if (o.method == Method::mh) {
+        if (o.method == Method::kMh) {
           const double lp = score_of(proposal_logits, i);
           const double u = 1.0 - rngs[i].uniform();  // (0, 1]
           if (std::log(u) <= lp - log_p[i]) {        // accept with probability min(1, P'/P)

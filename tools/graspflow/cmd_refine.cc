@@ -102,16 +102,16 @@ void run_refine(const RefineArgs& a) {
     classifiers.insert(classifiers.begin() + (at - cfg.classifiers.begin()),
                        std::make_shared<learn::StabilityClassifier>(model));
   }
-  refine::Observation obs;
-  obs.object = object ? &*object : nullptr;
-  obs.cloud_O = cloud.empty() ? nullptr : &cloud;
-  obs.X_OB = refine::base_in_object(cfg.execution);
+  refine::Scene scene;
+  scene.object = object ? &*object : nullptr;
+  scene.cloud_O = cloud.empty() ? nullptr : &cloud;
+  scene.X_OB = refine::base_in_object(cfg.execution);
 
   refine::RefineOptions options = refine::options_from_config(cfg, a.seed, a.threads);
   if (!a.budget_from.empty())
     options.budget = refine::matched_budget(refine::read_compute_used(a.budget_from), a.budget_by);
 
-  const refine::RefineReport rep = refine::refine_with_report(X, classifiers, obs, options, cfg);
+  const refine::RefineReport rep = refine::refine_with_report(X, classifiers, scene, options, cfg);
   for (const std::string& w : rep.warnings) spdlog::warn("{}", w);
   if (rep.reachable_initial) {
     std::size_t reachable = 0;

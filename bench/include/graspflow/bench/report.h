@@ -27,7 +27,7 @@
 
 namespace graspflow::bench {
 
-enum class ZeroBefore { exclude, add_one };
+enum class ZeroBefore { kExclude, kAddOne };
 
 // after / before, with `policy` when before == 0. Fails on negative counts.
 std::optional<double> relative_improvement(std::int64_t success_before, std::int64_t success_after,

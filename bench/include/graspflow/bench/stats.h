@@ -31,17 +31,17 @@ struct PairedTest {
   std::string method;    // "exact", "normal", "t", or why no test was possible
 };
 
-enum class WilcoxonMethod { automatic, exact, normal };
+enum class WilcoxonMethod { kAutomatic, kExact, kNormal };
 
 // Wilcoxon signed-rank test on d = x - y. Zero differences are dropped (Wilcoxon's "wilcox"
-// zero method, scipy's default); tied |d| get their average rank. `automatic` uses the exact
+// zero method, scipy's default); tied |d| get their average rank. `kAutomatic` uses the exact
 // null distribution when n <= 25 (enumerated by dynamic programming over doubled ranks, so ties
 // stay exact) and otherwise the normal approximation with tie correction and no continuity
 // correction (scipy's default). When every pair is equal (n = 0 after dropping zeros) there is
 // no evidence of a difference: p = 1, statistic 0, method "all pairs equal". Empty input: p NaN.
 // Fails if x and y differ in length or hold a non-finite value.
 PairedTest wilcoxon_signed_rank(std::span<const double> x, std::span<const double> y,
-                                WilcoxonMethod method = WilcoxonMethod::automatic);
+                                WilcoxonMethod method = WilcoxonMethod::kAutomatic);
 
 // Paired Student t test on d = x - y, df = n - 1. All differences equal to zero: p = 1, t = 0
 // (scipy gives NaN); constant non-zero differences: t = +-inf, p = 0; n < 2: p NaN.

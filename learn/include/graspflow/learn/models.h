@@ -75,7 +75,7 @@ class StabilityModel {
   std::unique_ptr<Impl> impl_;
 };
 
-// The stability model as a refine classifier ("stability") on obs.cloud_O. Batched: refine()
+// The stability model as a refine classifier ("stability") on scene.cloud_O. Batched: refine()
 // hands it every grasp of an iteration at once and LibTorch runs its own threads.
 class StabilityClassifier final : public refine::Classifier {
  public:
@@ -84,7 +84,7 @@ class StabilityClassifier final : public refine::Classifier {
   std::string name() const override { return "stability"; }
   bool batched() const override { return true; }
   void evaluate(std::span<const Pose> X_OG, std::span<const std::size_t> ids,
-                const refine::Observation& obs, refine::ClassifierState* state,
+                const refine::Scene& scene, refine::ClassifierState* state,
                 std::span<double> logit, std::span<refine::Tangent> gradient) const override;
 
  private:

@@ -31,8 +31,8 @@ Pose retract(const Pose& X_OG, const Tangent& xi);
 // Pulls R back onto SO(3) (one Newton step of the polar decomposition, R (3 I - R^T R) / 2).
 Mat3 reorthonormalize(const Mat3& R);
 
-// What the classifiers see besides the grasps.
-struct Observation {
+// What the classifiers see besides the grasps (not sim::Observation, the camera's fused cloud).
+struct Scene {
   const sim::ObjectModel* object = nullptr;    // may be null for analytic classifiers
   const std::vector<Vec3>* cloud_O = nullptr;  // object point cloud in O, m (optional)
   Pose X_OB = Pose::Identity();                // robot base B in the object frame O
@@ -61,7 +61,7 @@ class Classifier {
   // ids[k] is grasp k's row in `state` (which may be null: no warm start). Called concurrently
   // on disjoint ids; must give the same result whatever the batch split.
   virtual void evaluate(std::span<const Pose> X_OG, std::span<const std::size_t> ids,
-                        const Observation& obs, ClassifierState* state, std::span<double> logit,
+                        const Scene& scene, ClassifierState* state, std::span<double> logit,
                         std::span<Tangent> gradient) const = 0;
 
   // True: evaluate() wants all grasps of an iteration in one call from the refining thread (a
@@ -69,7 +69,7 @@ class Classifier {
   virtual bool batched() const { return false; }
 
   // Convenience: one grasp, no state.
-  double logit(const Pose& X_OG, const Observation& obs, Tangent* gradient = nullptr) const;
+  double logit(const Pose& X_OG, const Scene& scene, Tangent* gradient = nullptr) const;
 };
 
 using ClassifierPtr = std::shared_ptr<const Classifier>;
@@ -86,7 +86,7 @@ double composite_log_score(std::span<const double> logits);
 //        (= grad logit(P); one classifier: g)
 //   logD v = sum_i grad log p_i = sum_i sigmoid(-d_i) g_i          (one classifier: sigmoid(-d) g)
 //   JS   v = -P grad log r = P * v_KL                              (one classifier: sigmoid(d) g)
-enum class Drift { kl, logd, js };
+enum class Drift { kKl, kLogd, kJs };
 Tangent composite_drift(Drift drift, std::span<const double> logits,
                         std::span<const Tangent> gradients);
 

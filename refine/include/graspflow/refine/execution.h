@@ -1,4 +1,4 @@
-// The execution classifier (GraspFlow): can the Panda arm, its base at Observation::X_OB,
+// The execution classifier (GraspFlow): can the Panda arm, its base at Scene::X_OB,
 // execute the grasp with a well-conditioned configuration?
 //
 //   X_BF = X_OB^-1 X_OG X_GF  (X_GF = panda::flange_in_grasp(): the grasp frame is the hand
@@ -35,7 +35,7 @@ class ExecutionClassifier : public Classifier {
   std::string name() const override { return "execution"; }
   std::unique_ptr<ClassifierState> make_state(std::size_t n) const override;
   void evaluate(std::span<const Pose> X_OG, std::span<const std::size_t> ids,
-                const Observation& obs, ClassifierState* state, std::span<double> logit,
+                const Scene& scene, ClassifierState* state, std::span<double> logit,
                 std::span<Tangent> gradient) const override;
 
   struct Solution {
@@ -50,16 +50,16 @@ class ExecutionClassifier : public Classifier {
   // Warm-started from `hint` (falls back to solve()).
   Solution solve_near(const Pose& X_BF, const Solution& hint) const;
   // The flange pose of a grasp for this observation.
-  static Pose flange_pose(const Pose& X_OG, const Observation& obs);
+  static Pose flange_pose(const Pose& X_OG, const Scene& scene);
   double logit_of(const Solution& s) const;
   // True if some IK solution within the joint limits exists on the q7 sweep.
-  bool reachable(const Pose& X_OG, const Observation& obs) const;
+  bool reachable(const Pose& X_OG, const Scene& scene) const;
   const ExecutionConfig& config() const { return config_; }
 
  private:
   Solution refine(const Pose& X_BF, Solution best, double step) const;
   double branch_excess(const Pose& X_BF, double q7, int branch) const;
-  Tangent gradient_of(const Pose& X_OG, const Observation& obs, const Solution& s) const;
+  Tangent gradient_of(const Pose& X_OG, const Scene& scene, const Solution& s) const;
 
   ExecutionConfig config_;
   double q7_lo_, q7_hi_;

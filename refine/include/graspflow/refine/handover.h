@@ -20,7 +20,7 @@ class HandoverClassifier : public Classifier {
   HandoverClassifier(HandoverConfig config, const Vec3& centroid_O);
   std::string name() const override { return "handover"; }
   void evaluate(std::span<const Pose> X_OG, std::span<const std::size_t> ids,
-                const Observation& obs, ClassifierState* state, std::span<double> logit,
+                const Scene& scene, ClassifierState* state, std::span<double> logit,
                 std::span<Tangent> gradient) const override;
   const Vec3& centroid() const { return centroid_O_; }
 

@@ -46,7 +46,7 @@ struct RefineReport {
 // execution classifier is among `classifiers`, which initial and final grasps are reachable,
 // with a warning if none of the initial grasps is (the caller prints rep.warnings).
 RefineReport refine_with_report(std::span<const Pose> X_OG,
-                                std::span<const ClassifierPtr> classifiers, const Observation& obs,
+                                std::span<const ClassifierPtr> classifiers, const Scene& scene,
                                 const RefineOptions& options, const RefineConfig& config);
 
 void write_refine_file(const std::filesystem::path& path, const RefineReport& report);

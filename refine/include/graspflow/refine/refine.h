@@ -22,7 +22,7 @@
 
 namespace graspflow::refine {
 
-enum class Method { kl, logd, js, mh, gradient };
+enum class Method { kKl, kLogd, kJs, kMh, kGradient };
 // Fails listing the known names.
 Method parse_method(std::string_view name);
 std::string method_name(Method method);
@@ -45,7 +45,7 @@ struct ComputeUsed {
 Budget matched_budget(const ComputeUsed& used, std::string_view by);
 
 struct RefineOptions {
-  Method method = Method::kl;
+  Method method = Method::kKl;
   int iterations = 50;  // maximum; a budget may stop the run earlier
   FlowConfig flow;
   MhConfig mh;
@@ -82,7 +82,7 @@ struct RefineResult {
 void check_grasps(std::span<const Pose> X_OG);
 
 RefineResult refine(std::span<const Pose> X_OG, std::span<const ClassifierPtr> classifiers,
-                    const Observation& obs, const RefineOptions& options);
+                    const Scene& scene, const RefineOptions& options);
 
 // The classifiers named (known: "execution", "handover"), configured from `config`. The
 // handover classifier needs the centroid of config.handover.part: from `handover_point_O` if
