@@ -22,6 +22,9 @@
 
 namespace graspflow::refine {
 
+// Adding a method: a value here, its name in refine.cc's kMethodNames, a function there
+// returning its Step (propose, accept) with its case in step_for(), and the name in
+// RefineConfig's method choice (config.h) and configs/refine.yaml.
 enum class Method { kKl, kLogd, kJs, kMh, kGradient };
 // Fails listing the known names.
 Method parse_method(std::string_view name);
