@@ -5,12 +5,15 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <map>
 #include <memory>
 #include <numbers>
 #include <optional>
+#include <string_view>
+#include <utility>
 
 #include "graspflow/bench/coverage.h"
 #include "graspflow/core/atomic_file.h"
@@ -55,20 +58,59 @@ std::vector<const sim::ObjectModel*> select_objects(const std::vector<sim::Objec
   return out;
 }
 
-// The judge: shake test, and the executability and handover tests of the classifier sets.
+// The classifier sets of reference section 7, parsed once from config.classifier_sets.
+enum class ClassifierSet { kS, kSE, kSEH };
+
+constexpr std::array<std::pair<ClassifierSet, std::string_view>, 3> kClassifierSetNames{{
+    {ClassifierSet::kS, "S"},
+    {ClassifierSet::kSE, "S+E"},
+    {ClassifierSet::kSEH, "S+E+H"},
+}};
+
+std::string set_name(ClassifierSet set) {
+  for (const auto& [s, name] : kClassifierSetNames)
+    if (s == set) return std::string(name);
+  return "?";
+}
+
+// Fails naming the field classifier_sets on an unknown name.
+std::vector<ClassifierSet> parse_classifier_sets(const std::vector<std::string>& names) {
+  std::vector<ClassifierSet> out;
+  for (const std::string& name : names) {
+    const auto it = std::find_if(kClassifierSetNames.begin(), kClassifierSetNames.end(),
+                                 [&](const auto& entry) { return entry.second == name; });
+    if (it == kClassifierSetNames.end())
+      fail("classifier_sets", "unknown set '{}' (known: S, S+E, S+E+H)", name);
+    out.push_back(it->first);
+  }
+  return out;
+}
+
+// The seeds of a run's random draws besides the coverage reference's (kReferenceStream). They
+// are derived by hand, not through Rng streams, and must stay so: changing them changes every
+// benchmark's samples and refinements. `object` is the object's index in the run, `sampler`
+// the sampler's in config.samplers.
+std::uint64_t antipodal_seed(std::uint64_t seed, std::uint64_t object) { return seed + object; }
+std::uint64_t refine_seed(std::uint64_t seed, std::uint64_t object, std::uint64_t sampler) {
+  return seed + 1000003 * object + 7919 * sampler;
+}
+
+// The judge's verdicts on grasps: shake test, and the executability and handover tests of the
+// classifier sets.
 struct Judged {
   std::vector<std::uint8_t> stable, executable, handover_ok;
 
   // Whether grasp i meets the success criterion of classifier set `set`.
-  bool success(std::size_t i, const std::string& set) const {
-    return stable[i] && (set == "S" || executable[i]) && (set != "S+E+H" || handover_ok[i]);
+  bool success(std::size_t i, ClassifierSet set) const {
+    return stable[i] && (set == ClassifierSet::kS || executable[i]) &&
+           (set != ClassifierSet::kSEH || handover_ok[i]);
   }
-  std::int64_t successes(const std::string& set) const {
+  std::int64_t successes(ClassifierSet set) const {
     std::int64_t n = 0;
     for (std::size_t i = 0; i < stable.size(); ++i) n += success(i, set);
     return n;
   }
-  std::vector<Pose> successful(const std::vector<Pose>& X, const std::string& set) const {
+  std::vector<Pose> successful(const std::vector<Pose>& X, ClassifierSet set) const {
     std::vector<Pose> out;
     for (std::size_t i = 0; i < X.size(); ++i)
       if (success(i, set)) out.push_back(X[i]);
@@ -79,13 +121,67 @@ struct Judged {
 // The stream of the coverage reference's candidate seed (ASCII "coverage").
 constexpr std::uint64_t kReferenceStream = 0x636f766572616765;
 
+// One object of the run and what the classifiers and the judge see of it. Not copyable: the
+// scene points into the context's own cloud.
 struct ObjectContext {
+  ObjectContext(const sim::ObjectModel& o, std::size_t index, const BenchConfig& config)
+      : object(&o),
+        object_index(index),
+        labeler_index(static_cast<int>(index)),
+        cloud(learn::observe_cloud(o, config.clouds, 0)) {
+    scene.object = object;
+    scene.cloud_O = &cloud;
+    scene.X_OB = refine::base_in_object(config.execution);
+    handle_O = object->part_centroid(config.handover.part);
+    if (handle_O) handover.emplace(config.handover, *handle_O);
+  }
+  ObjectContext(const ObjectContext&) = delete;
+  ObjectContext& operator=(const ObjectContext&) = delete;
+
   const sim::ObjectModel* object = nullptr;
+  std::size_t object_index = 0;  // in the run
   int labeler_index = 0;
   std::vector<Vec3> cloud;
   std::optional<Vec3> handle_O;  // centroid of the handover part, when the object has one
+  std::optional<refine::HandoverClassifier> handover;  // the judge's, when there is a handle
   refine::Scene scene;
 };
+
+// The coverage reference of an object: the labeler's candidates, judged (empty when coverage
+// is disabled).
+struct Reference {
+  std::vector<Pose> X_OG;
+  Judged judged;
+};
+
+// One sampler's grasps on one object, judged before refinement.
+struct Samples {
+  std::size_t sampler_index = 0;  // in config.samplers
+  std::string sampler;
+  std::vector<Pose> X_OG;
+  Judged before;
+};
+
+// What the rows of one object, sampler and classifier set share.
+struct RowGroup {
+  const ObjectContext& ctx;
+  const Reference& reference;
+  const Samples& samples;
+  ClassifierSet set;
+  std::vector<Pose> reference_set;  // the reference grasps meeting the set's criterion
+  std::optional<double> coverage_before;
+  std::int64_t distinct_before = -1;
+};
+
+// The flow's compute, which MH's budget is matched to.
+struct FlowCompute {
+  bool done = false;
+  refine::ComputeUsed used;
+  double cost_units = 0;
+};
+
+// The coverage's same-grasp angle in radians.
+double angle_rad(const BenchCoverage& cov) { return cov.angle_deg * std::numbers::pi / 180; }
 
 // Time of one call of f, the median of `repeats`.
 template <class F>
@@ -101,14 +197,36 @@ double median_time(F&& f, int repeats) {
 }
 
 std::vector<refine::ClassifierPtr> classifier_set(
-    const std::string& set, const std::shared_ptr<const learn::StabilityModel>& stability,
+    ClassifierSet set, const std::shared_ptr<const learn::StabilityModel>& stability,
     const BenchConfig& config, const ObjectContext& ctx) {
   std::vector<refine::ClassifierPtr> out{std::make_shared<learn::StabilityClassifier>(stability)};
-  if (set == "S+E" || set == "S+E+H")
+  if (set == ClassifierSet::kSE || set == ClassifierSet::kSEH)
     out.push_back(std::make_shared<refine::ExecutionClassifier>(config.execution));
-  if (set == "S+E+H")
+  if (set == ClassifierSet::kSEH)
     out.push_back(std::make_shared<refine::HandoverClassifier>(config.handover, *ctx.handle_O));
   return out;
+}
+
+// r = the time of a value-and-gradient evaluation of the classifiers on X_OG over a value-only
+// one (at least 1).
+double measure_gradient_cost(const std::vector<refine::ClassifierPtr>& classifiers,
+                             const std::vector<Pose>& X_OG, const refine::Scene& scene) {
+  std::vector<double> logit(X_OG.size());
+  std::vector<refine::Tangent> grad(X_OG.size());
+  std::vector<std::size_t> ids(X_OG.size());
+  for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = i;
+  auto eval = [&](bool with_gradient) {
+    for (const auto& c : classifiers)
+      c->evaluate(X_OG, ids, scene, nullptr, logit,
+                  with_gradient ? std::span<refine::Tangent>(grad) : std::span<refine::Tangent>());
+  };
+  // Warm-up first: LibTorch's graph executor profiles and optimises a graph on its first runs
+  // (separately with and without gradients), which would inflate either.
+  eval(false);
+  eval(true);
+  const double tv = median_time([&] { eval(false); }, 5);
+  const double tg = median_time([&] { eval(true); }, 5);
+  return std::max(1.0, tg / std::max(tv, 1e-9));
 }
 
 std::string temp_folder_for(const fs::path& out) {
@@ -151,9 +269,7 @@ void check_bench_config(const BenchConfig& config) {
   }
   if (!contains(config.methods, "kl"))
     fail("methods", "must include kl: the other methods' compute is matched to its");
-  for (const auto& c : config.classifier_sets)
-    if (c != "S" && c != "S+E" && c != "S+E+H")
-      fail("classifier_sets", "unknown set '{}' (known: S, S+E, S+E+H)", c);
+  parse_classifier_sets(config.classifier_sets);
   if (config.samplers.empty() || config.classifier_sets.empty())
     fail("samplers", "the benchmark needs at least one sampler and one classifier set");
   check_antipodal_config(config.antipodal);
@@ -161,276 +277,319 @@ void check_bench_config(const BenchConfig& config) {
 
 namespace {
 
-BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const BenchConfig& config,
-                      const BenchOptions& options, const std::string& temp) {
-  const auto start = Clock::now();
-  const ZeroBefore zero_before =
-      config.zero_before == "exclude" ? ZeroBefore::kExclude : ZeroBefore::kAddOne;
-
-  const std::vector<const sim::ObjectModel*> objects = select_objects(all_objects, config.objects);
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
-                            static_cast<std::size_t>(options.threads));
-  // One LibTorch thread: on 200-grasp chunks its intra-op threads cost more than they give
-  // (graspflow benchmark stability: 0.39 s per 1000 grasps with gradients on 1, 0.59 s on 2).
-  learn::set_torch_threads(1);
-  const auto stability = std::make_shared<const learn::StabilityModel>(
-      learn::StabilityModel::load(config.models.stability));
-  std::optional<learn::VaeModel> vae;
-  if (contains(config.samplers, "vae")) vae = learn::VaeModel::load(config.models.vae);
-
-  std::vector<sim::ObjectModel> judged_objects;
-  for (const auto* o : objects) judged_objects.push_back(*o);
+sim::LabelConfig judge_label_config(const BenchConfig& config) {
   sim::LabelConfig label;
   label.world = config.judge.world;
   label.shake = config.judge.shake;
   // The labeler's own candidates are the coverage reference (label_range); the judged samples
   // and refined grasps are given poses (label_poses), which these fields do not affect.
-  const BenchCoverage& cov = config.coverage;
-  const double cov_angle_rad = cov.angle_deg * std::numbers::pi / 180;
   label.seed = Rng(config.seed, {kReferenceStream}).next_u64();
-  label.grasps_per_object = cov.reference_candidates;
-  label.candidates = cov.candidates;
-  sim::Labeler labeler(judged_objects, label);
-  double reference_s = 0;
-  const refine::ExecutionClassifier execution(config.execution);
+  label.grasps_per_object = config.coverage.reference_candidates;
+  label.candidates = config.coverage.candidates;
+  return label;
+}
 
-  // The runs to do, for the progress display.
-  const std::size_t total_runs = objects.size() * config.samplers.size() *
-                                 config.classifier_sets.size() * config.methods.size();
-  Progress progress("bench", total_runs, options.progress);
+std::vector<sim::ObjectModel> copies(const std::vector<const sim::ObjectModel*>& objects) {
+  std::vector<sim::ObjectModel> out;
+  for (const auto* o : objects) out.push_back(*o);
+  return out;
+}
 
-  BenchReport report;
-  report.title = "graspflow refinement benchmark";
-  report.config_yaml = config_to_yaml(config);
-  report.seed = config.seed;
+// One benchmark run, the steps of benchmark.h: per object its cloud and coverage reference,
+// per sampler its judged grasps, per classifier set and method a refinement judged after.
+class BenchRun {
+ public:
+  BenchRun(const std::vector<const sim::ObjectModel*>& objects, const BenchConfig& config,
+           const BenchOptions& options, const std::string& temp)
+      : objects_(objects),
+        config_(config),
+        options_(options),
+        temp_(temp),
+        classifier_sets_(parse_classifier_sets(config.classifier_sets)),
+        stability_(std::make_shared<const learn::StabilityModel>(
+            learn::StabilityModel::load(config.models.stability))),
+        vae_(contains(config.samplers, "vae")
+                 ? std::optional<learn::VaeModel>(learn::VaeModel::load(config.models.vae))
+                 : std::nullopt),
+        labeler_(copies(objects), judge_label_config(config)),
+        execution_(config.execution),
+        progress_("bench",
+                  objects.size() * config.samplers.size() * config.classifier_sets.size() *
+                      config.methods.size(),
+                  options.progress),
+        snapshot_done_(!config.snapshots.enabled) {
+    report_.title = "graspflow refinement benchmark";
+    report_.config_yaml = config_to_yaml(config);
+    report_.seed = config.seed;
+  }
 
-  bool snapshot_done = !config.snapshots.enabled;
-  std::vector<std::string> notes;
-  for (std::size_t oi = 0; oi < objects.size(); ++oi) {
-    ObjectContext ctx;
-    ctx.object = objects[oi];
-    ctx.labeler_index = static_cast<int>(oi);
-    ctx.cloud = learn::observe_cloud(*ctx.object, config.clouds, 0);
-    ctx.scene.object = ctx.object;
-    ctx.scene.cloud_O = &ctx.cloud;
-    ctx.scene.X_OB = refine::base_in_object(config.execution);
-    ctx.handle_O = ctx.object->part_centroid(config.handover.part);
-    const std::optional<refine::HandoverClassifier> handover =
-        ctx.handle_O ? std::optional<refine::HandoverClassifier>(std::in_place, config.handover,
-                                                                 *ctx.handle_O)
-                     : std::nullopt;
+  // Every object's rows, then the relative improvements.
+  void run(Clock::time_point start);
+  BenchReport& report() { return report_; }
+  std::vector<std::string>& notes() { return notes_; }
+  double reference_s() const { return reference_s_; }
 
-    auto judge_records = [&](const std::vector<sim::GraspRecord>& records) {
-      Judged j;
-      for (const sim::GraspRecord& r : records) {
-        j.stable.push_back(r.result.outcome == sim::Outcome::kHeld);
-        const auto s = execution.solve(refine::ExecutionClassifier::flange_pose(r.X_OG, ctx.scene));
-        j.executable.push_back(s.reachable && s.w >= config.execution.w_th);
-        j.handover_ok.push_back(handover ? handover->logit(r.X_OG, ctx.scene) > 0 : 0);
-      }
-      return j;
-    };
-    auto judge = [&](const std::vector<Pose>& X) {
-      return judge_records(labeler.label_poses(ctx.labeler_index, X));
-    };
+ private:
+  void run_object(const ObjectContext& ctx);
+  Judged judge_records(const ObjectContext& ctx, const std::vector<sim::GraspRecord>& records);
+  Judged judge(const ObjectContext& ctx, const std::vector<Pose>& X_OG);
+  Reference reference(const ObjectContext& ctx);
+  Samples sample(const ObjectContext& ctx, std::size_t sampler_index);
+  void run_set(const ObjectContext& ctx, const Reference& reference, const Samples& samples,
+               ClassifierSet set);
+  BenchRow base_row(const RowGroup& group) const;
+  void add_skipped_rows(const RowGroup& group, const std::string& note);
+  BenchRow run_method(const RowGroup& group, const std::string& method,
+                      const std::vector<refine::ClassifierPtr>& classifiers, double gradient_cost,
+                      FlowCompute& flow);
+  void snapshot(const RowGroup& group, const std::vector<Pose>& X_after, const Judged& after);
 
-    // The coverage reference: the labeler's candidates for this object, judged.
-    std::vector<Pose> X_reference;
-    Judged reference;
-    if (cov.enabled) {
-      progress.set_label(fmt::format("bench {} reference", ctx.object->name));
-      const auto reference_start = Clock::now();
-      const auto per_object = static_cast<std::uint64_t>(cov.reference_candidates);
-      const auto records = labeler.label_range(oi * per_object, (oi + 1) * per_object);
-      for (const sim::GraspRecord& r : records) X_reference.push_back(r.X_OG);
-      reference = judge_records(records);
-      reference_s += seconds_since(reference_start);
-    }
+  const std::vector<const sim::ObjectModel*>& objects_;
+  const BenchConfig& config_;
+  const BenchOptions& options_;
+  const std::string& temp_;
+  const std::vector<ClassifierSet> classifier_sets_;
+  const std::shared_ptr<const learn::StabilityModel> stability_;
+  const std::optional<learn::VaeModel> vae_;
+  sim::Labeler labeler_;
+  const refine::ExecutionClassifier execution_;
+  Progress progress_;
+  BenchReport report_;
+  std::vector<std::string> notes_;
+  bool snapshot_done_;
+  double reference_s_ = 0;
+};
 
-    for (std::size_t si = 0; si < config.samplers.size(); ++si) {
-      const std::string& sampler = config.samplers[si];
-      progress.set_label(fmt::format("bench {} {} sample", ctx.object->name, sampler));
-      std::vector<Pose> X0;
-      const auto n = static_cast<std::size_t>(config.grasps_per_object);
-      if (sampler == "vae") {
-        X0 = vae->sample(ctx.cloud, n, config.seed, oi);
-      } else {
-        sim::ObservationConfig observation = config.clouds.observation;
-        const sim::Observation fused = sim::observe_fused(*ctx.object, observation);
-        OrientedCloud cloud{fused.points, fused.normals};
-        const AntipodalSampler antipodal(*ctx.object, std::move(cloud), config.antipodal);
-        for (const SampledGrasp& g : antipodal.sample(n, config.seed + oi)) X0.push_back(g.X_OG);
-      }
-      const Judged before = judge(X0);
-      if (X0.size() < n)
-        notes.push_back(fmt::format("{}: the {} sampler gave {} of {} grasps", ctx.object->name,
-                                    sampler, X0.size(), n));
-
-      for (const std::string& set : config.classifier_sets) {
-        std::vector<Pose> reference_set;
-        std::optional<double> coverage_before;
-        std::int64_t distinct_before = -1;
-        if (cov.enabled) {
-          reference_set = reference.successful(X_reference, set);
-          const std::vector<Pose> ok = before.successful(X0, set);
-          coverage_before = coverage(reference_set, ok, cov.radius_m, cov_angle_rad);
-          distinct_before = distinct_count(ok, cov.radius_m, cov_angle_rad);
-        }
-        auto row_base = [&] {
-          BenchRow row;
-          row.object = ctx.object->name;
-          row.category = ctx.object->category;
-          row.sampler = sampler;
-          row.classifiers = set;
-          row.grasps = static_cast<std::int64_t>(X0.size());
-          row.stable_before = before.successes("S");
-          row.success_before = before.successes(set);
-          if (cov.enabled) {
-            row.reference_held = reference.successes("S");
-            row.reference_successes = static_cast<std::int64_t>(reference_set.size());
-            row.coverage_before = coverage_before;
-            row.distinct_before = distinct_before;
-          }
-          return row;
-        };
-        if (set == "S+E+H" && !ctx.handle_O) {
-          for (const std::string& method : config.methods) {
-            BenchRow row = row_base();
-            row.method = method;
-            row.skipped = true;
-            row.note = fmt::format("skipped: no '{}' part", config.handover.part);
-            report.rows.push_back(row);
-            progress.add();
-          }
-          continue;
-        }
-        if (X0.empty()) {
-          for (const std::string& method : config.methods) {
-            BenchRow row = row_base();
-            row.method = method;
-            row.skipped = true;
-            row.note = "skipped: the sampler gave no grasp";
-            report.rows.push_back(row);
-            progress.add();
-          }
-          continue;
-        }
-        const auto classifiers = classifier_set(set, stability, config, ctx);
-        // r = cost of a value-and-gradient evaluation over a value-only one, measured here.
-        double gradient_cost = config.gradient_cost;
-        if (gradient_cost <= 0) {
-          std::vector<double> logit(X0.size());
-          std::vector<refine::Tangent> grad(X0.size());
-          std::vector<std::size_t> ids(X0.size());
-          for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = i;
-          auto eval = [&](bool with_gradient) {
-            for (const auto& c : classifiers)
-              c->evaluate(
-                  X0, ids, ctx.scene, nullptr, logit,
-                  with_gradient ? std::span<refine::Tangent>(grad) : std::span<refine::Tangent>());
-          };
-          // Warm-up first: LibTorch's graph executor profiles and optimises a graph on its
-          // first runs (separately with and without gradients), which would inflate either.
-          eval(false);
-          eval(true);
-          const double tv = median_time([&] { eval(false); }, 5);
-          const double tg = median_time([&] { eval(true); }, 5);
-          gradient_cost = std::max(1.0, tg / std::max(tv, 1e-9));
-        }
-        refine::ComputeUsed flow_used;
-        bool have_flow = false;
-        double flow_cost = 0;
-        // kl first: the others are matched to it.
-        std::vector<std::string> order{"kl"};
-        for (const auto& m : config.methods)
-          if (m != "kl") order.push_back(m);
-        for (const std::string& method : order) {
-          progress.set_label(
-              fmt::format("bench {} {} {} {}", ctx.object->name, sampler, set, method));
-          refine::RefineOptions ro;
-          ro.method = refine::parse_method(method);
-          ro.flow = config.flow;
-          ro.mh = config.mh;
-          ro.gradient = config.gradient;
-          ro.seed = config.seed + 1000003 * oi + 7919 * si;
-          ro.threads = options.threads;
-          ro.iterations =
-              method == "gradient" ? config.gradient_iterations : config.flow_iterations;
-          BenchRow row = row_base();
-          row.method = method;
-          if (method == "mh") {
-            ro.iterations = 1000000;  // until the budget stops it
-            if (!have_flow) fail("bench", "internal: mh before kl");
-            if (config.mh_match == "cost") {
-              ro.budget.max_evaluations = static_cast<std::int64_t>(flow_cost);
-              row.budget_cost_units = flow_cost;
-            } else {
-              ro.budget.max_wall_s = flow_used.wall_s;
-              row.budget_wall_s = flow_used.wall_s;
-            }
-          }
-          const refine::RefineResult r = refine::refine(X0, classifiers, ctx.scene, ro);
-          const Judged after = judge(r.X_OG);
-          row.stable_after = after.successes("S");
-          row.success_after = after.successes(set);
-          if (cov.enabled) {
-            const std::vector<Pose> ok = after.successful(r.X_OG, set);
-            row.coverage_after = coverage(reference_set, ok, cov.radius_m, cov_angle_rad);
-            row.distinct_after = distinct_count(ok, cov.radius_m, cov_angle_rad);
-          }
-          // Executability after refinement for every set, so S can be compared with S+E.
-          row.executable_after = row.stable_executable_after = 0;
-          for (std::size_t i = 0; i < after.executable.size(); ++i) {
-            row.executable_after += after.executable[i];
-            row.stable_executable_after += after.executable[i] && after.stable[i];
-          }
-          row.value_evaluations = r.used.value_evaluations;
-          row.gradient_evaluations = r.used.gradient_evaluations;
-          row.cost_units = static_cast<double>(r.used.value_evaluations) +
-                           gradient_cost * static_cast<double>(r.used.gradient_evaluations);
-          row.wall_s = r.used.wall_s;
-          row.note = fmt::format("{} iterations ({}); gradient/value cost {:.2f}", r.iterations,
-                                 r.stop_reason, gradient_cost);
-          if (method == "kl") {
-            have_flow = true;
-            flow_used = r.used;
-            flow_cost = row.cost_units;
-          }
-          if (!snapshot_done && method == "kl" && set == "S") {
-            render_snapshot(*ctx.object, X0, before.stable, config.snapshots,
-                            fs::path(temp) / "snapshot_before.png");
-            render_snapshot(*ctx.object, r.X_OG, after.stable, config.snapshots,
-                            fs::path(temp) / "snapshot_after.png");
-            report.images.push_back("snapshot_before.png");
-            report.images.push_back("snapshot_after.png");
-            notes.push_back(fmt::format(
-                "snapshots: {}, {} grasps of the {} sampler before and after kl (S); green = "
-                "stable in the shake test, red = not",
-                ctx.object->name,
-                std::min<int>(config.snapshots.grasps, static_cast<int>(X0.size())), sampler));
-            snapshot_done = true;
-          }
-          report.rows.push_back(row);
-          progress.add();
-        }
-      }
-    }
-    if (options.progress) {  // one line per object, for logs (the bar is terminal-only)
+void BenchRun::run(Clock::time_point start) {
+  for (std::size_t oi = 0; oi < objects_.size(); ++oi) {
+    const ObjectContext ctx(*objects_[oi], oi, config_);
+    run_object(ctx);
+    if (options_.progress) {  // one line per object, for logs (the bar is terminal-only)
       const double elapsed = seconds_since(start);
       std::fprintf(
-          stderr, "bench: %zu/%zu objects done (%s), %.0f s, ETA %.0f s\n", oi + 1, objects.size(),
+          stderr, "bench: %zu/%zu objects done (%s), %.0f s, ETA %.0f s\n", oi + 1, objects_.size(),
           ctx.object->name.c_str(), elapsed,
-          elapsed / static_cast<double>(oi + 1) * static_cast<double>(objects.size() - oi - 1));
+          elapsed / static_cast<double>(oi + 1) * static_cast<double>(objects_.size() - oi - 1));
     }
   }
-  progress.finish();
-  fill_relative_improvements(report.rows, zero_before);
+  progress_.finish();
+  fill_relative_improvements(
+      report_.rows, config_.zero_before == "exclude" ? ZeroBefore::kExclude : ZeroBefore::kAddOne);
+}
 
-  BenchOutcome outcome;
-  // Thresholds.
-  const BenchThresholds& th = config.thresholds;
+void BenchRun::run_object(const ObjectContext& ctx) {
+  const Reference ref = reference(ctx);
+  for (std::size_t si = 0; si < config_.samplers.size(); ++si) {
+    const Samples samples = sample(ctx, si);
+    for (const ClassifierSet set : classifier_sets_) run_set(ctx, ref, samples, set);
+  }
+}
+
+Judged BenchRun::judge_records(const ObjectContext& ctx,
+                               const std::vector<sim::GraspRecord>& records) {
+  Judged j;
+  for (const sim::GraspRecord& r : records) {
+    j.stable.push_back(r.result.outcome == sim::Outcome::kHeld);
+    const auto s = execution_.solve(refine::ExecutionClassifier::flange_pose(r.X_OG, ctx.scene));
+    j.executable.push_back(s.reachable && s.w >= config_.execution.w_th);
+    j.handover_ok.push_back(ctx.handover ? ctx.handover->logit(r.X_OG, ctx.scene) > 0 : 0);
+  }
+  return j;
+}
+
+Judged BenchRun::judge(const ObjectContext& ctx, const std::vector<Pose>& X_OG) {
+  return judge_records(ctx, labeler_.label_poses(ctx.labeler_index, X_OG));
+}
+
+Reference BenchRun::reference(const ObjectContext& ctx) {
+  Reference ref;
+  const BenchCoverage& cov = config_.coverage;
+  if (!cov.enabled) return ref;
+  progress_.set_label(fmt::format("bench {} reference", ctx.object->name));
+  const auto reference_start = Clock::now();
+  const auto per_object = static_cast<std::uint64_t>(cov.reference_candidates);
+  const auto oi = static_cast<std::uint64_t>(ctx.object_index);
+  const auto records = labeler_.label_range(oi * per_object, (oi + 1) * per_object);
+  for (const sim::GraspRecord& r : records) ref.X_OG.push_back(r.X_OG);
+  ref.judged = judge_records(ctx, records);
+  reference_s_ += seconds_since(reference_start);
+  return ref;
+}
+
+Samples BenchRun::sample(const ObjectContext& ctx, std::size_t sampler_index) {
+  Samples s;
+  s.sampler_index = sampler_index;
+  s.sampler = config_.samplers[sampler_index];
+  progress_.set_label(fmt::format("bench {} {} sample", ctx.object->name, s.sampler));
+  const auto n = static_cast<std::size_t>(config_.grasps_per_object);
+  if (s.sampler == "vae") {
+    s.X_OG = vae_->sample(ctx.cloud, n, config_.seed, ctx.object_index);
+  } else {
+    sim::ObservationConfig observation = config_.clouds.observation;
+    const sim::Observation fused = sim::observe_fused(*ctx.object, observation);
+    OrientedCloud cloud{fused.points, fused.normals};
+    const AntipodalSampler antipodal(*ctx.object, std::move(cloud), config_.antipodal);
+    for (const SampledGrasp& g :
+         antipodal.sample(n, antipodal_seed(config_.seed, ctx.object_index)))
+      s.X_OG.push_back(g.X_OG);
+  }
+  s.before = judge(ctx, s.X_OG);
+  if (s.X_OG.size() < n)
+    notes_.push_back(fmt::format("{}: the {} sampler gave {} of {} grasps", ctx.object->name,
+                                 s.sampler, s.X_OG.size(), n));
+  return s;
+}
+
+void BenchRun::run_set(const ObjectContext& ctx, const Reference& reference, const Samples& samples,
+                       ClassifierSet set) {
+  const BenchCoverage& cov = config_.coverage;
+  const double cov_angle_rad = angle_rad(cov);
+  RowGroup group{ctx, reference, samples, set, {}, std::nullopt, -1};
+  if (cov.enabled) {
+    group.reference_set = reference.judged.successful(reference.X_OG, set);
+    const std::vector<Pose> ok = samples.before.successful(samples.X_OG, set);
+    group.coverage_before = coverage(group.reference_set, ok, cov.radius_m, cov_angle_rad);
+    group.distinct_before = distinct_count(ok, cov.radius_m, cov_angle_rad);
+  }
+  if (set == ClassifierSet::kSEH && !ctx.handle_O) {
+    add_skipped_rows(group, fmt::format("skipped: no '{}' part", config_.handover.part));
+    return;
+  }
+  if (samples.X_OG.empty()) {
+    add_skipped_rows(group, "skipped: the sampler gave no grasp");
+    return;
+  }
+
+  const auto classifiers = classifier_set(set, stability_, config_, ctx);
+  // r = cost of a value-and-gradient evaluation over a value-only one, measured here.
+  const double gradient_cost = config_.gradient_cost > 0
+                                   ? config_.gradient_cost
+                                   : measure_gradient_cost(classifiers, samples.X_OG, ctx.scene);
+  // kl first: the others are matched to it.
+  std::vector<std::string> order{"kl"};
+  for (const auto& m : config_.methods)
+    if (m != "kl") order.push_back(m);
+  FlowCompute flow;
+  for (const std::string& method : order) {
+    report_.rows.push_back(run_method(group, method, classifiers, gradient_cost, flow));
+    progress_.add();
+  }
+}
+
+BenchRow BenchRun::base_row(const RowGroup& group) const {
+  BenchRow row;
+  row.object = group.ctx.object->name;
+  row.category = group.ctx.object->category;
+  row.sampler = group.samples.sampler;
+  row.classifiers = set_name(group.set);
+  row.grasps = static_cast<std::int64_t>(group.samples.X_OG.size());
+  row.stable_before = group.samples.before.successes(ClassifierSet::kS);
+  row.success_before = group.samples.before.successes(group.set);
+  if (config_.coverage.enabled) {
+    row.reference_held = group.reference.judged.successes(ClassifierSet::kS);
+    row.reference_successes = static_cast<std::int64_t>(group.reference_set.size());
+    row.coverage_before = group.coverage_before;
+    row.distinct_before = group.distinct_before;
+  }
+  return row;
+}
+
+// A row per method (in config.methods' order) for a set that cannot run.
+void BenchRun::add_skipped_rows(const RowGroup& group, const std::string& note) {
+  for (const std::string& method : config_.methods) {
+    BenchRow row = base_row(group);
+    row.method = method;
+    row.skipped = true;
+    row.note = note;
+    report_.rows.push_back(row);
+    progress_.add();
+  }
+}
+
+BenchRow BenchRun::run_method(const RowGroup& group, const std::string& method,
+                              const std::vector<refine::ClassifierPtr>& classifiers,
+                              double gradient_cost, FlowCompute& flow) {
+  const ObjectContext& ctx = group.ctx;
+  progress_.set_label(fmt::format("bench {} {} {} {}", ctx.object->name, group.samples.sampler,
+                                  set_name(group.set), method));
+  refine::RefineOptions ro;
+  ro.method = refine::parse_method(method);
+  ro.flow = config_.flow;
+  ro.mh = config_.mh;
+  ro.gradient = config_.gradient;
+  ro.seed = refine_seed(config_.seed, ctx.object_index, group.samples.sampler_index);
+  ro.threads = options_.threads;
+  ro.iterations = method == "gradient" ? config_.gradient_iterations : config_.flow_iterations;
+  BenchRow row = base_row(group);
+  row.method = method;
+  if (method == "mh") {
+    ro.iterations = 1000000;  // until the budget stops it
+    if (!flow.done) fail("bench", "internal: mh before kl");
+    if (config_.mh_match == "cost") {
+      ro.budget.max_evaluations = static_cast<std::int64_t>(flow.cost_units);
+      row.budget_cost_units = flow.cost_units;
+    } else {
+      ro.budget.max_wall_s = flow.used.wall_s;
+      row.budget_wall_s = flow.used.wall_s;
+    }
+  }
+  const refine::RefineResult r = refine::refine(group.samples.X_OG, classifiers, ctx.scene, ro);
+  const Judged after = judge(ctx, r.X_OG);
+  row.stable_after = after.successes(ClassifierSet::kS);
+  row.success_after = after.successes(group.set);
+  if (config_.coverage.enabled) {
+    const BenchCoverage& cov = config_.coverage;
+    const double cov_angle_rad = angle_rad(cov);
+    const std::vector<Pose> ok = after.successful(r.X_OG, group.set);
+    row.coverage_after = coverage(group.reference_set, ok, cov.radius_m, cov_angle_rad);
+    row.distinct_after = distinct_count(ok, cov.radius_m, cov_angle_rad);
+  }
+  // Executability after refinement for every set, so S can be compared with S+E.
+  row.executable_after = row.stable_executable_after = 0;
+  for (std::size_t i = 0; i < after.executable.size(); ++i) {
+    row.executable_after += after.executable[i];
+    row.stable_executable_after += after.executable[i] && after.stable[i];
+  }
+  row.value_evaluations = r.used.value_evaluations;
+  row.gradient_evaluations = r.used.gradient_evaluations;
+  row.cost_units = static_cast<double>(r.used.value_evaluations) +
+                   gradient_cost * static_cast<double>(r.used.gradient_evaluations);
+  row.wall_s = r.used.wall_s;
+  row.note = fmt::format("{} iterations ({}); gradient/value cost {:.2f}", r.iterations,
+                         r.stop_reason, gradient_cost);
+  if (method == "kl") {
+    flow = {true, r.used, row.cost_units};
+    if (!snapshot_done_ && group.set == ClassifierSet::kS) snapshot(group, r.X_OG, after);
+  }
+  return row;
+}
+
+// The first object's grasps before and after kl (S), once per run.
+void BenchRun::snapshot(const RowGroup& group, const std::vector<Pose>& X_after,
+                        const Judged& after) {
+  const ObjectContext& ctx = group.ctx;
+  render_snapshot(*ctx.object, group.samples.X_OG, group.samples.before.stable, config_.snapshots,
+                  fs::path(temp_) / "snapshot_before.png");
+  render_snapshot(*ctx.object, X_after, after.stable, config_.snapshots,
+                  fs::path(temp_) / "snapshot_after.png");
+  report_.images.push_back("snapshot_before.png");
+  report_.images.push_back("snapshot_after.png");
+  notes_.push_back(fmt::format(
+      "snapshots: {}, {} grasps of the {} sampler before and after kl (S); green = "
+      "stable in the shake test, red = not",
+      ctx.object->name,
+      std::min<int>(config_.snapshots.grasps, static_cast<int>(group.samples.X_OG.size())),
+      group.samples.sampler));
+  snapshot_done_ = true;
+}
+
+// The configured thresholds the rows fail (notes: the groups that could not be judged).
+std::vector<std::string> threshold_failures(const std::vector<BenchRow>& rows,
+                                            const BenchThresholds& th,
+                                            std::vector<std::string>& notes) {
+  std::vector<std::string> failures;
   if (th.min_kl_median_improvement > 0)
-    for (const GroupSummary& g : summarize_groups(report.rows)) {
+    for (const GroupSummary& g : summarize_groups(rows)) {
       if (g.method != "kl" || g.classifiers != "S") continue;
       if (g.relative_improvement.n == 0)  // no object had a success before: nothing to judge
         notes.push_back(
@@ -438,22 +597,28 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
                         "with a successful grasp before refinement",
                         g.sampler));
       else if (!(g.relative_improvement.median >= th.min_kl_median_improvement))
-        outcome.threshold_failures.push_back(
+        failures.push_back(
             fmt::format("kl (S) from {} samples: median relative improvement {:.3f} < {:.3f}",
                         g.sampler, g.relative_improvement.median, th.min_kl_median_improvement));
     }
   if (th.max_budget_excess >= 0)
-    for (const ComputeCheck& c : compute_checks(report.rows))
+    for (const ComputeCheck& c : compute_checks(rows))
       if (c.cost_ratio > 1 + th.max_budget_excess)
-        outcome.threshold_failures.push_back(
+        failures.push_back(
             fmt::format("{} on {} ({}, {}): cost {:.4g} is {:.3f} x the flow's (limit {:.2f})",
                         c.method, c.object, c.sampler, c.classifiers, c.cost_units, c.cost_ratio,
                         1 + th.max_budget_excess));
+  return failures;
+}
 
-  outcome.wall_s = seconds_since(start);
-  report.settings = {
+// The settings shown at the top of the report, then the notes.
+std::vector<std::pair<std::string, std::string>> report_settings(
+    const BenchConfig& config, const BenchOptions& options, std::size_t objects, double reference_s,
+    const BenchOutcome& outcome, const std::vector<std::string>& notes) {
+  const BenchCoverage& cov = config.coverage;
+  std::vector<std::pair<std::string, std::string>> settings{
       {"config", options.config_file.empty() ? "(built-in defaults)" : options.config_file},
-      {"objects", fmt::format("{} ({} split)", objects.size(), config.objects.split)},
+      {"objects", fmt::format("{} ({} split)", objects, config.objects.split)},
       {"grasps per object and sampler",
        fmt::format("{} (the paper: 5000)", config.grasps_per_object)},
       {"samplers", fmt::format("{}", fmt::join(config.samplers, ", "))},
@@ -484,16 +649,41 @@ BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const Be
                          ? "passed"
                          : fmt::format("FAILED: {}", fmt::join(outcome.threshold_failures, "; "))},
   };
-  for (const auto& n : notes) report.settings.emplace_back("note", n);
+  for (const auto& n : notes) settings.emplace_back("note", n);
+  return settings;
+}
 
+// config.yaml, results.json and .csv, the plots and report.md in the folder `temp`.
+void write_report(const std::string& temp, BenchReport& report, bool coverage_enabled) {
   write_file_atomically(fs::path(temp) / "config.yaml", report.config_yaml);
   write_results_json(fs::path(temp) / "results.json", report);
   write_results_csv(fs::path(temp) / "results.csv", report.rows);
   write_plots(fs::path(temp) / "results.json", temp);
   report.images.insert(report.images.begin(), "boxplots.png");
-  if (cov.enabled) report.images.insert(report.images.begin() + 1, "coverage.png");
+  if (coverage_enabled) report.images.insert(report.images.begin() + 1, "coverage.png");
   write_markdown_report(fs::path(temp) / "report.md", report);
-  outcome.report = std::move(report);
+}
+
+BenchOutcome run_into(const std::vector<sim::ObjectModel>& all_objects, const BenchConfig& config,
+                      const BenchOptions& options, const std::string& temp) {
+  const auto start = Clock::now();
+  const std::vector<const sim::ObjectModel*> objects = select_objects(all_objects, config.objects);
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                            static_cast<std::size_t>(options.threads));
+  // One LibTorch thread: on 200-grasp chunks its intra-op threads cost more than they give
+  // (graspflow benchmark stability: 0.39 s per 1000 grasps with gradients on 1, 0.59 s on 2).
+  learn::set_torch_threads(1);
+  BenchRun run(objects, config, options, temp);
+  run.run(start);
+
+  BenchOutcome outcome;
+  outcome.threshold_failures =
+      threshold_failures(run.report().rows, config.thresholds, run.notes());
+  outcome.wall_s = seconds_since(start);
+  run.report().settings =
+      report_settings(config, options, objects.size(), run.reference_s(), outcome, run.notes());
+  write_report(temp, run.report(), config.coverage.enabled);
+  outcome.report = std::move(run.report());
   return outcome;
 }
 
