@@ -120,7 +120,8 @@ int main(int argc, char** argv) {
   fmt::print("one cold execution solve (sweep + w + q7 refinement):  {:8.2f} us CPU\n",
              full_solve * 1e6);
   fmt::print("one Jacobian (FK chain + 6x7 geometric Jacobian):       {:8.3f} us CPU\n", jac * 1e6);
-  fmt::print("one manipulability sqrt(det(J J^T)):                    {:8.3f} us CPU\n", manip * 1e6);
+  fmt::print("one manipulability sqrt(det(J J^T)):                    {:8.3f} us CPU\n",
+             manip * 1e6);
   fmt::print("one manipulability with its analytic joint gradient:    {:8.3f} us CPU\n",
              manip_grad * 1e6);
 

@@ -84,8 +84,8 @@ class StabilityClassifier final : public refine::Classifier {
   std::string name() const override { return "stability"; }
   bool batched() const override { return true; }
   void evaluate(std::span<const Pose> X_OG, std::span<const std::size_t> ids,
-                const refine::Scene& scene, refine::ClassifierState* state,
-                std::span<double> logit, std::span<refine::Tangent> gradient) const override;
+                const refine::Scene& scene, refine::ClassifierState* state, std::span<double> logit,
+                std::span<refine::Tangent> gradient) const override;
 
  private:
   std::shared_ptr<const StabilityModel> model_;

@@ -34,8 +34,8 @@ class ExecutionClassifier : public Classifier {
   explicit ExecutionClassifier(ExecutionConfig config);
   std::string name() const override { return "execution"; }
   std::unique_ptr<ClassifierState> make_state(std::size_t n) const override;
-  void evaluate(std::span<const Pose> X_OG, std::span<const std::size_t> ids,
-                const Scene& scene, ClassifierState* state, std::span<double> logit,
+  void evaluate(std::span<const Pose> X_OG, std::span<const std::size_t> ids, const Scene& scene,
+                ClassifierState* state, std::span<double> logit,
                 std::span<Tangent> gradient) const override;
 
   struct Solution {

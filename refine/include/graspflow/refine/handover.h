@@ -19,8 +19,8 @@ class HandoverClassifier : public Classifier {
   // ObjectModel::part_centroid(config.part).
   HandoverClassifier(HandoverConfig config, const Vec3& centroid_O);
   std::string name() const override { return "handover"; }
-  void evaluate(std::span<const Pose> X_OG, std::span<const std::size_t> ids,
-                const Scene& scene, ClassifierState* state, std::span<double> logit,
+  void evaluate(std::span<const Pose> X_OG, std::span<const std::size_t> ids, const Scene& scene,
+                ClassifierState* state, std::span<double> logit,
                 std::span<Tangent> gradient) const override;
   const Vec3& centroid() const { return centroid_O_; }
 
