@@ -14,6 +14,7 @@
 #include "graspflow/objects/mesh_import.h"
 #include "graspflow/objects/object_generator.h"
 #include "graspflow/objects/primitives.h"
+#include "graspflow/sim/labeler.h"
 #include "graspflow/sim/shake_test.h"
 
 namespace graspflow::sim {

@@ -5,6 +5,7 @@
 
 #include "graspflow/objects/grasp_frame.h"
 #include "graspflow/objects/primitives.h"
+#include "graspflow/sim/labeler.h"
 #include "graspflow/sim/shake_test.h"
 
 namespace graspflow::sim {

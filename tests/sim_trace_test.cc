@@ -8,6 +8,7 @@
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
 #include "graspflow/sim/grasp_checks.h"
+#include "graspflow/sim/labeler.h"
 #include "graspflow/objects/grasp_frame.h"
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/object_io.h"
@@ -101,8 +102,8 @@ TEST(TrialTrace, FileAndContactSheet) {
   {
     const h5::File file = h5::File::open_read(tmp / "trace.h5");
     const h5::Location root = file.root();
-    EXPECT_EQ(h5::attr_string(root, "schema"), kTraceSchema);
-    EXPECT_EQ(h5::attr_int(root, "schema_version"), kTraceSchemaVersion);
+    EXPECT_EQ(h5::attr_string(root, "schema"), "graspflow.trace");
+    EXPECT_EQ(h5::attr_int(root, "schema_version"), 1);
     EXPECT_EQ(h5::attr_int(root, "grasp_index"), 7);
     EXPECT_EQ(h5::attr_string(root, "outcome"), "held");
     EXPECT_TRUE(h5::has_attr(root, "X_OG"));

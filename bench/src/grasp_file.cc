@@ -19,8 +19,7 @@ void write_grasp_file(const std::filesystem::path& path, const GraspFile& g) {
     const h5::Location root = file.root();
     objects::write_grasp_poses(root, g.X_OG);
     if (!g.scores.empty()) h5::write<double>(root, "scores", g.scores, {g.scores.size()});
-    h5::set_attr(root, "schema", std::string(kGraspSchema));
-    h5::set_attr(root, "schema_version", kGraspSchemaVersion);
+    h5::stamp_schema(root, kGraspSchema);
     h5::set_attr(root, "object", g.object);
     h5::set_attr(root, "sampler", g.sampler);
     if (!g.cloud_from.empty()) h5::set_attr(root, "cloud_from", g.cloud_from);
@@ -35,9 +34,7 @@ void write_grasp_file(const std::filesystem::path& path, const GraspFile& g) {
 GraspFile read_grasp_file(const std::filesystem::path& path) {
   const h5::File file = h5::File::open_read(path);
   const h5::Location root = file.root();
-  if (!h5::has_attr(root, "schema") || h5::attr_string(root, "schema") != kGraspSchema)
-    fail(path.string(), "not a graspflow grasp file (attribute 'schema' is not '{}')",
-         kGraspSchema);
+  h5::require_schema(root, kGraspSchema);
   GraspFile g;
   g.X_OG = objects::read_grasp_poses(root, "transforms");
   if (h5::exists(root, "scores")) {

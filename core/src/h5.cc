@@ -360,6 +360,31 @@ void set_attr(const Location& loc, const std::string& name, std::int64_t value) 
 void set_attr(const Location& loc, const std::string& name, double value) {
   set_numeric_attr(loc, name, value);
 }
+void stamp_schema(const Location& loc, const Schema& schema) {
+  set_attr(loc, "schema", std::string(schema.name));
+  set_attr(loc, "schema_version", schema.version);
+}
+
+bool has_schema(const Location& loc, const Schema& schema) {
+  return has_attr(loc, "schema") && attr_string(loc, "schema") == schema.name;
+}
+
+std::string schema_problem(const Location& loc, const Schema& schema) {
+  if (!has_schema(loc, schema))
+    return fmt::format("not a graspflow {} (attribute 'schema' is not '{}')", schema.what,
+                       schema.name);
+  if (!has_attr(loc, "schema_version")) return "no attribute 'schema_version'";
+  const std::int64_t version = attr_int(loc, "schema_version");
+  if (version != schema.version)
+    return fmt::format("{} schema version {} is not the supported version {}", schema.what,
+                       version, schema.version);
+  return "";
+}
+
+void require_schema(const Location& loc, const Schema& schema) {
+  if (std::string problem = schema_problem(loc, schema); !problem.empty()) fail(loc.file, "{}", problem);
+}
+
 bool has_attr(const Location& loc, const std::string& name) {
   return H5Aexists(loc.id, name.c_str()) > 0;
 }

@@ -89,8 +89,7 @@ void write_refine_file(const std::filesystem::path& path, const RefineReport& re
       h5::write<std::uint8_t>(root, "reachable_initial", *rep.reachable_initial, {n});
     if (rep.reachable_final)
       h5::write<std::uint8_t>(root, "reachable_final", *rep.reachable_final, {n});
-    h5::set_attr(root, "schema", std::string("graspflow.refine"));
-    h5::set_attr(root, "schema_version", std::int64_t{1});
+    h5::stamp_schema(root, kRefineSchema);
     h5::set_attr(root, "method", rep.method);
     h5::set_attr(root, "seed", static_cast<std::int64_t>(rep.seed));
     h5::set_attr(root, "threads", std::int64_t{rep.threads});
@@ -118,8 +117,7 @@ void write_refine_file(const std::filesystem::path& path, const RefineReport& re
 ComputeUsed read_compute_used(const std::filesystem::path& path) {
   const h5::File f = h5::File::open_read(path);
   const h5::Location root = f.root();
-  if (!h5::has_attr(root, "schema") || h5::attr_string(root, "schema") != "graspflow.refine")
-    fail(path.string(), "not a graspflow refine output (schema attribute)");
+  h5::require_schema(root, kRefineSchema);
   ComputeUsed u;
   u.value_evaluations = h5::attr_int(root, "value_evaluations");
   u.gradient_evaluations = h5::attr_int(root, "gradient_evaluations");

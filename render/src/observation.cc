@@ -212,8 +212,7 @@ void write_observation(const std::filesystem::path& path, const Observation& obs
     }
     h5::write<double>(root, "camera_poses", poses, {v, 4, 4});
     h5::write<double>(root, "camera_intrinsics", intrinsics, {v, 4});
-    h5::set_attr(root, "schema", std::string(kObservationSchema));
-    h5::set_attr(root, "schema_version", kObservationSchemaVersion);
+    h5::stamp_schema(root, kObservationSchema);
     h5::set_attr(root, "object", object.name);
     h5::set_attr(root, "config", config_to_yaml(config));
     h5::set_attr(root, "seed", static_cast<std::int64_t>(config.seed));
@@ -229,9 +228,7 @@ void write_observation(const std::filesystem::path& path, const Observation& obs
 Observation read_observation(const std::filesystem::path& path) {
   const h5::File file = h5::File::open_read(path);
   const h5::Location root = file.root();
-  if (!h5::has_attr(root, "schema") || h5::attr_string(root, "schema") != kObservationSchema)
-    fail(path.string(), "not a graspflow observation (attribute 'schema' is not '{}')",
-         kObservationSchema);
+  h5::require_schema(root, kObservationSchema);
   Observation obs;
   std::vector<hsize_t> shape;
   obs.points = unflatten(h5::read<double>(root, "points", &shape));

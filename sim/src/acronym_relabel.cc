@@ -144,7 +144,7 @@ bool written_by_relabel(const fs::path& output) {
     const h5::Location root = file.root();
     if (!h5::exists(root, kQualityGroup)) return false;
     const h5::Location q = h5::group(root, kQualityGroup);
-    return h5::has_attr(q, "schema") && h5::attr_string(q, "schema") == kRelabelSchema;
+    return h5::has_schema(q, kRelabelSchema);
   } catch (const Error&) {
     return true;
   }
@@ -202,8 +202,7 @@ void write_output(const fs::path& input, const fs::path& final_path,
     h5::write<double>(q, "object_motion_during_closing_angular", closing_angular, {n}, options);
     h5::write<double>(q, "object_motion_during_shaking_linear", shaking_linear, {n}, options);
     h5::write<double>(q, "object_motion_during_shaking_angular", shaking_angular, {n}, options);
-    h5::set_attr(q, "schema", std::string(kRelabelSchema));
-    h5::set_attr(q, "schema_version", kRelabelSchemaVersion);
+    h5::stamp_schema(q, kRelabelSchema);
     h5::set_attr(
         q, "simulator",
         fmt::format("graspflow {} shake test in MuJoCo {}", project_version(), mujoco_version()));
@@ -263,10 +262,10 @@ std::string relabel_output_problem(const fs::path& input, const fs::path& output
     const h5::Location out = out_file.root();
     if (!h5::exists(out, kQualityGroup)) return fmt::format("it has no {} group", kQualityGroup);
     const h5::Location q = h5::group(out, kQualityGroup);
-    if (!h5::has_attr(q, "schema") || h5::attr_string(q, "schema") != kRelabelSchema)
+    if (!h5::has_schema(q, kRelabelSchema))
       return fmt::format("its {} group was not written by graspflow label --acronym",
                          kQualityGroup);
-    if (h5::attr_int(q, "schema_version") != kRelabelSchemaVersion)
+    if (h5::attr_int(q, "schema_version") != kRelabelSchema.version)
       return fmt::format("it was written with schema version {}",
                          h5::attr_int(q, "schema_version"));
     if (h5::attr_string(q, "source_digest") != file_digest(input))

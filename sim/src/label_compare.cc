@@ -58,7 +58,7 @@ LabelSet read_shard_labels(const std::filesystem::path& file, const LabelReadOpt
 
   LabelSet set;
   set.file = file;
-  set.format = kShardSchema;
+  set.format = kShardSchema.name;
   set.object = object;
   for (std::size_t i : rows) {
     if (label[i] != 0 && label[i] != 1)
@@ -236,7 +236,7 @@ LabelSet read_labels(const std::filesystem::path& file, const LabelReadOptions& 
   const h5::Location root = f.root();
   if (h5::has_attr(root, "schema")) {
     const std::string schema = h5::attr_string(root, "schema");
-    if (schema == kShardSchema) return read_shard_labels(file, options);
+    if (schema == kShardSchema.name) return read_shard_labels(file, options);
     if (schema == "graspflow.grasps")
       fail(file.string(), "is a graspflow grasp file (schema '{}'): poses without labels", schema);
   }
@@ -245,7 +245,7 @@ LabelSet read_labels(const std::filesystem::path& file, const LabelReadOptions& 
   fail(file.string(),
        "neither a graspflow shard (root attribute 'schema' = '{}') nor an ACRONYM file (dataset "
        "'grasps/transforms')",
-       kShardSchema);
+       kShardSchema.name);
 }
 
 double check_same_poses(const LabelSet& a, const LabelSet& b, double tolerance) {

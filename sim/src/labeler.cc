@@ -107,4 +107,17 @@ std::vector<GraspRecord> Labeler::run(int given_object, std::uint64_t first, std
   return records;
 }
 
+TrialResult label_grasp(const GraspChecker& checker, const ShakeTest& test, WorldData& data,
+                        const Pose& X_OG, TrialObserver* observer) {
+  switch (checker.check(X_OG)) {
+    case GeometricVerdict::kCollision:
+      return TrialResult{.outcome = Outcome::kCollision};
+    case GeometricVerdict::kEmpty:
+      return TrialResult{.outcome = Outcome::kEmpty};
+    case GeometricVerdict::kClear:
+      break;
+  }
+  return test.run(data, X_OG, observer);
+}
+
 }  // namespace graspflow::sim

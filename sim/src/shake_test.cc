@@ -162,17 +162,4 @@ TrialResult ShakeTest::run(WorldData& data, const Pose& X_OG, TrialObserver* obs
   return final_result;
 }
 
-TrialResult label_grasp(const GraspChecker& checker, const ShakeTest& test, WorldData& data,
-                        const Pose& X_OG, TrialObserver* observer) {
-  switch (checker.check(X_OG)) {
-    case GeometricVerdict::kCollision:
-      return TrialResult{.outcome = Outcome::kCollision};
-    case GeometricVerdict::kEmpty:
-      return TrialResult{.outcome = Outcome::kEmpty};
-    case GeometricVerdict::kClear:
-      break;
-  }
-  return test.run(data, X_OG, observer);
-}
-
 }  // namespace graspflow::sim

@@ -13,7 +13,6 @@
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
-#include "graspflow/sim/dataset.h"
 #include "graspflow/sim/dataset_lock.h"
 
 namespace graspflow::sim {
@@ -21,162 +20,10 @@ namespace {
 
 using json = nlohmann::json;
 
-// The per-grasp datasets of the shard layout (dataset.h), concatenated by merge.
-const std::vector<std::string>& grasp_datasets() {
-  static const std::vector<std::string> names = {"transforms",
-                                                 "object_index",
-                                                 "grasp_index",
-                                                 "source",
-                                                 "label",
-                                                 "outcome",
-                                                 "object_motion_during_closing_linear",
-                                                 "object_motion_during_closing_angular",
-                                                 "object_motion_during_shaking_linear",
-                                                 "object_motion_during_shaking_angular",
-                                                 "final_width",
-                                                 "sim_time"};
-  return names;
-}
-
 // Root attributes a merged file takes from the first shard (the plan ones are rewritten).
 const std::vector<std::string> kStringAttrs = {
     "schema",           "config",         "outcome_names", "source_names",    "graspflow_version",
     "project_revision", "mujoco_version", "hdf5_version",  "dataset_identity"};
-
-// The first line where two YAML texts differ, for messages.
-std::string first_difference(const std::string& a, const std::string& b) {
-  std::istringstream sa(a), sb(b);
-  std::string la, lb;
-  int line = 0;
-  while (true) {
-    const bool ga = static_cast<bool>(std::getline(sa, la));
-    const bool gb = static_cast<bool>(std::getline(sb, lb));
-    ++line;
-    if (!ga && !gb) return "";
-    if (!ga || !gb || la != lb)
-      return fmt::format("line {}: '{}' vs '{}'", line, ga ? la : "<end>", gb ? lb : "<end>");
-  }
-}
-
-// Whether the open shard `root` belongs to another dataset (see foreign_shard()).
-std::string foreign_reason(const h5::Location& root, const std::string& identity,
-                           const std::string& config_yaml) {
-  if (!h5::has_attr(root, "dataset_identity")) {
-    // Older shards: their config says whose they are.
-    if (!h5::has_attr(root, "config")) return "";
-    const std::string config = h5::attr_string(root, "config");
-    if (config == config_yaml) return "";
-    return "belongs to another dataset: made with a different config (" +
-           first_difference(config, config_yaml) + ")";
-  }
-  const std::string theirs = h5::attr_string(root, "dataset_identity");
-  json parsed;
-  try {
-    parsed = json::parse(theirs);
-  } catch (const json::exception&) {
-    return "";  // damaged (the digests say so)
-  }
-  if (parsed == json::parse(identity)) return "";
-  // Another dataset's, or ours with its identity damaged: whole files are the former.
-  if (!h5::has_content_digests(root) || !h5::digest_problem(root).empty()) return "";
-  return "belongs to another dataset: " + dataset_difference(theirs, identity);
-}
-
-ShardCheck inspect(const std::filesystem::path& path, const ShardExpectation& e) {
-  auto damaged = [](std::string problem) {
-    return ShardCheck{ShardState::damaged, std::move(problem)};
-  };
-  const h5::File file = h5::File::open_read(path);
-  const h5::Location root = file.root();
-  if (!h5::has_attr(root, "schema") || h5::attr_string(root, "schema") != kShardSchema)
-    return damaged(
-        fmt::format("not a graspflow shard (attribute 'schema' is not '{}')", kShardSchema));
-  const std::int64_t version = h5::attr_int(root, "schema_version");
-  if (version != kShardSchemaVersion)
-    return damaged(fmt::format("schema version {} is not the supported version {}", version,
-                               kShardSchemaVersion));
-  if (std::string foreign = foreign_reason(root, e.identity, e.config_yaml); !foreign.empty())
-    return {ShardState::foreign, foreign};
-  // Every byte of every dataset and attribute: fletcher32 checks each chunk of the data, the
-  // digests everything (string tables, attributes, which datasets there are).
-  if (!h5::has_content_digests(root)) {
-    h5::digest_problem(root);  // reads everything: a checksum failure throws
-    return damaged(
-        "written by an older graspflow: no content digests (relabeling gives the same data)");
-  }
-  if (std::string problem = h5::digest_problem(root); !problem.empty()) return damaged(problem);
-  if (!h5::has_attr(root, "dataset_identity")) return damaged("no attribute 'dataset_identity'");
-  const std::string config = h5::attr_string(root, "config");
-  if (config != e.config_yaml)
-    return damaged(fmt::format("made with a different config than the dataset's ({})",
-                               first_difference(config, e.config_yaml)));
-  const auto seed = static_cast<std::uint64_t>(h5::attr_int(root, "seed"));
-  if (seed != e.seed) return damaged(fmt::format("seed {} is not the dataset's {}", seed, e.seed));
-  auto plan_attr = [&](const char* name, std::int64_t wanted) -> std::string {
-    const std::int64_t value = h5::attr_int(root, name);
-    return value == wanted ? ""
-                           : fmt::format("attribute {} is {}, expected {}", name, value, wanted);
-  };
-  for (const auto& [name, wanted] :
-       {std::pair{"shard_index", e.shard_index}, std::pair{"shard_count", e.shard_count},
-        std::pair{"first_grasp", e.first_grasp}, std::pair{"grasp_count", e.grasp_count}})
-    if (std::string p = plan_attr(name, wanted); !p.empty()) return damaged(p);
-
-  const auto n = static_cast<hsize_t>(e.grasp_count);
-  for (const std::string& name : grasp_datasets()) {
-    if (!h5::exists(root, name)) return damaged(fmt::format("missing dataset '{}'", name));
-    const std::vector<hsize_t> dims = h5::dims(root, name);
-    if (dims.empty() || dims[0] != n)
-      return damaged(fmt::format("dataset '{}' has {} rows, expected {}", name,
-                                 dims.empty() ? 0 : dims[0], n));
-    if (name == "transforms" && (dims.size() != 3 || dims[1] != 4 || dims[2] != 4))
-      return damaged("dataset 'transforms' is not (N, 4, 4)");
-  }
-  if (!h5::exists(root, "objects/name")) return damaged("missing dataset 'objects/name'");
-  const h5::Location objects = h5::group(root, "objects");
-  const std::vector<std::string> names = h5::read_strings(objects, "name");
-  if (!e.object_names.empty() && names != e.object_names)
-    return damaged("objects table differs from the dataset's objects");
-  for (const std::string& name : h5::dataset_paths(objects)) {
-    const std::vector<hsize_t> dims = h5::dims(objects, name);
-    if (dims.empty() || dims[0] != names.size())
-      return damaged(fmt::format("dataset 'objects/{}' has {} rows, objects/name has {}", name,
-                                 dims.empty() ? 0 : dims[0], names.size()));
-  }
-  return {};
-}
-
-// Messages start with the file name; the caller names the file already.
-std::string without_file_prefix(const std::filesystem::path& path, std::string message) {
-  const std::string prefix = path.string() + ": ";
-  if (message.rfind(prefix, 0) == 0) message = message.substr(prefix.size());
-  return message;
-}
-
-struct ShardFile {
-  std::int64_t index;
-  std::string name;
-};
-
-// The shard files of `dir`, sorted by name, and its temporary shard files (in-flight or left by
-// a crash: shard-NNNNN.h5.tmp.*).
-std::vector<ShardFile> shard_files(const std::filesystem::path& dir,
-                                   std::vector<ShardFile>* temporaries) {
-  static const std::regex shard_name(R"(shard-(\d{5,})\.h5)");
-  static const std::regex temp_name(R"(shard-(\d{5,})\.h5\.tmp\..*)");
-  std::vector<ShardFile> files;
-  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-    std::smatch match;
-    const std::string name = entry.path().filename().string();
-    if (std::regex_match(name, match, shard_name))
-      files.push_back({std::stoll(match[1]), name});
-    else if (temporaries && std::regex_match(name, match, temp_name))
-      temporaries->push_back({std::stoll(match[1]), name});
-  }
-  std::sort(files.begin(), files.end(),
-            [](const ShardFile& a, const ShardFile& b) { return a.name < b.name; });
-  return files;
-}
 
 void write_verified_manifest(const std::filesystem::path& dir, const VerifyReport& report,
                              const DatasetPlan& plan) {
@@ -199,97 +46,6 @@ void write_verified_manifest(const std::filesystem::path& dir, const VerifyRepor
 }
 
 }  // namespace
-
-DatasetPlan read_dataset_plan(const std::filesystem::path& dir) {
-  const std::filesystem::path file = dir / "dataset.json";
-  if (!std::filesystem::is_directory(dir)) fail(dir.string(), "no such folder");
-  if (!std::filesystem::exists(file))
-    fail(dir.string(), "holds no dataset.json: not a graspflow dataset folder");
-  DatasetPlan plan;
-  try {
-    const json j = json::parse(read_text_file(file));
-    plan.identity = j.dump(2);
-    plan.schema = j.at("schema").get<std::string>();
-    plan.schema_version = j.at("schema_version").get<std::int64_t>();
-    plan.config_yaml = j.at("config").get<std::string>();
-    plan.total_grasps = j.at("total_grasps").get<std::int64_t>();
-    plan.shard_count = j.at("shard_count").get<std::int64_t>();
-    for (const auto& o : j.at("objects")) plan.object_names.push_back(o.at("name"));
-  } catch (const json::exception& e) {
-    fail(file.string(), "not a graspflow dataset description: {}", e.what());
-  }
-  if (plan.schema != kShardSchema || plan.schema_version != kShardSchemaVersion)
-    fail(file.string(), "schema {} version {} is not the supported {} version {}", plan.schema,
-         plan.schema_version, kShardSchema, kShardSchemaVersion);
-  const YAML::Node config = parse_yaml_text(plan.config_yaml, file.string() + " (config)");
-  try {
-    plan.seed = config["seed"].as<std::uint64_t>();
-    plan.shard_size = config["shards"]["shard_size"].as<std::int64_t>();
-  } catch (const YAML::Exception& e) {
-    fail(file.string(), "config lacks seed or shards.shard_size: {}", e.what());
-  }
-  if (plan.shard_size < 1 || plan.total_grasps < 0 ||
-      plan.shard_count != (plan.total_grasps + plan.shard_size - 1) / plan.shard_size)
-    fail(file.string(), "inconsistent shard plan: {} grasps in {} shards of {}", plan.total_grasps,
-         plan.shard_count, plan.shard_size);
-  return plan;
-}
-
-ShardExpectation expected_shard(const DatasetPlan& plan, std::int64_t index) {
-  ShardExpectation e;
-  e.identity = plan.identity;
-  e.config_yaml = plan.config_yaml;
-  e.seed = plan.seed;
-  e.shard_index = index;
-  e.shard_count = plan.shard_count;
-  e.first_grasp = index * plan.shard_size;
-  e.grasp_count = std::min(plan.shard_size, plan.total_grasps - e.first_grasp);
-  e.object_names = plan.object_names;
-  return e;
-}
-
-ShardCheck check_shard(const std::filesystem::path& path, const ShardExpectation& expected) {
-  try {
-    return inspect(path, expected);
-  } catch (const std::exception& e) {
-    return {ShardState::damaged, without_file_prefix(path, e.what())};
-  }
-}
-
-std::string shard_problem(const std::filesystem::path& path, const ShardExpectation& expected) {
-  return check_shard(path, expected).problem;
-}
-
-std::string foreign_shard(const std::filesystem::path& path, const std::string& identity,
-                          const std::string& config_yaml) {
-  try {
-    const h5::File file = h5::File::open_read(path);
-    const h5::Location root = file.root();
-    if (!h5::has_attr(root, "schema") || h5::attr_string(root, "schema") != kShardSchema) return "";
-    return foreign_reason(root, identity, config_yaml);
-  } catch (const std::exception&) {
-    return "";  // too damaged to say whose it is
-  }
-}
-
-std::string dataset_difference(const std::string& identity, const std::string& ours) {
-  try {
-    const json a = json::parse(identity), b = json::parse(ours);
-    if (a.value("config", "") != b.value("config", ""))
-      return "made with a different config (" +
-             first_difference(a.value("config", ""), b.value("config", "")) + ")";
-    if (a.value("total_grasps", -1) != b.value("total_grasps", -1) ||
-        a.value("shard_count", -1) != b.value("shard_count", -1))
-      return fmt::format("a different shard plan ({} grasps in {} shards, not {} in {})",
-                         a.value("total_grasps", -1), a.value("shard_count", -1),
-                         b.value("total_grasps", -1), b.value("shard_count", -1));
-    if (a.value("objects", json()) != b.value("objects", json()))
-      return "different objects (names or geometry)";
-    return a == b ? "none" : "a different description";
-  } catch (const json::exception& e) {
-    return fmt::format("unreadable description ({})", e.what());
-  }
-}
 
 namespace {
 
@@ -444,12 +200,13 @@ MergeSummary merge_dataset(const std::filesystem::path& dir, const std::filesyst
   {
     h5::File file = h5::File::create(output.temp_path());
     const h5::Location root = file.root();
-    for (const std::string& name : grasp_datasets()) {
+    for (const ShardColumn& column : shard_columns()) {
+      const std::string& name = column.name;
       std::vector<h5::ConcatSource> sources;
       for (std::int64_t s = 0; s < plan.shard_count; ++s) {
         const std::filesystem::path shard = shard_path(dir_abs, s);
         std::vector<hsize_t> dims = {static_cast<hsize_t>(expected_shard(plan, s).grasp_count)};
-        if (name == "transforms") dims.insert(dims.end(), {4, 4});
+        dims.insert(dims.end(), column.row_dims.begin(), column.row_dims.end());
         sources.push_back({shard, std::filesystem::relative(shard, out_dir).string(), name, dims});
       }
       h5::write_concat(root, name, sources, !options.copy);
@@ -461,7 +218,7 @@ MergeSummary merge_dataset(const std::filesystem::path& dir, const std::filesyst
       for (const std::string& attr : kStringAttrs)
         h5::set_attr(root, attr, h5::attr_string(first_root, attr));
     }
-    h5::set_attr(root, "schema_version", kShardSchemaVersion);
+    h5::set_attr(root, "schema_version", kShardSchema.version);
     h5::set_attr(root, "seed", static_cast<std::int64_t>(plan.seed));
     h5::set_attr(root, "shard_index", std::int64_t{0});
     h5::set_attr(root, "shard_count", std::int64_t{1});

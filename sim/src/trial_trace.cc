@@ -161,8 +161,7 @@ void write_trial_trace(const std::filesystem::path& path, const TrialTrace& t,
     h5::write<double>(contacts, "normal", normal, {k, 3}, options);
     h5::write<double>(contacts, "position_m", position, {k, 3}, options);
 
-    h5::set_attr(root, "schema", std::string(kTraceSchema));
-    h5::set_attr(root, "schema_version", kTraceSchemaVersion);
+    h5::stamp_schema(root, kTraceSchema);
     h5::set_attr(root, "grasp_index", meta.grasp_index);
     h5::set_attr(root, "object_name", meta.object_name);
     h5::set_attr(root, "outcome", std::string(outcome_name(meta.result.outcome)));

@@ -257,7 +257,7 @@ void run_slurm_label(SlurmLabelOptions o) {
 
   const std::string sbatch = find_sbatch(o.dry_run);
 
-  sim::claim_folder(out, labeler);  // refuses a folder holding another dataset
+  sim::claim_folder(out, sim::plan_dataset(labeler));  // refuses a folder of another dataset
   const std::filesystem::path slurm_dir = out / "slurm";
   require_writable_dir(slurm_dir, true);
   const std::filesystem::path config_path = slurm_dir / "config.yaml";

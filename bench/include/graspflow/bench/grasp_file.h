@@ -12,11 +12,11 @@
 #include <vector>
 
 #include "graspflow/core/pose.h"
+#include "graspflow/core/h5.h"
 
 namespace graspflow::bench {
 
-inline constexpr const char* kGraspSchema = "graspflow.grasps";
-inline constexpr std::int64_t kGraspSchemaVersion = 1;
+inline constexpr h5::Schema kGraspSchema{"graspflow.grasps", 1, "grasp file"};
 
 struct GraspFile {
   std::vector<Pose> X_OG;

@@ -99,6 +99,23 @@ std::string attr_string(const Location& loc, const std::string& name);
 std::int64_t attr_int(const Location& loc, const std::string& name);
 double attr_double(const Location& loc, const std::string& name);
 
+// The format of a graspflow file (or group): attributes `schema` (the name) and
+// `schema_version`. Every format declares one Schema; writers stamp it, readers require it.
+struct Schema {
+  const char* name;      // "graspflow.shard"
+  std::int64_t version;  // the one this build reads and writes
+  const char* what;      // for messages: "shard", "observation", "grasp file"
+};
+void stamp_schema(const Location& loc, const Schema& schema);
+// Whether `loc` says it is of `schema`'s format (any version).
+bool has_schema(const Location& loc, const Schema& schema);
+// Empty if `loc` is of `schema`'s format and version, else the problem: "not a graspflow shard
+// (attribute 'schema' is not 'graspflow.shard')" or "shard schema version 2 is not the
+// supported version 1".
+std::string schema_problem(const Location& loc, const Schema& schema);
+// Throws Error naming the file with schema_problem().
+void require_schema(const Location& loc, const Schema& schema);
+
 // Every dataset below `loc` (recursing into groups), as paths relative to it, sorted.
 std::vector<std::string> dataset_paths(const Location& loc);
 // Reads every element of a dataset through its filters, so fletcher32 checksums catch flipped

@@ -25,9 +25,12 @@
 #include <string>
 #include <vector>
 
+#include "graspflow/core/h5.h"
 #include "graspflow/refine/refine.h"
 
 namespace graspflow::refine {
+
+inline constexpr h5::Schema kRefineSchema{"graspflow.refine", 1, "refine output"};
 
 struct RefineReport {
   std::vector<Pose> initial;

@@ -25,13 +25,13 @@
 #include <vector>
 
 #include "graspflow/core/config.h"
+#include "graspflow/core/h5.h"
 #include "graspflow/objects/object.h"
 #include "graspflow/render/render.h"
 
 namespace graspflow::render {
 
-inline constexpr const char* kObservationSchema = "graspflow.observation";
-inline constexpr std::int64_t kObservationSchemaVersion = 1;
+inline constexpr h5::Schema kObservationSchema{"graspflow.observation", 1, "observation"};
 
 struct ObservationConfig {
   int views = 4;

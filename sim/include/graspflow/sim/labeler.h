@@ -14,20 +14,10 @@
 #include "graspflow/core/config.h"
 #include "graspflow/sim/candidates.h"
 #include "graspflow/sim/shake_test.h"
+#include "graspflow/sim/shard.h"
 #include "graspflow/sim/world.h"
 
 namespace graspflow::sim {
-
-struct ShardConfig {
-  int shard_size = 100000;  // grasps per shard (the last one may hold fewer)
-  int deflate_level = 4;    // gzip level of the datasets, 0 = off
-
-  template <class V>
-  void visit(V& v) {
-    v("shard_size", shard_size, in_range(1, 100000000));
-    v("deflate_level", deflate_level, in_range(0, 9));
-  }
-};
 
 // Everything that determines a dataset. configs/label.yaml holds exactly these defaults.
 struct LabelConfig {
@@ -49,14 +39,9 @@ struct LabelConfig {
   }
 };
 
-// One labeled grasp.
-struct GraspRecord {
-  Pose X_OG;
-  std::int32_t object_index = 0;
-  std::int64_t grasp_index = 0;  // within its object
-  CandidateSource source = CandidateSource::kGiven;
-  TrialResult result;
-};
+// The whole label of one candidate: geometric checks, then the shake test if they pass.
+TrialResult label_grasp(const GraspChecker& checker, const ShakeTest& test, WorldData& data,
+                        const Pose& X_OG, TrialObserver* observer = nullptr);
 
 class Labeler {
  public:

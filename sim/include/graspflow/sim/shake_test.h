@@ -113,8 +113,4 @@ class ShakeTest {
   std::vector<Leg> legs_;
 };
 
-// The whole label of one candidate: geometric checks, then the shake test if they pass.
-TrialResult label_grasp(const GraspChecker& checker, const ShakeTest& test, WorldData& data,
-                        const Pose& X_OG, TrialObserver* observer = nullptr);
-
 }  // namespace graspflow::sim

@@ -20,49 +20,9 @@
 #include <utility>
 #include <vector>
 
+#include "graspflow/sim/shard.h"
+
 namespace graspflow::sim {
-
-// What DIR/dataset.json says.
-struct DatasetPlan {
-  std::string identity;  // dataset.json's text (as the shards' dataset_identity attribute)
-  std::string schema, config_yaml;
-  std::int64_t schema_version = 0;
-  std::uint64_t seed = 0;
-  std::int64_t total_grasps = 0, shard_count = 0, shard_size = 0;
-  std::vector<std::string> object_names;
-};
-// Fails (naming the folder) if there is no readable dataset.json.
-DatasetPlan read_dataset_plan(const std::filesystem::path& dir);
-
-// What shard `index` of a dataset must hold.
-struct ShardExpectation {
-  std::string identity, config_yaml;
-  std::uint64_t seed = 0;
-  std::int64_t shard_index = 0, shard_count = 1, first_grasp = 0, grasp_count = 0;
-  std::vector<std::string> object_names;  // empty: not checked
-};
-ShardExpectation expected_shard(const DatasetPlan& plan, std::int64_t index);
-
-// Whether shard `path` is good, damaged (unreadable, checksum or digest mismatch, wrong shape,
-// plan or index: relabel it) or a whole shard of another dataset (its dataset_identity, or for
-// older shards its config, differs and nothing in it is damaged: never overwrite it).
-enum class ShardState { good, damaged, foreign };
-struct ShardCheck {
-  ShardState state = ShardState::good;
-  std::string problem;  // one line; empty when good
-};
-// Reads every dataset.
-ShardCheck check_shard(const std::filesystem::path& path, const ShardExpectation& expected);
-// check_shard(...).problem.
-std::string shard_problem(const std::filesystem::path& path, const ShardExpectation& expected);
-// How two dataset identities (dataset.json texts) differ, for messages: "made with a different
-// config (line 3: 'seed: 7' vs 'seed: 8')", "a different shard plan (...)", "different objects".
-std::string dataset_difference(const std::string& identity, const std::string& ours);
-// If `path` is a whole shard of a dataset other than the one whose dataset.json text is
-// `identity` (config: `config_yaml`), why ("belongs to another dataset: ..."); else "" (ours,
-// or too damaged to tell). Reads the file in full only when the identities differ.
-std::string foreign_shard(const std::filesystem::path& path, const std::string& identity,
-                          const std::string& config_yaml);
 
 struct VerifyReport {
   std::int64_t shard_count = 0, grasps = 0;  // grasps in good shards

@@ -11,12 +11,12 @@
 #include <vector>
 
 #include "graspflow/core/pose.h"
+#include "graspflow/core/h5.h"
 #include "graspflow/sim/shake_test.h"
 
 namespace graspflow::sim {
 
-inline constexpr const char* kTraceSchema = "graspflow.trace";
-inline constexpr std::int64_t kTraceSchemaVersion = 1;
+inline constexpr h5::Schema kTraceSchema{"graspflow.trace", 1, "trial trace"};
 
 // One hand-object contact at one step (MuJoCo's contact list after the step).
 struct TraceContact {

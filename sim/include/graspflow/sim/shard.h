@@ -1,0 +1,142 @@
+// The shard: graspflow's file of labeled grasps, and the plan of a dataset folder of them
+// (dataset.h labels into a folder, shard_tools.h verifies and merges one).
+//
+// A shard is a flat table of N grasps: the per-grasp columns of shard_columns() (declared once,
+// in shard.cc: writing, reading, verify, merge, `graspflow schema` for the README table and the
+// Python checkers all take them from there), then
+//   objects/{name,category,split,geometry_hash} str, objects/{instance_seed} u64,
+//   objects/{scale,mass,friction,density} f64
+// and root attributes schema, schema_version (kShardSchema), config (YAML), seed, shard_index,
+// shard_count, first_grasp, grasp_count, outcome_names, source_names, versions,
+// dataset_identity (in a dataset folder's shards) and content_digests (written last: h5.h).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "graspflow/core/config.h"
+#include "graspflow/core/h5.h"
+#include "graspflow/objects/object.h"
+#include "graspflow/sim/candidates.h"
+#include "graspflow/sim/shake_test.h"
+
+namespace graspflow::sim {
+
+inline constexpr h5::Schema kShardSchema{"graspflow.shard", 1, "shard"};
+
+// How a dataset is cut into shard files.
+struct ShardConfig {
+  int shard_size = 100000;  // grasps per shard (the last one may hold fewer)
+  int deflate_level = 4;    // gzip level of the datasets, 0 = off
+
+  template <class V>
+  void visit(V& v) {
+    v("shard_size", shard_size, in_range(1, 100000000));
+    v("deflate_level", deflate_level, in_range(0, 9));
+  }
+};
+
+// One labeled grasp: a row of a shard.
+struct GraspRecord {
+  Pose X_OG;
+  std::int32_t object_index = 0;
+  std::int64_t grasp_index = 0;  // within its object
+  CandidateSource source = CandidateSource::kGiven;
+  TrialResult result;
+};
+
+// A per-grasp column of a shard: an HDF5 dataset of N rows.
+struct ShardColumn {
+  std::string name;
+  std::string dtype;    // numpy's name of the element type: float64, int64, int32, int8
+  std::string shape;    // "(N,)" or "(N,4,4)"
+  std::vector<hsize_t> row_dims;  // the dims after N: {} or {4, 4}
+  std::string unit;     // "m", "rad", "s", or "" (none)
+  std::string meaning;  // one line
+};
+// The columns in file order.
+const std::vector<ShardColumn>& shard_columns();
+
+struct ShardMetadata {
+  std::string config_yaml;
+  std::uint64_t seed = 0;
+  std::int64_t shard_index = 0, shard_count = 1, first_grasp = 0;
+};
+
+// Writes records as one shard, atomically; `dataset_identity` (a dataset folder's dataset.json
+// text, attribute dataset_identity) is left out when empty (a shard not in a dataset folder).
+void write_shard(const std::filesystem::path& path, const std::vector<GraspRecord>& records,
+                 const std::vector<objects::ObjectModel>& objects, const ShardMetadata& metadata,
+                 int deflate_level, const std::string& dataset_identity = "");
+
+struct ShardContents {
+  ShardMetadata metadata;
+  std::vector<GraspRecord> records;
+  std::vector<std::string> object_names;
+};
+// Reads a shard back (checks the schema and the shapes; errors name the file and dataset).
+ShardContents read_shard(const std::filesystem::path& path);
+
+std::filesystem::path shard_path(const std::filesystem::path& dir, std::int64_t index);
+
+struct ShardFile {
+  std::int64_t index;
+  std::string name;
+};
+// The shard files of `dir` (shard-NNNNN.h5) sorted by index and, if `temporaries` is given, its
+// temporary shard files (in-flight or left by a crash: shard-NNNNN.h5.tmp.*).
+std::vector<ShardFile> shard_files(const std::filesystem::path& dir,
+                                   std::vector<ShardFile>* temporaries = nullptr);
+// The shard files of a dataset folder as paths, sorted; fails if it is not a folder or holds
+// none.
+std::vector<std::filesystem::path> list_shards(const std::filesystem::path& dir);
+
+// What DIR/dataset.json says: the dataset's config, seed, objects and shard plan.
+struct DatasetPlan {
+  std::string identity;  // dataset.json's text (as the shards' dataset_identity attribute)
+  std::string config_yaml;
+  std::uint64_t seed = 0;
+  std::int64_t total_grasps = 0, shard_count = 0, shard_size = 0;
+  std::vector<std::string> object_names;
+};
+// The plan of a dataset of `config` over `objects` (its identity is dataset.json's text).
+DatasetPlan make_dataset_plan(const std::string& config_yaml, std::uint64_t seed,
+                              std::int64_t shard_size, std::int64_t total_grasps,
+                              const std::vector<objects::ObjectModel>& objects);
+// Reads DIR/dataset.json strictly (its keys, its schema, its config as a label config, the
+// shard plan's consistency); fails naming the file and the field.
+DatasetPlan read_dataset_plan(const std::filesystem::path& dir);
+
+// What shard `index` of a dataset must hold.
+struct ShardExpectation {
+  std::string identity, config_yaml;
+  std::uint64_t seed = 0;
+  std::int64_t shard_index = 0, shard_count = 1, first_grasp = 0, grasp_count = 0;
+  std::vector<std::string> object_names;  // empty: not checked
+};
+ShardExpectation expected_shard(const DatasetPlan& plan, std::int64_t index);
+
+// Whether shard `path` is good, damaged (unreadable, checksum or digest mismatch, wrong shape,
+// plan or index: relabel it) or a whole shard of another dataset (its dataset_identity, or for
+// older shards its config, differs and nothing in it is damaged: never overwrite it).
+enum class ShardState { good, damaged, foreign };
+struct ShardCheck {
+  ShardState state = ShardState::good;
+  std::string problem;  // one line; empty when good
+};
+// Reads every dataset.
+ShardCheck check_shard(const std::filesystem::path& path, const ShardExpectation& expected);
+// check_shard(...).problem.
+std::string shard_problem(const std::filesystem::path& path, const ShardExpectation& expected);
+// How two dataset identities (dataset.json texts) differ, for messages: "made with a different
+// config (line 3: 'seed: 7' vs 'seed: 8')", "a different shard plan (...)", "different objects".
+std::string dataset_difference(const std::string& identity, const std::string& ours);
+// If `path` is a whole shard of a dataset other than the one whose dataset.json text is
+// `identity` (config: `config_yaml`), why ("belongs to another dataset: ..."); else "" (ours,
+// or too damaged to tell). Reads the file in full only when the identities differ.
+std::string foreign_shard(const std::filesystem::path& path, const std::string& identity,
+                          const std::string& config_yaml);
+
+}  // namespace graspflow::sim
