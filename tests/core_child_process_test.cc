@@ -42,12 +42,12 @@ TEST(ChildProcesses, EachJobsExitSignalOrTimeoutComesBackAndTheRunGoesOn) {
       [&](std::size_t i, const ChildOutcome& o) { outcomes[i] = o; });
   ASSERT_EQ(outcomes.size(), 5u);
   EXPECT_TRUE(outcomes[0].ok());
-  EXPECT_EQ(outcomes[1].kind, Kind::exited);
+  EXPECT_EQ(outcomes[1].kind, Kind::kExited);
   EXPECT_EQ(outcomes[1].exit_code, 3);
   EXPECT_FALSE(outcomes[1].ok());
-  EXPECT_EQ(outcomes[2].kind, Kind::signaled);
+  EXPECT_EQ(outcomes[2].kind, Kind::kSignaled);
   EXPECT_EQ(outcomes[2].signal, SIGSEGV);
-  EXPECT_EQ(outcomes[3].kind, Kind::timed_out);
+  EXPECT_EQ(outcomes[3].kind, Kind::kTimedOut);
   EXPECT_GE(outcomes[3].seconds, 1.0);
   EXPECT_EQ(outcomes[4].exit_code, 70);
   EXPECT_EQ(describe(outcomes[2], 1.0).find("killed by signal 11"), 0u)
@@ -105,7 +105,7 @@ TEST(ChildProcesses, AMemoryCapTurnsAHugeAllocationIntoBadAlloc) {
         }
       },
       [&](std::size_t, const ChildOutcome& o) { outcome = o; });
-  EXPECT_EQ(outcome.kind, Kind::exited);
+  EXPECT_EQ(outcome.kind, Kind::kExited);
   EXPECT_EQ(outcome.exit_code, 9);
 }
 #endif
@@ -120,12 +120,12 @@ TEST(ChildProcesses, BadArgumentsAreErrors) {
 TEST(ChildProcesses, AProgramsExitStatusAndBothStreamsComeBack) {
   const ProgramResult r =
       run_program({"/bin/sh", "-c", "echo to-stdout; echo to-stderr >&2; exit 3"});
-  EXPECT_EQ(r.outcome.kind, Kind::exited);
+  EXPECT_EQ(r.outcome.kind, Kind::kExited);
   EXPECT_EQ(r.outcome.exit_code, 3);
   EXPECT_NE(r.output.find("to-stdout"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("to-stderr"), std::string::npos) << r.output;
   const ProgramResult killed = run_program({"/bin/sh", "-c", "kill -9 $$"});
-  EXPECT_EQ(killed.outcome.kind, Kind::signaled);
+  EXPECT_EQ(killed.outcome.kind, Kind::kSignaled);
   EXPECT_EQ(killed.outcome.signal, SIGKILL);
   try {
     run_program({"/nonexistent/program"});

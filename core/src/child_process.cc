@@ -23,11 +23,11 @@ namespace graspflow {
 
 std::string describe(const ChildOutcome& outcome, double timeout_s) {
   switch (outcome.kind) {
-    case ChildOutcome::Kind::exited:
+    case ChildOutcome::Kind::kExited:
       return fmt::format("exit {}", outcome.exit_code);
-    case ChildOutcome::Kind::signaled:
+    case ChildOutcome::Kind::kSignaled:
       return fmt::format("killed by signal {} ({})", outcome.signal, strsignal(outcome.signal));
-    case ChildOutcome::Kind::timed_out:
+    case ChildOutcome::Kind::kTimedOut:
       return fmt::format("timed out after {:g} s", timeout_s);
   }
   return "unknown";
@@ -110,9 +110,9 @@ void run_in_child_processes(std::size_t count, int parallel, double timeout_s,
       if (done < 0)
         fail("run_in_child_processes", "waitpid({}) failed: {}", r.pid, std::strerror(errno));
       if (r.killed) {
-        outcome.kind = ChildOutcome::Kind::timed_out;
+        outcome.kind = ChildOutcome::Kind::kTimedOut;
       } else if (WIFSIGNALED(status)) {
-        outcome.kind = ChildOutcome::Kind::signaled;
+        outcome.kind = ChildOutcome::Kind::kSignaled;
         outcome.signal = WTERMSIG(status);
       } else {
         outcome.exit_code = WEXITSTATUS(status);
@@ -176,7 +176,7 @@ ProgramResult run_program(const std::vector<std::string>& argv) {
   if (WIFEXITED(status)) {
     result.outcome.exit_code = WEXITSTATUS(status);
   } else {
-    result.outcome.kind = ChildOutcome::Kind::signaled;
+    result.outcome.kind = ChildOutcome::Kind::kSignaled;
     result.outcome.signal = WTERMSIG(status);
   }
   return result;
@@ -193,7 +193,7 @@ void run_python_script(const std::string& where, const std::string& script,
   if (r.outcome.ok()) return;
   std::string command;
   for (const std::string& a : argv) command += (command.empty() ? "" : " ") + a;
-  const std::string how = r.outcome.kind == ChildOutcome::Kind::exited
+  const std::string how = r.outcome.kind == ChildOutcome::Kind::kExited
                               ? fmt::format("exit status {}", r.outcome.exit_code)
                               : describe(r.outcome, 0);
   fail(where, "{} failed ({}): {}", command, how, r.output);

@@ -18,7 +18,7 @@ namespace {
 
 int open_lock_file(const std::filesystem::path& file, LockMode mode) {
   int fd = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd < 0 && mode == LockMode::shared && (errno == EACCES || errno == EROFS)) {
+  if (fd < 0 && mode == LockMode::kShared && (errno == EACCES || errno == EROFS)) {
     fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd < 0 && errno == ENOENT) return -2;  // read-only folder, no lock file: nobody writes
   }
@@ -34,7 +34,7 @@ FileLock::FileLock(std::filesystem::path path, int fd, LockMode mode)
 std::optional<FileLock> FileLock::try_acquire(const std::filesystem::path& file, LockMode mode) {
   const int fd = open_lock_file(file, mode);
   if (fd == -2) return FileLock(file, -1, mode);
-  const int operation = (mode == LockMode::exclusive ? LOCK_EX : LOCK_SH) | LOCK_NB;
+  const int operation = (mode == LockMode::kExclusive ? LOCK_EX : LOCK_SH) | LOCK_NB;
   int status;
   do status = ::flock(fd, operation);
   while (status != 0 && errno == EINTR);
@@ -51,7 +51,7 @@ FileLock FileLock::acquire(const std::filesystem::path& file, LockMode mode) {
   const int fd = open_lock_file(file, mode);
   if (fd == -2) return FileLock(file, -1, mode);
   int status;
-  do status = ::flock(fd, mode == LockMode::exclusive ? LOCK_EX : LOCK_SH);
+  do status = ::flock(fd, mode == LockMode::kExclusive ? LOCK_EX : LOCK_SH);
   while (status != 0 && errno == EINTR);
   if (status != 0) {
     const int error = errno;
@@ -83,13 +83,13 @@ FileLock::~FileLock() { release(); }
 
 void FileLock::release() {
   if (fd_ < 0) return;
-  if (mode_ == LockMode::exclusive) (void)::ftruncate(fd_, 0);
+  if (mode_ == LockMode::kExclusive) (void)::ftruncate(fd_, 0);
   ::close(fd_);  // the last descriptor of the open file: the kernel drops the lock
   fd_ = -1;
 }
 
 void FileLock::record_holder(std::string_view what) {
-  if (fd_ < 0 || mode_ != LockMode::exclusive) return;
+  if (fd_ < 0 || mode_ != LockMode::kExclusive) return;
   const std::string text = lock_holder_text(what);
   if (::ftruncate(fd_, 0) != 0 ||
       ::pwrite(fd_, text.data(), text.size(), 0) != static_cast<ssize_t>(text.size()))

@@ -480,7 +480,7 @@ MeshCollectionSummary import_mesh_collection(const MeshCollectionOptions& option
   const std::vector<PlannedMesh> meshes = plan(options);  // a bad table fails before any write
   fs::create_directories(records_dir, ec);
   require_writable_dir(records_dir, true);
-  auto lock = FileLock::try_acquire(records_dir / "lock", LockMode::exclusive);
+  auto lock = FileLock::try_acquire(records_dir / "lock", LockMode::kExclusive);
   if (!lock)
     fail(out.string(), "another import is writing here: {}", lock_holder(records_dir / "lock"));
   lock->record_holder("graspflow objects --meshes");
@@ -534,7 +534,7 @@ MeshCollectionSummary import_mesh_collection(const MeshCollectionOptions& option
             record->settings_digest != m.settings_digest) {
           // Killed, crashed, or gone before its record was written: the parent writes it.
           MeshImportRecord r = new_record(m);
-          r.outcome = outcome.kind == ChildOutcome::Kind::timed_out ? "timeout" : "crashed";
+          r.outcome = outcome.kind == ChildOutcome::Kind::kTimedOut ? "timeout" : "crashed";
           r.failure = r.outcome;
           r.reason = fmt::format("{}: the import {}", (options.meshes_dir / m.file).string(),
                                  describe(outcome, options.import.timeout_s));

@@ -26,21 +26,21 @@ namespace graspflow::objects {
 
 const char* mesh_failure_name(MeshFailure failure) {
   switch (failure) {
-    case MeshFailure::unreadable:
+    case MeshFailure::kUnreadable:
       return "unreadable";
-    case MeshFailure::empty:
+    case MeshFailure::kEmpty:
       return "empty";
-    case MeshFailure::degenerate:
+    case MeshFailure::kDegenerate:
       return "degenerate";
-    case MeshFailure::not_closed:
+    case MeshFailure::kNotClosed:
       return "not_closed";
-    case MeshFailure::too_many_parts:
+    case MeshFailure::kTooManyParts:
       return "too_many_parts";
-    case MeshFailure::too_large:
+    case MeshFailure::kTooLarge:
       return "too_large";
-    case MeshFailure::too_small:
+    case MeshFailure::kTooSmall:
       return "too_small";
-    case MeshFailure::too_many_triangles:
+    case MeshFailure::kTooManyTriangles:
       return "too_many_triangles";
   }
   return "unknown";
@@ -78,7 +78,7 @@ void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent
       const aiVector3D p = X * m->mVertices[v];
       const Vec3 q = round_to_file_precision(scale * Vec3(p.x, p.y, p.z));
       if (!q.allFinite())
-        refuse(MeshFailure::degenerate, file.string(),
+        refuse(MeshFailure::kDegenerate, file.string(),
                "mesh '{}': vertex {} has NaN or infinite coordinates", name, v);
       auto [it, inserted] =
           index.emplace(std::array{q.x(), q.y(), q.z()}, int(named.mesh.vertices.size()));
@@ -160,9 +160,9 @@ Vec3 round_to_file_precision(const Vec3& v) {
 std::vector<NamedMesh> read_mesh_file(const std::filesystem::path& file, double scale) {
   std::error_code ec;
   if (!std::filesystem::exists(file, ec))
-    refuse(MeshFailure::unreadable, file.string(), "file does not exist");
+    refuse(MeshFailure::kUnreadable, file.string(), "file does not exist");
   if (!std::filesystem::is_regular_file(file, ec))
-    refuse(MeshFailure::unreadable, file.string(), "not a regular file");
+    refuse(MeshFailure::kUnreadable, file.string(), "not a regular file");
   if (!(std::isfinite(scale) && scale > 0))
     fail(file.string(), "scale must be a positive finite number, got {}", scale);
   Assimp::Importer importer;
@@ -174,19 +174,19 @@ std::vector<NamedMesh> read_mesh_file(const std::filesystem::path& file, double 
       std::string(importer.GetErrorString()).find("bad_alloc") != std::string::npos)
     throw std::bad_alloc();
   if (scene == nullptr || scene->mRootNode == nullptr)
-    refuse(MeshFailure::unreadable, file.string(), "cannot read mesh: {}",
+    refuse(MeshFailure::kUnreadable, file.string(), "cannot read mesh: {}",
            importer.GetErrorString());
   std::vector<NamedMesh> meshes;
   std::set<std::string> names;
   std::size_t collapsed = 0;
   collect(scene, scene->mRootNode, aiMatrix4x4(), scale, file, meshes, names, collapsed);
   if (meshes.empty() && collapsed > 0)
-    refuse(MeshFailure::degenerate, file.string(),
+    refuse(MeshFailure::kDegenerate, file.string(),
            "all {} triangles collapse to points after scaling by {} (coordinates are kept to a "
            "nanometre and float precision): wrong scale or units?",
            collapsed, scale);
   if (meshes.empty())
-    refuse(MeshFailure::empty, file.string(), "contains no triangles (empty mesh)");
+    refuse(MeshFailure::kEmpty, file.string(), "contains no triangles (empty mesh)");
   return meshes;
 }
 
@@ -862,7 +862,7 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
   std::error_code ec;
   if (const auto bytes = std::filesystem::file_size(file, ec);
       !ec && static_cast<double>(bytes) > options.max_file_mb * (1 << 20))
-    refuse(MeshFailure::too_large, where, "file is {:.1f} MiB, over the limit of {} MiB",
+    refuse(MeshFailure::kTooLarge, where, "file is {:.1f} MiB, over the limit of {} MiB",
            static_cast<double>(bytes) / (1 << 20), options.max_file_mb);
   std::vector<NamedMesh> meshes = read_mesh_file(file, options.scale);
   Eigen::AlignedBox3d bounds;
@@ -872,7 +872,7 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
     triangles += m.mesh.triangles.size();
   }
   if (triangles > options.max_triangles)
-    refuse(MeshFailure::too_many_triangles, where, "{} triangles, over the limit of {}", triangles,
+    refuse(MeshFailure::kTooManyTriangles, where, "{} triangles, over the limit of {}", triangles,
            options.max_triangles);
   // Several meshes are a convex decomposition (V-HACD's output, our own object files) when each
   // is a closed convex solid; otherwise (ShapeNet's OBJ groups by material, a scan in pieces)
@@ -882,18 +882,18 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
         return is_closed_convex(m.mesh, options.convex_tolerance);
       });
   if (given_parts && meshes.size() > static_cast<std::size_t>(options.decomposition.max_parts))
-    refuse(MeshFailure::too_many_parts, where,
+    refuse(MeshFailure::kTooManyParts, where,
            "{} meshes (each a closed convex part), over the limit of {} parts", meshes.size(),
            options.decomposition.max_parts);
   const double size = bounds.sizes().maxCoeff();
   if (size > options.max_size_m)
     refuse(
-        MeshFailure::too_large, where,
+        MeshFailure::kTooLarge, where,
         "object is {:.4g} m across after scaling by {}: larger than {} m (wrong scale or units?)",
         size, options.scale, options.max_size_m);
   if (size < options.min_size_m)
     refuse(
-        MeshFailure::too_small, where,
+        MeshFailure::kTooSmall, where,
         "object is {:.4g} m across after scaling by {}: smaller than {} m (wrong scale or units?)",
         size, options.scale, options.min_size_m);
 
@@ -947,7 +947,7 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
         continue;
       }
       if (!add_part(m.name, m.mesh.vertices))
-        refuse(MeshFailure::degenerate, where, "mesh '{}' is flat or degenerate (zero volume)",
+        refuse(MeshFailure::kDegenerate, where, "mesh '{}' is flat or degenerate (zero volume)",
                m.name);
       given.append(m.mesh);
     }
@@ -973,7 +973,7 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
     if (d.misoriented > 0)
       what.push_back(
           fmt::format("{} edges between triangles of opposite orientation", d.misoriented));
-    refuse(MeshFailure::not_closed, where,
+    refuse(MeshFailure::kNotClosed, where,
            "mesh '{}' is not watertight: {}{}; a closed, consistently oriented surface is needed "
            "for its volume and decomposition (close it in a mesh editor, or give its convex "
            "parts as separate meshes)",
@@ -983,7 +983,7 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
   MassProperties props = mass_properties(mesh, options.density_kg_m3);
   const double box_volume = bounds.sizes().prod();
   if (!(std::abs(props.volume_m3) > 1e-9 * std::max(box_volume, 1e-30)))
-    refuse(MeshFailure::degenerate, where, "mesh encloses zero volume ({:.3g} m^3)",
+    refuse(MeshFailure::kDegenerate, where, "mesh encloses zero volume ({:.3g} m^3)",
            props.volume_m3);
   if (props.volume_m3 < 0) {  // inside-out: flip every triangle
     for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
@@ -1002,7 +1002,7 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
     report.method = "decomposed";
   }
   if (object.parts.empty())
-    refuse(MeshFailure::degenerate, where, "decomposition produced no parts");
+    refuse(MeshFailure::kDegenerate, where, "decomposition produced no parts");
   object.mass = props;  // exact, from the mesh itself
   object.mass_from_mesh = true;
   report.part_count = object.parts.size();

@@ -19,9 +19,9 @@
 #include "graspflow/core/hash.h"
 #include "graspflow/core/progress.h"
 #include "graspflow/core/version.h"
-#include "graspflow/sim/dataset_lock.h"
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/mesh_import.h"
+#include "graspflow/sim/dataset_lock.h"
 #include "graspflow/sim/provenance.h"
 #include "graspflow/sim/world.h"
 
@@ -406,7 +406,7 @@ RelabelSummary relabel_acronym(const LabelConfig& config, const RelabelOptions& 
       if (task) {
         fs::create_directories(options.out_dir / "locks");
         file_lock = FileLock::acquire(options.out_dir / "locks" / ("file-" + r.file + ".lock"),
-                                      LockMode::exclusive);
+                                      LockMode::kExclusive);
         file_lock->record_holder(what);
         if (relabel_output_problem(input, output, options.meshes_dir, config_yaml).empty()) {
           r.status = RelabelStatus::kComplete;

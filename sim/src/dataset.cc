@@ -291,7 +291,7 @@ LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) 
   // truncated or corrupt shard is removed and relabeled; one of another dataset is never
   // touched (the run is refused).
   auto refuse_foreign = [](const std::filesystem::path& path, const ShardCheck& check) {
-    if (check.state == ShardState::foreign)
+    if (check.state == ShardState::kForeign)
       fail(path.string(),
            "{}; refusing to overwrite it (move it out of the folder, or label into another one)",
            check.problem);
@@ -301,7 +301,7 @@ LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) 
     const std::filesystem::path path = shard_path(options.dir, s);
     if (!std::filesystem::exists(path)) return true;
     const ShardCheck check = check_shard(path, expected_shard(plan, s));
-    if (check.state == ShardState::good) return false;
+    if (check.state == ShardState::kGood) return false;
     refuse_foreign(path, check);
     std::fprintf(stderr, "label: %s: %s; relabeling it\n", path.c_str(), check.problem.c_str());
     std::filesystem::remove(path);
@@ -325,7 +325,7 @@ LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) 
     }
     const ShardCheck check = check_shard(path, expected_shard(plan, s));
     refuse_foreign(path, check);
-    if (check.state == ShardState::good)
+    if (check.state == ShardState::kGood)
       ++summary.shards_skipped;
     else
       todo.push_back(s);

@@ -26,7 +26,7 @@ std::string lock_dir_holders(const fs::path& dir) {
   if (!fs::is_directory(locks_dir(dir), ec)) return "";
   for (const auto& entry : fs::directory_iterator(locks_dir(dir), ec)) {
     if (!std::regex_match(entry.path().filename().string(), name)) continue;
-    if (FileLock::try_acquire(entry.path(), LockMode::shared)) continue;  // nobody holds it
+    if (FileLock::try_acquire(entry.path(), LockMode::kShared)) continue;  // nobody holds it
     const std::string holder = lock_holder(entry.path());
     if (holders.find(holder) == std::string::npos)
       holders += (holders.empty() ? "" : "; ") + holder;
@@ -52,8 +52,8 @@ void create_locks_dir(const fs::path& dir) {
 std::string dataset_folder_users(const fs::path& dir) {
   const fs::path folder = folder_lock_path(dir);
   if (!fs::exists(folder)) return "";
-  if (!FileLock::try_acquire(folder, LockMode::shared)) return lock_holder(folder);
-  if (FileLock::try_acquire(folder, LockMode::exclusive)) return "";
+  if (!FileLock::try_acquire(folder, LockMode::kShared)) return lock_holder(folder);
+  if (FileLock::try_acquire(folder, LockMode::kExclusive)) return "";
   const std::string tasks = lock_dir_holders(dir);
   return tasks.empty() ? "a cluster task, merge or verify (shared)" : tasks;
 }
@@ -62,7 +62,7 @@ DatasetLock::DatasetLock(fs::path dir, std::string what, FileLock folder, bool w
     : dir_(std::move(dir)), what_(std::move(what)), folder_(std::move(folder)), whole_(whole) {}
 
 DatasetLock DatasetLock::whole_folder(const fs::path& dir, const std::string& what) {
-  std::optional<FileLock> lock = FileLock::try_acquire(folder_lock_path(dir), LockMode::exclusive);
+  std::optional<FileLock> lock = FileLock::try_acquire(folder_lock_path(dir), LockMode::kExclusive);
   if (!lock) refuse(dir, what);
   lock->record_holder(what);
   return DatasetLock(dir, what, std::move(*lock), true);
@@ -71,7 +71,7 @@ DatasetLock DatasetLock::whole_folder(const fs::path& dir, const std::string& wh
 std::optional<DatasetLock> DatasetLock::try_shared(const fs::path& dir, const std::string& what,
                                                    std::string* holder) {
   if (!fs::is_directory(dir)) fail(dir.string(), "no such folder");
-  std::optional<FileLock> lock = FileLock::try_acquire(folder_lock_path(dir), LockMode::shared);
+  std::optional<FileLock> lock = FileLock::try_acquire(folder_lock_path(dir), LockMode::kShared);
   if (!lock) {
     if (holder) *holder = dataset_folder_users(dir);
     return std::nullopt;
@@ -89,7 +89,7 @@ DatasetLock DatasetLock::task(const fs::path& dir, int index, int count, const s
   DatasetLock lock = shared(dir, what);
   create_locks_dir(dir);
   const fs::path file = locks_dir(dir) / fmt::format("task-{:05}-of-{:05}.lock", index, count);
-  std::optional<FileLock> task = FileLock::try_acquire(file, LockMode::exclusive);
+  std::optional<FileLock> task = FileLock::try_acquire(file, LockMode::kExclusive);
   if (!task)
     fail(dir.string(), "task {} of {} is already running: {}; refusing to run '{}' twice", index,
          count, lock_holder(file), what);
@@ -104,7 +104,7 @@ std::optional<FileLock> DatasetLock::lock_shard(std::int64_t index) const {
   if (std::optional<FileLock> lock = try_lock_shard(index, &holder)) return lock;
   std::fprintf(stderr, "%s: shard %lld is being worked on by %s; waiting for it\n", what_.c_str(),
                static_cast<long long>(index), holder.c_str());
-  FileLock lock = FileLock::acquire(shard_lock_path(dir_, index), LockMode::exclusive);
+  FileLock lock = FileLock::acquire(shard_lock_path(dir_, index), LockMode::kExclusive);
   lock.record_holder(what_);
   return lock;
 }
@@ -112,7 +112,7 @@ std::optional<FileLock> DatasetLock::lock_shard(std::int64_t index) const {
 std::optional<FileLock> DatasetLock::try_lock_shard(std::int64_t index, std::string* holder) const {
   create_locks_dir(dir_);
   const fs::path file = shard_lock_path(dir_, index);
-  std::optional<FileLock> lock = FileLock::try_acquire(file, LockMode::exclusive);
+  std::optional<FileLock> lock = FileLock::try_acquire(file, LockMode::kExclusive);
   if (!lock) {
     if (holder) *holder = lock_holder(file);
     return std::nullopt;

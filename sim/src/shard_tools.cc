@@ -84,7 +84,7 @@ std::string foreign_reason(const h5::Location& root, const std::string& identity
 
 ShardCheck inspect(const std::filesystem::path& path, const ShardExpectation& e) {
   auto damaged = [](std::string problem) {
-    return ShardCheck{ShardState::damaged, std::move(problem)};
+    return ShardCheck{ShardState::kDamaged, std::move(problem)};
   };
   const h5::File file = h5::File::open_read(path);
   const h5::Location root = file.root();
@@ -96,7 +96,7 @@ ShardCheck inspect(const std::filesystem::path& path, const ShardExpectation& e)
     return damaged(fmt::format("schema version {} is not the supported version {}", version,
                                kShardSchemaVersion));
   if (std::string foreign = foreign_reason(root, e.identity, e.config_yaml); !foreign.empty())
-    return {ShardState::foreign, foreign};
+    return {ShardState::kForeign, foreign};
   // Every byte of every dataset and attribute: fletcher32 checks each chunk of the data, the
   // digests everything (string tables, attributes, which datasets there are).
   if (!h5::has_content_digests(root)) {
@@ -252,7 +252,7 @@ ShardCheck check_shard(const std::filesystem::path& path, const ShardExpectation
   try {
     return inspect(path, expected);
   } catch (const std::exception& e) {
-    return {ShardState::damaged, without_file_prefix(path, e.what())};
+    return {ShardState::kDamaged, without_file_prefix(path, e.what())};
   }
 }
 

@@ -22,13 +22,13 @@
 namespace graspflow {
 
 struct ChildOutcome {
-  enum class Kind { exited, signaled, timed_out };
-  Kind kind = Kind::exited;
-  int exit_code = 0;  // Kind::exited
-  int signal = 0;     // Kind::signaled (the signal's number)
+  enum class Kind { kExited, kSignaled, kTimedOut };
+  Kind kind = Kind::kExited;
+  int exit_code = 0;  // Kind::kExited
+  int signal = 0;     // Kind::kSignaled (the signal's number)
   double seconds = 0;
 
-  bool ok() const { return kind == Kind::exited && exit_code == 0; }
+  bool ok() const { return kind == Kind::kExited && exit_code == 0; }
 };
 
 // "exit 0", "exit 3", "killed by signal 11 (Segmentation fault)", "timed out after 5 s".

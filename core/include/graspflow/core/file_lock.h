@@ -17,7 +17,7 @@
 
 namespace graspflow {
 
-enum class LockMode { shared, exclusive };
+enum class LockMode { kShared, kExclusive };
 
 class FileLock {
  public:
@@ -45,7 +45,7 @@ class FileLock {
   void release();
   std::filesystem::path path_;
   int fd_ = -1;
-  LockMode mode_ = LockMode::shared;
+  LockMode mode_ = LockMode::kShared;
 };
 
 // "what=...\nhost=...\npid=...\nstarted=<UTC ISO 8601>\n": what a lock holder records.

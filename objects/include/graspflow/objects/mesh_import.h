@@ -26,14 +26,14 @@ namespace graspflow::objects {
 // Why a mesh could not be imported: the `failure` of import_report.json (graspflow objects
 // --meshes), and the kind of every error import_mesh throws.
 enum class MeshFailure {
-  unreadable,          // missing, not a file, or a format or content assimp cannot parse
-  empty,               // no triangles (points or lines only, or nothing at all)
-  degenerate,          // NaN or infinite vertices, zero volume, a flat part
-  not_closed,          // open or non-manifold, and the repair could not close it
-  too_many_parts,      // more convex parts (meshes of a given decomposition) than allowed
-  too_large,           // larger than max_size_m after scaling (or the file over max_file_mb)
-  too_small,           // smaller than min_size_m after scaling
-  too_many_triangles,  // over max_triangles
+  kUnreadable,        // missing, not a file, or a format or content assimp cannot parse
+  kEmpty,             // no triangles (points or lines only, or nothing at all)
+  kDegenerate,        // NaN or infinite vertices, zero volume, a flat part
+  kNotClosed,         // open or non-manifold, and the repair could not close it
+  kTooManyParts,      // more convex parts (meshes of a given decomposition) than allowed
+  kTooLarge,          // larger than max_size_m after scaling (or the file over max_file_mb)
+  kTooSmall,          // smaller than min_size_m after scaling
+  kTooManyTriangles,  // over max_triangles
 };
 const char* mesh_failure_name(MeshFailure failure);
 

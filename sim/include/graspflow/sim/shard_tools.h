@@ -46,9 +46,9 @@ ShardExpectation expected_shard(const DatasetPlan& plan, std::int64_t index);
 // Whether shard `path` is good, damaged (unreadable, checksum or digest mismatch, wrong shape,
 // plan or index: relabel it) or a whole shard of another dataset (its dataset_identity, or for
 // older shards its config, differs and nothing in it is damaged: never overwrite it).
-enum class ShardState { good, damaged, foreign };
+enum class ShardState { kGood, kDamaged, kForeign };
 struct ShardCheck {
-  ShardState state = ShardState::good;
+  ShardState state = ShardState::kGood;
   std::string problem;  // one line; empty when good
 };
 // Reads every dataset.
