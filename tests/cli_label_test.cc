@@ -3,14 +3,13 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <cstdio>
 
-#include <algorithm>
-
-#include "graspflow/sim/dataset.h"
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/object_io.h"
 #include "graspflow/objects/primitives.h"
+#include "graspflow/sim/dataset.h"
 #include "test_support.h"
 
 namespace graspflow::sim {
@@ -154,6 +153,41 @@ TEST(CommandLine, HelpAndVersionExitZeroAndEveryCommandsUsageErrorsExitOne) {
     EXPECT_FALSE(err.empty()) << args;
   }
   EXPECT_FALSE(fs::exists(tmp / "x"));  // the objects runs wrote nothing
+}
+
+// The speed measurements are `perf`; `benchmark`, their old name, still runs them for this
+// release, saying so on stderr, and `bench` (the quality benchmark) is another command.
+TEST(CommandLine, PerfIsTheSpeedCommandAndBenchmarkStillRunsItWithANotice) {
+  TempDir tmp;
+  write_small_set(tmp / "objs");
+  const std::string notice =
+      "graspflow: 'benchmark' is now 'perf' (the old name goes in the next release)\n";
+  std::string err, out;
+  ASSERT_EQ(run_graspflow("perf --help", &err, &out), 0) << err;
+  for (const char* sub : {"label", "render", "sample", "stability"})
+    EXPECT_NE(out.find(sub), std::string::npos) << sub << " missing from: " << out;
+  EXPECT_EQ(err.find(notice), std::string::npos) << err;
+  ASSERT_EQ(run_graspflow("perf sample --help", &err, &out), 0) << err;
+  EXPECT_NE(out.find("--grasps"), std::string::npos) << out;
+
+  const std::string sample =
+      " sample --objects " + (tmp / "objs").string() + " --object box_a --grasps 10 -j 1";
+  ASSERT_EQ(run_graspflow("perf" + sample, &err, &out), 0) << err;
+  EXPECT_NE(out.find("antipodal sampling: "), std::string::npos) << out;
+  EXPECT_EQ(err.find(notice), std::string::npos) << err;
+  ASSERT_EQ(run_graspflow("benchmark" + sample, &err, &out), 0) << err;
+  EXPECT_NE(out.find("object box_a, 1 thread(s)"), std::string::npos) << out;
+  EXPECT_NE(out.find("antipodal sampling: "), std::string::npos) << out;
+  EXPECT_EQ(err, notice);  // one line, and nothing else
+  // The old name takes the same options and reports errors as perf does.
+  EXPECT_EQ(run_graspflow("benchmark sample --objects " + (tmp / "objs").string() +
+                              " --object nope --grasps 10",
+                          &err),
+            1);
+  EXPECT_EQ(err.rfind(notice, 0), 0u) << err;
+  EXPECT_NE(err.find("graspflow perf sample: error: --object: no object named 'nope'"),
+            std::string::npos)
+      << err;
 }
 
 // An absurd plan (here 2 x 10^8 shards of one grasp) is refused before any work, not probed shard

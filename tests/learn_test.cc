@@ -14,9 +14,9 @@
 #include "graspflow/learn/metrics.h"
 #include "graspflow/learn/models.h"
 #include "graspflow/learn/train.h"
-#include "graspflow/refine/refine.h"
 #include "graspflow/objects/grasp_frame.h"
 #include "graspflow/objects/primitives.h"
+#include "graspflow/refine/refine.h"
 #include "test_support.h"
 
 namespace graspflow::learn {
@@ -501,7 +501,7 @@ TEST_F(LearnCli, SmokeRecipeBeatsChanceOnUnseenObjects) {
                                    &err, &out),
             0)
       << err;
-  ASSERT_EQ(testing::run_graspflow(fmt::format("refine --grasps {} --object {}/box_002 "
+  ASSERT_EQ(testing::run_graspflow(fmt::format("refine --grasps {} --objects {} --object box_002 "
                                                "--classifiers stability --stability-model {} "
                                                "--method gradient --iterations 5 --out {}",
                                                path("vae_grasps.h5"), path("objs"),
@@ -511,7 +511,7 @@ TEST_F(LearnCli, SmokeRecipeBeatsChanceOnUnseenObjects) {
       << err;
   EXPECT_NE(out.find("refine: 30 grasps"), std::string::npos) << out;
   EXPECT_EQ(
-      testing::run_graspflow(fmt::format("refine --grasps {} --object {}/box_002 "
+      testing::run_graspflow(fmt::format("refine --grasps {} --objects {} --object box_002 "
                                          "--classifiers stability --out {}",
                                          path("vae_grasps.h5"), path("objs"), path("refined2.h5")),
                              &err),

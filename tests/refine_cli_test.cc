@@ -9,6 +9,8 @@
 #include "graspflow/core/h5.h"
 #include "graspflow/core/rng.h"
 #include "graspflow/objects/grasp_io.h"
+#include "graspflow/objects/object_io.h"
+#include "graspflow/objects/primitives.h"
 
 namespace graspflow {
 namespace {
@@ -51,6 +53,10 @@ class RefineCli : public ::testing::Test {
                             (dir_ / "log.txt").string() + " 2>&1";
     const int status = std::system(cmd.c_str());
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  std::string log() const {
+    std::ifstream f(dir_ / "log.txt");
+    return std::string(std::istreambuf_iterator<char>(f), {});
   }
   std::string in() const { return (dir_ / "in.h5").string(); }
   fs::path out(const std::string& name) const { return dir_ / name; }
@@ -103,10 +109,6 @@ TEST_F(RefineCli, SeedsOutsideSixtyFourBitsAreRefusedNotWrappedOrClamped) {
   const std::string base = "--grasps " + in() +
                            " --handover-point 0.05,0,0 --method kl --iterations 1 --out " +
                            out("seed.h5").string();
-  auto log = [&] {
-    std::ifstream f(dir_ / "log.txt");
-    return std::string(std::istreambuf_iterator<char>(f), {});
-  };
   // -1 used to become 2^64-1, 2^64 to be clamped to it: both are refused with exit status 1.
   EXPECT_EQ(run(base + " --seed -1"), 1);
   EXPECT_NE(log().find("--seed: '-1' is not an integer from 0 to 18446744073709551615"),
@@ -131,6 +133,54 @@ TEST_F(RefineCli, AllUnreachableBasePoseWarnsAndSaysSoInTheOutput) {
   EXPECT_NE(text.find("all 20 initial grasps are unreachable"), std::string::npos) << text;
   const h5::File f = h5::File::open_read(out("far.h5"));
   EXPECT_EQ(h5::attr_int(f.root(), "all_unreachable_initial"), 1);
+}
+
+// The object as label, sample, render and observe name it (--objects DIR --object NAME); the old
+// single path (--object DIR/NAME) still runs for this release, with a notice, to the same result.
+TEST_F(RefineCli, TakesTheObjectAsTheOtherCommandsDoAndTheOldPathWithANotice) {
+  objects::ObjectModel box = objects::make_box_object("box_a", Vec3(0.05, 0.04, 0.06));
+  box.category = "box";
+  objects::ObjectModel can = objects::make_cylinder_object("can_a", 0.03, 0.1, 24);
+  can.category = "cylinder";
+  const fs::path set = dir_ / "objs";
+  objects::write_object_set({box, can}, set);
+  // The handover classifier takes the centroid of the object's part "body" (so it needs the
+  // object: no --handover-point here).
+  std::ofstream(dir_ / "body.yaml") << "handover:\n  part: body\n";
+  const std::string base = "--grasps " + in() + " --classifiers execution,handover --config " +
+                           (dir_ / "body.yaml").string() + " --iterations 2 --seed 3 --out ";
+  const std::string notice = "'--object PATH' is deprecated";
+
+  ASSERT_EQ(run(base + out("new.h5").string() + " --objects " + set.string() + " --object box_a"),
+            0)
+      << log();
+  EXPECT_EQ(log().find(notice), std::string::npos) << log();
+  ASSERT_EQ(run(base + out("old.h5").string() + " --object " + (set / "box_a").string()), 0)
+      << log();
+  EXPECT_NE(log().find("graspflow refine: " + notice +
+                       " (it goes in the next release): use --objects DIR --object NAME or "
+                       "--mesh FILE"),
+            std::string::npos)
+      << log();
+  const std::vector<Pose> refined = objects::read_grasp_poses(out("new.h5"));
+  ASSERT_EQ(refined.size(), 20u);
+  const std::vector<Pose> old = objects::read_grasp_poses(out("old.h5"));
+  ASSERT_EQ(old.size(), refined.size());
+  for (std::size_t i = 0; i < refined.size(); ++i)
+    EXPECT_EQ(old[i].matrix(), refined[i].matrix()) << i;  // the same object, the same result
+
+  // A set of two objects needs the name; an unknown name or a bare name without the set fails,
+  // naming the option; none writes an output.
+  EXPECT_EQ(run(base + out("x.h5").string() + " --objects " + set.string()), 1);
+  EXPECT_NE(log().find("--object: the set " + set.string() + " holds 2 objects"), std::string::npos)
+      << log();
+  EXPECT_EQ(run(base + out("x.h5").string() + " --objects " + set.string() + " --object mug"), 1);
+  EXPECT_NE(log().find("--object: no object named 'mug'"), std::string::npos) << log();
+  EXPECT_EQ(run(base + out("x.h5").string() + " --object box_a"), 1);
+  EXPECT_NE(log().find("--object: 'box_a' is not a path, and no --objects DIR holds it"),
+            std::string::npos)
+      << log();
+  EXPECT_FALSE(fs::exists(out("x.h5")));
 }
 
 }  // namespace

@@ -16,9 +16,9 @@
 #include "graspflow/core/rng.h"
 #include "graspflow/learn/models.h"
 #include "graspflow/learn/train.h"
-#include "graspflow/refine/refine.h"
 #include "graspflow/objects/object_io.h"
 #include "graspflow/objects/primitives.h"
+#include "graspflow/refine/refine.h"
 #include "test_support.h"
 
 namespace graspflow::learn {
@@ -205,7 +205,7 @@ TEST_F(PyTorchModels, RunInGraspflowSampleAndRefine) {
     EXPECT_GT(p.linear().determinant(), 0.0);
   }
   ASSERT_EQ(testing::run_graspflow(
-                fmt::format("refine --grasps {} --object {}/box_000 "
+                fmt::format("refine --grasps {} --objects {} --object box_000 "
                             "--classifiers stability --stability-model {} "
                             "--method gradient --iterations 5 --out {}",
                             path("vae.h5"), path("objs"), path("stability.pt"), path("refined.h5")),

@@ -1,4 +1,4 @@
-add_executable(graspflow main.cc cmd_bench.cc cmd_benchmark.cc cmd_benchmark_render.cc cmd_compare.cc
+add_executable(graspflow main.cc cmd_bench.cc cmd_perf.cc cmd_perf_render.cc cmd_compare.cc
                          cmd_config.cc cmd_export.cc cmd_label.cc cmd_objects.cc cmd_observe.cc
                          cmd_refine.cc cmd_render.cc cmd_sample.cc cmd_slurm.cc cmd_train.cc
                          cmd_verify.cc object_source.cc)

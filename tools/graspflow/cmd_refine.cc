@@ -10,11 +10,10 @@
 #include "graspflow/core/error.h"
 #include "graspflow/learn/models.h"
 #include "graspflow/learn/train.h"
+#include "graspflow/objects/grasp_io.h"
 #include "graspflow/refine/execution.h"
 #include "graspflow/refine/output.h"
 #include "graspflow/refine/refine.h"
-#include "graspflow/objects/grasp_io.h"
-#include "graspflow/objects/object_io.h"
 #include "graspflow/render/observation.h"
 
 namespace graspflow::cli {
@@ -22,6 +21,7 @@ namespace graspflow::cli {
 namespace {
 
 struct RefineArgs {
+  ObjectSource objects;
   std::string grasps, object, out, config, classifiers, method, budget_from, budget_by = "time";
   std::string stability_model, cloud;
   std::optional<int> iterations;
@@ -70,8 +70,8 @@ void run_refine(const RefineArgs& a) {
   const std::vector<Pose> X = objects::read_grasp_poses(a.grasps);
   refine::check_grasps(X);
 
-  std::optional<objects::ObjectModel> object;
-  if (!a.object.empty()) object = objects::load_object(a.object);
+  const std::optional<objects::ObjectModel> object =
+      load_optional_object(a.objects, a.object, "refine");
   std::optional<Vec3> handover_point;
   if (!a.handover_point.empty()) {
     if (a.handover_point.size() != 3) fail("--handover-point", "expected x,y,z (m)");
@@ -93,7 +93,10 @@ void run_refine(const RefineArgs& a) {
     if (!a.cloud.empty()) {
       cloud = render::read_observation(a.cloud).points;
     } else {
-      if (!object) fail("--classifiers", "'stability' needs --cloud C.h5 or --object");
+      if (!object)
+        fail("--classifiers",
+             "'stability' needs --cloud C.h5 or an object (--objects DIR --object NAME "
+             "or --mesh FILE)");
       learn::CloudConfig clouds;
       clouds.observation.points = model->num_points();
       cloud = learn::observe_cloud(*object, clouds, 0);
@@ -148,9 +151,11 @@ void add_refine_command(CLI::App& app) {
                   "/grasps/transforms (N,4,4), object frame, m")
       ->required()
       ->check(CLI::ExistingFile);
+  add_object_source_options(*cmd, args->objects);
   cmd->add_option("--object", args->object,
-                  "The object: an object .json, a mesh file, or DIR/NAME of an object set (the "
-                  "handover classifier takes the centroid of its part handover.part)");
+                  "Object name in the --objects set (the handover classifier takes the centroid "
+                  "of its part handover.part; a set of one object needs no name). The old form "
+                  "--object PATH (.json, mesh or DIR/NAME) still runs for this release");
   cmd->add_option("--handover-point", args->handover_point,
                   "x,y,z (m, object frame): the point the handover classifier keeps the grasp "
                   "away from, instead of the object's part centroid")
@@ -164,7 +169,7 @@ void add_refine_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--cloud", args->cloud,
                   "The observed cloud for 'stability' (graspflow observe); default: rendered "
-                  "from --object as in training")
+                  "from the object as in training")
       ->check(CLI::ExistingFile);
   cmd->add_option("--method", args->method,
                   "kl | logd | js (GraspFlow flows), mh (Metropolis-Hastings), gradient "

@@ -23,8 +23,8 @@
 #include "graspflow/learn/metrics.h"
 #include "graspflow/learn/models.h"
 #include "graspflow/learn/train.h"
-#include "graspflow/sim/dataset.h"
 #include "graspflow/objects/grasp_frame.h"
+#include "graspflow/sim/dataset.h"
 
 namespace graspflow::cli {
 namespace {
@@ -358,7 +358,7 @@ void run_evaluate(const std::string& model, const EvaluateArgs& a) {
           static_cast<double>(std::max<std::size_t>(all.positives, 1)));
 }
 
-struct ModelBenchArgs {
+struct ModelPerfArgs {
   ObjectSource objects;
   std::string object, model;
   std::int64_t grasps = 1000;
@@ -368,7 +368,7 @@ struct ModelBenchArgs {
 
 // Stability logits (and pose gradients) for N grasps of one object, per thread count, against
 // LibTorch's own matrix-product rate in the same process.
-void run_model_benchmark(const ModelBenchArgs& a) {
+void run_model_perf(const ModelPerfArgs& a) {
   const objects::ObjectModel object = load_one_object(a.objects, a.object);
   const learn::StabilityModel m = learn::StabilityModel::load(a.model);
   learn::CloudConfig clouds;
@@ -412,9 +412,9 @@ void run_model_benchmark(const ModelBenchArgs& a) {
 
 }  // namespace
 
-void add_model_benchmark_commands(CLI::App& benchmark) {
-  auto a = std::make_shared<ModelBenchArgs>();
-  CLI::App* cmd = benchmark.add_subcommand(
+void add_model_perf_commands(CLI::App& perf) {
+  auto a = std::make_shared<ModelPerfArgs>();
+  CLI::App* cmd = perf.add_subcommand(
       "stability", "Stability logits and pose gradients for N grasps, per thread count");
   add_object_source_options(*cmd, a->objects);
   cmd->add_option("--object", a->object, "Object name in the --objects set");
@@ -425,7 +425,7 @@ void add_model_benchmark_commands(CLI::App& benchmark) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--chunks", a->chunks, "Grasps per model call to measure (default: the default)")
       ->check(CLI::PositiveNumber);
-  cmd->callback([a] { run_guarded("benchmark stability", [&] { run_model_benchmark(*a); }); });
+  cmd->callback([a] { run_guarded("perf stability", [&] { run_model_perf(*a); }); });
 }
 
 void add_train_command(CLI::App& app) {

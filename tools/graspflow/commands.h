@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,13 @@ std::vector<objects::ObjectModel> load_objects(const ObjectSource& source);
 // Loads one object: the --mesh, or the object `name` of the --objects set (a set of one object
 // needs no name). Errors name the folder and list a few known names.
 objects::ObjectModel load_one_object(const ObjectSource& source, const std::string& name);
+// For a command whose object is optional (refine): std::nullopt when none of --objects, --mesh
+// and --object is given, else load_one_object. For one release `--object PATH` alone (an object
+// .json, a mesh file, or DIR/NAME of a set: the old form) still loads, with a one-line notice on
+// stderr naming the new form; `command` names the command in that notice.
+std::optional<objects::ObjectModel> load_optional_object(const ObjectSource& source,
+                                                         const std::string& name,
+                                                         const std::string& command);
 
 // A dataset plan of more shards than this is refused before anything is written: a resume looks
 // at every shard of the plan, and a folder of millions of files is a mistake (a shard size of 1).
@@ -42,16 +50,17 @@ void add_objects_command(CLI::App& app);
 void add_label_command(CLI::App& app);
 void add_train_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
-// graspflow benchmark stability (cmd_train.cc)
-void add_model_benchmark_commands(CLI::App& benchmark);
+// graspflow perf stability (cmd_train.cc)
+void add_model_perf_commands(CLI::App& perf);
 void add_config_command(CLI::App& app);
 void add_export_command(CLI::App& app);
-void add_benchmark_command(CLI::App& app);
+// graspflow perf: the speed measurements (label here; render, sample and stability below).
+void add_perf_command(CLI::App& app);
 void add_sample_command(CLI::App& app);
 void add_render_command(CLI::App& app);
 void add_observe_command(CLI::App& app);
-// 'graspflow benchmark render|sample', under the benchmark command.
-void add_render_benchmark_commands(CLI::App& benchmark);
+// 'graspflow perf render|sample', under the perf command.
+void add_render_perf_commands(CLI::App& perf);
 // Built-in defaults of each config by name (label, objects, ...), as YAML.
 const std::map<std::string, std::function<std::string()>>& default_configs();
 void add_refine_command(CLI::App& app);

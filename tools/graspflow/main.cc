@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
+#include <string_view>
 
 #include "commands.h"
 #include "graspflow/core/error.h"
@@ -59,6 +60,22 @@ void check_integer_options(CLI::App& app) {
     check_integer_options(*sub);
 }
 
+// `graspflow benchmark ...` is the old name of `graspflow perf ...`, kept for one release: the
+// command word is rewritten to "perf" before parsing (same subcommands, options and help) with a
+// notice on stderr. Only the command word (the first argument not an option) is looked at.
+void rename_old_commands(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    if (argv[i][0] == '-') continue;
+    if (std::string_view(argv[i]) == "benchmark") {
+      static char perf[] = "perf";
+      argv[i] = perf;
+      std::fprintf(
+          stderr, "graspflow: 'benchmark' is now 'perf' (the old name goes in the next release)\n");
+    }
+    return;
+  }
+}
+
 }  // namespace
 }  // namespace graspflow::cli
 
@@ -75,7 +92,7 @@ int main(int argc, char** argv) {
   graspflow::cli::add_sample_command(app);
   graspflow::cli::add_render_command(app);
   graspflow::cli::add_observe_command(app);
-  graspflow::cli::add_benchmark_command(app);
+  graspflow::cli::add_perf_command(app);
   graspflow::cli::add_refine_command(app);
   graspflow::cli::add_train_command(app);
   graspflow::cli::add_bench_command(app);
@@ -84,6 +101,7 @@ int main(int argc, char** argv) {
   graspflow::cli::add_slurm_command(app);
   graspflow::cli::add_compare_command(app);
   graspflow::cli::check_integer_options(app);
+  graspflow::cli::rename_old_commands(argc, argv);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

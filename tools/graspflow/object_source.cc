@@ -1,3 +1,6 @@
+#include <cstdio>
+#include <filesystem>
+
 #include "commands.h"
 #include "graspflow/core/error.h"
 #include "graspflow/objects/object_io.h"
@@ -40,6 +43,26 @@ objects::ObjectModel load_one_object(const ObjectSource& source, const std::stri
     known += (i ? ", " : "") + objects[i].name;
   fail("--object", "no object named '{}' in {} (it has {}{})", name, source.dir, known,
        objects.size() > 5 ? ", ..." : "");
+}
+
+std::optional<objects::ObjectModel> load_optional_object(const ObjectSource& source,
+                                                         const std::string& name,
+                                                         const std::string& command) {
+  if (!source.dir.empty() || !source.mesh.empty()) return load_one_object(source, name);
+  if (name.empty()) return std::nullopt;
+  std::error_code ec;
+  const bool is_path =
+      std::filesystem::exists(name, ec) || std::filesystem::is_regular_file(name + ".json", ec);
+  if (!is_path)
+    fail("--object",
+         "'{}' is not a path, and no --objects DIR holds it: give --objects DIR "
+         "--object NAME (or --mesh FILE)",
+         name);
+  std::fprintf(stderr,
+               "graspflow %s: '--object PATH' is deprecated (it goes in the next release): use "
+               "--objects DIR --object NAME or --mesh FILE\n",
+               command.c_str());
+  return objects::load_object(name, source.scale);
 }
 
 }  // namespace graspflow::cli

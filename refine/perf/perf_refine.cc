@@ -1,7 +1,7 @@
-// graspflow-bench-refine: throughput of refinement with the execution and handover classifiers,
+// graspflow-perf-refine: throughput of refinement with the execution and handover classifiers,
 // and the cost of the kinematics underneath (one IK sweep, one Jacobian).
 //
-//   graspflow-bench-refine [--grasps N] [--iterations T] [--seed S]
+//   graspflow-perf-refine [--grasps N] [--iterations T] [--seed S]
 //
 // Prints grasp-iterations per second (one grasp-iteration = one update and one value+gradient
 // evaluation of both classifiers) for the KL flow on 1 and 2 threads, per wall second and per
@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
       seed = std::stoull(argv[i + 1]);
     else {
       fmt::print(stderr,
-                 "usage: graspflow-bench-refine [--grasps N] [--iterations T] [--seed S]\n");
+                 "usage: graspflow-perf-refine [--grasps N] [--iterations T] [--seed S]\n");
       return 2;
     }
   }
@@ -74,7 +74,7 @@ int main(int argc, char** argv) {
   Scene scene;
   scene.X_OB = base_in_object(cfg.execution);
   fmt::print(
-      "graspflow-bench-refine: {} grasps, {} iterations, object at (0.5, 0, 0.1) m in the "
+      "graspflow-perf-refine: {} grasps, {} iterations, object at (0.5, 0, 0.1) m in the "
       "base frame, hardware threads {}\n",
       n, iterations, std::thread::hardware_concurrency());
 

@@ -1,4 +1,4 @@
-// graspflow benchmark label: the labeler's speed against a bare mj_step loop on the same
+// graspflow perf label: the labeler's speed against a bare mj_step loop on the same
 // compiled model, in the same process, per category of the object set.
 #include <sys/resource.h>
 #include <tbb/task_arena.h>
@@ -92,14 +92,14 @@ CategoryFigures measure_object(const objects::ObjectModel& object, const sim::La
   return f;
 }
 
-void run_benchmark(const ObjectSource& source, int per_object, int threads_max) {
+void run_label_perf(const ObjectSource& source, int per_object, int threads_max) {
   const std::vector<objects::ObjectModel> objects = load_objects(source);
   sim::LabelConfig config;
   config.grasps_per_object = per_object;
   // One object per category: the first of each.
   std::map<std::string, const objects::ObjectModel*> first_of;
   for (const auto& o : objects) first_of.try_emplace(o.category, &o);
-  std::printf("graspflow benchmark label: %d candidates per object, one thread\n", per_object);
+  std::printf("graspflow perf label: %d candidates per object, one thread\n", per_object);
   std::printf("%-12s %-14s %10s %11s %12s %12s %12s %6s\n", "category", "object", "cand/s",
               "shake/s", "steps/s", "bare steps/s", "ratio", "shakes");
   std::vector<double> shake_rates, ratios;
@@ -145,16 +145,18 @@ void run_benchmark(const ObjectSource& source, int per_object, int threads_max) 
 
 }  // namespace
 
-void add_benchmark_command(CLI::App& app) {
-  CLI::App* bench = app.add_subcommand("benchmark", "Speed benchmarks that print their figures");
-  bench->require_subcommand(1);
+void add_perf_command(CLI::App& app) {
+  CLI::App* perf = app.add_subcommand(
+      "perf",
+      "Speed measurements that print their figures (the quality benchmark is 'graspflow bench')");
+  perf->require_subcommand(1);
   struct Options {
     ObjectSource objects;
     int per_object = 200;
     int threads_max = 2;
   };
   auto options = std::make_shared<Options>();
-  CLI::App* label = bench->add_subcommand(
+  CLI::App* label = perf->add_subcommand(
       "label", "Labeler vs a bare mj_step loop on the same model, per category; thread scaling");
   add_object_source_options(*label, options->objects);
   label->add_option("--grasps-per-object,-n", options->per_object, "Candidates per object")
@@ -162,12 +164,12 @@ void add_benchmark_command(CLI::App& app) {
   label->add_option("--threads-max", options->threads_max, "Measure 1..N threads")
       ->check(CLI::PositiveNumber);
   label->callback([options] {
-    run_guarded("benchmark label", [&] {
-      run_benchmark(options->objects, options->per_object, options->threads_max);
+    run_guarded("perf label", [&] {
+      run_label_perf(options->objects, options->per_object, options->threads_max);
     });
   });
-  add_render_benchmark_commands(*bench);
-  add_model_benchmark_commands(*bench);
+  add_render_perf_commands(*perf);
+  add_model_perf_commands(*perf);
 }
 
 }  // namespace graspflow::cli

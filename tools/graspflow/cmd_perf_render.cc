@@ -1,4 +1,4 @@
-// graspflow benchmark render|sample: timings of the observation pipeline and of the antipodal
+// graspflow perf render|sample: timings of the observation pipeline and of the antipodal
 // sampler on one object (not a test: the figures depend on the machine).
 #include <fmt/format.h>
 #include <tbb/global_control.h>
@@ -19,7 +19,7 @@
 namespace graspflow::cli {
 namespace {
 
-struct BenchmarkOptions {
+struct PerfOptions {
   ObjectSource objects;
   std::string object_name, what;
   int repeats = 5, grasps = 5000, threads = 1;
@@ -33,15 +33,15 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 // Process CPU time: the machine may be shared, so wall time alone overstates the cost.
 double cpu_s(std::clock_t start) { return double(std::clock() - start) / CLOCKS_PER_SEC; }
 
-void run_benchmark(const BenchmarkOptions& o) {
+void run_render_perf(const PerfOptions& o) {
   validate_config(o.observation);
   if (o.repeats <= 0) fail("--repeats", "must be positive");
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                             static_cast<std::size_t>(o.threads));
   // Default object: the first generated mug (as 'graspflow objects' makes it with seed 0).
   const objects::ObjectModel object = o.objects.dir.empty() && o.objects.mesh.empty()
-                                      ? objects::generate_object("mug", 0, 0)
-                                      : load_one_object(o.objects, o.object_name);
+                                          ? objects::generate_object("mug", 0, 0)
+                                          : load_one_object(o.objects, o.object_name);
   std::printf("object %s, %d thread(s)\n", object.name.c_str(), o.threads);
   if (o.what == "render") {
     auto t = std::chrono::steady_clock::now();
@@ -100,14 +100,14 @@ void run_benchmark(const BenchmarkOptions& o) {
 
 }  // namespace
 
-void add_render_benchmark_commands(CLI::App& benchmark) {
+void add_render_perf_commands(CLI::App& perf) {
   const std::pair<const char*, const char*> commands[] = {
       {"render", "Observation of one object: 4 views 640x480, back-projection, fusion, FPS"},
       {"sample", "Antipodal sampling of 5000 grasps on one object, time per grasp"}};
   for (const auto& [name, help] : commands) {
-    auto o = std::make_shared<BenchmarkOptions>();
+    auto o = std::make_shared<PerfOptions>();
     o->what = name;
-    CLI::App* cmd = benchmark.add_subcommand(name, help);
+    CLI::App* cmd = perf.add_subcommand(name, help);
     add_object_source_options(*cmd, o->objects);
     cmd->add_option("--object", o->object_name, "Object name (default: a generated mug)");
     cmd->add_option("--threads,-j", o->threads, "Threads (default 1)")->check(CLI::PositiveNumber);
@@ -119,7 +119,7 @@ void add_render_benchmark_commands(CLI::App& benchmark) {
     } else {
       cmd->add_option("--grasps", o->grasps, "Grasps to sample")->check(CLI::PositiveNumber);
     }
-    cmd->callback([o] { run_guarded("benchmark " + o->what, [&] { run_benchmark(*o); }); });
+    cmd->callback([o] { run_guarded("perf " + o->what, [&] { run_render_perf(*o); }); });
   }
 }
 
