@@ -64,8 +64,7 @@ int main(int argc, char** argv) {
     else if (a == "--seed")
       seed = std::stoull(argv[i + 1]);
     else {
-      fmt::print(stderr,
-                 "usage: graspflow-perf-refine [--grasps N] [--iterations T] [--seed S]\n");
+      fmt::print(stderr, "usage: graspflow-perf-refine [--grasps N] [--iterations T] [--seed S]\n");
       return 2;
     }
   }
