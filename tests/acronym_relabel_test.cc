@@ -174,8 +174,8 @@ TEST(AcronymRelabel, KeepsTheInputAddsMujocoLabelsAsLabelPosesAndReportsBadFiles
   const fs::path out = tmp / "out";
   std::string err, stdout_text;
   ASSERT_EQ(run_graspflow(fx.args(out) + " --threads 2", &err, &stdout_text), 0) << err;
-  EXPECT_NE(err.find("warning: 2 of 4 files failed"), std::string::npos) << err;
-  EXPECT_NE(stdout_text.find("relabeled 2 files (14 grasps)"), std::string::npos) << stdout_text;
+  EXPECT_CONTAINS(err, "warning: 2 of 4 files failed");
+  EXPECT_CONTAINS(stdout_text, "relabeled 2 files (14 grasps)");
 
   // The report lists every input with its outcome.
   const json report = read_json(out / "relabel_report.json");
@@ -187,13 +187,11 @@ TEST(AcronymRelabel, KeepsTheInputAddsMujocoLabelsAsLabelPosesAndReportsBadFiles
   EXPECT_EQ(report["totals"]["grasps_labeled"], 14);
   const json& mug = file_entry(report, fx.mug.file);
   EXPECT_EQ(mug["status"], "failed");
-  EXPECT_NE(mug["reason"].get<std::string>().find("meshes/Mug/gone.obj"), std::string::npos);
-  EXPECT_NE(mug["reason"].get<std::string>().find("is missing"), std::string::npos);
+  EXPECT_CONTAINS(mug["reason"].get<std::string>(), "meshes/Mug/gone.obj");
+  EXPECT_CONTAINS(mug["reason"].get<std::string>(), "is missing");
   const json& bad = file_entry(report, "Bad_layout_1.h5");
   EXPECT_EQ(bad["status"], "failed");
-  EXPECT_NE(bad["reason"].get<std::string>().find("no dataset 'grasps/transforms'"),
-            std::string::npos)
-      << bad["reason"];
+  EXPECT_CONTAINS(bad["reason"].get<std::string>(), "no dataset 'grasps/transforms'");
   EXPECT_FALSE(fs::exists(out / fx.mug.file));
   EXPECT_FALSE(fs::exists(out / "Bad_layout_1.h5"));
 
@@ -225,7 +223,7 @@ TEST(AcronymRelabel, KeepsTheInputAddsMujocoLabelsAsLabelPosesAndReportsBadFiles
     EXPECT_EQ(h5::attr_string(q, "schema"), "graspflow.acronym_relabel");
     EXPECT_EQ(h5::attr_string(q, "source_digest"), file_digest(input));
     EXPECT_EQ(h5::attr_string(q, "mesh_file"), o->mesh_file);
-    EXPECT_NE(h5::attr_string(q, "config").find("timestep_s"), std::string::npos);
+    EXPECT_CONTAINS(h5::attr_string(q, "config"), "timestep_s");
     EXPECT_EQ(h5::attr_int(q, "seed"), 1);
     EXPECT_TRUE(h5::has_attr(q, "graspflow_version"));
     EXPECT_EQ(h5::digest_problem(q), "");
@@ -293,9 +291,7 @@ TEST(AcronymRelabel, KeepsTheInputAddsMujocoLabelsAsLabelPosesAndReportsBadFiles
   EXPECT_EQ(file_entry(rerun, fx.box.file)["status"], "complete");
   const json& can = file_entry(rerun, fx.can.file);
   EXPECT_EQ(can["status"], "relabeled");
-  EXPECT_NE(can["reason"].get<std::string>().find("another version of the input"),
-            std::string::npos)
-      << can["reason"];
+  EXPECT_CONTAINS(can["reason"].get<std::string>(), "another version of the input");
   EXPECT_NE(read_bytes(out / fx.can.file), can_bytes);
   EXPECT_EQ(digests_outside_ours(out / fx.can.file), digests_outside_ours(fx.in / fx.can.file));
   EXPECT_EQ(read_bytes(out / fx.box.file), box_bytes);
@@ -305,9 +301,7 @@ TEST(AcronymRelabel, KeepsTheInputAddsMujocoLabelsAsLabelPosesAndReportsBadFiles
       << err;
   rerun = read_json(out / "relabel_report.json");
   EXPECT_EQ(rerun["totals"]["relabeled"], 2);
-  EXPECT_NE(
-      file_entry(rerun, fx.box.file)["reason"].get<std::string>().find("another label config"),
-      std::string::npos);
+  EXPECT_CONTAINS(file_entry(rerun, fx.box.file)["reason"].get<std::string>(), "another label config");
 
   // compare --acronym: per file and pooled, the pooled counts the sum of the files'.
   ASSERT_EQ(run_graspflow(fmt::format("compare --acronym {} --json {}", out.string(),
@@ -315,7 +309,7 @@ TEST(AcronymRelabel, KeepsTheInputAddsMujocoLabelsAsLabelPosesAndReportsBadFiles
                           &err, &stdout_text),
             0)
       << err;
-  EXPECT_NE(stdout_text.find("pooled"), std::string::npos) << stdout_text;
+  EXPECT_CONTAINS(stdout_text, "pooled");
   const json cmp = read_json(tmp / "cmp.json");
   EXPECT_EQ(cmp["schema"], "graspflow.compare_acronym");
   EXPECT_EQ(cmp["schema_version"], 1);
@@ -345,7 +339,7 @@ TEST(AcronymRelabel, KeepsTheInputAddsMujocoLabelsAsLabelPosesAndReportsBadFiles
   EXPECT_EQ(run_graspflow(fmt::format("compare --acronym {} --quality-b physx", out.string()), &err,
                           &stdout_text),
             1);
-  EXPECT_NE(err.find("no file could be compared"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "no file could be compared");
 }
 
 // A file as h5py writes one (fixed-length byte string for /object/file, numpy scalars), built
@@ -400,18 +394,18 @@ TEST(AcronymRelabel, TasksSplitTheFilesAndBadRunsExitOne) {
     // A run owning OUT keeps every other run out, a whole run or a task.
     const DatasetLock run = DatasetLock::whole_folder(out, "the test's own run");
     EXPECT_EQ(run_graspflow(fx.args(out), &err), 1);
-    EXPECT_NE(err.find("is in use by the test's own run"), std::string::npos) << err;
+    EXPECT_CONTAINS(err, "is in use by the test's own run");
     EXPECT_EQ(run_graspflow(fx.args(out) + " --task-index 0 --task-count 2", &err), 1);
-    EXPECT_NE(err.find("is in use by the test's own run"), std::string::npos) << err;
+    EXPECT_CONTAINS(err, "is in use by the test's own run");
   }
   EXPECT_FALSE(fs::exists(out / "relabel_report.json"));
   {
     // Task 1 of 2 running: the same task is refused, a whole run too, task 0 runs beside it.
     const DatasetLock task = DatasetLock::task(out, 1, 2, "task one");
     EXPECT_EQ(run_graspflow(fx.args(out) + " --task-index 1 --task-count 2", &err), 1);
-    EXPECT_NE(err.find("task 1 of 2 is already running: task one"), std::string::npos) << err;
+    EXPECT_CONTAINS(err, "task 1 of 2 is already running: task one");
     EXPECT_EQ(run_graspflow(fx.args(out), &err), 1);
-    EXPECT_NE(err.find("is in use by"), std::string::npos) << err;
+    EXPECT_CONTAINS(err, "is in use by");
     // Sorted: Bad_layout (0), Box (1), Can (2), Mug (3). Task 0 of 2 takes 0 and 2.
     ASSERT_EQ(run_graspflow(fx.args(out) + " --task-index 0 --task-count 2", &err), 0) << err;
   }
@@ -435,19 +429,18 @@ TEST(AcronymRelabel, TasksSplitTheFilesAndBadRunsExitOne) {
 
   // Usage errors and runs where nothing can be done exit 1.
   EXPECT_EQ(run_graspflow(fx.args(tmp / "o2") + " --task-index 0 --task-count 5", &err), 1);
-  EXPECT_NE(err.find("--task-count: 5 is larger than the 4 ACRONYM files"), std::string::npos)
-      << err;
+  EXPECT_CONTAINS(err, "--task-count: 5 is larger than the 4 ACRONYM files");
   EXPECT_EQ(run_graspflow(fx.args(tmp / "o3") + " --task-index 2 --task-count 2", &err), 1);
   EXPECT_EQ(run_graspflow(fmt::format("label --acronym {} --out {} -q", fx.in.string(),
                                       (tmp / "o4").string()),
                           &err),
             1);
-  EXPECT_NE(err.find("needs --meshes"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "needs --meshes");
   EXPECT_EQ(run_graspflow(fmt::format("label --acronym {} --meshes {} --out {} -q", fx.in.string(),
                                       fx.meshes.string(), fx.in.string()),
                           &err),
             1);
-  EXPECT_NE(err.find("is the --acronym folder"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "is the --acronym folder");
   fs::create_directories(tmp / "only_bad");
   fs::copy_file(fx.in / "Bad_layout_1.h5", tmp / "only_bad" / "Bad_layout_1.h5");
   EXPECT_EQ(run_graspflow(
@@ -455,13 +448,13 @@ TEST(AcronymRelabel, TasksSplitTheFilesAndBadRunsExitOne) {
                             (tmp / "only_bad").string(), fx.meshes.string(), (tmp / "o5").string()),
                 &err),
             1);
-  EXPECT_NE(err.find("none of its 1 files could be relabeled"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "none of its 1 files could be relabeled");
   EXPECT_EQ(read_json(tmp / "o5" / "relabel_report.json")["totals"]["failed"], 1);
   // --help documents every new option.
   ASSERT_EQ(run_graspflow("label --help", &err, &stdout_text), 0);
   for (const char* option :
        {"--acronym", "--meshes", "--task-index", "--task-count", "--replace-quality"})
-    EXPECT_NE(stdout_text.find(option), std::string::npos) << option;
+    EXPECT_CONTAINS(stdout_text, option);
 }
 
 TEST(AcronymRelabel, AnExistingMujocoGroupIsRefusedUnlessReplaced) {
@@ -477,10 +470,7 @@ TEST(AcronymRelabel, AnExistingMujocoGroupIsRefusedUnlessReplaced) {
                   fx.meshes.string(), (tmp / "second").string());
   EXPECT_EQ(run_graspflow(args, &err), 1);
   const json refused = read_json(tmp / "second" / "relabel_report.json");
-  EXPECT_NE(refused["files"][0]["reason"].get<std::string>().find(
-                "already has a grasps/qualities/mujoco group; give --replace-quality"),
-            std::string::npos)
-      << refused.dump(1);
+  EXPECT_CONTAINS(refused["files"][0]["reason"].get<std::string>(), "already has a grasps/qualities/mujoco group; give --replace-quality") << refused.dump(1);
   EXPECT_FALSE(fs::exists(tmp / "second" / fx.box.file));
   ASSERT_EQ(run_graspflow(args + " --replace-quality", &err), 0) << err;
   // The same labels again, the flex group and the rest untouched.
@@ -494,9 +484,7 @@ TEST(AcronymRelabel, AnExistingMujocoGroupIsRefusedUnlessReplaced) {
   const std::string foreign = read_bytes(tmp / "third" / fx.box.file);
   ASSERT_EQ(run_graspflow(fx.args(tmp / "third"), &err), 0) << err;
   const json third = read_json(tmp / "third" / "relabel_report.json");
-  EXPECT_NE(file_entry(third, fx.box.file)["reason"].get<std::string>().find(
-                "was not written by graspflow label --acronym; refusing to overwrite it"),
-            std::string::npos);
+  EXPECT_CONTAINS(file_entry(third, fx.box.file)["reason"].get<std::string>(), "was not written by graspflow label --acronym; refusing to overwrite it");
   EXPECT_EQ(read_bytes(tmp / "third" / fx.box.file), foreign);
 }
 
@@ -511,13 +499,13 @@ TEST(AcronymRelabel, SlurmArrayOverTheFiles) {
                   fx.in.string(), fx.meshes.string(), out.string());
   std::string err, stdout_text;
   ASSERT_EQ(run_graspflow(args + " --dry-run", &err, &stdout_text), 0) << err;
-  EXPECT_NE(stdout_text.find("4 ACRONYM files"), std::string::npos) << stdout_text;
-  EXPECT_NE(stdout_text.find("2 of 2 tasks to run"), std::string::npos) << stdout_text;
+  EXPECT_CONTAINS(stdout_text, "4 ACRONYM files");
+  EXPECT_CONTAINS(stdout_text, "2 of 2 tasks to run");
   const std::string script = read_bytes(out / "slurm" / "label.sbatch");
-  EXPECT_NE(script.find("#SBATCH --array=0-1"), std::string::npos) << script;
-  EXPECT_NE(script.find("--task-count 2"), std::string::npos) << script;
-  EXPECT_NE(script.find("SLURM_CPUS_PER_TASK"), std::string::npos) << script;
-  EXPECT_NE(script.find("--acronym"), std::string::npos) << script;
+  EXPECT_CONTAINS(script, "#SBATCH --array=0-1");
+  EXPECT_CONTAINS(script, "--task-count 2");
+  EXPECT_CONTAINS(script, "SLURM_CPUS_PER_TASK");
+  EXPECT_CONTAINS(script, "--acronym");
   ASSERT_TRUE(fs::exists(out / "slurm" / "report.sbatch"));
   // The array's tasks, run as Slurm would run them (the #SBATCH lines are comments to bash).
   for (int task : {0, 1}) {
@@ -530,13 +518,13 @@ TEST(AcronymRelabel, SlurmArrayOverTheFiles) {
   EXPECT_TRUE(fs::exists(out / fx.box.file));
   EXPECT_TRUE(fs::exists(out / fx.can.file));
   ASSERT_EQ(run_graspflow(args + " --dry-run", &err, &stdout_text), 0) << err;
-  EXPECT_NE(stdout_text.find("2 of 2 tasks to run"), std::string::npos) << stdout_text;
+  EXPECT_CONTAINS(stdout_text, "2 of 2 tasks to run");
   // Once the bad files are gone, re-submitting finds every task complete; the report job
   // lists all files.
   fs::rename(fx.in / "Bad_layout_1.h5", tmp / "Bad_layout_1.h5");
   fs::rename(fx.in / fx.mug.file, tmp / fx.mug.file);
   ASSERT_EQ(run_graspflow(args + " --dry-run", &err, &stdout_text), 0) << err;
-  EXPECT_NE(stdout_text.find("0 of 2 tasks to run"), std::string::npos) << stdout_text;
+  EXPECT_CONTAINS(stdout_text, "0 of 2 tasks to run");
   const std::string report =
       fmt::format("bash {} > {} 2>&1", (out / "slurm" / "report.sbatch").string(),
                   (tmp / "report.log").string());
@@ -552,14 +540,14 @@ TEST(AcronymRelabel, SlurmArrayOverTheFiles) {
                                       fx.in.string(), fx.meshes.string(), (tmp / "o2").string()),
                           &err),
             1);
-  EXPECT_NE(err.find("--tasks 5 is larger than the 2 ACRONYM files"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "--tasks 5 is larger than the 2 ACRONYM files");
   EXPECT_FALSE(fs::exists(tmp / "o2"));
   // --help documents the new options.
   ASSERT_EQ(run_graspflow("slurm label --help", &err, &stdout_text), 0);
   for (const char* option : {"--acronym", "--meshes", "--out", "--replace-quality"})
-    EXPECT_NE(stdout_text.find(option), std::string::npos) << option;
+    EXPECT_CONTAINS(stdout_text, option);
   ASSERT_EQ(run_graspflow("compare --help", &err, &stdout_text), 0);
-  EXPECT_NE(stdout_text.find("--acronym"), std::string::npos);
+  EXPECT_CONTAINS(stdout_text, "--acronym");
 }
 
 // Our own export relabeled: the mujoco labels are the exported (flex-named) labels, and the

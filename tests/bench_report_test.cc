@@ -509,18 +509,15 @@ TEST(BenchReport, CsvHasHeaderOneLinePerRowAndQuotes) {
             "coverage_after,distinct_before,distinct_after");
   EXPECT_EQ(lines[1].rfind("o1,mug,vae,kl,S,100,10,20,10,20,7,,2,", 0), 0u) << lines[1];
   // -1 and absent relative improvement are empty cells; the note is quoted, quotes doubled.
-  EXPECT_NE(lines[2].find(",\"has, comma and \"\"quote\"\"\",false"), std::string::npos)
-      << lines[2];
-  EXPECT_NE(lines[5].find(",0,3,,,"), std::string::npos) << lines[5];
-  EXPECT_NE(lines[16].find("skipped: no handle part,true"), std::string::npos) << lines[16];
+  EXPECT_CONTAINS(lines[2], ",\"has, comma and \"\"quote\"\"\",false");
+  EXPECT_CONTAINS(lines[5], ",0,3,,,");
+  EXPECT_CONTAINS(lines[16], "skipped: no handle part,true");
   // A NaN measurement is an empty cell too.
   auto with_nan = rows;
   with_nan[0].wall_s = std::numeric_limits<double>::quiet_NaN();
   write_results_csv(dir / "nan.csv", with_nan);
   const std::string text = read_bytes(dir / "nan.csv");
-  EXPECT_NE(text.find("\no1,mug,vae,kl,S,100,10,20,10,20,7,,2,0,0,100,0,,0,,false,,,,,,\n"),
-            std::string::npos)
-      << text;
+  EXPECT_CONTAINS(text, "\no1,mug,vae,kl,S,100,10,20,10,20,7,,2,0,0,100,0,,0,,false,,,,,,\n");
 }
 
 TEST(BenchReport, MarkdownHasTheTables) {
@@ -528,27 +525,26 @@ TEST(BenchReport, MarkdownHasTheTables) {
   write_markdown_report(dir / "report.md", hand_made_report());
   const std::string md = read_bytes(dir / "report.md");
   EXPECT_EQ(md.rfind("# Refinement benchmark (test)\n", 0), 0u);
-  EXPECT_NE(md.find("- iterations: 50\n"), std::string::npos);
-  EXPECT_NE(md.find("- seed: 7\n"), std::string::npos);
+  EXPECT_CONTAINS(md, "- iterations: 50\n");
+  EXPECT_CONTAINS(md, "- seed: 7\n");
   // S kl: 4 objects used, median 1.75, pooled 5.8 % -> 12.4 %, 1 excluded.
-  EXPECT_NE(md.find("| vae | S | kl | 4 | 1.75 ["), std::string::npos) << md;
-  EXPECT_NE(md.find("| 5.8 % → 12.4 % | 1 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| vae | S | kl | logd | 4 | 0.75 (3/4) |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| vae | S+E | kl | mh | 3 | 0.667 (2/3) |"), std::string::npos) << md;
-  EXPECT_NE(md.find("m = 5 comparisons"), std::string::npos);
-  EXPECT_NE(md.find("| vae | S | mh | 5 | 1.1 [1.1, 1.1] | 1.5 [1.5, 1.5] |"), std::string::npos)
-      << md;
-  EXPECT_NE(md.find("- `o5` (vae, S, kl): excluded"), std::string::npos);
-  EXPECT_NE(md.find("- `o1` (vae, S, gradient): skipped: no handle part"), std::string::npos);
-  EXPECT_NE(md.find("![boxplots](boxplots.png)"), std::string::npos);
+  EXPECT_CONTAINS(md, "| vae | S | kl | 4 | 1.75 [");
+  EXPECT_CONTAINS(md, "| 5.8 % → 12.4 % | 1 |");
+  EXPECT_CONTAINS(md, "| vae | S | kl | logd | 4 | 0.75 (3/4) |");
+  EXPECT_CONTAINS(md, "| vae | S+E | kl | mh | 3 | 0.667 (2/3) |");
+  EXPECT_CONTAINS(md, "m = 5 comparisons");
+  EXPECT_CONTAINS(md, "| vae | S | mh | 5 | 1.1 [1.1, 1.1] | 1.5 [1.5, 1.5] |");
+  EXPECT_CONTAINS(md, "- `o5` (vae, S, kl): excluded");
+  EXPECT_CONTAINS(md, "- `o1` (vae, S, gradient): skipped: no handle part");
+  EXPECT_CONTAINS(md, "![boxplots](boxplots.png)");
   // The report's own list of pairs: one comparison, so m = 1.
   BenchReport one = hand_made_report();
   one.method_pairs = {{"logd", "mh"}};
   write_markdown_report(dir / "one.md", one);
   const std::string one_md = read_bytes(dir / "one.md");
-  EXPECT_NE(one_md.find("m = 1 comparisons"), std::string::npos);
-  EXPECT_NE(one_md.find("| vae | S | logd | mh | 4 | 0.75 (3/4) |"), std::string::npos);
-  EXPECT_EQ(one_md.find("| vae | S | kl | logd |"), std::string::npos);
+  EXPECT_CONTAINS(one_md, "m = 1 comparisons");
+  EXPECT_CONTAINS(one_md, "| vae | S | logd | mh | 4 | 0.75 (3/4) |");
+  EXPECT_NOT_CONTAINS(one_md, "| vae | S | kl | logd |");
 }
 
 // Coverage on the S kl rows of the hand-made benchmark (the other rows have none):
@@ -614,23 +610,19 @@ TEST(BenchReport, CoverageInJsonCsvAndMarkdown) {
 
   write_results_csv(dir / "results.csv", report.rows);
   const std::string csv = read_bytes(dir / "results.csv");
-  EXPECT_NE(csv.find(",false,40,30,0.2,0.6,5,2\n"), std::string::npos) << csv;  // o2 kl
-  EXPECT_NE(csv.find(",false,40,0,,,0,2\n"), std::string::npos) << csv;         // o5 kl
+  EXPECT_CONTAINS(csv, ",false,40,30,0.2,0.6,5,2\n");  // o2 kl
+  EXPECT_CONTAINS(csv, ",false,40,0,,,0,2\n");         // o5 kl
 
   write_markdown_report(dir / "report.md", report);
   const std::string md = read_bytes(dir / "report.md");
-  EXPECT_NE(md.find("## Coverage"), std::string::npos) << md;
-  EXPECT_NE(md.find("| vae | S | before | 5.8 % | 0.25 [0.175, 0.325] | 4 | 14 / 29 |"),
-            std::string::npos)
-      << md;
-  EXPECT_NE(md.find("| vae | S | kl | 12.4 % | 0.65 [0.575, 0.725] | 4 | 10 / 62 |"),
-            std::string::npos)
-      << md;
-  EXPECT_NE(md.find("| `o2` | 40 | 30 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("left out of the medians: `o5` (S)."), std::string::npos) << md;
+  EXPECT_CONTAINS(md, "## Coverage");
+  EXPECT_CONTAINS(md, "| vae | S | before | 5.8 % | 0.25 [0.175, 0.325] | 4 | 14 / 29 |");
+  EXPECT_CONTAINS(md, "| vae | S | kl | 12.4 % | 0.65 [0.575, 0.725] | 4 | 10 / 62 |");
+  EXPECT_CONTAINS(md, "| `o2` | 40 | 30 |");
+  EXPECT_CONTAINS(md, "left out of the medians: `o5` (S).");
   // Without coverage the section is not there.
   write_markdown_report(dir / "plain.md", hand_made_report());
-  EXPECT_EQ(read_bytes(dir / "plain.md").find("## Coverage"), std::string::npos);
+  EXPECT_NOT_CONTAINS(read_bytes(dir / "plain.md"), "## Coverage");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -652,7 +644,7 @@ TEST(BenchReportPlots, BoxPlotIsAPngThatDecodes) {
   ASSERT_TRUE(fs::exists(png));
   EXPECT_EQ(read_bytes(png).substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
   for (const auto& entry : fs::directory_iterator(dir / "plots"))
-    EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos);
+    EXPECT_NOT_CONTAINS(entry.path().filename().string(), ".tmp.");
   EXPECT_FALSE(fs::exists(dir / "plots" / "coverage.png")) << "no coverage in these rows";
   std::string out;
   ASSERT_EQ(run("/usr/bin/python3 -c \"import matplotlib.image as m; print(m.imread('" +
@@ -686,14 +678,8 @@ TEST(BenchReportPlots, CoveragePlotIsAPngWhenTheRowsHoldCoverage) {
 TEST(BenchReportPlots, BadJsonFailsAndNamesTheFile) {
   TempDir dir;
   write_file_atomically(dir / "bad.json", "{ not json");
-  try {
-    write_plots(dir / "bad.json", dir.path());
-    FAIL() << "no error for a bad file";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("bad.json: not valid JSON"), std::string::npos)
-        << e.what();
-    EXPECT_NE(std::string(e.what()).find("exit status 2"), std::string::npos) << e.what();
-  }
+  ASSERT_THROW_MESSAGE(write_plots(dir / "bad.json", dir.path()), "bad.json: not valid JSON",
+                       "exit status 2");
   // Valid JSON of another kind, run directly: non-zero exit, the file named.
   write_file_atomically(dir / "other.json", "{\"schema\": \"graspflow.shard\"}");
   std::string out;
@@ -701,7 +687,7 @@ TEST(BenchReportPlots, BadJsonFailsAndNamesTheFile) {
                             (dir / "other.json").string(), dir.path().string()),
                 &out),
             0);
-  EXPECT_NE(out.find("other.json"), std::string::npos) << out;
+  EXPECT_CONTAINS(out, "other.json");
   EXPECT_FALSE(fs::exists(dir / "boxplots.png"));
 }
 
@@ -715,24 +701,15 @@ TEST(BenchReportPlots, MissingMatplotlibSaysToInstall) {
                       (dir / "results.json").string(), dir.path().string()),
           &out),
       3);
-  EXPECT_NE(out.find("matplotlib is missing"), std::string::npos) << out;
-  EXPECT_NE(out.find("tools/install-deps"), std::string::npos) << out;
+  EXPECT_CONTAINS(out, "matplotlib is missing");
+  EXPECT_CONTAINS(out, "tools/install-deps");
 }
 
 TEST(BenchReportPlots, MissingScriptIsNamed) {
   TempDir dir;
   write_results_json(dir / "results.json", hand_made_report());
   ::setenv("GRASPFLOW_PLOT_SCRIPT", (dir / "nowhere.py").c_str(), 1);
-  EXPECT_THROW(
-      {
-        try {
-          write_plots(dir / "results.json", dir.path());
-        } catch (const Error& e) {
-          EXPECT_NE(std::string(e.what()).find("nowhere.py"), std::string::npos) << e.what();
-          throw;
-        }
-      },
-      Error);
+  EXPECT_THROW_MESSAGE(write_plots(dir / "results.json", dir.path()), "nowhere.py");
   ::unsetenv("GRASPFLOW_PLOT_SCRIPT");
 }
 

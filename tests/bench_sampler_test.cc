@@ -14,6 +14,7 @@
 #include "graspflow/sim/mesh.h"
 #include "graspflow/sim/primitives.h"
 #include "graspflow/sim/world.h"
+#include "test_support.h"
 
 namespace graspflow::bench {
 namespace {
@@ -107,7 +108,8 @@ TEST(AntipodalSampler, DeterministicBySeedWhateverTheThreads) {
 }
 
 TEST(AntipodalSampler, GraspFileRoundTrips) {
-  const auto path = std::filesystem::temp_directory_path() / "graspflow_sampler_test.h5";
+  const testing::TempDir dir;
+  const auto path = dir / "grasps.h5";
   GraspFile file;
   Pose X = Pose::Identity();
   X.translation() = Vec3(0.1, 0.2, 0.3);
@@ -125,7 +127,6 @@ TEST(AntipodalSampler, GraspFileRoundTrips) {
   EXPECT_EQ(back.object, "box");
   EXPECT_EQ(back.cloud_from, "mesh");
   EXPECT_EQ(back.seed, 42u);
-  std::filesystem::remove(path);
 }
 
 TEST(AntipodalSampler, ShippedConfigEqualsTheDefaults) {

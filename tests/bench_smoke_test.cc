@@ -37,13 +37,7 @@ TEST(BenchConfigFiles, BadCoverageValuesNameTheKey) {
       {"coverage:\n  radius: 0.02\n", "radius"}};
   for (const auto& [text, key] : cases) {
     bench::BenchConfig config;
-    try {
-      load_config_text(text, "bad.yaml", config);
-      ADD_FAILURE() << "accepted: " << text;
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("bad.yaml"), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << key << ": " << e.what();
-    }
+    EXPECT_THROW_MESSAGE(load_config_text(text, "bad.yaml", config), "bad.yaml", key) << text;
   }
 }
 
@@ -145,15 +139,15 @@ TEST_F(SmokeBench, RunsWritesAParsableReportAndMatchesCompute) {
                             .c_str()),
             0);
   const std::string md = read_bytes(report / "report.md");
-  EXPECT_NE(md.find("| vae | S | kl |"), std::string::npos);
-  EXPECT_NE(md.find("## Coverage"), std::string::npos);
-  EXPECT_NE(md.find("| vae | S | before |"), std::string::npos);
-  EXPECT_NE(md.find("![coverage](coverage.png)"), std::string::npos);
+  EXPECT_CONTAINS(md, "| vae | S | kl |");
+  EXPECT_CONTAINS(md, "## Coverage");
+  EXPECT_CONTAINS(md, "| vae | S | before |");
+  EXPECT_CONTAINS(md, "![coverage](coverage.png)");
   EXPECT_EQ(read_bytes(report / "coverage.png").substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
 
   // The same folder again is refused without --force; nothing else is left behind.
   EXPECT_EQ(run_graspflow(bench_args("report"), &err), 1);
-  EXPECT_NE(err.find("--force"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "--force");
 }
 
 TEST_F(SmokeBench, MissedThresholdFailsAfterWritingTheReport) {
@@ -168,7 +162,7 @@ TEST_F(SmokeBench, MissedThresholdFailsAfterWritingTheReport) {
                                       d),
                           &err),
             1);
-  EXPECT_NE(err.find("threshold missed"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "threshold missed");
   EXPECT_TRUE(fs::exists(*dir_ / "strict" / "report.md"));
 }
 
@@ -182,17 +176,17 @@ TEST_F(SmokeBench, BadInputLeavesNoReport) {
                                       d, GRASPFLOW_SOURCE_DIR),
                           &err),
             1);
-  EXPECT_NE(err.find("expected 'graspflow.stability'"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "expected 'graspflow.stability'");
   std::ofstream(*dir_ / "typo.yaml") << "grasps_per_objekt: 3\n";
   EXPECT_EQ(run_graspflow(fmt::format("bench --objects {0}/objs --config {0}/typo.yaml --out "
                                       "{0}/bad -q",
                                       d),
                           &err),
             1);
-  EXPECT_NE(err.find("grasps_per_objekt"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "grasps_per_objekt");
   EXPECT_FALSE(fs::exists(*dir_ / "bad"));
   for (const auto& e : fs::directory_iterator(dir_->path()))
-    EXPECT_EQ(e.path().filename().string().find(".bad.partial"), std::string::npos);
+    EXPECT_NOT_CONTAINS(e.path().filename().string(), ".bad.partial");
 }
 
 }  // namespace

@@ -44,11 +44,11 @@ TEST(LabelCommand, LabelsResumesAndSummarises) {
                                        (tmp / "objects").string(), (tmp / "shards").string());
   std::string err, out;
   ASSERT_EQ(run_graspflow(args, &err, &out), 0) << err;
-  EXPECT_NE(out.find("labeled 48 grasps"), std::string::npos) << out;
-  EXPECT_NE(out.find("3 written, 0 already complete, 3 in the dataset"), std::string::npos) << out;
-  EXPECT_NE(out.find("cylinder"), std::string::npos) << out;
+  EXPECT_CONTAINS(out, "labeled 48 grasps");
+  EXPECT_CONTAINS(out, "3 written, 0 already complete, 3 in the dataset");
+  EXPECT_CONTAINS(out, "cylinder");
   ASSERT_EQ(run_graspflow(args, &err, &out), 0) << err;
-  EXPECT_NE(out.find("0 written, 3 already complete"), std::string::npos) << out;
+  EXPECT_CONTAINS(out, "0 written, 3 already complete");
   // Export, then label the exported ACRONYM file's poses again: same labels.
   ASSERT_EQ(run_graspflow(fmt::format("export --acronym --shards {} --objects {} --out {}",
                                       (tmp / "shards").string(), (tmp / "objects").string(),
@@ -63,7 +63,7 @@ TEST(LabelCommand, LabelsResumesAndSummarises) {
                     &err, &out),
       0)
       << err;
-  EXPECT_NE(out.find("labeled 24 given poses on box_a"), std::string::npos) << out;
+  EXPECT_CONTAINS(out, "labeled 24 given poses on box_a");
 }
 
 TEST(LabelCommand, BadInputIsOneClearErrorAndNoShard) {
@@ -125,7 +125,7 @@ TEST(LabelCommand, BadInputIsOneClearErrorAndNoShard) {
   for (const Case& c : cases) {
     std::string err;
     const int status = run_graspflow(c.args, &err);
-    EXPECT_NE(err.find(c.message), std::string::npos) << c.args << "\n" << err;
+    EXPECT_CONTAINS(err, c.message) << c.args;
     if (c.usage_error) {
       EXPECT_EQ(status, 1) << c.args;  // the option parser's errors too (CLI11's own were 105..)
       continue;
@@ -169,7 +169,7 @@ TEST(LabelCommand, AnAbsurdShardPlanIsRefusedUpFront) {
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 1) << "124 = still probing after 60 s";
   const std::string err = read_bytes(tmp / "err");
-  EXPECT_NE(err.find("would be 200000000 shards, more than 100000"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "would be 200000000 shards, more than 100000");
   EXPECT_FALSE(has_shards(tmp / "shards"));
   // The same plan as a Slurm job array.
   const std::string slurm = fmt::format(
@@ -180,8 +180,7 @@ TEST(LabelCommand, AnAbsurdShardPlanIsRefusedUpFront) {
   const int slurm_status = std::system(slurm.c_str());
   ASSERT_TRUE(WIFEXITED(slurm_status));
   EXPECT_EQ(WEXITSTATUS(slurm_status), 1);
-  EXPECT_NE(read_bytes(tmp / "err").find("would be 200000000 shards"), std::string::npos)
-      << read_bytes(tmp / "err");
+  EXPECT_CONTAINS(read_bytes(tmp / "err"), "would be 200000000 shards");
   EXPECT_FALSE(fs::exists(tmp / "shards" / "slurm"));
 }
 
@@ -219,9 +218,7 @@ TEST(LabelPoses, AShardOfSeveralObjectsNeedsObjectAndGivesOnlyThatObjectsRows) {
                                       mixed.string(), (tmp / "all.h5").string()),
                           &err),
             1);
-  EXPECT_NE(err.find("holds grasps of 2 objects (box_a, can_a): choose one with --object NAME"),
-            std::string::npos)
-      << err;
+  EXPECT_CONTAINS(err, "holds grasps of 2 objects (box_a, can_a): choose one with --object NAME");
   EXPECT_FALSE(fs::exists(tmp / "all.h5"));
   // With --object: that object's rows only, in grasp_index order.
   ASSERT_EQ(run_graspflow(fmt::format("label --objects {} --object can_a --poses {} --out {} -q",
@@ -229,7 +226,7 @@ TEST(LabelPoses, AShardOfSeveralObjectsNeedsObjectAndGivesOnlyThatObjectsRows) {
                           &err, &out),
             0)
       << err;
-  EXPECT_NE(out.find("labeled 8 given poses on can_a"), std::string::npos) << out;
+  EXPECT_CONTAINS(out, "labeled 8 given poses on can_a");
   const std::vector<Pose> expected = shard_poses_of(mixed, "can_a");
   const std::vector<Pose> labeled = read_grasp_poses(tmp / "can.h5");
   ASSERT_EQ(labeled.size(), expected.size());
@@ -241,9 +238,7 @@ TEST(LabelPoses, AShardOfSeveralObjectsNeedsObjectAndGivesOnlyThatObjectsRows) {
                                       (tmp / "wrong.h5").string()),
                           &err),
             1);
-  EXPECT_NE(err.find("no grasps of object 'can_a' (objects/name with grasps: box_a)"),
-            std::string::npos)
-      << err;
+  EXPECT_CONTAINS(err, "no grasps of object 'can_a' (objects/name with grasps: box_a)");
   // A set of one other object, no --object: the same refusal (the poses are box_a's).
   ObjectModel other = make_box_object("box_b", Vec3(0.05, 0.04, 0.06));
   write_object_set({other}, tmp / "other");
@@ -253,7 +248,7 @@ TEST(LabelPoses, AShardOfSeveralObjectsNeedsObjectAndGivesOnlyThatObjectsRows) {
                       (tmp / "shards" / "shard-00000.h5").string(), (tmp / "wrong.h5").string()),
           &err),
       1);
-  EXPECT_NE(err.find("no grasps of object 'box_b'"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "no grasps of object 'box_b'");
   EXPECT_FALSE(fs::exists(tmp / "wrong.h5"));
 }
 
@@ -276,8 +271,7 @@ TEST(LabelCommand, SecondRunIntoAFolderInUseIsRefusedAndAKillReleasesTheLock) {
   for (int i = 0;
        i < 600 && read_bytes(shards / "dataset.lock").find(pid_line) == std::string::npos; ++i)
     ::usleep(50'000);
-  ASSERT_NE(read_bytes(shards / "dataset.lock").find(pid_line), std::string::npos)
-      << "the first run did not take the lock";
+  ASSERT_CONTAINS(read_bytes(shards / "dataset.lock"), pid_line) << "the first run did not take the lock";
   char host[256] = {};
   ::gethostname(host, sizeof(host) - 1);
 
@@ -287,8 +281,8 @@ TEST(LabelCommand, SecondRunIntoAFolderInUseIsRefusedAndAKillReleasesTheLock) {
                                   fmt::format("verify --shards {} --repair", shards.string())}) {
     std::string err;
     EXPECT_EQ(run_graspflow(args, &err), 1) << args;
-    EXPECT_NE(err.find("is in use by graspflow label"), std::string::npos) << args << "\n" << err;
-    EXPECT_NE(err.find(fmt::format("pid {} on host {}", pid, host)), std::string::npos) << err;
+    EXPECT_CONTAINS(err, "is in use by graspflow label") << args;
+    EXPECT_CONTAINS(err, fmt::format("pid {} on host {}", pid, host));
     EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << "one line: " << err;
   }
 
@@ -302,7 +296,7 @@ TEST(LabelCommand, SecondRunIntoAFolderInUseIsRefusedAndAKillReleasesTheLock) {
   }
   EXPECT_EQ(status, 0) << "the lock outlived its run: " << err;
   for (const auto& e : fs::directory_iterator(shards))
-    EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
+    EXPECT_NOT_CONTAINS(e.path().filename().string(), ".tmp.");
 }
 // Issue 14, item 2 at the command line: a shard of another dataset is never overwritten or
 // removed; verify --repair keeps it and exits 1, label refuses to run.
@@ -326,18 +320,16 @@ TEST(LabelCommand, ShardOfAnotherDatasetIsKeptAndRefused) {
       run_graspflow(
           fmt::format("verify --shards {} --repair --allow-missing", (tmp / "a").string()), &err),
       1);
-  EXPECT_NE(err.find("kept"), std::string::npos) << err;
-  EXPECT_NE(err.find("belongs to another dataset: made with a different config"), std::string::npos)
-      << err;
+  EXPECT_CONTAINS(err, "kept");
+  EXPECT_CONTAINS(err, "belongs to another dataset: made with a different config");
   EXPECT_EQ(label("a", 1, &err), 1);
-  EXPECT_NE(err.find("shard-00001.h5: belongs to another dataset"), std::string::npos) << err;
-  EXPECT_NE(err.find("refusing to overwrite it"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "shard-00001.h5: belongs to another dataset");
+  EXPECT_CONTAINS(err, "refusing to overwrite it");
   EXPECT_EQ(read_bytes(tmp / "a" / "shard-00001.h5"), foreign);
   // Without dataset.json, a run of another config is refused too, and changes nothing.
   fs::remove(tmp / "b" / "dataset.json");
   EXPECT_EQ(label("b", 3, &err), 1);
-  EXPECT_NE(err.find("has no dataset.json and holds shards of another dataset"), std::string::npos)
-      << err;
+  EXPECT_CONTAINS(err, "has no dataset.json and holds shards of another dataset");
   EXPECT_FALSE(fs::exists(tmp / "b" / "dataset.json"));
   EXPECT_EQ(label("b", 2, &err), 0) << err;  // its own config rewrites it
   EXPECT_TRUE(fs::exists(tmp / "b" / "dataset.json"));

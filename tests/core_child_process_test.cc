@@ -13,6 +13,7 @@
 
 #include "graspflow/core/child_process.h"
 #include "graspflow/core/error.h"
+#include "test_support.h"
 
 namespace graspflow {
 namespace {
@@ -122,17 +123,12 @@ TEST(ChildProcesses, AProgramsExitStatusAndBothStreamsComeBack) {
       run_program({"/bin/sh", "-c", "echo to-stdout; echo to-stderr >&2; exit 3"});
   EXPECT_EQ(r.outcome.kind, Kind::exited);
   EXPECT_EQ(r.outcome.exit_code, 3);
-  EXPECT_NE(r.output.find("to-stdout"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("to-stderr"), std::string::npos) << r.output;
+  EXPECT_CONTAINS(r.output, "to-stdout");
+  EXPECT_CONTAINS(r.output, "to-stderr");
   const ProgramResult killed = run_program({"/bin/sh", "-c", "kill -9 $$"});
   EXPECT_EQ(killed.outcome.kind, Kind::signaled);
   EXPECT_EQ(killed.outcome.signal, SIGKILL);
-  try {
-    run_program({"/nonexistent/program"});
-    FAIL() << "no error for a program that does not exist";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("/nonexistent/program"), std::string::npos) << e.what();
-  }
+  ASSERT_THROW_MESSAGE(run_program({"/nonexistent/program"}), "/nonexistent/program");
   EXPECT_THROW(run_program({}), Error);
 }
 

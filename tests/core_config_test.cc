@@ -10,6 +10,7 @@
 #include "graspflow/core/h5.h"
 #include "graspflow/core/pose.h"
 #include "graspflow/core/rng.h"
+#include "test_support.h"
 
 namespace graspflow {
 namespace {
@@ -42,12 +43,7 @@ struct Outer {
 
 std::string load_error(const std::string& text) {
   Outer config;
-  try {
-    load_config_text(text, "test.yaml", config);
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
+  return testing::error_of([&] { load_config_text(text, "test.yaml", config); });
 }
 
 TEST(Config, LoadsValuesOverDefaults) {
@@ -61,36 +57,31 @@ TEST(Config, LoadsValuesOverDefaults) {
 
 TEST(Config, UnknownKeyNamesFileLineAndKey) {
   const std::string error = load_error("count: 2\ninner:\n  length_m: 1\n  lenght_m: 2\n");
-  EXPECT_NE(error.find("test.yaml:4"), std::string::npos) << error;
-  EXPECT_NE(error.find("inner.lenght_m"), std::string::npos) << error;
+  EXPECT_CONTAINS(error, "test.yaml:4");
+  EXPECT_CONTAINS(error, "inner.lenght_m");
 }
 
 TEST(Config, WrongTypeAndRangeAndChoiceAreErrors) {
-  EXPECT_NE(load_error("count: many\n").find("test.yaml:1: count: expected an integer"),
-            std::string::npos);
-  EXPECT_NE(load_error("count: 2.5\n").find("count"), std::string::npos);
-  EXPECT_NE(load_error("\ncount: 11\n").find("test.yaml:2: count: must be in [1, 10]"),
-            std::string::npos);
-  EXPECT_NE(load_error("inner:\n  length_m: 0\n").find("inner.length_m: must be > 0"),
-            std::string::npos);
-  EXPECT_NE(load_error("mode: medium\n").find("'medium' is not one of: fast, slow"),
-            std::string::npos);
-  EXPECT_NE(load_error("axis: [1, 2]\n").find("expected a list of 3 values"), std::string::npos);
-  EXPECT_NE(load_error("inner: 3\n").find("expected a mapping"), std::string::npos);
-  EXPECT_NE(load_error("inner:\n  length_m: .nan\n").find("finite"), std::string::npos);
+  EXPECT_CONTAINS(load_error("count: many\n"), "test.yaml:1: count: expected an integer");
+  EXPECT_CONTAINS(load_error("count: 2.5\n"), "count");
+  EXPECT_CONTAINS(load_error("\ncount: 11\n"), "test.yaml:2: count: must be in [1, 10]");
+  EXPECT_CONTAINS(load_error("inner:\n  length_m: 0\n"), "inner.length_m: must be > 0");
+  EXPECT_CONTAINS(load_error("mode: medium\n"), "'medium' is not one of: fast, slow");
+  EXPECT_CONTAINS(load_error("axis: [1, 2]\n"), "expected a list of 3 values");
+  EXPECT_CONTAINS(load_error("inner: 3\n"), "expected a mapping");
+  EXPECT_CONTAINS(load_error("inner:\n  length_m: .nan\n"), "finite");
 }
 
 TEST(Config, DuplicateKeyIsAnErrorNamingFileAndLine) {
   // yaml-cpp alone keeps the first value and drops the second without a word.
   std::string error = load_error("count: 2\nmode: slow\ncount: 3\n");
-  EXPECT_NE(error.find("test.yaml:3"), std::string::npos) << error;
-  EXPECT_NE(error.find("duplicate key 'count' (first at line 1)"), std::string::npos) << error;
+  EXPECT_CONTAINS(error, "test.yaml:3");
+  EXPECT_CONTAINS(error, "duplicate key 'count' (first at line 1)");
   error = load_error("inner:\n  length_m: 1\n  names: [x]\n  length_m: 2\n");
-  EXPECT_NE(error.find("test.yaml:4"), std::string::npos) << error;
-  EXPECT_NE(error.find("duplicate key 'inner.length_m' (first at line 2)"), std::string::npos)
-      << error;
+  EXPECT_CONTAINS(error, "test.yaml:4");
+  EXPECT_CONTAINS(error, "duplicate key 'inner.length_m' (first at line 2)");
   error = load_error("inner:\n  length_m: 1\ninner:\n  length_m: 2\n");
-  EXPECT_NE(error.find("test.yaml:3: duplicate key 'inner'"), std::string::npos) << error;
+  EXPECT_CONTAINS(error, "test.yaml:3: duplicate key 'inner'");
 }
 
 struct Seeded {
@@ -119,8 +110,8 @@ TEST(Config, IntegersOutOfTheirTypeAreErrorsNotClampedOrWrapped) {
 
 TEST(Config, SyntaxErrorNamesFileAndLine) {
   const std::string error = load_error("count: 2\ninner: [1, 2\n");
-  EXPECT_NE(error.find("test.yaml:"), std::string::npos) << error;
-  EXPECT_NE(error.find("YAML syntax error"), std::string::npos) << error;
+  EXPECT_CONTAINS(error, "test.yaml:");
+  EXPECT_CONTAINS(error, "YAML syntax error");
 }
 
 TEST(Config, DumpReadsBackToTheSameValues) {
@@ -129,7 +120,7 @@ TEST(Config, DumpReadsBackToTheSameValues) {
   config.inner.length_m = 0.004;
   config.axis = {0, 0.1, 0.7};
   const std::string yaml = config_to_yaml(config);
-  EXPECT_NE(yaml.find("length_m: 0.004\n"), std::string::npos) << "shortest round-trip text";
+  EXPECT_CONTAINS(yaml, "length_m: 0.004\n") << "shortest round-trip text";
   Outer back;
   load_config_text(yaml, "dump.yaml", back);
   EXPECT_EQ(config_to_yaml(back), yaml);
@@ -146,23 +137,20 @@ TEST(Config, ValidatorChecksValuesSetInCode) {
 }
 
 TEST(AtomicOutput, NothingVisibleUntilCommitted) {
-  const auto dir = std::filesystem::temp_directory_path() / "graspflow_atomic_test";
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
+  const testing::TempDir dir;
   const auto target = dir / "out.txt";
   {
     AtomicOutput out(target);
     std::ofstream(out.temp_path()) << "partial";
     EXPECT_FALSE(std::filesystem::exists(target));
   }  // destroyed without commit: the temporary file goes too
-  EXPECT_TRUE(std::filesystem::is_empty(dir));
+  EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
   write_file_atomically(target, "whole");
   std::ifstream in(target);
   std::string text;
   in >> text;
   EXPECT_EQ(text, "whole");
   EXPECT_THROW(AtomicOutput(dir / "missing" / "x.txt"), Error);
-  std::filesystem::remove_all(dir);
 }
 
 TEST(Rng, StreamsAreReproducibleAndIndependent) {
@@ -202,7 +190,8 @@ TEST(Pose, So3ExpAndLogAreInverse) {
 }
 
 TEST(H5, DatasetsStringsAndAttributesRoundTrip) {
-  const auto path = std::filesystem::temp_directory_path() / "graspflow_h5_test.h5";
+  const testing::TempDir dir;
+  const auto path = dir / "test.h5";
   {
     h5::File file = h5::File::create(path);
     const auto g = h5::group(file.root(), "a/b");
@@ -223,7 +212,6 @@ TEST(H5, DatasetsStringsAndAttributesRoundTrip) {
   EXPECT_EQ(h5::attr_int(file.root(), "count"), 12);
   EXPECT_THROW(h5::read<double>(g, "missing"), Error);
   EXPECT_THROW(h5::read<std::int64_t>(g, "values"), Error);  // wrong element type
-  std::filesystem::remove(path);
 }
 
 }  // namespace

@@ -388,9 +388,7 @@ TEST(LearnCalibrationPlot, BadInputIsNamedAndWritesNothing) {
   const int status = std::system(command.c_str());
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 2);
-  EXPECT_NE(testing::read_bytes(dir / "log").find("wrong.json: not a graspflow calibration file"),
-            std::string::npos)
-      << testing::read_bytes(dir / "log");
+  EXPECT_CONTAINS(testing::read_bytes(dir / "log"), "wrong.json: not a graspflow calibration file");
   EXPECT_FALSE(std::filesystem::exists(dir / "out.png"));
 }
 
@@ -478,13 +476,13 @@ TEST_F(LearnCli, SmokeRecipeBeatsChanceOnUnseenObjects) {
             0)
       << err;
   // A VAE has no ROC-AUC: its summary and log give its own loss terms, nothing undefined.
-  EXPECT_NE(out.find("reconstruction"), std::string::npos) << out;
-  EXPECT_EQ(out.find("nan"), std::string::npos) << out;
+  EXPECT_CONTAINS(out, "reconstruction");
+  EXPECT_NOT_CONTAINS(out, "nan");
   const std::string vae_log = testing::read_bytes(*dir_ / "vae.pt.log.csv");
   EXPECT_EQ(
       vae_log.substr(0, vae_log.find('\n')),
       "epoch,train_loss,train_reconstruction_m,train_kl,train_anchor_ce,validation_loss,seconds");
-  EXPECT_EQ(vae_log.find("nan"), std::string::npos) << vae_log;
+  EXPECT_NOT_CONTAINS(vae_log, "nan");
   ASSERT_EQ(testing::run_graspflow(
                 fmt::format("evaluate vae --objects {} --shards {} --config {} "
                             "--model {} -n 40 -q",
@@ -492,7 +490,7 @@ TEST_F(LearnCli, SmokeRecipeBeatsChanceOnUnseenObjects) {
                 &err, &out),
             0)
       << err;
-  EXPECT_NE(out.find("held in the shake test"), std::string::npos) << out;
+  EXPECT_CONTAINS(out, "held in the shake test");
 
   // The trained models from the other commands: VAE samples, refined under the classifier.
   ASSERT_EQ(testing::run_graspflow(fmt::format("sample --sampler vae --model {} --objects {} "
@@ -509,14 +507,14 @@ TEST_F(LearnCli, SmokeRecipeBeatsChanceOnUnseenObjects) {
                                    &err, &out),
             0)
       << err;
-  EXPECT_NE(out.find("refine: 30 grasps"), std::string::npos) << out;
+  EXPECT_CONTAINS(out, "refine: 30 grasps");
   EXPECT_EQ(
       testing::run_graspflow(fmt::format("refine --grasps {} --object {}/box_002 "
                                          "--classifiers stability --out {}",
                                          path("vae_grasps.h5"), path("objs"), path("refined2.h5")),
                              &err),
       1);
-  EXPECT_NE(err.find("--stability-model"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "--stability-model");
 }
 
 TEST_F(LearnCli, SingleClassAndWrongSchemaAreRefusedWithoutAModel) {
@@ -537,7 +535,7 @@ TEST_F(LearnCli, SingleClassAndWrongSchemaAreRefusedWithoutAModel) {
                                          path("objs"), empty, path("bad.pt")),
                              &err),
       1);
-  EXPECT_NE(err.find("single class"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "single class");
   EXPECT_FALSE(std::filesystem::exists(path("bad.pt")));
 
   const std::string other = path("other_schema");
@@ -552,7 +550,7 @@ TEST_F(LearnCli, SingleClassAndWrongSchemaAreRefusedWithoutAModel) {
                                                path("objs"), other, path("bad.pt")),
                                    &err),
             1);
-  EXPECT_NE(err.find("schema version 99"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "schema version 99");
   EXPECT_FALSE(std::filesystem::exists(path("bad.pt")));
 }
 
@@ -567,7 +565,7 @@ TEST_F(LearnCli, AFolderAsTheModelIsRefusedBeforeAnyOutput) {
                                          path("objs"), path("shards"), path("train.yaml"), folder),
                              &err),
       1);
-  EXPECT_NE(err.find(folder + ": is a folder"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, folder + ": is a folder");
   EXPECT_FALSE(std::filesystem::exists(folder + ".checkpoint.pt"));
   EXPECT_FALSE(std::filesystem::exists(folder + ".log.csv"));
   EXPECT_TRUE(std::filesystem::is_empty(folder));

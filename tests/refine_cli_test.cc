@@ -9,6 +9,7 @@
 #include "graspflow/core/h5.h"
 #include "graspflow/core/rng.h"
 #include "graspflow/sim/grasp_io.h"
+#include "test_support.h"
 
 namespace graspflow {
 namespace {
@@ -18,9 +19,6 @@ namespace fs = std::filesystem;
 class RefineCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("graspflow_refine_cli_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
     std::vector<Pose> X;
     Rng rng(5, {0});
     for (int i = 0; i < 20; ++i) {
@@ -32,7 +30,6 @@ class RefineCli : public ::testing::Test {
     write(dir_ / "in.h5", X, false);
     write(dir_ / "nan.h5", X, true);
   }
-  void TearDown() override { fs::remove_all(dir_); }
 
   static void write(const fs::path& p, const std::vector<Pose>& X, bool nan) {
     std::vector<double> data;
@@ -54,7 +51,7 @@ class RefineCli : public ::testing::Test {
   }
   std::string in() const { return (dir_ / "in.h5").string(); }
   fs::path out(const std::string& name) const { return dir_ / name; }
-  fs::path dir_;
+  testing::TempDir dir_;
 };
 
 TEST_F(RefineCli, WritesTheRefinedGraspsScoresAndCompute) {
@@ -95,26 +92,20 @@ TEST_F(RefineCli, BadInputFailsWithoutOutput) {
   std::ofstream(dir_ / "zero.yaml") << "flow:\n  eta_rot: 0\n";
   EXPECT_NE(run("--grasps " + in() + " --config " + (dir_ / "zero.yaml").string() + base), 0);
   EXPECT_FALSE(fs::exists(out("x.h5")));
-  for (const auto& e : fs::directory_iterator(dir_))
-    EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+  for (const auto& e : fs::directory_iterator(dir_.path()))
+    EXPECT_NOT_CONTAINS(e.path().string(), ".tmp.");
 }
 
 TEST_F(RefineCli, SeedsOutsideSixtyFourBitsAreRefusedNotWrappedOrClamped) {
   const std::string base = "--grasps " + in() +
                            " --handover-point 0.05,0,0 --method kl --iterations 1 --out " +
                            out("seed.h5").string();
-  auto log = [&] {
-    std::ifstream f(dir_ / "log.txt");
-    return std::string(std::istreambuf_iterator<char>(f), {});
-  };
+  auto log = [&] { return testing::read_bytes(dir_ / "log.txt"); };
   // -1 used to become 2^64-1, 2^64 to be clamped to it: both are refused with exit status 1.
   EXPECT_EQ(run(base + " --seed -1"), 1);
-  EXPECT_NE(log().find("--seed: '-1' is not an integer from 0 to 18446744073709551615"),
-            std::string::npos)
-      << log();
+  EXPECT_CONTAINS(log(), "--seed: '-1' is not an integer from 0 to 18446744073709551615");
   EXPECT_EQ(run(base + " --seed 18446744073709551616"), 1);
-  EXPECT_NE(log().find("18446744073709551616 is not an integer from 0 to"), std::string::npos)
-      << log();
+  EXPECT_CONTAINS(log(), "18446744073709551616 is not an integer from 0 to");
   EXPECT_EQ(run(base + " --seed 0x10"), 1);  // not read as hexadecimal
   EXPECT_FALSE(fs::exists(out("seed.h5")));
   ASSERT_EQ(run(base + " --seed 18446744073709551615"), 0) << log();
@@ -126,9 +117,7 @@ TEST_F(RefineCli, AllUnreachableBasePoseWarnsAndSaysSoInTheOutput) {
   ASSERT_EQ(run("--grasps " + in() + " --handover-point 0.05,0,0 --iterations 2 --config " +
                 (dir_ / "far.yaml").string() + " --out " + out("far.h5").string()),
             0);
-  std::ifstream log(dir_ / "log.txt");
-  const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
-  EXPECT_NE(text.find("all 20 initial grasps are unreachable"), std::string::npos) << text;
+  EXPECT_CONTAINS(testing::read_bytes(dir_ / "log.txt"), "all 20 initial grasps are unreachable");
   const h5::File f = h5::File::open_read(out("far.h5"));
   EXPECT_EQ(h5::attr_int(f.root(), "all_unreachable_initial"), 1);
 }

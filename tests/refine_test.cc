@@ -17,6 +17,7 @@
 #include "graspflow/refine/handover.h"
 #include "graspflow/refine/output.h"
 #include "graspflow/sim/grasp_io.h"
+#include "test_support.h"
 
 namespace graspflow::refine {
 namespace {
@@ -522,12 +523,7 @@ TEST(RefineBadInput, IsRejectedWithClearErrors) {
   std::vector<Pose> X(3, Pose::Identity());
   EXPECT_THROW(refine(std::vector<Pose>{}, cs, Observation{}, o), Error);
   X[1].translation().x() = std::nan("");
-  try {
-    refine(X, cs, Observation{}, o);
-    ADD_FAILURE() << "NaN accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("grasp 1"), std::string::npos) << e.what();
-  }
+  EXPECT_THROW_MESSAGE(refine(X, cs, Observation{}, o), "grasp 1");  // a NaN
   X[1] = Pose::Identity();
   X[2].linear()(0, 1) = 0.1;  // not orthonormal
   EXPECT_THROW(refine(X, cs, Observation{}, o), Error);
@@ -580,14 +576,14 @@ TEST(RefineOutput, AllUnreachableBasePoseIsReportedInTheOutput) {
   const std::vector<Pose> X = tabletop_grasps(8, 24);
   const RefineReport rep = refine_with_report(X, cs, obs, options_from_config(cfg, 1, 2), cfg);
   ASSERT_EQ(rep.warnings.size(), 1u);
-  EXPECT_NE(rep.warnings[0].find("all 8 initial grasps are unreachable"), std::string::npos);
-  const auto path = std::filesystem::temp_directory_path() / "graspflow_refine_unreachable.h5";
+  EXPECT_CONTAINS(rep.warnings[0], "all 8 initial grasps are unreachable");
+  const testing::TempDir dir;
+  const auto path = dir / "unreachable.h5";
   write_refine_file(path, rep);
   const h5::File f = h5::File::open_read(path);
   EXPECT_EQ(h5::attr_int(f.root(), "all_unreachable_initial"), 1);
-  EXPECT_NE(h5::attr_string(f.root(), "warnings").find("unreachable"), std::string::npos);
+  EXPECT_CONTAINS(h5::attr_string(f.root(), "warnings"), "unreachable");
   EXPECT_EQ(h5::read<std::uint8_t>(f.root(), "reachable_initial"), std::vector<std::uint8_t>(8, 0));
-  std::filesystem::remove(path);
   // A reachable placement: no warning.
   const RefineConfig ok;
   obs.X_OB = base_in_object(ok.execution);
@@ -596,10 +592,8 @@ TEST(RefineOutput, AllUnreachableBasePoseIsReportedInTheOutput) {
 }
 
 TEST(RefineOutput, FileHoldsTheResultAndIsAtomic) {
-  const auto dir = std::filesystem::temp_directory_path() / "graspflow_refine_test";
-  std::filesystem::create_directories(dir);
+  const testing::TempDir dir;
   const auto path = dir / "out.h5";
-  std::filesystem::remove(path);
   const std::vector<Pose> X(5, Pose::Identity());
   const std::vector<ClassifierPtr> cs{std::make_shared<Quadratic>(kA, kB)};
   RefineOptions o;
@@ -626,9 +620,8 @@ TEST(RefineOutput, FileHoldsTheResultAndIsAtomic) {
   const auto bad = dir / "bad.h5";
   EXPECT_THROW(write_refine_file(bad, rep), Error);
   EXPECT_FALSE(std::filesystem::exists(bad));
-  for (const auto& e : std::filesystem::directory_iterator(dir))
-    EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
-  std::filesystem::remove_all(dir);
+  for (const auto& e : std::filesystem::directory_iterator(dir.path()))
+    EXPECT_NOT_CONTAINS(e.path().string(), ".tmp.");
 }
 
 TEST(RefineConfigFile, ConfigsRefineYamlHoldsExactlyTheDefaults) {

@@ -25,6 +25,7 @@ using graspflow::testing::run_graspflow;
 using graspflow::testing::TempDir;
 using json = nlohmann::json;
 namespace fs = std::filesystem;
+using graspflow::testing::error_of;
 
 Agreement from_counts(std::uint64_t hh, std::uint64_t hd, std::uint64_t dh, std::uint64_t dd) {
   Agreement a;
@@ -83,15 +84,6 @@ void write_test_shard(const fs::path& path, const std::vector<Pose>& X_OG,
   write_shard(path, records, objects, {"", 1, 0, 1, 0}, 0);
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
 TEST(CompareStats, KappaAgreementAndFlipRatesByHand) {
   // n = 50: p_o = 35/50 = 0.7; p_A = 25/50, p_B = 30/50; p_e = 0.5*0.6 + 0.5*0.4 = 0.5;
   // kappa = (0.7 - 0.5) / (1 - 0.5) = 0.4.
@@ -143,7 +135,7 @@ TEST(CompareStats, KappaUndefinedWhenBothRatersConstant) {
   EXPECT_TRUE(j["overall"]["kappa"].is_null());
   EXPECT_DOUBLE_EQ(j["overall"]["agreement"].get<double>(), 1.0);
   const std::string text = format_compare_text(report);
-  EXPECT_NE(text.find("kappa n/a"), std::string::npos) << text;
+  EXPECT_CONTAINS(text, "kappa n/a");
 }
 
 TEST(CompareBins, EdgesAndBreakdowns) {
@@ -211,8 +203,8 @@ TEST(CompareRead, AcronymQualityGroupsAndFormats) {
   write_acronym(acronym, poses, {{"flex", {1, 0, 0}}, {"mujoco", {0, 1, 1}}}, Vec3(0, 0, 0.01));
 
   const std::string ambiguous = error_of([&] { read_labels(acronym); });
-  EXPECT_NE(ambiguous.find("acronym.h5"), std::string::npos) << ambiguous;
-  EXPECT_NE(ambiguous.find("flex, mujoco"), std::string::npos) << ambiguous;
+  EXPECT_CONTAINS(ambiguous, "acronym.h5");
+  EXPECT_CONTAINS(ambiguous, "flex, mujoco");
   const LabelSet mujoco = read_labels(acronym, {"mujoco", ""});
   EXPECT_EQ(mujoco.format, "acronym");
   EXPECT_EQ(mujoco.quality, "mujoco");
@@ -221,12 +213,12 @@ TEST(CompareRead, AcronymQualityGroupsAndFormats) {
   EXPECT_DOUBLE_EQ(mujoco.com_O->z(), 0.01);
   EXPECT_TRUE(mujoco.outcome.empty());
   const std::string missing = error_of([&] { read_labels(acronym, {"physx", ""}); });
-  EXPECT_NE(missing.find("grasps/qualities/physx/object_in_gripper"), std::string::npos) << missing;
+  EXPECT_CONTAINS(missing, "grasps/qualities/physx/object_in_gripper");
 
   const fs::path one = tmp / "one.h5";
   write_acronym(one, poses, {{"flex", {1, 0, 2}}}, Vec3::Zero());
   const std::string bad_value = error_of([&] { read_labels(one); });
-  EXPECT_NE(bad_value.find("row 2: 2 is not 0 or 1"), std::string::npos) << bad_value;
+  EXPECT_CONTAINS(bad_value, "row 2: 2 is not 0 or 1");
 
   // A float copy of the labels (0.0 / 1.0) reads the same.
   {
@@ -241,8 +233,7 @@ TEST(CompareRead, AcronymQualityGroupsAndFormats) {
   EXPECT_EQ(floats.held, (std::vector<std::int8_t>{0, 1, 0}));
   EXPECT_FALSE(floats.com_O.has_value());
 
-  EXPECT_NE(error_of([&] { read_labels(tmp / "nothere.h5"); }).find("does not exist"),
-            std::string::npos);
+  EXPECT_THROW_MESSAGE(read_labels(tmp / "nothere.h5"), "does not exist");
   {
     h5::File other = h5::File::create(tmp / "other.h5");
     const std::vector<double> x{1, 2};
@@ -250,9 +241,9 @@ TEST(CompareRead, AcronymQualityGroupsAndFormats) {
     other.close();
   }
   const std::string neither = error_of([&] { read_labels(tmp / "other.h5"); });
-  EXPECT_NE(neither.find("neither a graspflow shard"), std::string::npos) << neither;
+  EXPECT_CONTAINS(neither, "neither a graspflow shard");
   std::ofstream(tmp / "text.h5") << "not hdf5";
-  EXPECT_NE(error_of([&] { read_labels(tmp / "text.h5"); }).find("text.h5"), std::string::npos);
+  EXPECT_THROW_MESSAGE(read_labels(tmp / "text.h5"), "text.h5");
 }
 
 TEST(CompareRead, ShardObjectSelectionAndPoseMatching) {
@@ -266,16 +257,10 @@ TEST(CompareRead, ShardObjectSelectionAndPoseMatching) {
                    {Outcome::kHeld, Outcome::kCollision, Outcome::kDropped, Outcome::kHeld},
                    objects, {0, 1, 0, 1}, {1, 0, 0, 1});
   const std::string ambiguous = error_of([&] { read_labels(shard); });
-  EXPECT_NE(ambiguous.find("box_a, box_b"), std::string::npos) << ambiguous;
-  EXPECT_NE(ambiguous.find("--object"), std::string::npos) << ambiguous;
-  EXPECT_NE(error_of([&] {
-              read_labels(shard, {"", "mug"});
-            }).find("no grasps of object 'mug'"),
-            std::string::npos);
-  EXPECT_NE(error_of([&] {
-              read_labels(shard, {"flex", "box_a"});
-            }).find("no quality groups"),
-            std::string::npos);
+  EXPECT_CONTAINS(ambiguous, "box_a, box_b");
+  EXPECT_CONTAINS(ambiguous, "--object");
+  EXPECT_THROW_MESSAGE(read_labels(shard, {"", "mug"}), "no grasps of object 'mug'");
+  EXPECT_THROW_MESSAGE(read_labels(shard, {"flex", "box_a"}), "no quality groups");
   const LabelSet a = read_labels(shard, {"", "box_a"});
   EXPECT_EQ(a.object, "box_a");
   ASSERT_EQ(a.held.size(), 2u);
@@ -288,17 +273,16 @@ TEST(CompareRead, ShardObjectSelectionAndPoseMatching) {
 
   // Same count, different poses: the error names both files and the row.
   const std::string differ = error_of([&] { check_same_poses(a, b, 1e-6); });
-  EXPECT_NE(differ.find("row 0"), std::string::npos) << differ;
-  EXPECT_NE(differ.find("shard.h5 and"), std::string::npos) << differ;
+  EXPECT_CONTAINS(differ, "row 0");
+  EXPECT_CONTAINS(differ, "shard.h5 and");
   EXPECT_DOUBLE_EQ(check_same_poses(a, a, 0), 0.0);
   LabelSet shifted = a;
   shifted.X_OG[1].translation().x() += 5e-7;  // within the default tolerance
   EXPECT_NEAR(check_same_poses(a, shifted, 1e-6), 5e-7, 1e-12);
-  EXPECT_NE(error_of([&] { check_same_poses(a, shifted, 1e-7); }).find("row 1"), std::string::npos);
+  EXPECT_THROW_MESSAGE(check_same_poses(a, shifted, 1e-7), "row 1");
   LabelSet shorter = a;
   shorter.X_OG.pop_back();
-  EXPECT_NE(error_of([&] { check_same_poses(a, shorter, 1e-6); }).find("holds 2 grasps"),
-            std::string::npos);
+  EXPECT_THROW_MESSAGE(check_same_poses(a, shorter, 1e-6), "holds 2 grasps");
 }
 
 // Ten grasps with known bins: approach angles and pad-to-COM distances.
@@ -331,7 +315,7 @@ TEST(CompareCommand, ShardAgainstAcronymJsonAndErrors) {
                           &err, &out),
             0)
       << err;
-  EXPECT_NE(out.find("kappa 0.200"), std::string::npos) << out;
+  EXPECT_CONTAINS(out, "kappa 0.200");
   const json j = json::parse(read_bytes(tmp / "out.json"));
   EXPECT_EQ(j["schema"], "graspflow.compare");
   EXPECT_EQ(j["schema_version"], 1);
@@ -371,7 +355,7 @@ TEST(CompareCommand, ShardAgainstAcronymJsonAndErrors) {
   EXPECT_EQ(distance[2]["n"], 2);
   EXPECT_EQ(distance[3]["n"], 3);
   EXPECT_TRUE(distance[3]["hi"].is_null());
-  EXPECT_NE(j["by_com_distance"]["com_source"].get<std::string>().find("b.h5"), std::string::npos);
+  EXPECT_CONTAINS(j["by_com_distance"]["com_source"].get<std::string>(), "b.h5");
   EXPECT_NEAR(j["by_com_distance"]["com"][2].get<double>(), -0.004, 1e-15);
   // Rows 4 and 5 (distance 5 cm): A dropped both, B held row 4 only.
   EXPECT_NEAR(distance[2]["agreement"].get<double>(), 0.5, 1e-12);
@@ -387,11 +371,11 @@ TEST(CompareCommand, ShardAgainstAcronymJsonAndErrors) {
 
   // Two quality groups and no choice: exit 1, naming the file and the groups.
   EXPECT_EQ(run_graspflow("compare " + files, &err, &out), 1);
-  EXPECT_NE(err.find("b.h5"), std::string::npos) << err;
-  EXPECT_NE(err.find("flex, mujoco"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "b.h5");
+  EXPECT_CONTAINS(err, "flex, mujoco");
   // A constant B (flex, all dropped) against a varying A: kappa 0, not n/a.
   ASSERT_EQ(run_graspflow("compare " + files + " --quality-b flex", &err, &out), 0) << err;
-  EXPECT_NE(out.find("kappa 0.000"), std::string::npos) << out;
+  EXPECT_CONTAINS(out, "kappa 0.000");
 
   // A pose off by 1e-4 in row 7: exit 1 naming both files and the row; no JSON written.
   std::vector<Pose> moved = poses;
@@ -401,9 +385,9 @@ TEST(CompareCommand, ShardAgainstAcronymJsonAndErrors) {
                                       (tmp / "moved.h5").string(), (tmp / "bad.json").string()),
                           &err, &out),
             1);
-  EXPECT_NE(err.find("row 7"), std::string::npos) << err;
-  EXPECT_NE(err.find("a.h5"), std::string::npos) << err;
-  EXPECT_NE(err.find("moved.h5"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "row 7");
+  EXPECT_CONTAINS(err, "a.h5");
+  EXPECT_CONTAINS(err, "moved.h5");
   EXPECT_FALSE(fs::exists(tmp / "bad.json"));
   // ...and passes with a looser tolerance.
   EXPECT_EQ(run_graspflow(fmt::format("compare {} {} --pose-tolerance 1e-3",
@@ -417,12 +401,12 @@ TEST(CompareCommand, ShardAgainstAcronymJsonAndErrors) {
       run_graspflow("compare " + (tmp / "a.h5").string() + " " + (tmp / "missing.h5").string(),
                     &err, &out),
       1);
-  EXPECT_NE(err.find("missing.h5: file does not exist"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "missing.h5: file does not exist");
   // --help documents the options.
   ASSERT_EQ(run_graspflow("compare --help", &err, &out), 0);
   for (const char* option : {"--quality-a", "--quality-b", "--object", "--objects", "--com",
                              "--down-axis", "--pose-tolerance", "--json"})
-    EXPECT_NE(out.find(option), std::string::npos) << option;
+    EXPECT_CONTAINS(out, option);
 }
 
 TEST(CompareCommand, LabelPosesOutputAgainstItsAcronymInput) {
@@ -451,7 +435,7 @@ TEST(CompareCommand, LabelPosesOutputAgainstItsAcronymInput) {
   EXPECT_EQ(j["a"]["object"], "box_a");
   EXPECT_EQ(j["max_pose_difference"], 0.0);  // label --poses keeps the poses bit for bit
   // The COM comes from the object set (--objects wins over the file's), the box's centre.
-  EXPECT_NE(j["by_com_distance"]["com_source"].get<std::string>().find("box_a"), std::string::npos);
+  EXPECT_CONTAINS(j["by_com_distance"]["com_source"].get<std::string>(), "box_a");
   EXPECT_NEAR(j["by_com_distance"]["com"][0].get<double>(), 0.0, 1e-9);
   // The confusion matrix matches the labels read independently.
   const LabelSet labeled = read_labels(tmp / "labeled.h5");

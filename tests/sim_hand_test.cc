@@ -14,6 +14,7 @@
 #include "graspflow/sim/mesh.h"
 #include "graspflow/sim/primitives.h"
 #include "graspflow/sim/world.h"
+#include "test_support.h"
 
 namespace graspflow::sim {
 namespace {
@@ -252,12 +253,7 @@ TEST(PandaHand, PadContactDepthsMatchTheBruteForceSeparatingAxisTest) {
 TEST(PandaHand, ContactImpedanceOutsideMuJoCosRangeIsRefused) {
   WorldConfig config;
   config.physics.contact_solimp = {0.995, 1.5, 0.0005, 0.5, 2.0};
-  try {
-    const World world(distant_box(), config);
-    FAIL() << "a dmax of 1.5 was accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("contact_solimp"), std::string::npos) << e.what();
-  }
+  ASSERT_THROW_MESSAGE(const World world(distant_box(), config), "contact_solimp");  // dmax 1.5
 }
 
 TEST(PandaHand, FingersGoToTheCommandedWidthAndClose) {

@@ -16,11 +16,14 @@
 #include "graspflow/sim/grasp_io.h"
 #include "graspflow/sim/object_io.h"
 #include "graspflow/sim/primitives.h"
+#include "test_support.h"
 
 namespace graspflow::sim {
 namespace {
 
 namespace fs = std::filesystem;
+using graspflow::testing::read_bytes;
+using graspflow::testing::TempDir;
 
 std::vector<ObjectModel> small_set() {
   ObjectModel box = make_box_object("box_a", Vec3(0.05, 0.04, 0.06));
@@ -38,16 +41,6 @@ LabelConfig small_config() {
   return config;
 }
 
-fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("graspflow_" + name);
-  fs::remove_all(dir);
-  return dir;
-}
-
-std::string file_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
 void expect_same(const std::vector<GraspRecord>& a, const std::vector<GraspRecord>& b) {
   ASSERT_EQ(a.size(), b.size());
@@ -77,7 +70,8 @@ TEST(Labeling, SameSeedSameLabelsWhateverTheThreadCount) {
 }
 
 TEST(Labeling, ResumeAfterInterruptionEqualsAnUninterruptedRun) {
-  const fs::path whole = fresh_dir("resume_whole"), resumed = fresh_dir("resume_part");
+  const TempDir tmp;
+  const fs::path whole = tmp / "whole", resumed = tmp / "resumed";
   Labeler labeler(small_set(), small_config());
   const auto summary = label_dataset(labeler, {whole, 0, 1, false});
   EXPECT_EQ(summary.shard_count, 4);  // 72 grasps, 20 per shard
@@ -89,7 +83,7 @@ TEST(Labeling, ResumeAfterInterruptionEqualsAnUninterruptedRun) {
   EXPECT_EQ(second.shards_skipped, 2);
   EXPECT_EQ(second.shards_written, 2);
   for (int s = 0; s < 4; ++s)
-    EXPECT_EQ(file_bytes(shard_path(whole, s)), file_bytes(shard_path(resumed, s))) << s;
+    EXPECT_EQ(read_bytes(shard_path(whole, s)), read_bytes(shard_path(resumed, s))) << s;
   // Running again does nothing.
   EXPECT_EQ(label_dataset(labeler, {resumed, 0, 1, false}).shards_written, 0);
   const auto manifest = nlohmann::json::parse(std::ifstream(resumed / "manifest.json"));
@@ -97,22 +91,19 @@ TEST(Labeling, ResumeAfterInterruptionEqualsAnUninterruptedRun) {
 }
 
 TEST(Labeling, FolderOfAnotherDatasetIsRefused) {
-  const fs::path dir = fresh_dir("foreign");
+  const TempDir tmp;
+  const fs::path dir = tmp / "foreign";
   Labeler labeler(small_set(), small_config());
   label_dataset(labeler, {dir, 0, 1, false});
   LabelConfig other = small_config();
   other.seed = 12;
   Labeler different(small_set(), other);
-  try {
-    label_dataset(different, {dir, 0, 1, false});
-    FAIL() << "expected an error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("another dataset"), std::string::npos) << e.what();
-  }
+  ASSERT_THROW_MESSAGE(label_dataset(different, {dir, 0, 1, false}), "another dataset");
 }
 
 TEST(Labeling, ShardsAndAcronymExportReadBackInH5py) {
-  const fs::path dir = fresh_dir("h5py"), objects_dir = fresh_dir("h5py_objects");
+  const TempDir tmp;
+  const fs::path dir = tmp / "shards", objects_dir = tmp / "objects";
   std::vector<ObjectModel> objects = small_set();
   write_object_set(objects, objects_dir);
   objects = read_object_set(objects_dir);  // as a user's run would load them
@@ -139,7 +130,7 @@ TEST(Labeling, ShardsAndAcronymExportReadBackInH5py) {
                             .c_str()),
             0);
 
-  const fs::path acronym = fresh_dir("acronym");
+  const fs::path acronym = tmp / "acronym";
   const auto summary = export_acronym(dir, objects_dir, acronym);
   EXPECT_EQ(summary.files, 2u);
   EXPECT_EQ(summary.grasps, 72u);
@@ -154,8 +145,7 @@ TEST(Labeling, ShardsAndAcronymExportReadBackInH5py) {
 }
 
 TEST(Labeling, BadPosesAreRefusedWithTheRow) {
-  const fs::path dir = fresh_dir("bad_poses");
-  fs::create_directories(dir);
+  const TempDir dir;
   auto write_poses = [&](const std::string& name, const std::vector<double>& values) {
     h5::File file = h5::File::create(dir / name);
     h5::write<double>(file.root(), "transforms", values, {values.size() / 16, 4, 4});
@@ -172,15 +162,7 @@ TEST(Labeling, BadPosesAreRefusedWithTheRow) {
   write_poses("skewed.h5", skewed);
   for (const auto& [file, problem] : std::vector<std::pair<std::string, std::string>>{
            {"nan.h5", "NaN"}, {"skewed.h5", "not orthonormal"}}) {
-    try {
-      read_grasp_poses(dir / file);
-      FAIL() << file;
-    } catch (const Error& e) {
-      const std::string message = e.what();
-      EXPECT_NE(message.find(file), std::string::npos) << message;
-      EXPECT_NE(message.find("row 1"), std::string::npos) << message;
-      EXPECT_NE(message.find(problem), std::string::npos) << message;
-    }
+    ASSERT_THROW_MESSAGE(read_grasp_poses(dir / file), file, "row 1", problem);
   }
   EXPECT_THROW(read_grasp_poses(dir / "missing.h5"), Error);
   std::ofstream(dir / "garbage.h5") << "not hdf5";

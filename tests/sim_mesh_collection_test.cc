@@ -74,7 +74,7 @@ TEST(MeshRepair, AnOpenSheetIsNotTurnedIntoASolid) {
   const TriangleMesh before = half;
   const MeshRepairReport report = repair_mesh(half, {});
   EXPECT_FALSE(report.closed);
-  EXPECT_NE(report.summary().find("over the limit of 20 %"), std::string::npos) << report.summary();
+  EXPECT_CONTAINS(report.summary(), "over the limit of 20 %");
   EXPECT_EQ(half.triangles.size(), before.triangles.size());  // left as it was
 }
 
@@ -134,12 +134,7 @@ TEST(MeshTable, CsvAndJsonGiveTheSameRowsAndErrorsNameTheLineAndColumn) {
   }
   auto expect_error = [&](const std::string& text, const std::string& message) {
     write_text(dir / "bad.csv", text);
-    try {
-      read_mesh_table(dir / "bad.csv");
-      ADD_FAILURE() << "no error for: " << text;
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
-    }
+    EXPECT_THROW_MESSAGE(read_mesh_table(dir / "bad.csv"), message) << text;
   };
   expect_error("mesh,colour\na,red\n", "bad.csv:1: unknown column 'colour'");
   expect_error("mesh,scale\na,1\nb,-2\n", "bad.csv:3 column 'scale': must be a positive number");
@@ -215,7 +210,7 @@ TEST(MeshCollection, GoodAndBadMeshesEachEndWithAnOutcomeAndTheGoodOnesAreASet) 
   EXPECT_EQ(s.failed, 5u);
   for (const char* mesh : {"Mug/a.obj", "Mug/b.stl", "Mug/c.ply", "Box/d.obj"})
     EXPECT_EQ(record_of(s, mesh).outcome, "imported") << mesh << ": " << record_of(s, mesh).reason;
-  EXPECT_NE(record_of(s, "Mug/c.ply").repair.find("filled 1 hole(s)"), std::string::npos);
+  EXPECT_CONTAINS(record_of(s, "Mug/c.ply").repair, "filled 1 hole(s)");
   EXPECT_EQ(record_of(s, "bad/huge.obj").failure, "too_large");
   EXPECT_EQ(record_of(s, "bad/empty.obj").failure, "unreadable");
   EXPECT_EQ(record_of(s, "bad/points.ply").failure, "empty");
@@ -223,7 +218,7 @@ TEST(MeshCollection, GoodAndBadMeshesEachEndWithAnOutcomeAndTheGoodOnesAreASet) 
   EXPECT_EQ(record_of(s, "bad/OutOfMemory.off").failure, "out_of_memory");
   for (const auto& r : s.records)
     if (!r.imported()) {
-      EXPECT_NE(r.reason.find(r.mesh), std::string::npos) << r.reason;  // names the file
+      EXPECT_CONTAINS(r.reason, r.mesh);  // names the file
       EXPECT_FALSE(fs::exists(options.out_dir / (r.name + ".json")));
     }
 
@@ -249,10 +244,8 @@ TEST(MeshCollection, GoodAndBadMeshesEachEndWithAnOutcomeAndTheGoodOnesAreASet) 
   EXPECT_EQ(report["meshes"][0]["mesh"], "Box/d.obj");
   EXPECT_EQ(report["meshes"][0]["decomposition"]["parts"], 1);
   const std::string table = format_import_table(s);
-  EXPECT_NE(table.find("bad/OutOfMemory.off"), std::string::npos);
-  EXPECT_NE(table.find("9 meshes: 4 imported, 0 reused from an earlier run, 5 failed"),
-            std::string::npos)
-      << table;
+  EXPECT_CONTAINS(table, "bad/OutOfMemory.off");
+  EXPECT_CONTAINS(table, "9 meshes: 4 imported, 0 reused from an earlier run, 5 failed");
 
   // A rerun changes nothing and imports nothing.
   const std::string a_bytes = read_bytes(options.out_dir / "Mug_a.obj");
@@ -291,7 +284,7 @@ TEST(MeshCollection, AMeshOverItsTimeIsKilledAndNamedAndTheOthersGoOn) {
   const MeshCollectionSummary s = import_mesh_collection(options);
   for (const auto& r : s.records) {
     EXPECT_EQ(r.outcome, "timeout");
-    EXPECT_NE(r.reason.find("timed out after"), std::string::npos) << r.reason;
+    EXPECT_CONTAINS(r.reason, "timed out after");
   }
   EXPECT_FALSE(fs::exists(dir / "objects/index.json"));  // nothing imported: not a set
   EXPECT_TRUE(fs::exists(dir / "objects/import_report.json"));
@@ -322,10 +315,10 @@ TEST(MeshCollection, AKilledImportLeavesNoSetAndNoWorkersAndTheRerunFinishesIt) 
   std::string err, out;
   // At once: the killed run's workers died with it and hold no lock.
   ASSERT_EQ(run_graspflow(args, &err, &out), 0) << err;
-  EXPECT_NE(out.find("a_box.obj                                reused"), std::string::npos) << out;
+  EXPECT_CONTAINS(out, "a_box.obj                                reused");
   EXPECT_EQ(read_object_set(dir / "objects").size(), 4u);
   for (const auto& entry : fs::directory_iterator(dir / "objects"))
-    EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
+    EXPECT_NOT_CONTAINS(entry.path().filename().string(), ".tmp.");
 }
 
 TEST(MeshCollection, TheCommandExitsZeroWithWarningsOneWhenNothingImportsAndChecksItsInput) {
@@ -338,16 +331,16 @@ TEST(MeshCollection, TheCommandExitsZeroWithWarningsOneWhenNothingImportsAndChec
                           &err, &out),
             0)
       << err;
-  EXPECT_NE(err.find("warning: 1 of 2 meshes failed"), std::string::npos) << err;
-  EXPECT_NE(out.find("Cup/broken.obj"), std::string::npos) << out;
-  EXPECT_NE(out.find("object set: "), std::string::npos) << out;
+  EXPECT_CONTAINS(err, "warning: 1 of 2 meshes failed");
+  EXPECT_CONTAINS(out, "Cup/broken.obj");
+  EXPECT_CONTAINS(out, "object set: ");
 
   write_text(dir / "bad/x.stl", "solid x\nendsolid x\n");
   EXPECT_EQ(run_graspflow(fmt::format("objects --meshes {} --out {} -q", (dir / "bad").string(),
                                       (dir / "bad_out").string()),
                           &err),
             1);
-  EXPECT_NE(err.find("no mesh could be imported"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "no mesh could be imported");
 
   write_text(dir / "t.csv", "mesh,scale\nCup/a,zero\n");
   EXPECT_EQ(run_graspflow(
@@ -355,9 +348,7 @@ TEST(MeshCollection, TheCommandExitsZeroWithWarningsOneWhenNothingImportsAndChec
                             (dir / "t.csv").string(), (dir / "t_out").string()),
                 &err),
             1);
-  EXPECT_NE(err.find("t.csv:2 column 'scale': must be a positive number, got 'zero'"),
-            std::string::npos)
-      << err;
+  EXPECT_CONTAINS(err, "t.csv:2 column 'scale': must be a positive number, got 'zero'");
   EXPECT_FALSE(fs::exists(dir / "t_out"));  // nothing written for a bad table
 
   write_text(dir / "t2.csv", "mesh,scale\nCup/missing,1\n");
@@ -366,7 +357,7 @@ TEST(MeshCollection, TheCommandExitsZeroWithWarningsOneWhenNothingImportsAndChec
                             (dir / "t2.csv").string(), (dir / "t2_out").string()),
                 &err),
             1);
-  EXPECT_NE(err.find("t2.csv:2: mesh 'Cup/missing' is not under"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "t2.csv:2: mesh 'Cup/missing' is not under");
 
   // A folder that is neither empty nor an earlier import is refused.
   write_text(dir / "other/file.txt", "mine\n");
@@ -374,8 +365,7 @@ TEST(MeshCollection, TheCommandExitsZeroWithWarningsOneWhenNothingImportsAndChec
                                       (dir / "other").string()),
                           &err),
             1);
-  EXPECT_NE(err.find("is not the output of an earlier 'objects --meshes'"), std::string::npos)
-      << err;
+  EXPECT_CONTAINS(err, "is not the output of an earlier 'objects --meshes'");
 }
 
 }  // namespace

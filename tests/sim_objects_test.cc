@@ -428,17 +428,6 @@ TEST(ObjectFiles, RoundTripKeepsEverything) {
   EXPECT_EQ(load_object((dir / (objects[0].name + ".json")).string()).name, objects[0].name);
 }
 
-// Expects read_object to fail with a message containing each of `parts`.
-void expect_read_error(const fs::path& json, std::initializer_list<std::string> parts) {
-  try {
-    read_object(json);
-    ADD_FAILURE() << "no error reading " << json;
-  } catch (const Error& e) {
-    for (const auto& p : parts)
-      EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
-  }
-}
-
 TEST(ObjectFiles, ASmallerSetReplacesALargerOneCleanly) {
   TempDir dir;
   ObjectSetConfig config;
@@ -488,13 +477,7 @@ TEST(ObjectSets, AnExistingSetIsReplacedOnlyWhenAskedAndThenWhole) {
   write_object_set(small_set(7), dir);
   const auto seven = folder_contents(dir);
   const std::vector<ObjectModel> eight = small_set(8);
-  try {
-    write_object_set(eight, dir);
-    ADD_FAILURE() << "replaced a set without being asked";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("already holds an object set"), std::string::npos)
-        << e.what();
-  }
+  EXPECT_THROW_MESSAGE(write_object_set(eight, dir), "already holds an object set");
   EXPECT_EQ(folder_contents(dir), seven);
   // A set that fails half-way (an object without parts) leaves the old one as it was.
   std::vector<ObjectModel> broken = eight;
@@ -529,22 +512,10 @@ TEST(ObjectSets, ASetWhoseFilesDisagreeWithItsIndexIsRefused) {
     fs::copy_file(tmp / "eight" / ("box_001" + std::string(ext)),
                   tmp / "seven" / ("box_001" + std::string(ext)),
                   fs::copy_options::overwrite_existing);
-  try {
-    read_object_set(tmp / "seven");
-    ADD_FAILURE() << "a mixed set was read";
-  } catch (const Error& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("index.json"), std::string::npos) << what;
-    EXPECT_NE(what.find("].instance_seed' is "), std::string::npos) << what;
-    EXPECT_NE(what.find("box_001.json"), std::string::npos) << what;
-  }
+  EXPECT_THROW_MESSAGE(read_object_set(tmp / "seven"), "index.json", "].instance_seed' is ",
+                       "box_001.json");
   // So does one object of it read on its own (refine --object DIR/NAME).
-  try {
-    load_object((tmp / "seven" / "box_001").string());
-    ADD_FAILURE() << "an object disagreeing with its set's index was read";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("].instance_seed' is "), std::string::npos) << e.what();
-  }
+  EXPECT_THROW_MESSAGE(load_object((tmp / "seven" / "box_001").string()), "].instance_seed' is ");
   EXPECT_EQ(load_object((tmp / "seven" / "box_000").string()).name, "box_000");
   // The command line says the same and labels nothing.
   std::string err;
@@ -552,7 +523,7 @@ TEST(ObjectSets, ASetWhoseFilesDisagreeWithItsIndexIsRefused) {
                                       (tmp / "seven").string(), (tmp / "shards").string()),
                           &err),
             1);
-  EXPECT_NE(err.find("].instance_seed' is "), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "].instance_seed' is ");
   EXPECT_FALSE(fs::exists(tmp / "shards" / "shard-00000.h5"));
   // A category or split edited in one file only is refused too, naming the field.
   write_object_set(small_set(8), tmp / "edited");
@@ -560,17 +531,11 @@ TEST(ObjectSets, ASetWhoseFilesDisagreeWithItsIndexIsRefused) {
   const std::string split = edited[0].split, other = split == "train" ? "unseen" : "train";
   std::string json = read_bytes(tmp / "edited" / "mug_000.json");
   const std::string from = "\"split\": \"" + split + "\"";
-  ASSERT_NE(json.find(from), std::string::npos) << json;
+  ASSERT_CONTAINS(json, from);
   json.replace(json.find(from), from.size(), "\"split\": \"" + other + "\"");
   write_text(tmp / "edited" / "mug_000.json", json);
-  try {
-    read_object_set(tmp / "edited");
-    ADD_FAILURE() << "an edited set was read";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("field 'objects[0].split' is '" + split + "'"),
-              std::string::npos)
-        << e.what();
-  }
+  EXPECT_THROW_MESSAGE(read_object_set(tmp / "edited"),
+                       "field 'objects[0].split' is '" + split + "'");
 }
 
 TEST(ObjectFiles, MissingOrCorruptFilesAreClearErrors) {
@@ -584,22 +549,22 @@ TEST(ObjectFiles, MissingOrCorruptFilesAreClearErrors) {
     return s.replace(at, from.size(), to);
   };
 
-  expect_read_error(dir / "nothing.json", {"nothing.json", "cannot open"});
+  EXPECT_THROW_MESSAGE(read_object(dir / "nothing.json"), "nothing.json", "cannot open");
   write_text(json, "{ not json");
-  expect_read_error(json, {"mug_000.json", "not valid JSON"});
+  EXPECT_THROW_MESSAGE(read_object(json), "mug_000.json", "not valid JSON");
   write_text(json, replace(good_json, "\"format_version\": 1", "\"format_version\": 7"));
-  expect_read_error(json, {"mug_000.json", "format_version"});
+  EXPECT_THROW_MESSAGE(read_object(json), "mug_000.json", "format_version");
   write_text(json, replace(good_json, "\"friction\": 1.0,", ""));
-  expect_read_error(json, {"mug_000.json", "'friction' is missing"});
+  EXPECT_THROW_MESSAGE(read_object(json), "mug_000.json", "'friction' is missing");
   write_text(json, replace(good_json, "\"name\": \"wall_3\"", "\"name\": \"wall_99\""));
-  expect_read_error(json, {"mug_000.obj", "no mesh named 'wall_99'"});
+  EXPECT_THROW_MESSAGE(read_object(json), "mug_000.obj", "no mesh named 'wall_99'");
   write_text(json, replace(good_json, "\"mass_kg\": 0.0", "\"mass_kg\": 0.5"));
-  expect_read_error(json, {"mug_000.json", "mass.mass_kg", "mug_000.obj"});
+  EXPECT_THROW_MESSAGE(read_object(json), "mug_000.json", "mass.mass_kg", "mug_000.obj");
   write_text(json, good_json);
   fs::remove(obj);
-  expect_read_error(json, {"mug_000.obj", "does not exist"});
+  EXPECT_THROW_MESSAGE(read_object(json), "mug_000.obj", "does not exist");
   write_text(obj, good_obj.substr(0, good_obj.size() / 2));  // truncated
-  expect_read_error(json, {"mug_000.obj"});
+  EXPECT_THROW_MESSAGE(read_object(json), "mug_000.obj");
   write_text(obj, good_obj);
   EXPECT_EQ(read_object(json).name, "mug_000");
 }
@@ -757,8 +722,8 @@ TEST(MeshImport, ImportedIrregularCupWorksWithEveryObjectsCommand) {
                           &err, &out),
             0)
       << err;
-  EXPECT_NE(out.find("method decomposed"), std::string::npos) << out;
-  EXPECT_NE(out.find("max surface deviation"), std::string::npos) << out;
+  EXPECT_CONTAINS(out, "method decomposed");
+  EXPECT_CONTAINS(out, "max surface deviation");
   auto expect_runs = [&](const std::string& args, const fs::path& output) {
     SCOPED_TRACE(args);
     std::string e, o;
@@ -993,7 +958,7 @@ void expect_cli_failure(const TempDir& dir, const std::string& args,
   const fs::path out = dir / "out";
   const int status = run_cli(fmt::format("objects {} --out {}", args, out.string()), &err);
   EXPECT_EQ(status, 1) << args << ": " << err;
-  for (const auto& m : message) EXPECT_NE(err.find(m), std::string::npos) << args << ": " << err;
+  for (const auto& m : message) EXPECT_CONTAINS(err, m) << args;
   EXPECT_EQ(file_count(out), 0u) << args;
   fs::remove_all(out);
 }
@@ -1092,8 +1057,8 @@ TEST(BadInput, ReplacingASetNeedsForce) {
   ASSERT_EQ(run_cli(args, &err), 0) << err;
   const std::string index = read_bytes(dir / "set" / "index.json");
   EXPECT_EQ(run_cli(args + " --seed 8", &err), 1);
-  EXPECT_NE(err.find("already holds an object set"), std::string::npos) << err;
-  EXPECT_NE(err.find("--force"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "already holds an object set");
+  EXPECT_CONTAINS(err, "--force");
   EXPECT_EQ(read_bytes(dir / "set" / "index.json"), index);
   ASSERT_EQ(run_cli(args + " --seed 8 --force", &err), 0) << err;
   EXPECT_NE(read_bytes(dir / "set" / "index.json"), index);
@@ -1106,7 +1071,7 @@ TEST(BadInput, RefusesAForeignNonEmptyFolder) {
   write_text(dir / "notes.txt", "mine");
   std::string err;
   EXPECT_EQ(run_cli(fmt::format("objects --out {}", dir.path().string()), &err), 1);
-  EXPECT_NE(err.find("refusing"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "refusing");
   EXPECT_EQ(file_count(dir.path()), 1u);
 }
 

@@ -16,23 +16,18 @@
 #include "graspflow/sim/observation.h"
 #include "graspflow/sim/primitives.h"
 #include "graspflow/sim/render.h"
+#include "test_support.h"
 
 namespace graspflow::sim {
 namespace {
 
 namespace fs = std::filesystem;
+using graspflow::testing::TempDir;
 
 TEST(ObservationConfigFile, ShippedConfigEqualsTheDefaults) {
   const auto loaded =
       load_config<ObservationConfig>(fs::path(GRASPFLOW_SOURCE_DIR) / "configs/observation.yaml");
   EXPECT_EQ(config_to_yaml(loaded), config_to_yaml(ObservationConfig{}));
-}
-
-fs::path temp_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("graspflow_render_test_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
 }
 
 // Distance of p from the surface of the axis-aligned box of half extents h centred at 0.
@@ -170,7 +165,7 @@ TEST(Render, ARedObjectHasRedPixelsWhereTheProjectionSays) {
 }
 
 TEST(Render, PngsDecodeBack) {
-  const fs::path dir = temp_dir("png");
+  const TempDir dir;
   const ObjectModel box = make_box_object("box", Vec3(0.05, 0.05, 0.05));
   RenderSceneOptions scene;
   scene.max_width = 96;
@@ -191,13 +186,13 @@ TEST(Render, PngsDecodeBack) {
   const Image grid = tile_images(std::vector<Image>{image, image, image}, 2);
   EXPECT_EQ(grid.width, 192);
   EXPECT_EQ(grid.height, 128);
-  for (const auto& entry : fs::directory_iterator(dir))
+  for (const auto& entry : fs::directory_iterator(dir.path()))
     EXPECT_EQ(entry.path().filename(), "snap.png") << "temporary file left behind";
   EXPECT_THROW(read_png(dir / "missing.png"), Error);
 }
 
 TEST(Render, ObservationRoundTripsThroughItsFile) {
-  const fs::path dir = temp_dir("obs");
+  const TempDir dir;
   const ObjectModel box = make_box_object("box", Vec3(0.06, 0.05, 0.04));
   ObservationConfig config;
   config.width = 160;
@@ -225,21 +220,10 @@ TEST(Render, AnObjectTheCamerasCannotSeeIsAnError) {
   config.width = 64;
   config.height = 48;
   config.distance_m = 1000;  // beyond the far clip plane
-  try {
-    observe(box, config);
-    FAIL() << "expected an error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("no visible points"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("hidden_box"), std::string::npos) << e.what();
-  }
+  ASSERT_THROW_MESSAGE(observe(box, config), "no visible points", "hidden_box");
   config.distance_m = 0.5;
   config.views = 0;
-  try {
-    observe(box, config);
-    FAIL() << "expected an error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("views"), std::string::npos) << e.what();
-  }
+  ASSERT_THROW_MESSAGE(observe(box, config), "views");
 }
 
 TEST(Render, RendererRefusesAnotherThread) {
@@ -269,16 +253,16 @@ struct ToolRun {
   std::string output;
 };
 ToolRun run_tool(const std::string& args) {
-  const fs::path log = fs::temp_directory_path() / "graspflow_render_test_tool.log";
+  const TempDir tmp;
+  const fs::path log = tmp / "tool.log";
   const std::string command =
       std::string(GRASPFLOW_BIN) + " " + args + " > " + log.string() + " 2>&1";
   const int status = std::system(command.c_str());
-  std::ifstream in(log);
-  return {status, std::string(std::istreambuf_iterator<char>(in), {})};
+  return {status, testing::read_bytes(log)};
 }
 
 TEST(RenderTool, BadInputFailsClearlyWithoutPartialFiles) {
-  const fs::path dir = temp_dir("tool");
+  const TempDir dir;
   // Generated objects (their vertices are rounded to the object file's precision).
   ObjectModel box = generate_object("box", 0, 0);
   box.name = "box_a";
@@ -291,22 +275,22 @@ TEST(RenderTool, BadInputFailsClearlyWithoutPartialFiles) {
 
   ToolRun r = run_tool("observe " + objects + " --object nope --out " + out + "/c.h5");
   EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("nope"), std::string::npos) << r.output;
+  EXPECT_CONTAINS(r.output, "nope");
   r = run_tool("observe " + objects + " --object box_a --views 0 --out " + out + "/c.h5");
   EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("views"), std::string::npos) << r.output;
+  EXPECT_CONTAINS(r.output, "views");
   r = run_tool("observe " + objects + " --object box_a --width -5 --out " + out + "/c.h5");
   EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("width"), std::string::npos) << r.output;
+  EXPECT_CONTAINS(r.output, "width");
   r = run_tool("observe " + objects + " --object box_a --distance 1000 --out " + out + "/c.h5");
   EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("no visible points"), std::string::npos) << r.output;
+  EXPECT_CONTAINS(r.output, "no visible points");
   r = run_tool("observe " + objects + " --object box_a --out " + out + "/missing_dir/c.h5");
   EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("missing_dir"), std::string::npos) << r.output;
+  EXPECT_CONTAINS(r.output, "missing_dir");
   r = run_tool("render " + objects + " --object box_a --height 0 --out " + out + "/s.png");
   EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("height"), std::string::npos) << r.output;
+  EXPECT_CONTAINS(r.output, "height");
   r = run_tool("sample " + objects + " --object cyl_b -n 0 --out " + out + "/g.h5");
   EXPECT_NE(r.status, 0);
   EXPECT_TRUE(fs::is_empty(out)) << "a failed command left a file in " << out;

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -19,11 +20,15 @@
 #include "graspflow/sim/labeler.h"
 #include "graspflow/sim/object_generator.h"
 #include "graspflow/sim/shard_tools.h"
+#include "test_support.h"
 
 namespace graspflow::sim {
 namespace {
 
 namespace fs = std::filesystem;
+using graspflow::testing::error_of;
+using graspflow::testing::read_bytes;
+using graspflow::testing::TempDir;
 
 std::vector<ObjectModel> small_objects() {
   ObjectSetConfig config;
@@ -52,45 +57,25 @@ std::string host_name() {
   return host;
 }
 
-// The message of the Error `f` throws ("" if it throws none).
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
-std::string bytes_of(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
-
 class ShardToolsTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    root_ = fs::temp_directory_path() / fmt::format("graspflow-shard-tools-{}", ::getpid());
-    fs::remove_all(root_);
+    root_dir_ = std::make_unique<TempDir>();
+    root_ = root_dir_->path();
     label(root_ / "a", 1);
     label(root_ / "b", 2);
   }
-  static void TearDownTestSuite() { fs::remove_all(root_); }
+  static void TearDownTestSuite() { root_dir_.reset(); }
 
-  void SetUp() override {
-    dir_ = root_ / ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    fs::copy(root_ / "a", dir_ / "a");
-  }
+  void SetUp() override { fs::copy(root_ / "a", dir_ / "a"); }
 
   fs::path shard(int index) const { return shard_path(dir_ / "a", index); }
   // The bytes of shard `index` of the reference dataset.
-  static std::string reference(int index) { return bytes_of(shard_path(root_ / "a", index)); }
+  static std::string reference(int index) { return read_bytes(shard_path(root_ / "a", index)); }
 
-  static inline fs::path root_;
-  fs::path dir_;
+  static inline std::unique_ptr<TempDir> root_dir_;
+  static inline fs::path root_;  // two labeled datasets, a (seed 1) and b (seed 2)
+  TempDir dir_;                  // this test's copy of a
 };
 
 std::string bad_reason(const VerifyReport& report, const std::string& file) {
@@ -104,9 +89,9 @@ TEST_F(ShardToolsTest, CompleteDatasetVerifies) {
   EXPECT_TRUE(report.complete());
   EXPECT_EQ(report.good, (std::vector<std::int64_t>{0, 1, 2, 3}));
   EXPECT_EQ(report.grasps, 32);
-  const std::string manifest = bytes_of(dir_ / "a" / "manifest.json");
-  EXPECT_NE(manifest.find("\"verified\": true"), std::string::npos);
-  EXPECT_NE(manifest.find("shard-00003.h5"), std::string::npos);
+  const std::string manifest = read_bytes(dir_ / "a" / "manifest.json");
+  EXPECT_CONTAINS(manifest, "\"verified\": true");
+  EXPECT_CONTAINS(manifest, "shard-00003.h5");
 }
 
 TEST_F(ShardToolsTest, TruncatedShardIsNamedAndRelabeledByResume) {
@@ -114,11 +99,10 @@ TEST_F(ShardToolsTest, TruncatedShardIsNamedAndRelabeledByResume) {
   const VerifyReport report = verify_dataset(dir_ / "a", false);
   EXPECT_FALSE(report.complete());
   EXPECT_EQ(report.bad.size(), 1u);
-  EXPECT_NE(bad_reason(report, "shard-00001.h5").find("truncated"), std::string::npos)
-      << bad_reason(report, "shard-00001.h5");
+  EXPECT_CONTAINS(bad_reason(report, "shard-00001.h5"), "truncated");
   EXPECT_EQ(report.missing, std::vector<std::int64_t>{1});
   // The manifest lists the good shards, and the bad one apart.
-  const auto manifest = nlohmann::json::parse(bytes_of(dir_ / "a" / "manifest.json"));
+  const auto manifest = nlohmann::json::parse(read_bytes(dir_ / "a" / "manifest.json"));
   EXPECT_EQ(manifest["shards"].size(), 3u);
   for (const auto& entry : manifest["shards"]) EXPECT_NE(entry["file"], "shard-00001.h5");
   EXPECT_EQ(manifest["bad"][0]["file"], "shard-00001.h5");
@@ -127,7 +111,7 @@ TEST_F(ShardToolsTest, TruncatedShardIsNamedAndRelabeledByResume) {
   const LabelRunSummary summary = label(dir_ / "a", 1);
   EXPECT_EQ(summary.shards_written, 1);
   EXPECT_EQ(summary.shards_skipped, 3);
-  EXPECT_EQ(bytes_of(shard(1)), reference(1));
+  EXPECT_EQ(read_bytes(shard(1)), reference(1));
   EXPECT_TRUE(verify_dataset(dir_ / "a", false).complete());
 }
 
@@ -159,17 +143,17 @@ TEST_F(ShardToolsTest, FlippedByteIsCaughtByChecksumsAndRepaired) {
     file.seekp(static_cast<std::streamoff>(offset));
     file.write(&byte, 1);
   }
-  ASSERT_NE(bytes_of(shard(2)), reference(2));
+  ASSERT_NE(read_bytes(shard(2)), reference(2));
   // The plain reader sees the damage too (the checksums are checked on every read).
   EXPECT_THROW(read_shard(shard(2)), Error);
   const VerifyReport report = verify_dataset(dir_ / "a", true);
   const std::string reason = bad_reason(report, "shard-00002.h5");
-  EXPECT_NE(reason.find("transforms"), std::string::npos) << reason;
+  EXPECT_CONTAINS(reason, "transforms");
   EXPECT_EQ(report.removed, std::vector<std::string>{"shard-00002.h5"});
   EXPECT_FALSE(fs::exists(shard(2)));
 
   EXPECT_EQ(label(dir_ / "a", 1).shards_written, 1);
-  EXPECT_EQ(bytes_of(shard(2)), reference(2));
+  EXPECT_EQ(read_bytes(shard(2)), reference(2));
 }
 
 TEST_F(ShardToolsTest, ForeignMisplacedAndMissingShardsAreNamed) {
@@ -178,36 +162,29 @@ TEST_F(ShardToolsTest, ForeignMisplacedAndMissingShardsAreNamed) {
   fs::copy_file(shard(1), dir_ / "a" / "shard-000001.h5");
   fs::rename(shard(3), dir_ / "a" / "shard-00003.h5.tmp.123.0");
   const VerifyReport report = verify_dataset(dir_ / "a", false);
-  EXPECT_NE(bad_reason(report, "shard-00000.h5").find("config"), std::string::npos)
-      << bad_reason(report, "shard-00000.h5");
-  EXPECT_NE(bad_reason(report, "shard-00007.h5").find("outside"), std::string::npos);
-  EXPECT_NE(bad_reason(report, "shard-000001.h5").find("misnamed"), std::string::npos);
+  EXPECT_CONTAINS(bad_reason(report, "shard-00000.h5"), "config");
+  EXPECT_CONTAINS(bad_reason(report, "shard-00007.h5"), "outside");
+  EXPECT_CONTAINS(bad_reason(report, "shard-000001.h5"), "misnamed");
   EXPECT_EQ(report.missing, (std::vector<std::int64_t>{0, 3}));
   EXPECT_EQ(report.good, (std::vector<std::int64_t>{1, 2}));
 
   // A shard under the wrong index is caught by its attributes.
   fs::copy_file(shard(2), shard(3));
-  EXPECT_NE(bad_reason(verify_dataset(dir_ / "a", false), "shard-00003.h5").find("shard_index"),
-            std::string::npos);
+  EXPECT_CONTAINS(bad_reason(verify_dataset(dir_ / "a", false), "shard-00003.h5"), "shard_index");
 
   // Repair removes the bad files and the stale temporary, but never the shard of another
   // dataset: resume refuses to overwrite it, naming it, until it is moved away.
-  const std::string foreign_bytes = bytes_of(shard(0));
+  const std::string foreign_bytes = read_bytes(shard(0));
   const VerifyReport repaired = verify_dataset(dir_ / "a", true);
   EXPECT_EQ(repaired.foreign, std::vector<std::string>{"shard-00000.h5"});
   EXPECT_FALSE(fs::exists(dir_ / "a" / "shard-00003.h5.tmp.123.0"));
-  EXPECT_EQ(bytes_of(shard(0)), foreign_bytes);
-  try {
-    label(dir_ / "a", 1);
-    FAIL() << "resume overwrote a shard of another dataset";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("shard-00000.h5"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("another dataset"), std::string::npos) << e.what();
-  }
-  EXPECT_EQ(bytes_of(shard(0)), foreign_bytes);
+  EXPECT_EQ(read_bytes(shard(0)), foreign_bytes);
+  // Resume does not overwrite a shard of another dataset.
+  ASSERT_THROW_MESSAGE(label(dir_ / "a", 1), "shard-00000.h5", "another dataset");
+  EXPECT_EQ(read_bytes(shard(0)), foreign_bytes);
   fs::remove(shard(0));
   EXPECT_EQ(label(dir_ / "a", 1).shards_written, 2);
-  for (int s = 0; s < 4; ++s) EXPECT_EQ(bytes_of(shard(s)), reference(s)) << s;
+  for (int s = 0; s < 4; ++s) EXPECT_EQ(read_bytes(shard(s)), reference(s)) << s;
   EXPECT_TRUE(verify_dataset(dir_ / "a", false).complete());
 }
 
@@ -218,18 +195,13 @@ TEST_F(ShardToolsTest, VerifyRefusesAFolderWithoutDatasetJson) {
 
 TEST_F(ShardToolsTest, MergeRefusesMismatchedConfigsNamingTheShard) {
   fs::copy_file(shard_path(root_ / "b", 1), shard(1), fs::copy_options::overwrite_existing);
-  try {
-    merge_dataset(dir_ / "a", dir_ / "merged.h5", {});
-    FAIL() << "merge accepted a shard of another dataset";
-  } catch (const Error& e) {
-    const std::string message = e.what();
-    EXPECT_NE(message.find("shard-00001.h5"), std::string::npos) << message;
-    EXPECT_NE(message.find("different config"), std::string::npos) << message;
-    EXPECT_EQ(message.find("shard-00000.h5"), std::string::npos) << message;
-  }
+  const std::string message = error_of([&] { merge_dataset(dir_ / "a", dir_ / "merged.h5", {}); });
+  EXPECT_CONTAINS(message, "shard-00001.h5");
+  EXPECT_CONTAINS(message, "different config");
+  EXPECT_NOT_CONTAINS(message, "shard-00000.h5");
   EXPECT_FALSE(fs::exists(dir_ / "merged.h5"));
-  for (const auto& entry : fs::directory_iterator(dir_))
-    EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos);
+  for (const auto& entry : fs::directory_iterator(dir_.path()))
+    EXPECT_NOT_CONTAINS(entry.path().filename().string(), ".tmp.");
 }
 
 TEST_F(ShardToolsTest, MergeRefusesIncompleteFoldersAndExistingOutput) {
@@ -238,11 +210,11 @@ TEST_F(ShardToolsTest, MergeRefusesIncompleteFoldersAndExistingOutput) {
   EXPECT_FALSE(fs::exists(dir_ / "merged.h5"));
   label(dir_ / "a", 1);
   merge_dataset(dir_ / "a", dir_ / "merged.h5", {});
-  const std::string first = bytes_of(dir_ / "merged.h5");
+  const std::string first = read_bytes(dir_ / "merged.h5");
   EXPECT_THROW(merge_dataset(dir_ / "a", dir_ / "merged.h5", {.copy = true}), Error);
-  EXPECT_EQ(bytes_of(dir_ / "merged.h5"), first);
+  EXPECT_EQ(read_bytes(dir_ / "merged.h5"), first);
   merge_dataset(dir_ / "a", dir_ / "merged.h5", {.copy = true, .force = true});
-  EXPECT_NE(bytes_of(dir_ / "merged.h5"), first);
+  EXPECT_NE(read_bytes(dir_ / "merged.h5"), first);
 }
 
 void expect_same_records(const ShardContents& merged, const std::vector<ShardContents>& parts) {
@@ -312,22 +284,20 @@ TEST_F(ShardToolsTest, RunIntoAFolderInUseIsRefusedNamingHostAndPid) {
   const std::string pid = fmt::format("pid {}", ::getpid());
   for (std::uint64_t seed : {1, 2}) {  // the same config, and another one
     const std::string message = error_of([&] { label(dir, seed); });
-    EXPECT_NE(message.find("is in use by graspflow label (the other run)"), std::string::npos)
-        << message;
-    EXPECT_NE(message.find(pid), std::string::npos) << message;
-    EXPECT_NE(message.find("on host " + host_name()), std::string::npos) << message;
+    EXPECT_CONTAINS(message, "is in use by graspflow label (the other run)");
+    EXPECT_CONTAINS(message, pid);
+    EXPECT_CONTAINS(message, "on host " + host_name());
   }
   EXPECT_FALSE(fs::exists(shard(2)));  // nothing labeled
-  EXPECT_NE(error_of([&] { label(dir, 1, 0, 2); }).find("in use"), std::string::npos);
-  EXPECT_NE(error_of([&] { verify_dataset(dir, true); }).find("in use"), std::string::npos);
-  EXPECT_NE(error_of([&] { merge_dataset(dir, dir_ / "merged.h5", {}); }).find("in use"),
-            std::string::npos);
+  EXPECT_THROW_MESSAGE(label(dir, 1, 0, 2), "in use");
+  EXPECT_THROW_MESSAGE(verify_dataset(dir, true), "in use");
+  EXPECT_THROW_MESSAGE(merge_dataset(dir, dir_ / "merged.h5", {}), "in use");
   // A plain verify reads, and leaves manifest.json to the run.
-  const std::string manifest = bytes_of(dir / "manifest.json");
+  const std::string manifest = read_bytes(dir / "manifest.json");
   const VerifyReport report = verify_dataset(dir, false);
   EXPECT_EQ(report.missing, std::vector<std::int64_t>{2});
-  EXPECT_NE(report.manifest_problem.find("in use"), std::string::npos) << report.manifest_problem;
-  EXPECT_EQ(bytes_of(dir / "manifest.json"), manifest);
+  EXPECT_CONTAINS(report.manifest_problem, "in use");
+  EXPECT_EQ(read_bytes(dir / "manifest.json"), manifest);
 }
 
 TEST_F(ShardToolsTest, LockIsReleasedWithItsHolder) {
@@ -336,7 +306,7 @@ TEST_F(ShardToolsTest, LockIsReleasedWithItsHolder) {
   { const DatasetLock other = DatasetLock::whole_folder(dir, "graspflow label"); }
   EXPECT_EQ(dataset_folder_users(dir), "");
   EXPECT_EQ(label(dir, 1).shards_written, 1);
-  EXPECT_EQ(bytes_of(shard(2)), reference(2));
+  EXPECT_EQ(read_bytes(shard(2)), reference(2));
 }
 
 // Cluster tasks of one dataset share the folder; each locks only its own shards.
@@ -346,17 +316,13 @@ TEST_F(ShardToolsTest, ClusterTasksShareTheFolderButNotATask) {
   const DatasetLock task0 = DatasetLock::task(dir, 0, 2, "graspflow label task 0 (live)");
   const LabelRunSummary summary = label(dir, 1, 1, 2);  // beside the live task 0
   EXPECT_EQ(summary.shards_written, 2);
-  EXPECT_EQ(bytes_of(shard(1)), reference(1));
-  EXPECT_EQ(bytes_of(shard(3)), reference(3));
+  EXPECT_EQ(read_bytes(shard(1)), reference(1));
+  EXPECT_EQ(read_bytes(shard(3)), reference(3));
   const std::string twice = error_of([&] { label(dir, 1, 0, 2); });
-  EXPECT_NE(twice.find("task 0 of 2 is already running: graspflow label task 0 (live)"),
-            std::string::npos)
-      << twice;
-  EXPECT_NE(twice.find(fmt::format("pid {} on host {}", ::getpid(), host_name())),
-            std::string::npos)
-      << twice;
+  EXPECT_CONTAINS(twice, "task 0 of 2 is already running: graspflow label task 0 (live)");
+  EXPECT_CONTAINS(twice, fmt::format("pid {} on host {}", ::getpid(), host_name()));
   const std::string whole = error_of([&] { label(dir, 1); });
-  EXPECT_NE(whole.find("in use by graspflow label task 0 (live)"), std::string::npos) << whole;
+  EXPECT_CONTAINS(whole, "in use by graspflow label task 0 (live)");
   EXPECT_FALSE(fs::exists(shard(0)));
 }
 
@@ -378,7 +344,7 @@ TEST_F(ShardToolsTest, OverlappingTasksWaitForAShardAndDoNotLabelItTwice) {
   task.join();
   EXPECT_EQ(summary.shards_written, 1);  // shard 3 only
   EXPECT_EQ(summary.shards_skipped, 1);
-  EXPECT_EQ(bytes_of(shard(3)), reference(3));
+  EXPECT_EQ(read_bytes(shard(3)), reference(3));
   EXPECT_TRUE(verify_dataset(dir, false).complete());
 }
 
@@ -398,7 +364,7 @@ TEST_F(ShardToolsTest, RepairLeavesALiveTasksFilesAlone) {
     EXPECT_FALSE(fs::exists(dir / stale));
     ASSERT_EQ(report.live.size(), 1u);
     EXPECT_EQ(report.live[0].first, in_flight);
-    EXPECT_NE(report.live[0].second.find("graspflow label task 1 (live)"), std::string::npos);
+    EXPECT_CONTAINS(report.live[0].second, "graspflow label task 1 (live)");
     EXPECT_EQ(report.removed, std::vector<std::string>{stale});
   }
   // Once that run is gone, its leftovers are stale.
@@ -407,7 +373,7 @@ TEST_F(ShardToolsTest, RepairLeavesALiveTasksFilesAlone) {
 
 // Issue 14, item 2: every shard says which dataset it belongs to.
 TEST_F(ShardToolsTest, EveryShardCarriesTheDatasetIdentity) {
-  const std::string description = bytes_of(dir_ / "a" / "dataset.json");
+  const std::string description = read_bytes(dir_ / "a" / "dataset.json");
   for (int s = 0; s < 4; ++s) {
     const h5::File file = h5::File::open_read(shard(s));
     EXPECT_EQ(h5::attr_string(file.root(), "dataset_identity") + "\n", description) << s;
@@ -416,34 +382,32 @@ TEST_F(ShardToolsTest, EveryShardCarriesTheDatasetIdentity) {
 
 TEST_F(ShardToolsTest, LostDatasetJsonIsRebuiltOrAnotherConfigRefused) {
   const fs::path dir = dir_ / "a";
-  const std::string description = bytes_of(dir / "dataset.json");
+  const std::string description = read_bytes(dir / "dataset.json");
   fs::remove(dir / "dataset.json");
   // Another config: refused, naming a shard; nothing is overwritten.
   const std::string message = error_of([&] { label(dir, 2); });
-  EXPECT_NE(message.find("has no dataset.json and holds shards of another dataset"),
-            std::string::npos)
-      << message;
-  EXPECT_NE(message.find("shard-00000.h5"), std::string::npos) << message;
-  EXPECT_NE(message.find("different config"), std::string::npos) << message;
-  for (int s = 0; s < 4; ++s) EXPECT_EQ(bytes_of(shard(s)), reference(s)) << s;
+  EXPECT_CONTAINS(message, "has no dataset.json and holds shards of another dataset");
+  EXPECT_CONTAINS(message, "shard-00000.h5");
+  EXPECT_CONTAINS(message, "different config");
+  for (int s = 0; s < 4; ++s) EXPECT_EQ(read_bytes(shard(s)), reference(s)) << s;
   EXPECT_FALSE(fs::exists(dir / "dataset.json"));
   // The same config: dataset.json is back, nothing relabeled.
   const LabelRunSummary summary = label(dir, 1);
   EXPECT_EQ(summary.shards_written, 0);
-  EXPECT_EQ(bytes_of(dir / "dataset.json"), description);
+  EXPECT_EQ(read_bytes(dir / "dataset.json"), description);
   // verify --repair rebuilds it from the shards alone.
   fs::remove(dir / "dataset.json");
-  EXPECT_NE(error_of([&] { verify_dataset(dir, false); }).find("--repair"), std::string::npos);
+  EXPECT_THROW_MESSAGE(verify_dataset(dir, false), "--repair");
   const VerifyReport report = verify_dataset(dir, true);
   EXPECT_TRUE(report.rebuilt_description);
   EXPECT_TRUE(report.complete());
-  EXPECT_EQ(bytes_of(dir / "dataset.json"), description);
+  EXPECT_EQ(read_bytes(dir / "dataset.json"), description);
 }
 
 // Flips one byte of the first occurrence of `text` in the file that is not inside a JSON string
 // (the dataset_identity attribute quotes object names): the string table's copy.
 void flip_string_table_byte(const fs::path& file, const std::string& text) {
-  std::string bytes = bytes_of(file);
+  std::string bytes = read_bytes(file);
   std::size_t at = bytes.find(text);
   while (at != std::string::npos && at > 0 && bytes[at - 1] == '"') at = bytes.find(text, at + 1);
   ASSERT_NE(at, std::string::npos) << text;
@@ -460,14 +424,13 @@ TEST_F(ShardToolsTest, FlippedByteInAStringTableIsCaughtAndNotMerged) {
   ASSERT_NE(read_shard(shard(1)).object_names.at(0), name);  // the reader sees a wrong name
   const VerifyReport report = verify_dataset(dir_ / "a", false);
   const std::string reason = bad_reason(report, "shard-00001.h5");
-  EXPECT_NE(reason.find("dataset 'objects/name' differs from its stored digest"), std::string::npos)
-      << reason;
+  EXPECT_CONTAINS(reason, "dataset 'objects/name' differs from its stored digest");
   const std::string merge = error_of([&] { merge_dataset(dir_ / "a", dir_ / "merged.h5", {}); });
-  EXPECT_NE(merge.find("shard-00001.h5"), std::string::npos) << merge;
+  EXPECT_CONTAINS(merge, "shard-00001.h5");
   EXPECT_FALSE(fs::exists(dir_ / "merged.h5"));
   // Damage, not another dataset: resume relabels it.
   EXPECT_EQ(label(dir_ / "a", 1).shards_written, 1);
-  EXPECT_EQ(bytes_of(shard(1)), reference(1));
+  EXPECT_EQ(read_bytes(shard(1)), reference(1));
 }
 
 TEST_F(ShardToolsTest, RenamedDatasetAndChangedAttributeAreCaught) {
@@ -486,12 +449,9 @@ TEST_F(ShardToolsTest, RenamedDatasetAndChangedAttributeAreCaught) {
   }
   const VerifyReport report = verify_dataset(dir_ / "a", false);
   const std::string renamed = bad_reason(report, "shard-00001.h5");
-  EXPECT_NE(renamed.find("dataset 'objects/category' is missing and dataset 'objects/kind' is "
-                         "unexpected (renamed?)"),
-            std::string::npos)
-      << renamed;
+  EXPECT_CONTAINS(renamed, "dataset 'objects/category' is missing and dataset 'objects/kind' is " "unexpected (renamed?)");
   const std::string changed = bad_reason(report, "shard-00002.h5");
-  EXPECT_NE(changed.find("attribute 'source_names' differs"), std::string::npos) << changed;
+  EXPECT_CONTAINS(changed, "attribute 'source_names' differs");
   EXPECT_EQ(report.good, (std::vector<std::int64_t>{0, 3}));
   EXPECT_THROW(merge_dataset(dir_ / "a", dir_ / "merged.h5", {}), Error);
 }

@@ -153,9 +153,9 @@ TEST(LabelTrace, WritesTraceAndSheet) {
                           &err, &out),
             0)
       << err;
-  EXPECT_NE(out.find("trace 0: held;"), std::string::npos) << out;
-  EXPECT_NE(out.find("trace 3: "), std::string::npos) << out;
-  EXPECT_NE(out.find("max penetration"), std::string::npos) << out;
+  EXPECT_CONTAINS(out, "trace 0: held;");
+  EXPECT_CONTAINS(out, "trace 3: ");
+  EXPECT_CONTAINS(out, "max penetration");
   for (const char* name : {"trace-0.h5", "trace-0.png", "trace-3.h5", "trace-3.png"})
     EXPECT_TRUE(fs::exists(tmp / "traces" / name)) << name;
   const Image sheet = read_png(tmp / "traces" / "trace-0.png");
@@ -190,8 +190,8 @@ TEST(LabelTrace, IndexOutOfRangeIsOneClearError) {
                                       (tmp / "labels.h5").string()),
                           &err),
             1);
-  EXPECT_NE(err.find("pose index 99 is out of range"), std::string::npos) << err;
-  EXPECT_NE(err.find("holds 10 poses"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "pose index 99 is out of range");
+  EXPECT_CONTAINS(err, "holds 10 poses");
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << "one line: " << err;
   EXPECT_FALSE(fs::exists(tmp / "labels.h5"));
   // Traces are of given poses.
@@ -199,7 +199,7 @@ TEST(LabelTrace, IndexOutOfRangeIsOneClearError) {
                                       (tmp / "objects").string(), (tmp / "shards").string()),
                           &err),
             1);
-  EXPECT_NE(err.find("--trace: needs --poses FILE"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "--trace: needs --poses FILE");
   EXPECT_FALSE(fs::exists(tmp / "shards"));
 }
 

@@ -1,4 +1,5 @@
-// Helpers shared by the tests: temporary folders, whole-file reads, running the graspflow tool.
+// Helpers shared by the tests: text and error-message checks, temporary folders, whole-file
+// reads, running the graspflow tool.
 #pragma once
 
 #include <fmt/format.h>
@@ -6,36 +7,95 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <sstream>
 #include <string>
+#include <string_view>
 
-// Expects `statement` to throw a std::exception whose what() contains `substring`.
-#define EXPECT_THROW_MESSAGE(statement, substring)                                     \
-  do {                                                                                 \
-    try {                                                                              \
-      statement;                                                                       \
-      ADD_FAILURE() << "expected an exception from: " #statement;                      \
-    } catch (const std::exception& e_) {                                               \
-      EXPECT_NE(std::string(e_.what()).find(substring), std::string::npos)             \
-          << "message '" << e_.what() << "' does not contain '" << (substring) << "'"; \
-    }                                                                                  \
+#include "graspflow/core/error.h"
+
+namespace graspflow::testing {
+
+// The predicate-formatters behind EXPECT_CONTAINS and EXPECT_NOT_CONTAINS: on failure they
+// print both expressions and both values.
+inline ::testing::AssertionResult contains_format(const char* text_expr, const char* part_expr,
+                                                  std::string_view text, std::string_view part) {
+  if (text.find(part) != std::string_view::npos) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << text_expr << " does not contain " << part_expr
+                                       << "\n  text: \"" << text << "\"\n  part: \"" << part
+                                       << "\"";
+}
+inline ::testing::AssertionResult contains_format(const char* text_expr, const char* part_expr,
+                                                  std::string_view text, char part) {
+  return contains_format(text_expr, part_expr, text, std::string_view(&part, 1));
+}
+inline ::testing::AssertionResult not_contains_format(const char* text_expr,
+                                                      const char* part_expr,
+                                                      std::string_view text,
+                                                      std::string_view part) {
+  const std::size_t at = text.find(part);
+  if (at == std::string_view::npos) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << text_expr << " contains " << part_expr << " at offset "
+                                       << at << "\n  text: \"" << text << "\"\n  part: \"" << part
+                                       << "\"";
+}
+
+}  // namespace graspflow::testing
+
+// EXPECT_CONTAINS(text, part): `text` (anything a std::string_view is made from) contains
+// `part` (a string or a char). Takes `<< extra` context like any EXPECT_.
+#define EXPECT_CONTAINS(text, part) \
+  EXPECT_PRED_FORMAT2(::graspflow::testing::contains_format, text, part)
+#define ASSERT_CONTAINS(text, part) \
+  ASSERT_PRED_FORMAT2(::graspflow::testing::contains_format, text, part)
+// EXPECT_NOT_CONTAINS(text, part): `part` occurs nowhere in `text`.
+#define EXPECT_NOT_CONTAINS(text, part) \
+  EXPECT_PRED_FORMAT2(::graspflow::testing::not_contains_format, text, part)
+#define ASSERT_NOT_CONTAINS(text, part) \
+  ASSERT_PRED_FORMAT2(::graspflow::testing::not_contains_format, text, part)
+
+// EXPECT_THROW_MESSAGE(statement, part, ...): `statement` throws a graspflow::Error whose
+// message contains every `part` (strings). Another exception type is not caught: the test fails
+// with it. ASSERT_THROW_MESSAGE also ends the test when nothing is thrown or a part is missing.
+#define GRASPFLOW_THROW_MESSAGE_(statement, check, fail, ...)                  \
+  do {                                                                         \
+    bool thrown_ = false;                                                      \
+    try {                                                                      \
+      statement;                                                               \
+    } catch (const ::graspflow::Error& e_) {                                   \
+      thrown_ = true;                                                          \
+      for (const std::string& part_ : std::initializer_list<std::string>{__VA_ARGS__}) \
+        check(e_.what(), part_) << "from: " #statement;                        \
+    }                                                                          \
+    if (!thrown_) fail() << "expected a graspflow::Error from: " #statement;   \
   } while (false)
+#define EXPECT_THROW_MESSAGE(statement, ...) \
+  GRASPFLOW_THROW_MESSAGE_(statement, EXPECT_CONTAINS, ADD_FAILURE, __VA_ARGS__)
+#define ASSERT_THROW_MESSAGE(statement, ...) \
+  GRASPFLOW_THROW_MESSAGE_(statement, ASSERT_CONTAINS, FAIL, __VA_ARGS__)
 
 namespace graspflow::testing {
 
 namespace fs = std::filesystem;
 
-// A fresh temporary folder, removed at the end of the test.
+// A fresh temporary folder, removed with everything in it when the TempDir goes.
 class TempDir {
  public:
   TempDir() {
     std::string pattern = (fs::temp_directory_path() / "graspflow_test_XXXXXX").string();
-    path_ = ::mkdtemp(pattern.data());
+    if (::mkdtemp(pattern.data()) == nullptr)
+      throw std::runtime_error(fmt::format("mkdtemp {}: {}", pattern, std::strerror(errno)));
+    path_ = pattern;
   }
-  ~TempDir() { fs::remove_all(path_); }
+  ~TempDir() {
+    std::error_code ignored;
+    fs::remove_all(path_, ignored);
+  }
   TempDir(const TempDir&) = delete;
   TempDir& operator=(const TempDir&) = delete;
   const fs::path& path() const { return path_; }
@@ -44,6 +104,19 @@ class TempDir {
  private:
   fs::path path_;
 };
+
+// The message of the graspflow::Error `f` throws; "" if it throws none. For a message checked
+// several ways (EXPECT_NOT_CONTAINS, or one message kept for later); otherwise
+// EXPECT_THROW_MESSAGE says it in one line.
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const ::graspflow::Error& e) {
+    return e.what();
+  }
+  return "";
+}
 
 inline std::string read_bytes(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);

@@ -91,7 +91,7 @@ std::vector<double> check_in_pytorch(const fs::path& dir, const std::vector<Vec3
                  &output),
       0)
       << output;
-  EXPECT_NE(output.find("reproduces graspflow to 1e-05"), std::string::npos) << output;
+  EXPECT_CONTAINS(output, "reproduces graspflow to 1e-05");
   std::printf("%s", output.c_str());  // the differences measured, for the log
   // The logits are not all alike (a constant would match trivially).
   EXPECT_GT(*std::max_element(logits.begin(), logits.end()) -
@@ -212,7 +212,7 @@ TEST_F(PyTorchModels, RunInGraspflowSampleAndRefine) {
                 &err, &out),
             0)
       << err;
-  EXPECT_NE(out.find("refine: 24 grasps"), std::string::npos) << out;
+  EXPECT_CONTAINS(out, "refine: 24 grasps");
   const std::vector<Pose> refined = read_grasps(path("refined.h5"));
   ASSERT_EQ(refined.size(), 24u);
   double moved = 0;
@@ -275,23 +275,11 @@ TEST_F(PyTorchModels, ModelsBreakingTheContractAreRefusedNamingFileAndAttribute)
                        &output),
             0)
       << output;
-  auto refused = [](const std::function<void()>& load) {
-    try {
-      load();
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string("not refused");
-  };
-  const std::string version = refused([] { StabilityModel::load(path("version2.pt")); });
-  EXPECT_NE(version.find(path("version2.pt")), std::string::npos) << version;
-  EXPECT_NE(version.find("contract_version 2"), std::string::npos) << version;
-  const std::string kind = refused([] { VaeModel::load(path("no_kind.pt")); });
-  EXPECT_NE(kind.find(path("no_kind.pt")), std::string::npos) << kind;
-  EXPECT_NE(kind.find("'kind'"), std::string::npos) << kind;
-  const std::string vae = refused([] { VaeModel::load(path("stability.pt")); });
-  EXPECT_NE(vae.find("kind is 'graspflow.stability', expected 'graspflow.vae'"), std::string::npos)
-      << vae;
+  EXPECT_THROW_MESSAGE(StabilityModel::load(path("version2.pt")), path("version2.pt"),
+                       "contract_version 2");
+  EXPECT_THROW_MESSAGE(VaeModel::load(path("no_kind.pt")), path("no_kind.pt"), "'kind'");
+  EXPECT_THROW_MESSAGE(VaeModel::load(path("stability.pt")),
+                       "kind is 'graspflow.stability', expected 'graspflow.vae'");
   // And from the command line, before any output.
   std::string err;
   EXPECT_EQ(testing::run_graspflow(fmt::format("sample --sampler vae --model {} --objects {} "
@@ -299,8 +287,8 @@ TEST_F(PyTorchModels, ModelsBreakingTheContractAreRefusedNamingFileAndAttribute)
                                                path("no_kind.pt"), path("objs"), path("bad.h5")),
                                    &err),
             1);
-  EXPECT_NE(err.find(path("no_kind.pt")), std::string::npos) << err;
-  EXPECT_NE(err.find("'kind'"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, path("no_kind.pt"));
+  EXPECT_CONTAINS(err, "'kind'");
   EXPECT_FALSE(fs::exists(path("bad.h5")));
 }
 
