@@ -15,6 +15,7 @@
 #include "graspflow/sim/object_generator.h"
 #include "graspflow/sim/primitives.h"
 #include "graspflow/sim/shake_test.h"
+#include "sim_fixture.h"
 
 namespace graspflow::sim {
 namespace {
@@ -53,13 +54,10 @@ struct Trial {
 };
 
 Trial label(const ObjectModel& object, const Pose& X_OG) {
-  const World world(object, WorldConfig{});
-  const GraspChecker checker(world);
-  const ShakeTest test(ShakeConfig{});
-  WorldData data(world);
+  GraspSim sim(object);
   PenetrationProbe probe;
   Trial trial;
-  trial.result = label_grasp(checker, test, data, X_OG, &probe);
+  trial.result = sim.label(X_OG, &probe);
   trial.max_penetration_m = probe.max_penetration_m;
   return trial;
 }
@@ -209,18 +207,15 @@ TEST(PhysicsAcceptance, TopDownAntipodalGraspsOnLightBuiltInMugsHold) {
   for (int instance = 0; instance < 3; ++instance) {
     ObjectModel mug = generate_object("mug", instance, 1);
     set_object_mass(mug, 0.013);
-    const World world(mug, WorldConfig{});
-    const GraspChecker checker(world);
-    const ShakeTest test(ShakeConfig{});
-    WorldData data(world);
+    GraspSim sim(mug);
     const CandidateGenerator generator(mug, antipodal);
     int taken = 0;
     for (std::uint64_t i = 0; taken < 20 && i < 2000; ++i) {
       const Pose X_OG = generator.candidate(11, instance, i).X_OG;
       if (X_OG.linear().col(2).dot(-Vec3::UnitZ()) < std::cos(kPi / 3)) continue;
-      if (checker.check(X_OG) != GeometricVerdict::kClear) continue;
+      if (sim.checker.check(X_OG) != GeometricVerdict::kClear) continue;
       PenetrationProbe probe;
-      const TrialResult result = test.run(data, X_OG, &probe);
+      const TrialResult result = sim.test.run(sim.data, X_OG, &probe);
       ++taken;
       held += result.held();
       crossed += result.final_width_m <= 0;

@@ -6,60 +6,43 @@
 #include "graspflow/sim/grasp_frame.h"
 #include "graspflow/sim/primitives.h"
 #include "graspflow/sim/shake_test.h"
+#include "sim_fixture.h"
 
 namespace graspflow::sim {
 namespace {
 
 namespace gf = grasp_frame;
 
-// A grasp whose pad centre (TCP) sits at `tcp_O`, approaching along -z_O from above.
-Pose top_down_grasp(const Vec3& tcp_O) {
-  Pose X_OG = Pose::Identity();
-  X_OG.linear() = Eigen::AngleAxisd(std::numbers::pi, Vec3::UnitX()).toRotationMatrix();
-  X_OG.translation() = tcp_O - gf::kTcpZ * X_OG.linear().col(2);
-  return X_OG;
-}
-
-struct Labeler {
-  explicit Labeler(const ObjectModel& object, ShakeConfig shake = {})
-      : world(object, WorldConfig{}), checker(world), test(shake), data(world) {}
-  TrialResult label(const Pose& X_OG) { return label_grasp(checker, test, data, X_OG); }
-  World world;
-  GraspChecker checker;
-  ShakeTest test;
-  WorldData data;
-};
-
 TEST(ShakeTest, BoxCentredBetweenTheFingersIsHeld) {
-  Labeler labeler(make_box_object("box", Vec3(0.05, 0.05, 0.05)));
-  const TrialResult result = labeler.label(top_down_grasp(Vec3::Zero()));
+  GraspSim sim(make_box_object("box", Vec3(0.05, 0.05, 0.05)));
+  const TrialResult result = sim.label(top_down_grasp(Vec3::Zero()));
   EXPECT_EQ(result.outcome, Outcome::kHeld) << outcome_name(result.outcome);
   EXPECT_LT(result.shaking_linear_m, 0.005);
   // The pads stop on the faces: the final width is the box's within a millimetre.
   EXPECT_NEAR(result.final_width_m, 0.05, 1e-3);
   EXPECT_GT(result.steps, 100);
-  EXPECT_NEAR(result.sim_time_s, result.steps * labeler.world.model()->opt.timestep, 1e-9);
+  EXPECT_NEAR(result.sim_time_s, result.steps * sim.world.model()->opt.timestep, 1e-9);
 }
 
 TEST(ShakeTest, PoseInEmptySpaceIsEmpty) {
-  Labeler labeler(make_box_object("box", Vec3(0.05, 0.05, 0.05)));
-  const TrialResult result = labeler.label(top_down_grasp(Vec3(0.3, 0, 0)));
+  GraspSim sim(make_box_object("box", Vec3(0.05, 0.05, 0.05)));
+  const TrialResult result = sim.label(top_down_grasp(Vec3(0.3, 0, 0)));
   EXPECT_EQ(result.outcome, Outcome::kEmpty) << outcome_name(result.outcome);
   EXPECT_EQ(result.steps, 0);
 }
 
 TEST(ShakeTest, PoseThroughTheObjectIsCollision) {
   // A box wider than the hand opens: the fingers land inside it.
-  Labeler labeler(make_box_object("wide_box", Vec3(0.12, 0.05, 0.05)));
-  const TrialResult result = labeler.label(top_down_grasp(Vec3::Zero()));
+  GraspSim sim(make_box_object("wide_box", Vec3(0.12, 0.05, 0.05)));
+  const TrialResult result = sim.label(top_down_grasp(Vec3::Zero()));
   EXPECT_EQ(result.outcome, Outcome::kCollision) << outcome_name(result.outcome);
 }
 
 TEST(ShakeTest, HandSwallowedByALargeObjectIsCollision) {
   // The whole hand lies inside a 1 m box: no surface touches it, the solid does.
-  Labeler labeler(make_box_object("huge_box", Vec3(1.0, 1.0, 1.0)));
-  EXPECT_TRUE(labeler.checker.hand_collides(top_down_grasp(Vec3::Zero())));
-  EXPECT_EQ(labeler.label(top_down_grasp(Vec3::Zero())).outcome, Outcome::kCollision);
+  GraspSim sim(make_box_object("huge_box", Vec3(1.0, 1.0, 1.0)));
+  EXPECT_TRUE(sim.checker.hand_collides(top_down_grasp(Vec3::Zero())));
+  EXPECT_EQ(sim.label(top_down_grasp(Vec3::Zero())).outcome, Outcome::kCollision);
 }
 
 TEST(ShakeTest, RodHeldAtItsTipSlipsAsCoulombTorsionPredicts) {
@@ -72,7 +55,7 @@ TEST(ShakeTest, RodHeldAtItsTipSlipsAsCoulombTorsionPredicts) {
   // was.
   const double length = 0.4;
   ObjectModel rod = make_box_object("rod", Vec3(0.03, 0.03, length), 600.0, 0.5);
-  Labeler labeler(rod);
+  GraspSim sim(rod);
   // Approach along +x_O, fingers closing along y_O across the rod.
   auto side_grasp = [](double z) {
     Pose X_OG = Pose::Identity();
@@ -83,22 +66,22 @@ TEST(ShakeTest, RodHeldAtItsTipSlipsAsCoulombTorsionPredicts) {
     return X_OG;
   };
   const double degree = std::numbers::pi / 180;
-  const TrialResult tip = labeler.label(side_grasp(length / 2 - 0.05));
+  const TrialResult tip = sim.label(side_grasp(length / 2 - 0.05));
   EXPECT_EQ(tip.outcome, Outcome::kHeld) << outcome_name(tip.outcome);
   EXPECT_GT(tip.shaking_angular_rad, 1.0 * degree) << "torsional friction cannot hold it still";
   EXPECT_LT(tip.shaking_angular_rad, 11.0 * degree) << "it slips no further than the lag";
-  const TrialResult middle = labeler.label(side_grasp(0.0));
+  const TrialResult middle = sim.label(side_grasp(0.0));
   EXPECT_EQ(middle.outcome, Outcome::kHeld) << outcome_name(middle.outcome);
   EXPECT_LT(middle.shaking_angular_rad, 0.5 * degree);
   EXPECT_LT(middle.shaking_linear_m, 0.005);
 }
 
 TEST(ShakeTest, SameGraspSameResult) {
-  Labeler labeler(make_cylinder_object("can", 0.03, 0.1));
+  GraspSim sim(make_cylinder_object("can", 0.03, 0.1));
   const Pose X_OG = top_down_grasp(Vec3(0.005, 0.002, 0.03));
-  const TrialResult a = labeler.label(X_OG);
-  labeler.label(top_down_grasp(Vec3(0.01, 0, 0)));  // state from another trial must not leak
-  const TrialResult b = labeler.label(X_OG);
+  const TrialResult a = sim.label(X_OG);
+  sim.label(top_down_grasp(Vec3(0.01, 0, 0)));  // state from another trial must not leak
+  const TrialResult b = sim.label(X_OG);
   EXPECT_EQ(a.outcome, b.outcome);
   EXPECT_EQ(a.steps, b.steps);
   EXPECT_EQ(a.shaking_linear_m, b.shaking_linear_m);

@@ -14,6 +14,7 @@
 #include "graspflow/sim/primitives.h"
 #include "graspflow/sim/trace_sheet.h"
 #include "graspflow/sim/trial_trace.h"
+#include "sim_fixture.h"
 #include "test_support.h"
 
 namespace graspflow::sim {
@@ -23,25 +24,13 @@ using graspflow::testing::run_graspflow;
 using graspflow::testing::TempDir;
 namespace fs = std::filesystem;
 
-// A grasp whose pad centre (TCP) sits at `tcp_O`, approaching along -z_O from above.
-Pose top_down_grasp(const Vec3& tcp_O) {
-  Pose X_OG = Pose::Identity();
-  X_OG.linear() = Eigen::AngleAxisd(std::numbers::pi, Vec3::UnitX()).toRotationMatrix();
-  X_OG.translation() = tcp_O - grasp_frame::kTcpZ * X_OG.linear().col(2);
-  return X_OG;
-}
-
+// A box held top-down, traced.
 struct TracedBox {
-  TracedBox() : world(box, WorldConfig{}), checker(world), test(ShakeConfig{}), data(world) {
-    result = label_grasp(checker, test, data, X_OG, &recorder);
-  }
+  TracedBox() { result = sim.label(X_OG, &recorder); }
   // Not a cube: a 50 mm cube turns about the closing axis under pitch and is dropped.
   ObjectModel box = make_box_object("box", Vec3(0.05, 0.04, 0.06));
   Pose X_OG = top_down_grasp(Vec3::Zero());
-  World world;
-  GraspChecker checker;
-  ShakeTest test;
-  WorldData data;
+  GraspSim sim{box};
   TrialRecorder recorder;
   TrialResult result;
 };
@@ -63,7 +52,7 @@ TEST(TrialTrace, RecordsABoxHeldBetweenThePads) {
   // At the end of closing both pads squeeze with the grip force.
   const int closed = trace.last_step_of(TrialPhase::kClosing);
   ASSERT_GE(closed, 0);
-  const double grip = run.world.config().hand.grip_force_n;
+  const double grip = run.sim.world.config().hand.grip_force_n;
   for (int pad = 0; pad < 2; ++pad)
     EXPECT_NEAR(trace.pad_normal_force_n[static_cast<std::size_t>(closed)][pad], grip, 0.05 * grip)
         << "pad " << pad;
@@ -95,7 +84,7 @@ TEST(TrialTrace, FileAndContactSheet) {
   meta.object_name = "box";
   meta.result = run.result;
   meta.X_OG = run.X_OG;
-  meta.motions = run.test.config().motions;
+  meta.motions = run.sim.test.config().motions;
   meta.config_yaml = "seed: 1\n";
   write_trial_trace(tmp / "trace.h5", trace, meta);
   {
