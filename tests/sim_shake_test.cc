@@ -3,7 +3,9 @@
 
 #include <numbers>
 
+#include "graspflow/core/child_process.h"
 #include "graspflow/sim/grasp_frame.h"
+#include "graspflow/sim/labeler.h"
 #include "graspflow/sim/primitives.h"
 #include "graspflow/sim/shake_test.h"
 #include "sim_fixture.h"
@@ -86,6 +88,48 @@ TEST(ShakeTest, SameGraspSameResult) {
   EXPECT_EQ(a.steps, b.steps);
   EXPECT_EQ(a.shaking_linear_m, b.shaking_linear_m);
   EXPECT_EQ(a.final_width_m, b.final_width_m);
+}
+
+TEST(ShakeTest, PhysicsThatBlowsUpIsSimUnstableNeitherACrashNorAHold) {
+  // A finger servo of 1e12 N/m, with the force limit to match, on the drive's 0.2 kg at the
+  // default 2 ms step: explicit integration of it is stable only below dt = 2 sqrt(m / k) =
+  // 0.9 us, so the first steps blow up (MuJoCo flags a bad acceleration and resets its state).
+  const ObjectModel box = make_box_object("box", Vec3(0.05, 0.05, 0.05));
+  const Pose X_OG = top_down_grasp(Vec3::Zero());
+  WorldConfig stiff;
+  stiff.hand.finger_gain_n_per_m = 1e12;
+  stiff.hand.grip_force_n = 1e12;
+  // First in a child process: MuJoCo's reset also resets the time, so a trial whose trouble went
+  // unnoticed would close forever; the child's time limit turns that into a failure.
+  ChildOutcome child;
+  run_in_child_processes(
+      1, 1, 20.0, 0,
+      [&](std::size_t) { return static_cast<int>(GraspSim(box, stiff).label(X_OG).outcome); },
+      [&](std::size_t, const ChildOutcome& o) { child = o; });
+  ASSERT_EQ(child.kind, ChildOutcome::Kind::exited) << describe(child, 20.0);
+  ASSERT_EQ(child.exit_code, static_cast<int>(Outcome::kSimUnstable))
+      << outcome_name(static_cast<Outcome>(child.exit_code));
+  // The same trial here (it ends): stopped at the trouble, a few steps in, and not held.
+  GraspSim sim(box, stiff);
+  const TrialResult result = sim.label(X_OG);
+  EXPECT_EQ(result.outcome, Outcome::kSimUnstable) << outcome_name(result.outcome);
+  EXPECT_STREQ(outcome_name(result.outcome), "sim_unstable");  // the name shards store
+  EXPECT_FALSE(result.held());
+  EXPECT_GT(result.steps, 0);
+  EXPECT_LT(result.steps, 10);
+  // With the default hand the same grasp of the same box is held: the servo is the cause.
+  EXPECT_EQ(GraspSim(box).label(X_OG).outcome, Outcome::kHeld);
+  // A dataset labeled with that hand records its trials so, none as held.
+  LabelConfig config;
+  config.world = stiff;
+  config.grasps_per_object = 24;
+  Labeler labeler({box}, config);
+  int unstable = 0;
+  for (const GraspRecord& r : labeler.label_range(0, labeler.total_grasps())) {
+    EXPECT_FALSE(r.result.held()) << r.grasp_index;
+    unstable += r.result.outcome == Outcome::kSimUnstable;
+  }
+  EXPECT_GT(unstable, 0);
 }
 
 }  // namespace
