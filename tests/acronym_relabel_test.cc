@@ -14,10 +14,10 @@
 #include <set>
 
 #include "graspflow/core/h5.h"
+#include "graspflow/core/hash.h"
 #include "graspflow/sim/dataset_lock.h"
 #include "graspflow/sim/grasp_frame.h"
 #include "graspflow/sim/grasp_io.h"
-#include "graspflow/core/hash.h"
 #include "graspflow/sim/label_compare.h"
 #include "graspflow/sim/mesh_import.h"
 #include "graspflow/sim/object_io.h"
@@ -301,7 +301,8 @@ TEST(AcronymRelabel, KeepsTheInputAddsMujocoLabelsAsLabelPosesAndReportsBadFiles
       << err;
   rerun = read_json(out / "relabel_report.json");
   EXPECT_EQ(rerun["totals"]["relabeled"], 2);
-  EXPECT_CONTAINS(file_entry(rerun, fx.box.file)["reason"].get<std::string>(), "another label config");
+  EXPECT_CONTAINS(file_entry(rerun, fx.box.file)["reason"].get<std::string>(),
+                  "another label config");
 
   // compare --acronym: per file and pooled, the pooled counts the sum of the files'.
   ASSERT_EQ(run_graspflow(fmt::format("compare --acronym {} --json {}", out.string(),
@@ -470,7 +471,9 @@ TEST(AcronymRelabel, AnExistingMujocoGroupIsRefusedUnlessReplaced) {
                   fx.meshes.string(), (tmp / "second").string());
   EXPECT_EQ(run_graspflow(args, &err), 1);
   const json refused = read_json(tmp / "second" / "relabel_report.json");
-  EXPECT_CONTAINS(refused["files"][0]["reason"].get<std::string>(), "already has a grasps/qualities/mujoco group; give --replace-quality") << refused.dump(1);
+  EXPECT_CONTAINS(refused["files"][0]["reason"].get<std::string>(),
+                  "already has a grasps/qualities/mujoco group; give --replace-quality")
+      << refused.dump(1);
   EXPECT_FALSE(fs::exists(tmp / "second" / fx.box.file));
   ASSERT_EQ(run_graspflow(args + " --replace-quality", &err), 0) << err;
   // The same labels again, the flex group and the rest untouched.
@@ -484,7 +487,8 @@ TEST(AcronymRelabel, AnExistingMujocoGroupIsRefusedUnlessReplaced) {
   const std::string foreign = read_bytes(tmp / "third" / fx.box.file);
   ASSERT_EQ(run_graspflow(fx.args(tmp / "third"), &err), 0) << err;
   const json third = read_json(tmp / "third" / "relabel_report.json");
-  EXPECT_CONTAINS(file_entry(third, fx.box.file)["reason"].get<std::string>(), "was not written by graspflow label --acronym; refusing to overwrite it");
+  EXPECT_CONTAINS(file_entry(third, fx.box.file)["reason"].get<std::string>(),
+                  "was not written by graspflow label --acronym; refusing to overwrite it");
   EXPECT_EQ(read_bytes(tmp / "third" / fx.box.file), foreign);
 }
 

@@ -3,9 +3,8 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
-#include <cstdio>
-
 #include <algorithm>
+#include <cstdio>
 
 #include "graspflow/sim/dataset.h"
 #include "graspflow/sim/grasp_io.h"
@@ -271,7 +270,8 @@ TEST(LabelCommand, SecondRunIntoAFolderInUseIsRefusedAndAKillReleasesTheLock) {
   for (int i = 0;
        i < 600 && read_bytes(shards / "dataset.lock").find(pid_line) == std::string::npos; ++i)
     ::usleep(50'000);
-  ASSERT_CONTAINS(read_bytes(shards / "dataset.lock"), pid_line) << "the first run did not take the lock";
+  ASSERT_CONTAINS(read_bytes(shards / "dataset.lock"), pid_line)
+      << "the first run did not take the lock";
   char host[256] = {};
   ::gethostname(host, sizeof(host) - 1);
 

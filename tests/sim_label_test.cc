@@ -41,7 +41,6 @@ LabelConfig small_config() {
   return config;
 }
 
-
 void expect_same(const std::vector<GraspRecord>& a, const std::vector<GraspRecord>& b) {
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t i = 0; i < a.size(); ++i) {

@@ -449,7 +449,9 @@ TEST_F(ShardToolsTest, RenamedDatasetAndChangedAttributeAreCaught) {
   }
   const VerifyReport report = verify_dataset(dir_ / "a", false);
   const std::string renamed = bad_reason(report, "shard-00001.h5");
-  EXPECT_CONTAINS(renamed, "dataset 'objects/category' is missing and dataset 'objects/kind' is " "unexpected (renamed?)");
+  EXPECT_CONTAINS(renamed,
+                  "dataset 'objects/category' is missing and dataset 'objects/kind' is "
+                  "unexpected (renamed?)");
   const std::string changed = bad_reason(report, "shard-00002.h5");
   EXPECT_CONTAINS(changed, "attribute 'source_names' differs");
   EXPECT_EQ(report.good, (std::vector<std::int64_t>{0, 3}));

@@ -26,23 +26,22 @@ namespace graspflow::testing {
 inline ::testing::AssertionResult contains_format(const char* text_expr, const char* part_expr,
                                                   std::string_view text, std::string_view part) {
   if (text.find(part) != std::string_view::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << text_expr << " does not contain " << part_expr
-                                       << "\n  text: \"" << text << "\"\n  part: \"" << part
-                                       << "\"";
+  return ::testing::AssertionFailure()
+         << text_expr << " does not contain " << part_expr << "\n  text: \"" << text
+         << "\"\n  part: \"" << part << "\"";
 }
 inline ::testing::AssertionResult contains_format(const char* text_expr, const char* part_expr,
                                                   std::string_view text, char part) {
   return contains_format(text_expr, part_expr, text, std::string_view(&part, 1));
 }
-inline ::testing::AssertionResult not_contains_format(const char* text_expr,
-                                                      const char* part_expr,
+inline ::testing::AssertionResult not_contains_format(const char* text_expr, const char* part_expr,
                                                       std::string_view text,
                                                       std::string_view part) {
   const std::size_t at = text.find(part);
   if (at == std::string_view::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << text_expr << " contains " << part_expr << " at offset "
-                                       << at << "\n  text: \"" << text << "\"\n  part: \"" << part
-                                       << "\"";
+  return ::testing::AssertionFailure()
+         << text_expr << " contains " << part_expr << " at offset " << at << "\n  text: \"" << text
+         << "\"\n  part: \"" << part << "\"";
 }
 
 }  // namespace graspflow::testing
@@ -62,17 +61,17 @@ inline ::testing::AssertionResult not_contains_format(const char* text_expr,
 // EXPECT_THROW_MESSAGE(statement, part, ...): `statement` throws a graspflow::Error whose
 // message contains every `part` (strings). Another exception type is not caught: the test fails
 // with it. ASSERT_THROW_MESSAGE also ends the test when nothing is thrown or a part is missing.
-#define GRASPFLOW_THROW_MESSAGE_(statement, check, fail, ...)                  \
-  do {                                                                         \
-    bool thrown_ = false;                                                      \
-    try {                                                                      \
-      statement;                                                               \
-    } catch (const ::graspflow::Error& e_) {                                   \
-      thrown_ = true;                                                          \
+#define GRASPFLOW_THROW_MESSAGE_(statement, check, fail, ...)                          \
+  do {                                                                                 \
+    bool thrown_ = false;                                                              \
+    try {                                                                              \
+      statement;                                                                       \
+    } catch (const ::graspflow::Error& e_) {                                           \
+      thrown_ = true;                                                                  \
       for (const std::string& part_ : std::initializer_list<std::string>{__VA_ARGS__}) \
-        check(e_.what(), part_) << "from: " #statement;                        \
-    }                                                                          \
-    if (!thrown_) fail() << "expected a graspflow::Error from: " #statement;   \
+        check(e_.what(), part_) << "from: " #statement;                                \
+    }                                                                                  \
+    if (!thrown_) fail() << "expected a graspflow::Error from: " #statement;           \
   } while (false)
 #define EXPECT_THROW_MESSAGE(statement, ...) \
   GRASPFLOW_THROW_MESSAGE_(statement, EXPECT_CONTAINS, ADD_FAILURE, __VA_ARGS__)
