@@ -37,7 +37,8 @@ TEST(BenchConfigFiles, BadCoverageValuesNameTheKey) {
       {"coverage:\n  radius: 0.02\n", "radius"}};
   for (const auto& [text, key] : cases) {
     bench::BenchConfig config;
-    EXPECT_THROW_MESSAGE(load_config_text(text, "bad.yaml", config), "bad.yaml", key) << text;
+    SCOPED_TRACE(text);
+    EXPECT_THROW_MESSAGE(load_config_text(text, "bad.yaml", config), "bad.yaml", key);
   }
 }
 

@@ -134,7 +134,8 @@ TEST(MeshTable, CsvAndJsonGiveTheSameRowsAndErrorsNameTheLineAndColumn) {
   }
   auto expect_error = [&](const std::string& text, const std::string& message) {
     write_text(dir / "bad.csv", text);
-    EXPECT_THROW_MESSAGE(read_mesh_table(dir / "bad.csv"), message) << text;
+    SCOPED_TRACE(text);
+    EXPECT_THROW_MESSAGE(read_mesh_table(dir / "bad.csv"), message);
   };
   expect_error("mesh,colour\na,red\n", "bad.csv:1: unknown column 'colour'");
   expect_error("mesh,scale\na,1\nb,-2\n", "bad.csv:3 column 'scale': must be a positive number");
