@@ -6,8 +6,8 @@
 #include <Eigen/Geometry>
 #include <numbers>
 
+#include "graspflow/objects/grasp_frame.h"
 #include "graspflow/sim/grasp_checks.h"
-#include "graspflow/sim/grasp_frame.h"
 #include "graspflow/sim/shake_test.h"
 #include "graspflow/sim/world.h"
 
@@ -23,7 +23,7 @@ inline Pose top_down_grasp(const Vec3& tcp_O) {
 
 // Labels grasps of one object as graspflow label does: the checks, then the shake test.
 struct GraspSim {
-  explicit GraspSim(const ObjectModel& object, const WorldConfig& world_config = {},
+  explicit GraspSim(const objects::ObjectModel& object, const WorldConfig& world_config = {},
                     const ShakeConfig& shake = {})
       : world(object, world_config), checker(world), test(shake), data(world) {}
   TrialResult label(const Pose& X_OG, TrialObserver* observer = nullptr) {

@@ -11,11 +11,11 @@
 
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
+#include "graspflow/objects/grasp_io.h"
+#include "graspflow/objects/object_io.h"
+#include "graspflow/objects/primitives.h"
 #include "graspflow/sim/acronym.h"
 #include "graspflow/sim/dataset.h"
-#include "graspflow/sim/grasp_io.h"
-#include "graspflow/sim/object_io.h"
-#include "graspflow/sim/primitives.h"
 #include "test_support.h"
 
 namespace graspflow::sim {
@@ -25,10 +25,10 @@ namespace fs = std::filesystem;
 using graspflow::testing::read_bytes;
 using graspflow::testing::TempDir;
 
-std::vector<ObjectModel> small_set() {
-  ObjectModel box = make_box_object("box_a", Vec3(0.05, 0.04, 0.06));
+std::vector<objects::ObjectModel> small_set() {
+  objects::ObjectModel box = objects::make_box_object("box_a", Vec3(0.05, 0.04, 0.06));
   box.category = "box";
-  ObjectModel can = make_cylinder_object("can_a", 0.03, 0.1, 24, 300.0, 0.8);
+  objects::ObjectModel can = objects::make_cylinder_object("can_a", 0.03, 0.1, 24, 300.0, 0.8);
   can.category = "cylinder";
   return {box, can};
 }
@@ -103,9 +103,9 @@ TEST(Labeling, FolderOfAnotherDatasetIsRefused) {
 TEST(Labeling, ShardsAndAcronymExportReadBackInH5py) {
   const TempDir tmp;
   const fs::path dir = tmp / "shards", objects_dir = tmp / "objects";
-  std::vector<ObjectModel> objects = small_set();
-  write_object_set(objects, objects_dir);
-  objects = read_object_set(objects_dir);  // as a user's run would load them
+  std::vector<objects::ObjectModel> objects = small_set();
+  objects::write_object_set(objects, objects_dir);
+  objects = objects::read_object_set(objects_dir);  // as a user's run would load them
   Labeler labeler(objects, small_config());
   label_dataset(labeler, {dir, 0, 1, false});
   const ShardContents shard = read_shard(shard_path(dir, 1));
@@ -140,7 +140,7 @@ TEST(Labeling, ShardsAndAcronymExportReadBackInH5py) {
               0)
         << o.name;
   // Our own reader takes the ACRONYM file's poses back (label --poses accepts it).
-  EXPECT_EQ(read_grasp_poses(acronym / "box_a.h5").size(), 36u);
+  EXPECT_EQ(objects::read_grasp_poses(acronym / "box_a.h5").size(), 36u);
 }
 
 TEST(Labeling, BadPosesAreRefusedWithTheRow) {
@@ -161,11 +161,11 @@ TEST(Labeling, BadPosesAreRefusedWithTheRow) {
   write_poses("skewed.h5", skewed);
   for (const auto& [file, problem] : std::vector<std::pair<std::string, std::string>>{
            {"nan.h5", "NaN"}, {"skewed.h5", "not orthonormal"}}) {
-    ASSERT_THROW_MESSAGE(read_grasp_poses(dir / file), file, "row 1", problem);
+    ASSERT_THROW_MESSAGE(objects::read_grasp_poses(dir / file), file, "row 1", problem);
   }
-  EXPECT_THROW(read_grasp_poses(dir / "missing.h5"), Error);
+  EXPECT_THROW(objects::read_grasp_poses(dir / "missing.h5"), Error);
   std::ofstream(dir / "garbage.h5") << "not hdf5";
-  EXPECT_THROW(read_grasp_poses(dir / "garbage.h5"), Error);
+  EXPECT_THROW(objects::read_grasp_poses(dir / "garbage.h5"), Error);
 }
 
 TEST(Labeling, InvalidConfigValuesAreRefused) {

@@ -4,9 +4,9 @@
 #include <numbers>
 
 #include "graspflow/core/child_process.h"
-#include "graspflow/sim/grasp_frame.h"
+#include "graspflow/objects/grasp_frame.h"
+#include "graspflow/objects/primitives.h"
 #include "graspflow/sim/labeler.h"
-#include "graspflow/sim/primitives.h"
 #include "graspflow/sim/shake_test.h"
 #include "sim_fixture.h"
 
@@ -16,7 +16,7 @@ namespace {
 namespace gf = grasp_frame;
 
 TEST(ShakeTest, BoxCentredBetweenTheFingersIsHeld) {
-  GraspSim sim(make_box_object("box", Vec3(0.05, 0.05, 0.05)));
+  GraspSim sim(objects::make_box_object("box", Vec3(0.05, 0.05, 0.05)));
   const TrialResult result = sim.label(top_down_grasp(Vec3::Zero()));
   EXPECT_EQ(result.outcome, Outcome::kHeld) << outcome_name(result.outcome);
   EXPECT_LT(result.shaking_linear_m, 0.005);
@@ -27,7 +27,7 @@ TEST(ShakeTest, BoxCentredBetweenTheFingersIsHeld) {
 }
 
 TEST(ShakeTest, PoseInEmptySpaceIsEmpty) {
-  GraspSim sim(make_box_object("box", Vec3(0.05, 0.05, 0.05)));
+  GraspSim sim(objects::make_box_object("box", Vec3(0.05, 0.05, 0.05)));
   const TrialResult result = sim.label(top_down_grasp(Vec3(0.3, 0, 0)));
   EXPECT_EQ(result.outcome, Outcome::kEmpty) << outcome_name(result.outcome);
   EXPECT_EQ(result.steps, 0);
@@ -35,14 +35,14 @@ TEST(ShakeTest, PoseInEmptySpaceIsEmpty) {
 
 TEST(ShakeTest, PoseThroughTheObjectIsCollision) {
   // A box wider than the hand opens: the fingers land inside it.
-  GraspSim sim(make_box_object("wide_box", Vec3(0.12, 0.05, 0.05)));
+  GraspSim sim(objects::make_box_object("wide_box", Vec3(0.12, 0.05, 0.05)));
   const TrialResult result = sim.label(top_down_grasp(Vec3::Zero()));
   EXPECT_EQ(result.outcome, Outcome::kCollision) << outcome_name(result.outcome);
 }
 
 TEST(ShakeTest, HandSwallowedByALargeObjectIsCollision) {
   // The whole hand lies inside a 1 m box: no surface touches it, the solid does.
-  GraspSim sim(make_box_object("huge_box", Vec3(1.0, 1.0, 1.0)));
+  GraspSim sim(objects::make_box_object("huge_box", Vec3(1.0, 1.0, 1.0)));
   EXPECT_TRUE(sim.checker.hand_collides(top_down_grasp(Vec3::Zero())));
   EXPECT_EQ(sim.label(top_down_grasp(Vec3::Zero())).outcome, Outcome::kCollision);
 }
@@ -56,7 +56,7 @@ TEST(ShakeTest, RodHeldAtItsTipSlipsAsCoulombTorsionPredicts) {
   // again. Held at its middle, I = 2.9e-3 kg m^2 needs 0.48 N m: it sticks and ends where it
   // was.
   const double length = 0.4;
-  ObjectModel rod = make_box_object("rod", Vec3(0.03, 0.03, length), 600.0, 0.5);
+  objects::ObjectModel rod = objects::make_box_object("rod", Vec3(0.03, 0.03, length), 600.0, 0.5);
   GraspSim sim(rod);
   // Approach along +x_O, fingers closing along y_O across the rod.
   auto side_grasp = [](double z) {
@@ -79,7 +79,7 @@ TEST(ShakeTest, RodHeldAtItsTipSlipsAsCoulombTorsionPredicts) {
 }
 
 TEST(ShakeTest, SameGraspSameResult) {
-  GraspSim sim(make_cylinder_object("can", 0.03, 0.1));
+  GraspSim sim(objects::make_cylinder_object("can", 0.03, 0.1));
   const Pose X_OG = top_down_grasp(Vec3(0.005, 0.002, 0.03));
   const TrialResult a = sim.label(X_OG);
   sim.label(top_down_grasp(Vec3(0.01, 0, 0)));  // state from another trial must not leak
@@ -94,7 +94,7 @@ TEST(ShakeTest, PhysicsThatBlowsUpIsSimUnstableNeitherACrashNorAHold) {
   // A finger servo of 1e12 N/m, with the force limit to match, on the drive's 0.2 kg at the
   // default 2 ms step: explicit integration of it is stable only below dt = 2 sqrt(m / k) =
   // 0.9 us, so the first steps blow up (MuJoCo flags a bad acceleration and resets its state).
-  const ObjectModel box = make_box_object("box", Vec3(0.05, 0.05, 0.05));
+  const objects::ObjectModel box = objects::make_box_object("box", Vec3(0.05, 0.05, 0.05));
   const Pose X_OG = top_down_grasp(Vec3::Zero());
   WorldConfig stiff;
   stiff.hand.finger_gain_n_per_m = 1e12;
