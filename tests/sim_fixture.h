@@ -8,6 +8,7 @@
 
 #include "graspflow/objects/grasp_frame.h"
 #include "graspflow/sim/grasp_checks.h"
+#include "graspflow/sim/labeler.h"
 #include "graspflow/sim/shake_test.h"
 #include "graspflow/sim/world.h"
 

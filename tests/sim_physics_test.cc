@@ -14,6 +14,7 @@
 #include "graspflow/objects/object_generator.h"
 #include "graspflow/objects/primitives.h"
 #include "graspflow/sim/candidates.h"
+#include "graspflow/sim/labeler.h"
 #include "graspflow/sim/shake_test.h"
 #include "sim_fixture.h"
 
