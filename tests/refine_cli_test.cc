@@ -11,6 +11,7 @@
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/object_io.h"
 #include "graspflow/objects/primitives.h"
+#include "test_support.h"
 
 namespace graspflow {
 namespace {
@@ -20,9 +21,6 @@ namespace fs = std::filesystem;
 class RefineCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("graspflow_refine_cli_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
     std::vector<Pose> X;
     Rng rng(5, {0});
     for (int i = 0; i < 20; ++i) {
@@ -34,7 +32,6 @@ class RefineCli : public ::testing::Test {
     write(dir_ / "in.h5", X, false);
     write(dir_ / "nan.h5", X, true);
   }
-  void TearDown() override { fs::remove_all(dir_); }
 
   static void write(const fs::path& p, const std::vector<Pose>& X, bool nan) {
     std::vector<double> data;
@@ -54,13 +51,10 @@ class RefineCli : public ::testing::Test {
     const int status = std::system(cmd.c_str());
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   }
-  std::string log() const {
-    std::ifstream f(dir_ / "log.txt");
-    return std::string(std::istreambuf_iterator<char>(f), {});
-  }
+  std::string log() const { return testing::read_bytes(dir_ / "log.txt"); }
   std::string in() const { return (dir_ / "in.h5").string(); }
   fs::path out(const std::string& name) const { return dir_ / name; }
-  fs::path dir_;
+  testing::TempDir dir_;
 };
 
 TEST_F(RefineCli, WritesTheRefinedGraspsScoresAndCompute) {
@@ -101,8 +95,8 @@ TEST_F(RefineCli, BadInputFailsWithoutOutput) {
   std::ofstream(dir_ / "zero.yaml") << "flow:\n  eta_rot: 0\n";
   EXPECT_NE(run("--grasps " + in() + " --config " + (dir_ / "zero.yaml").string() + base), 0);
   EXPECT_FALSE(fs::exists(out("x.h5")));
-  for (const auto& e : fs::directory_iterator(dir_))
-    EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+  for (const auto& e : fs::directory_iterator(dir_.path()))
+    EXPECT_NOT_CONTAINS(e.path().string(), ".tmp.");
 }
 
 TEST_F(RefineCli, SeedsOutsideSixtyFourBitsAreRefusedNotWrappedOrClamped) {
@@ -111,12 +105,9 @@ TEST_F(RefineCli, SeedsOutsideSixtyFourBitsAreRefusedNotWrappedOrClamped) {
                            out("seed.h5").string();
   // -1 used to become 2^64-1, 2^64 to be clamped to it: both are refused with exit status 1.
   EXPECT_EQ(run(base + " --seed -1"), 1);
-  EXPECT_NE(log().find("--seed: '-1' is not an integer from 0 to 18446744073709551615"),
-            std::string::npos)
-      << log();
+  EXPECT_CONTAINS(log(), "--seed: '-1' is not an integer from 0 to 18446744073709551615");
   EXPECT_EQ(run(base + " --seed 18446744073709551616"), 1);
-  EXPECT_NE(log().find("18446744073709551616 is not an integer from 0 to"), std::string::npos)
-      << log();
+  EXPECT_CONTAINS(log(), "18446744073709551616 is not an integer from 0 to");
   EXPECT_EQ(run(base + " --seed 0x10"), 1);  // not read as hexadecimal
   EXPECT_FALSE(fs::exists(out("seed.h5")));
   ASSERT_EQ(run(base + " --seed 18446744073709551615"), 0) << log();
@@ -128,9 +119,7 @@ TEST_F(RefineCli, AllUnreachableBasePoseWarnsAndSaysSoInTheOutput) {
   ASSERT_EQ(run("--grasps " + in() + " --handover-point 0.05,0,0 --iterations 2 --config " +
                 (dir_ / "far.yaml").string() + " --out " + out("far.h5").string()),
             0);
-  std::ifstream log(dir_ / "log.txt");
-  const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
-  EXPECT_NE(text.find("all 20 initial grasps are unreachable"), std::string::npos) << text;
+  EXPECT_CONTAINS(testing::read_bytes(dir_ / "log.txt"), "all 20 initial grasps are unreachable");
   const h5::File f = h5::File::open_read(out("far.h5"));
   EXPECT_EQ(h5::attr_int(f.root(), "all_unreachable_initial"), 1);
 }
@@ -154,14 +143,12 @@ TEST_F(RefineCli, TakesTheObjectAsTheOtherCommandsDoAndTheOldPathWithANotice) {
   ASSERT_EQ(run(base + out("new.h5").string() + " --objects " + set.string() + " --object box_a"),
             0)
       << log();
-  EXPECT_EQ(log().find(notice), std::string::npos) << log();
+  EXPECT_NOT_CONTAINS(log(), notice);
   ASSERT_EQ(run(base + out("old.h5").string() + " --object " + (set / "box_a").string()), 0)
       << log();
-  EXPECT_NE(log().find("graspflow refine: " + notice +
+  EXPECT_CONTAINS(log(), "graspflow refine: " + notice +
                        " (it goes in the next release): use --objects DIR --object NAME or "
-                       "--mesh FILE"),
-            std::string::npos)
-      << log();
+                       "--mesh FILE");
   const std::vector<Pose> refined = objects::read_grasp_poses(out("new.h5"));
   ASSERT_EQ(refined.size(), 20u);
   const std::vector<Pose> old = objects::read_grasp_poses(out("old.h5"));
@@ -172,14 +159,11 @@ TEST_F(RefineCli, TakesTheObjectAsTheOtherCommandsDoAndTheOldPathWithANotice) {
   // A set of two objects needs the name; an unknown name or a bare name without the set fails,
   // naming the option; none writes an output.
   EXPECT_EQ(run(base + out("x.h5").string() + " --objects " + set.string()), 1);
-  EXPECT_NE(log().find("--object: the set " + set.string() + " holds 2 objects"), std::string::npos)
-      << log();
+  EXPECT_CONTAINS(log(), "--object: the set " + set.string() + " holds 2 objects");
   EXPECT_EQ(run(base + out("x.h5").string() + " --objects " + set.string() + " --object mug"), 1);
-  EXPECT_NE(log().find("--object: no object named 'mug'"), std::string::npos) << log();
+  EXPECT_CONTAINS(log(), "--object: no object named 'mug'");
   EXPECT_EQ(run(base + out("x.h5").string() + " --object box_a"), 1);
-  EXPECT_NE(log().find("--object: 'box_a' is not a path, and no --objects DIR holds it"),
-            std::string::npos)
-      << log();
+  EXPECT_CONTAINS(log(), "--object: 'box_a' is not a path, and no --objects DIR holds it");
   EXPECT_FALSE(fs::exists(out("x.h5")));
 }
 

@@ -14,6 +14,7 @@
 #include "graspflow/objects/mesh.h"
 #include "graspflow/objects/primitives.h"
 #include "graspflow/sim/world.h"
+#include "test_support.h"
 
 namespace graspflow::sim {
 namespace {
@@ -143,7 +144,8 @@ TEST(PandaHand, CrossedEdgesTouchOnlyWhenTheyMeet) {
 // and both shapes projected whole onto it. Returns the least overlap (the penetration depth
 // when positive).
 double brute_force_least_overlap(const Vec3& p_box, const Eigen::Matrix3d& R_box, const Vec3& half,
-                                 const std::vector<Vec3>& hull_W, const objects::TriangleMesh& hull_M,
+                                 const std::vector<Vec3>& hull_W,
+                                 const objects::TriangleMesh& hull_M,
                                  const Eigen::Matrix3d& R_hull) {
   std::vector<Vec3> axes;
   std::vector<Vec3> hull_edges;
@@ -252,12 +254,7 @@ TEST(PandaHand, PadContactDepthsMatchTheBruteForceSeparatingAxisTest) {
 TEST(PandaHand, ContactImpedanceOutsideMuJoCosRangeIsRefused) {
   WorldConfig config;
   config.physics.contact_solimp = {0.995, 1.5, 0.0005, 0.5, 2.0};
-  try {
-    const World world(distant_box(), config);
-    FAIL() << "a dmax of 1.5 was accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("contact_solimp"), std::string::npos) << e.what();
-  }
+  ASSERT_THROW_MESSAGE(const World world(distant_box(), config), "contact_solimp");  // dmax 1.5
 }
 
 TEST(PandaHand, FingersGoToTheCommandedWidthAndClose) {

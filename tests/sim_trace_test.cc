@@ -7,14 +7,15 @@
 
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
-#include "graspflow/sim/grasp_checks.h"
-#include "graspflow/sim/labeler.h"
 #include "graspflow/objects/grasp_frame.h"
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/object_io.h"
 #include "graspflow/objects/primitives.h"
 #include "graspflow/render/trace_sheet.h"
+#include "graspflow/sim/grasp_checks.h"
+#include "graspflow/sim/labeler.h"
 #include "graspflow/sim/trial_trace.h"
+#include "sim_fixture.h"
 #include "test_support.h"
 
 namespace graspflow::sim {
@@ -24,25 +25,13 @@ using graspflow::testing::run_graspflow;
 using graspflow::testing::TempDir;
 namespace fs = std::filesystem;
 
-// A grasp whose pad centre (TCP) sits at `tcp_O`, approaching along -z_O from above.
-Pose top_down_grasp(const Vec3& tcp_O) {
-  Pose X_OG = Pose::Identity();
-  X_OG.linear() = Eigen::AngleAxisd(std::numbers::pi, Vec3::UnitX()).toRotationMatrix();
-  X_OG.translation() = tcp_O - grasp_frame::kTcpZ * X_OG.linear().col(2);
-  return X_OG;
-}
-
+// A box held top-down, traced.
 struct TracedBox {
-  TracedBox() : world(box, WorldConfig{}), checker(world), test(ShakeConfig{}), data(world) {
-    result = label_grasp(checker, test, data, X_OG, &recorder);
-  }
+  TracedBox() { result = sim.label(X_OG, &recorder); }
   // Not a cube: a 50 mm cube turns about the closing axis under pitch and is dropped.
   objects::ObjectModel box = objects::make_box_object("box", Vec3(0.05, 0.04, 0.06));
   Pose X_OG = top_down_grasp(Vec3::Zero());
-  World world;
-  GraspChecker checker;
-  ShakeTest test;
-  WorldData data;
+  GraspSim sim{box};
   TrialRecorder recorder;
   TrialResult result;
 };
@@ -64,7 +53,7 @@ TEST(TrialTrace, RecordsABoxHeldBetweenThePads) {
   // At the end of closing both pads squeeze with the grip force.
   const int closed = trace.last_step_of(TrialPhase::kClosing);
   ASSERT_GE(closed, 0);
-  const double grip = run.world.config().hand.grip_force_n;
+  const double grip = run.sim.world.config().hand.grip_force_n;
   for (int pad = 0; pad < 2; ++pad)
     EXPECT_NEAR(trace.pad_normal_force_n[static_cast<std::size_t>(closed)][pad], grip, 0.05 * grip)
         << "pad " << pad;
@@ -96,7 +85,7 @@ TEST(TrialTrace, FileAndContactSheet) {
   meta.object_name = "box";
   meta.result = run.result;
   meta.X_OG = run.X_OG;
-  meta.motions = run.test.config().motions;
+  meta.motions = run.sim.test.config().motions;
   meta.config_yaml = "seed: 1\n";
   write_trial_trace(tmp / "trace.h5", trace, meta);
   {
@@ -154,9 +143,9 @@ TEST(LabelTrace, WritesTraceAndSheet) {
                           &err, &out),
             0)
       << err;
-  EXPECT_NE(out.find("trace 0: held;"), std::string::npos) << out;
-  EXPECT_NE(out.find("trace 3: "), std::string::npos) << out;
-  EXPECT_NE(out.find("max penetration"), std::string::npos) << out;
+  EXPECT_CONTAINS(out, "trace 0: held;");
+  EXPECT_CONTAINS(out, "trace 3: ");
+  EXPECT_CONTAINS(out, "max penetration");
   for (const char* name : {"trace-0.h5", "trace-0.png", "trace-3.h5", "trace-3.png"})
     EXPECT_TRUE(fs::exists(tmp / "traces" / name)) << name;
   const render::Image sheet = render::read_png(tmp / "traces" / "trace-0.png");
@@ -191,8 +180,8 @@ TEST(LabelTrace, IndexOutOfRangeIsOneClearError) {
                                       (tmp / "labels.h5").string()),
                           &err),
             1);
-  EXPECT_NE(err.find("pose index 99 is out of range"), std::string::npos) << err;
-  EXPECT_NE(err.find("holds 10 poses"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "pose index 99 is out of range");
+  EXPECT_CONTAINS(err, "holds 10 poses");
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << "one line: " << err;
   EXPECT_FALSE(fs::exists(tmp / "labels.h5"));
   // Traces are of given poses.
@@ -200,7 +189,7 @@ TEST(LabelTrace, IndexOutOfRangeIsOneClearError) {
                                       (tmp / "objects").string(), (tmp / "shards").string()),
                           &err),
             1);
-  EXPECT_NE(err.find("--trace: needs --poses FILE"), std::string::npos) << err;
+  EXPECT_CONTAINS(err, "--trace: needs --poses FILE");
   EXPECT_FALSE(fs::exists(tmp / "shards"));
 }
 
