@@ -26,7 +26,8 @@ graspflow_test(objects_mesh_collection_tests SOURCES objects_mesh_collection_tes
                LIBS graspflow_objects nlohmann_json::nlohmann_json USES_TOOL)
 graspflow_test(sim_label_tests SOURCES sim_label_test.cc
                LIBS graspflow_sim nlohmann_json::nlohmann_json)
-graspflow_test(cli_label_tests SOURCES cli_label_test.cc LIBS graspflow_sim USES_TOOL)
+graspflow_test(cli_label_tests SOURCES cli_label_test.cc LIBS graspflow_sim nlohmann_json::nlohmann_json
+               USES_TOOL)
 graspflow_test(sim_compare_tests SOURCES sim_compare_test.cc
                LIBS graspflow_sim nlohmann_json::nlohmann_json USES_TOOL)
 graspflow_test(acronym_relabel_tests SOURCES acronym_relabel_test.cc

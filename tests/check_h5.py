@@ -2,6 +2,7 @@
 """Reads graspflow outputs with h5py alone, as a user would, and checks names, shapes, dtypes
 and values. Usage:
   check_h5.py shard FILE EXPECTED.json     compares a shard against values dumped by the test
+                                           (its "layout": graspflow schema shard --format json)
   check_h5.py acronym FILE                 checks ACRONYM's layout and invariants
 """
 import json
@@ -15,16 +16,12 @@ def check_shard(path, expected_path):
     expected = json.load(open(expected_path))
     with h5py.File(path, "r") as f:
         n = expected["count"]
-        assert f["transforms"].shape == (n, 4, 4) and f["transforms"].dtype == np.float64
-        for name, dtype in [("object_index", np.int32), ("grasp_index", np.int64),
-                            ("source", np.int8), ("label", np.int8), ("outcome", np.int8),
-                            ("final_width", np.float64), ("sim_time", np.float64),
-                            ("object_motion_during_closing_linear", np.float64),
-                            ("object_motion_during_closing_angular", np.float64),
-                            ("object_motion_during_shaking_linear", np.float64),
-                            ("object_motion_during_shaking_angular", np.float64)]:
-            assert f[name].shape == (n,), (name, f[name].shape)
-            assert f[name].dtype == dtype, (name, f[name].dtype)
+        # The columns as sim/src/shard.cc declares them (graspflow schema shard --format json).
+        for column in expected["layout"]["columns"]:
+            name = column["name"]
+            assert f[name].shape == (n, *column["row_dims"]), (name, f[name].shape)
+            assert f[name].dtype == np.dtype(column["dtype"]), (name, f[name].dtype)
+        assert len(expected["layout"]["columns"]) == 12
         np.testing.assert_array_equal(f["label"][:], expected["label"])
         np.testing.assert_array_equal(f["outcome"][:], expected["outcome"])
         np.testing.assert_array_equal(f["object_index"][:], expected["object_index"])

@@ -1,6 +1,7 @@
 // graspflow label and export as a user runs them: bad input is one clear message, a non-zero
 // exit and no shard; a run's summary and resume.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <signal.h>
 
 #include <algorithm>
@@ -9,6 +10,7 @@
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/object_io.h"
 #include "graspflow/objects/primitives.h"
+#include "graspflow/core/h5.h"
 #include "graspflow/sim/dataset.h"
 #include "test_support.h"
 
@@ -153,6 +155,39 @@ TEST(CommandLine, HelpAndVersionExitZeroAndEveryCommandsUsageErrorsExitOne) {
     EXPECT_FALSE(err.empty()) << args;
   }
   EXPECT_FALSE(fs::exists(tmp / "x"));  // the objects runs wrote nothing
+}
+
+// The shard's columns, declared once: `graspflow schema shard` lists them in file order, as a
+// shard written by the labeler holds them, and README's table is that listing.
+TEST(CommandLine, SchemaShardIsTheShardsLayoutAndTheReadmesTable) {
+  std::string err, markdown, json_text;
+  ASSERT_EQ(run_graspflow("schema shard", &err, &markdown), 0) << err;
+  ASSERT_EQ(run_graspflow("schema shard --format json", &err, &json_text), 0) << err;
+  const auto listing = nlohmann::json::parse(json_text);
+  EXPECT_EQ(listing["schema"], sim::kShardSchema.name);
+  ASSERT_EQ(listing["columns"].size(), sim::shard_columns().size());
+  std::vector<std::string> names;
+  for (const auto& column : listing["columns"]) {
+    names.push_back(column["name"]);
+    EXPECT_CONTAINS(markdown, "| `" + names.back() + "` | " + column["dtype"].get<std::string>());
+  }
+  EXPECT_CONTAINS(read_bytes(fs::path(GRASPFLOW_SOURCE_DIR) / "README.md"), markdown);
+
+  TempDir tmp;
+  const std::vector<objects::ObjectModel> set = {objects::make_box_object("box_a", {0.05, 0.05, 0.05})};
+  sim::LabelConfig config;
+  config.grasps_per_object = 4;
+  sim::Labeler labeler(set, config);
+  sim::write_shard(tmp / "shard.h5", labeler.label_range(0, 4), set, {}, 0);
+  const h5::File file = h5::File::open_read(tmp / "shard.h5");
+  std::vector<std::string> written;  // the per-grasp datasets: 4 rows
+  for (const std::string& path : h5::dataset_paths(file.root()))
+    if (!path.starts_with("objects/")) written.push_back(path);
+  std::vector<std::string> sorted_names = names;
+  std::sort(sorted_names.begin(), sorted_names.end());
+  EXPECT_EQ(written, sorted_names);
+  EXPECT_EQ(run_graspflow("schema observation", &err), 1);
+  EXPECT_CONTAINS(err, "unknown format 'observation'");
 }
 
 // The speed measurements are `perf`; `benchmark`, their old name, still runs them for this

@@ -3,32 +3,31 @@
 shards (shard-NNNNN.h5 in index order): every per-grasp dataset equal element for element, and
 the same objects table.
 
-  compare_datasets.py MERGED.h5 SHARD_DIR [--layout virtual|copy]
+  compare_datasets.py MERGED.h5 SHARD_DIR --columns LAYOUT.json [--layout virtual|copy]
+
+LAYOUT.json is the shard's column list (graspflow schema shard --format json).
 
 Exit status 0 if equal, 1 (with the first difference) otherwise. Run it from any folder: the
 virtual datasets' source paths are relative to the merged file."""
 import argparse
 import glob
+import json
 import os
 import sys
 
 import h5py
 import numpy as np
 
-GRASP_DATASETS = [
-    "transforms", "object_index", "grasp_index", "source", "label", "outcome",
-    "object_motion_during_closing_linear", "object_motion_during_closing_angular",
-    "object_motion_during_shaking_linear", "object_motion_during_shaking_angular",
-    "final_width", "sim_time",
-]
-
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("merged")
     parser.add_argument("shards")
+    parser.add_argument("--columns", required=True, help="graspflow schema shard --format json")
     parser.add_argument("--layout", choices=["virtual", "copy"])
     args = parser.parse_args()
+    with open(args.columns) as f:
+        grasp_datasets = [c["name"] for c in json.load(f)["columns"]]
 
     shard_files = sorted(glob.glob(os.path.join(args.shards, "shard-*.h5")))
     if not shard_files:
@@ -39,7 +38,7 @@ def main():
         total = sum(int(s.attrs["grasp_count"]) for s in shards)
         if int(merged.attrs["grasp_count"]) != total:
             problems.append(f"grasp_count {merged.attrs['grasp_count']} != {total}")
-        for name in GRASP_DATASETS:
+        for name in grasp_datasets:
             dataset = merged[name]
             if args.layout is not None and dataset.is_virtual != (args.layout == "virtual"):
                 problems.append(f"{name}: is_virtual is {dataset.is_virtual}, expected {args.layout}")

@@ -235,9 +235,11 @@ void expect_same_records(const ShardContents& merged, const std::vector<ShardCon
 
 int run_python_check(const fs::path& merged, const fs::path& shards, const char* layout) {
   // From another folder: the virtual datasets' paths are relative to the merged file.
-  const std::string command =
-      fmt::format("cd / && /usr/bin/python3 {}/tests/compare_datasets.py {} {} --layout {}",
-                  GRASPFLOW_SOURCE_DIR, merged.string(), shards.string(), layout);
+  const fs::path columns = merged.parent_path() / "columns.json";
+  std::ofstream(columns) << shard_columns_json();
+  const std::string command = fmt::format(
+      "cd / && /usr/bin/python3 {}/tests/compare_datasets.py {} {} --columns {} --layout {}",
+      GRASPFLOW_SOURCE_DIR, merged.string(), shards.string(), columns.string(), layout);
   return std::system(command.c_str());
 }
 

@@ -82,8 +82,9 @@ for t in 0 1 2 3; do
   grep -q '(2 threads)' "$work/cluster/slurm/label-${ids[0]}_$t.out" ||
     die "task $t did not run with SLURM_CPUS_PER_TASK=2 threads"
 done
+"$graspflow" schema shard --format json > "$work/columns.json"
 /usr/bin/python3 "$src/tests/compare_datasets.py" "$work/cluster/dataset.h5" "$work/single" \
-  --layout virtual
+  --columns "$work/columns.json" --layout virtual
 for s in "$work/single"/shard-*.h5; do cmp "$s" "$work/cluster/$(basename "$s")"; done
 say "4-task array + merge equal the single-process run"
 
@@ -128,7 +129,8 @@ grep -q " $unfinished of 4 tasks to run" "$work/submit3" ||
   die "the re-submission should run exactly the $unfinished unfinished tasks"
 mapfile -t ids < <(job_ids "$work/submit3")
 wait_jobs "${ids[@]}"
-/usr/bin/python3 "$src/tests/compare_datasets.py" "$work/killed.h5" "$work/single-big" --layout copy
+/usr/bin/python3 "$src/tests/compare_datasets.py" "$work/killed.h5" "$work/single-big" \
+  --columns "$work/columns.json" --layout copy
 say "cancelled and re-submitted array equals the single-process run"
 
 # 3. Bad input: clear errors, non-zero exit, nothing written.

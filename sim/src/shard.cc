@@ -123,6 +123,22 @@ const std::vector<ShardColumn>& shard_columns() {
   return infos;
 }
 
+std::string shard_columns_json() {
+  json listed = json::array();
+  for (const ShardColumn& c : shard_columns())
+    listed.push_back({{"name", c.name},
+                      {"dtype", c.dtype},
+                      {"shape", c.shape},
+                      {"row_dims", c.row_dims},
+                      {"unit", c.unit},
+                      {"meaning", c.meaning}});
+  return json{{"schema", kShardSchema.name},
+              {"schema_version", kShardSchema.version},
+              {"columns", listed}}
+             .dump(2) +
+         "\n";
+}
+
 namespace {
 
 void write_column(const h5::Location& root, const Column& column,

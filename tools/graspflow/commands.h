@@ -53,6 +53,7 @@ void add_bench_command(CLI::App& app);
 // graspflow perf stability (cmd_train.cc)
 void add_model_perf_commands(CLI::App& perf);
 void add_config_command(CLI::App& app);
+void add_schema_command(CLI::App& app);
 void add_export_command(CLI::App& app);
 // graspflow perf: the speed measurements (label here; render, sample and stability below).
 void add_perf_command(CLI::App& app);

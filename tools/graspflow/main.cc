@@ -88,6 +88,7 @@ int main(int argc, char** argv) {
   graspflow::cli::add_objects_command(app);
   graspflow::cli::add_label_command(app);
   graspflow::cli::add_config_command(app);
+  graspflow::cli::add_schema_command(app);
   graspflow::cli::add_export_command(app);
   graspflow::cli::add_sample_command(app);
   graspflow::cli::add_render_command(app);

@@ -58,6 +58,9 @@ struct ShardColumn {
 };
 // The columns in file order.
 const std::vector<ShardColumn>& shard_columns();
+// {"schema", "schema_version", "columns": [{name, dtype, shape, row_dims, unit, meaning}]}: what
+// `graspflow schema shard --format json` prints and the Python checkers read.
+std::string shard_columns_json();
 
 struct ShardMetadata {
   std::string config_yaml;

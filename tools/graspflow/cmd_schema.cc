@@ -1,0 +1,40 @@
+// graspflow schema shard: the shard's per-grasp columns (sim/shard.h, declared once) as the
+// README's Markdown table or as JSON, for the Python checkers and for other readers.
+#include <cstdio>
+#include <memory>
+
+#include "commands.h"
+#include "graspflow/core/error.h"
+#include "graspflow/sim/shard.h"
+
+namespace graspflow::cli {
+namespace {
+
+std::string columns_markdown() {
+  std::string text = "| dataset | type | unit | meaning |\n| --- | --- | --- | --- |\n";
+  for (const sim::ShardColumn& c : sim::shard_columns())
+    text += fmt::format("| `{}` | {} {} | {} | {} |\n", c.name, c.dtype, c.shape,
+                        c.unit, c.meaning);
+  return text;
+}
+
+}  // namespace
+
+void add_schema_command(CLI::App& app) {
+  auto format = std::make_shared<std::string>("markdown");
+  auto name = std::make_shared<std::string>();
+  CLI::App* cmd = app.add_subcommand(
+      "schema", "Print a file format's per-grasp columns (the shard's: 'graspflow schema shard')");
+  cmd->add_option("format_name", *name, "The format: shard")->required();
+  cmd->add_option("--format", *format, "markdown (README's table) or json")
+      ->check(CLI::IsMember({"markdown", "json"}))
+      ->capture_default_str();
+  cmd->callback([name, format] {
+    run_guarded("schema", [&] {
+      if (*name != "shard") fail("schema", "unknown format '{}' (known: shard)", *name);
+      std::fputs((*format == "json" ? sim::shard_columns_json() : columns_markdown()).c_str(), stdout);
+    });
+  });
+}
+
+}  // namespace graspflow::cli
