@@ -1,16 +1,16 @@
 // graspflow label and export as a user runs them: bad input is one clear message, a non-zero
 // exit and no shard; a run's summary and resume.
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <signal.h>
 
 #include <algorithm>
 #include <cstdio>
+#include <nlohmann/json.hpp>
 
+#include "graspflow/core/h5.h"
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/object_io.h"
 #include "graspflow/objects/primitives.h"
-#include "graspflow/core/h5.h"
 #include "graspflow/sim/dataset.h"
 #include "test_support.h"
 
@@ -174,7 +174,8 @@ TEST(CommandLine, SchemaShardIsTheShardsLayoutAndTheReadmesTable) {
   EXPECT_CONTAINS(read_bytes(fs::path(GRASPFLOW_SOURCE_DIR) / "README.md"), markdown);
 
   TempDir tmp;
-  const std::vector<objects::ObjectModel> set = {objects::make_box_object("box_a", {0.05, 0.05, 0.05})};
+  const std::vector<objects::ObjectModel> set = {
+      objects::make_box_object("box_a", {0.05, 0.05, 0.05})};
   sim::LabelConfig config;
   config.grasps_per_object = 4;
   sim::Labeler labeler(set, config);
@@ -199,8 +200,7 @@ TEST(CommandLine, PerfIsTheSpeedCommandAndBenchmarkStillRunsItWithANotice) {
       "graspflow: 'benchmark' is now 'perf' (the old name goes in the next release)\n";
   std::string err, out;
   ASSERT_EQ(run_graspflow("perf --help", &err, &out), 0) << err;
-  for (const char* sub : {"label", "render", "sample", "stability"})
-    EXPECT_CONTAINS(out, sub);
+  for (const char* sub : {"label", "render", "sample", "stability"}) EXPECT_CONTAINS(out, sub);
   EXPECT_NOT_CONTAINS(err, notice);
   ASSERT_EQ(run_graspflow("perf sample --help", &err, &out), 0) << err;
   EXPECT_CONTAINS(out, "--grasps");

@@ -147,8 +147,8 @@ TEST_F(RefineCli, TakesTheObjectAsTheOtherCommandsDoAndTheOldPathWithANotice) {
   ASSERT_EQ(run(base + out("old.h5").string() + " --object " + (set / "box_a").string()), 0)
       << log();
   EXPECT_CONTAINS(log(), "graspflow refine: " + notice +
-                       " (it goes in the next release): use --objects DIR --object NAME or "
-                       "--mesh FILE");
+                             " (it goes in the next release): use --objects DIR --object NAME or "
+                             "--mesh FILE");
   const std::vector<Pose> refined = objects::read_grasp_poses(out("new.h5"));
   ASSERT_EQ(refined.size(), 20u);
   const std::vector<Pose> old = objects::read_grasp_poses(out("old.h5"));

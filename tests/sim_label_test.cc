@@ -109,9 +109,10 @@ TEST(Labeling, ShardsAndAcronymExportReadBackInH5py) {
   Labeler labeler(objects, small_config());
   label_dataset(labeler, {dir, 0, 1, false});
   const ShardContents shard = read_shard(shard_path(dir, 1));
-  nlohmann::json expected{
-      {"count", shard.records.size()}, {"seed", 11}, {"object_names", shard.object_names},
-      {"layout", nlohmann::json::parse(shard_columns_json())}};
+  nlohmann::json expected{{"count", shard.records.size()},
+                          {"seed", 11},
+                          {"object_names", shard.object_names},
+                          {"layout", nlohmann::json::parse(shard_columns_json())}};
   for (const auto& r : shard.records) {
     expected["label"].push_back(r.result.held() ? 1 : 0);
     expected["outcome"].push_back(static_cast<int>(r.result.outcome));

@@ -10,10 +10,10 @@
 
 #include "graspflow/core/error.h"
 #include "graspflow/core/rng.h"
-#include "graspflow/sim/candidates.h"
-#include "graspflow/sim/grasp_checks.h"
 #include "graspflow/objects/grasp_frame.h"
 #include "graspflow/objects/point_grid.h"
+#include "graspflow/sim/candidates.h"
+#include "graspflow/sim/grasp_checks.h"
 #include "graspflow/sim/world.h"
 
 namespace graspflow::bench {

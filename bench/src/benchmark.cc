@@ -24,9 +24,9 @@
 #include "graspflow/refine/execution.h"
 #include "graspflow/refine/handover.h"
 #include "graspflow/refine/refine.h"
-#include "graspflow/sim/labeler.h"
 #include "graspflow/render/observation.h"
 #include "graspflow/render/render.h"
+#include "graspflow/sim/labeler.h"
 
 namespace graspflow::bench {
 namespace {
@@ -42,8 +42,8 @@ bool contains(const std::vector<std::string>& list, const std::string& x) {
   return std::find(list.begin(), list.end(), x) != list.end();
 }
 
-std::vector<const objects::ObjectModel*> select_objects(const std::vector<objects::ObjectModel>& objects,
-                                                    const BenchObjects& config) {
+std::vector<const objects::ObjectModel*> select_objects(
+    const std::vector<objects::ObjectModel>& objects, const BenchObjects& config) {
   std::vector<const objects::ObjectModel*> out;
   std::map<std::string, int> taken;
   for (const auto& o : objects) {
@@ -250,7 +250,8 @@ void render_snapshot(const objects::ObjectModel& object, const std::vector<Pose>
   for (std::size_t i = 0; i < X.size() && i < static_cast<std::size_t>(config.grasps); ++i) {
     render::HandOverlay h;
     h.X_OG = X[i];
-    h.color = stable[i] ? render::Rgba{0.2f, 0.8f, 0.2f, 0.45f} : render::Rgba{0.9f, 0.2f, 0.2f, 0.45f};
+    h.color =
+        stable[i] ? render::Rgba{0.2f, 0.8f, 0.2f, 0.45f} : render::Rgba{0.9f, 0.2f, 0.2f, 0.45f};
     hands.push_back(h);
   }
   render::write_png(path, renderer.render(camera, hands));
@@ -664,10 +665,12 @@ void write_report(const std::string& temp, BenchReport& report, bool coverage_en
   write_markdown_report(fs::path(temp) / "report.md", report);
 }
 
-BenchOutcome run_into(const std::vector<objects::ObjectModel>& all_objects, const BenchConfig& config,
-                      const BenchOptions& options, const std::string& temp) {
+BenchOutcome run_into(const std::vector<objects::ObjectModel>& all_objects,
+                      const BenchConfig& config, const BenchOptions& options,
+                      const std::string& temp) {
   const auto start = Clock::now();
-  const std::vector<const objects::ObjectModel*> objects = select_objects(all_objects, config.objects);
+  const std::vector<const objects::ObjectModel*> objects =
+      select_objects(all_objects, config.objects);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                             static_cast<std::size_t>(options.threads));
   // One LibTorch thread: on 200-grasp chunks its intra-op threads cost more than they give
@@ -689,8 +692,8 @@ BenchOutcome run_into(const std::vector<objects::ObjectModel>& all_objects, cons
 
 }  // namespace
 
-BenchOutcome run_benchmark(const std::vector<objects::ObjectModel>& objects, const BenchConfig& config,
-                           const BenchOptions& options) {
+BenchOutcome run_benchmark(const std::vector<objects::ObjectModel>& objects,
+                           const BenchConfig& config, const BenchOptions& options) {
   check_bench_config(config);
   if (options.out.empty()) fail("bench", "no output folder (--out)");
   if (fs::exists(options.out) && !options.force)

@@ -376,13 +376,14 @@ std::string schema_problem(const Location& loc, const Schema& schema) {
   if (!has_attr(loc, "schema_version")) return "no attribute 'schema_version'";
   const std::int64_t version = attr_int(loc, "schema_version");
   if (version != schema.version)
-    return fmt::format("{} schema version {} is not the supported version {}", schema.what,
-                       version, schema.version);
+    return fmt::format("{} schema version {} is not the supported version {}", schema.what, version,
+                       schema.version);
   return "";
 }
 
 void require_schema(const Location& loc, const Schema& schema) {
-  if (std::string problem = schema_problem(loc, schema); !problem.empty()) fail(loc.file, "{}", problem);
+  if (std::string problem = schema_problem(loc, schema); !problem.empty())
+    fail(loc.file, "{}", problem);
 }
 
 bool has_attr(const Location& loc, const std::string& name) {

@@ -8,9 +8,9 @@
 #include "graspflow/core/progress.h"
 #include "graspflow/core/rng.h"
 #include "graspflow/learn/train.h"
-#include "graspflow/sim/dataset.h"
 #include "graspflow/objects/grasp_frame.h"
 #include "graspflow/render/render.h"
+#include "graspflow/sim/dataset.h"
 
 namespace graspflow::learn {
 namespace {
@@ -50,8 +50,8 @@ void require_both_classes(const std::vector<Sample>& samples, const std::string&
 
 }  // namespace
 
-std::vector<Vec3> observe_cloud(const objects::ObjectModel& object, const CloudConfig& config, int c,
-                                render::OffscreenRenderer* renderer) {
+std::vector<Vec3> observe_cloud(const objects::ObjectModel& object, const CloudConfig& config,
+                                int c, render::OffscreenRenderer* renderer) {
   render::ObservationConfig observation = config.observation;
   observation.seed += static_cast<std::uint64_t>(c);
   observation.azimuth_offset_deg =
@@ -73,8 +73,8 @@ std::vector<Vec3> observe_cloud(const objects::ObjectModel& object, const CloudC
 }
 
 TrainingData load_training_data(const std::filesystem::path& shards_dir,
-                                std::vector<objects::ObjectModel> objects, const TrainConfig& config,
-                                const LoadOptions& options) {
+                                std::vector<objects::ObjectModel> objects,
+                                const TrainConfig& config, const LoadOptions& options) {
   validate_config(config);
   std::map<std::string, std::int32_t> index_of;
   for (std::size_t i = 0; i < objects.size(); ++i)

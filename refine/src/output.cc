@@ -8,8 +8,8 @@
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
 #include "graspflow/core/version.h"
-#include "graspflow/refine/execution.h"
 #include "graspflow/objects/grasp_io.h"
+#include "graspflow/refine/execution.h"
 #include "graspflow/sim/provenance.h"
 
 namespace graspflow::refine {

@@ -146,7 +146,8 @@ struct OffscreenRenderer::State {
   }
 };
 
-OffscreenRenderer::OffscreenRenderer(const objects::ObjectModel& object, const RenderSceneOptions& options)
+OffscreenRenderer::OffscreenRenderer(const objects::ObjectModel& object,
+                                     const RenderSceneOptions& options)
     : state_(std::make_unique<State>()), options_(options), owner_(std::this_thread::get_id()) {
   if (options.max_width <= 0 || options.max_height <= 0)
     fail("OffscreenRenderer", "image size {}x{} must be positive", options.max_width,

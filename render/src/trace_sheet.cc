@@ -113,9 +113,9 @@ std::vector<SheetFrame> trace_sheet_frames(const sim::TrialTrace& trace,
   return frames;
 }
 
-Image render_trace_sheet(const objects::ObjectModel& object, const sim::TrialTrace& trace, const Pose& X_OG,
-                         const sim::TrialResult& result, const std::vector<std::string>& motions,
-                         const TraceSheetOptions& o) {
+Image render_trace_sheet(const objects::ObjectModel& object, const sim::TrialTrace& trace,
+                         const Pose& X_OG, const sim::TrialResult& result,
+                         const std::vector<std::string>& motions, const TraceSheetOptions& o) {
   if (o.frame_width <= 0 || o.frame_height <= 0 || o.columns <= 0)
     fail("render_trace_sheet", "frame size {}x{} and columns {} must be positive", o.frame_width,
          o.frame_height, o.columns);
@@ -152,8 +152,8 @@ Image render_trace_sheet(const objects::ObjectModel& object, const sim::TrialTra
     renderer.set_object_pose(trace.X_WO[s]);
     std::string caption =
         fmt::format("{} ({})\nt {:.3f} s, width {:.1f} mm\npads {:.0f} / {:.0f} N", frames[i].label,
-                    sim::trial_phase_name(static_cast<sim::TrialPhase>(trace.phase[s])), trace.time_s[s],
-                    1000 * trace.finger_width_m(s), trace.pad_normal_force_n[s][0],
+                    sim::trial_phase_name(static_cast<sim::TrialPhase>(trace.phase[s])),
+                    trace.time_s[s], 1000 * trace.finger_width_m(s), trace.pad_normal_force_n[s][0],
                     trace.pad_normal_force_n[s][1]);
     if (last) caption += "\noutcome: " + outcome;
     images.push_back(renderer.render(camera, std::span(&hand, 1), caption));

@@ -10,10 +10,10 @@
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
 #include "graspflow/core/version.h"
-#include "graspflow/sim/dataset.h"
 #include "graspflow/objects/grasp_frame.h"
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/object_io.h"
+#include "graspflow/sim/dataset.h"
 #include "graspflow/sim/world.h"
 
 namespace graspflow::sim {

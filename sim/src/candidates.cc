@@ -83,7 +83,8 @@ void SurfaceSampler::sample(Rng& rng, Vec3& point, Vec3& normal) const {
   }
 }
 
-CandidateGenerator::CandidateGenerator(const objects::ObjectModel& object, const CandidateConfig& config)
+CandidateGenerator::CandidateGenerator(const objects::ObjectModel& object,
+                                       const CandidateConfig& config)
     : object_(object), config_(config), surface_(object) {
   validate_config(config_);
 }

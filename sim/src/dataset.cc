@@ -14,8 +14,8 @@
 #include "graspflow/core/h5.h"
 #include "graspflow/core/progress.h"
 #include "graspflow/core/version.h"
-#include "graspflow/sim/dataset_lock.h"
 #include "graspflow/objects/grasp_io.h"
+#include "graspflow/sim/dataset_lock.h"
 #include "graspflow/sim/provenance.h"
 #include "graspflow/sim/shard_tools.h"
 

@@ -11,10 +11,10 @@
 
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
-#include "graspflow/sim/acronym_relabel.h"
-#include "graspflow/sim/dataset.h"
 #include "graspflow/objects/grasp_frame.h"
 #include "graspflow/objects/grasp_io.h"
+#include "graspflow/sim/acronym_relabel.h"
+#include "graspflow/sim/dataset.h"
 
 namespace graspflow::sim {
 namespace {
@@ -51,8 +51,8 @@ LabelSet read_shard_labels(const std::filesystem::path& file, const LabelReadOpt
     object_index.push_back(r.object_index);
     grasp_index.push_back(r.grasp_index);
   }
-  const objects::ObjectRows selected = objects::select_object_rows(file.string(), contents.object_names, object_index,
-                                                 grasp_index, options.object);
+  const objects::ObjectRows selected = objects::select_object_rows(
+      file.string(), contents.object_names, object_index, grasp_index, options.object);
   const std::vector<std::size_t>& rows = selected.rows;
   const std::string& object = selected.object;
 

@@ -199,7 +199,6 @@ std::string first_difference(const std::string& a, const std::string& b) {
   }
 }
 
-
 // Whether the open shard `root` belongs to another dataset (see foreign_shard()).
 std::string foreign_reason(const h5::Location& root, const std::string& identity,
                            const std::string& config_yaml) {
@@ -284,7 +283,6 @@ ShardCheck inspect(const std::filesystem::path& path, const ShardExpectation& e)
   return {};
 }
 
-
 // Messages start with the file name; the caller names the file already.
 std::string without_file_prefix(const std::filesystem::path& path, std::string message) {
   const std::string prefix = path.string() + ": ";
@@ -297,7 +295,6 @@ std::string without_file_prefix(const std::filesystem::path& path, std::string m
 std::filesystem::path shard_path(const std::filesystem::path& dir, std::int64_t index) {
   return dir / fmt::format("shard-{:05}.h5", index);
 }
-
 
 void write_shard(const std::filesystem::path& path, const std::vector<GraspRecord>& records,
                  const std::vector<objects::ObjectModel>& objects, const ShardMetadata& metadata,
@@ -413,12 +410,9 @@ DatasetPlan make_dataset_plan(const std::string& config_yaml, std::uint64_t seed
     listed.push_back({{"name", object.name}, {"geometry_hash", object.geometry_hash()}});
     plan.object_names.push_back(object.name);
   }
-  plan.identity = json{{"schema", kShardSchema.name},
-                       {"schema_version", kShardSchema.version},
-                       {"config", config_yaml},
-                       {"total_grasps", total_grasps},
-                       {"shard_count", plan.shard_count},
-                       {"objects", listed}}
+  plan.identity = json{{"schema", kShardSchema.name},     {"schema_version", kShardSchema.version},
+                       {"config", config_yaml},           {"total_grasps", total_grasps},
+                       {"shard_count", plan.shard_count}, {"objects", listed}}
                       .dump(2);
   return plan;
 }
@@ -447,8 +441,7 @@ DatasetPlan read_dataset_plan(const std::filesystem::path& dir) {
   try {
     if (j["schema"] != kShardSchema.name || j["schema_version"] != kShardSchema.version)
       fail(where, "field 'schema': {} version {} is not the supported {} version {}",
-           j["schema"].dump(), j["schema_version"].dump(), kShardSchema.name,
-           kShardSchema.version);
+           j["schema"].dump(), j["schema_version"].dump(), kShardSchema.name, kShardSchema.version);
     plan.config_yaml = j["config"].get<std::string>();
     plan.total_grasps = j["total_grasps"].get<std::int64_t>();
     plan.shard_count = j["shard_count"].get<std::int64_t>();

@@ -6,15 +6,15 @@
 #include <memory>
 
 #include "commands.h"
+#include "graspflow/bench/antipodal_sampler.h"
+#include "graspflow/bench/benchmark.h"
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
 #include "graspflow/learn/train.h"
-#include "graspflow/refine/config.h"
-#include "graspflow/sim/labeler.h"
-#include "graspflow/bench/antipodal_sampler.h"
-#include "graspflow/bench/benchmark.h"
 #include "graspflow/objects/object_generator.h"
+#include "graspflow/refine/config.h"
 #include "graspflow/render/observation.h"
+#include "graspflow/sim/labeler.h"
 
 namespace graspflow::cli {
 

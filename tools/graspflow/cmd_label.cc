@@ -13,12 +13,12 @@
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/progress.h"
-#include "graspflow/sim/acronym_relabel.h"
-#include "graspflow/sim/dataset.h"
-#include "graspflow/sim/grasp_checks.h"
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/object_io.h"
 #include "graspflow/render/trace_sheet.h"
+#include "graspflow/sim/acronym_relabel.h"
+#include "graspflow/sim/dataset.h"
+#include "graspflow/sim/grasp_checks.h"
 #include "graspflow/sim/trial_trace.h"
 
 namespace graspflow::cli {
@@ -72,8 +72,8 @@ void trace_grasp(const objects::ObjectModel& object, const sim::LabelConfig& con
   meta.config_yaml = config_to_yaml(config);
   meta.seed = config.seed;
   sim::write_trial_trace(h5_path, trace, meta);
-  render::write_png(png_path,
-                 render::render_trace_sheet(object, trace, record.X_OG, result, config.shake.motions));
+  render::write_png(png_path, render::render_trace_sheet(object, trace, record.X_OG, result,
+                                                         config.shake.motions));
   if (trace.steps() == 0) {
     std::printf("trace %d: %s (the geometric checks rejected the pose; not simulated) -> %s, %s\n",
                 k, sim::outcome_name(result.outcome), h5_path.c_str(), png_path.c_str());

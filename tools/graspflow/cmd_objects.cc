@@ -42,7 +42,7 @@ struct ObjectsOptions {
 };
 
 objects::MeshImportOptions import_options(const ObjectsOptions& opt,
-                                      const objects::ObjectSetConfig& config) {
+                                          const objects::ObjectSetConfig& config) {
   objects::MeshImportOptions import = config.import;
   for (const auto& apply : opt.overrides) apply(import);
   import.scale = opt.scale;

@@ -13,8 +13,8 @@ namespace {
 std::string columns_markdown() {
   std::string text = "| dataset | type | unit | meaning |\n| --- | --- | --- | --- |\n";
   for (const sim::ShardColumn& c : sim::shard_columns())
-    text += fmt::format("| `{}` | {} {} | {} | {} |\n", c.name, c.dtype, c.shape,
-                        c.unit, c.meaning);
+    text +=
+        fmt::format("| `{}` | {} {} | {} | {} |\n", c.name, c.dtype, c.shape, c.unit, c.meaning);
   return text;
 }
 
@@ -32,7 +32,8 @@ void add_schema_command(CLI::App& app) {
   cmd->callback([name, format] {
     run_guarded("schema", [&] {
       if (*name != "shard") fail("schema", "unknown format '{}' (known: shard)", *name);
-      std::fputs((*format == "json" ? sim::shard_columns_json() : columns_markdown()).c_str(), stdout);
+      std::fputs((*format == "json" ? sim::shard_columns_json() : columns_markdown()).c_str(),
+                 stdout);
     });
   });
 }

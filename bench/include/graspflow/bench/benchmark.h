@@ -41,9 +41,9 @@
 #include "graspflow/bench/report.h"
 #include "graspflow/core/config.h"
 #include "graspflow/learn/train.h"
+#include "graspflow/objects/object.h"
 #include "graspflow/refine/config.h"
 #include "graspflow/sim/candidates.h"
-#include "graspflow/objects/object.h"
 #include "graspflow/sim/world.h"
 
 namespace graspflow::bench {
@@ -203,7 +203,7 @@ struct BenchOutcome {
 // Runs the benchmark on `objects` (already filtered by the caller or not: config.objects is
 // applied here) and writes the report folder atomically (a temporary folder renamed at the
 // end; with `force` an existing folder is replaced only then).
-BenchOutcome run_benchmark(const std::vector<objects::ObjectModel>& objects, const BenchConfig& config,
-                           const BenchOptions& options);
+BenchOutcome run_benchmark(const std::vector<objects::ObjectModel>& objects,
+                           const BenchConfig& config, const BenchOptions& options);
 
 }  // namespace graspflow::bench

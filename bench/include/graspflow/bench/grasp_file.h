@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "graspflow/core/pose.h"
 #include "graspflow/core/h5.h"
+#include "graspflow/core/pose.h"
 
 namespace graspflow::bench {
 

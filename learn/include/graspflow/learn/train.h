@@ -24,16 +24,16 @@
 #include "graspflow/core/config.h"
 #include "graspflow/core/pose.h"
 #include "graspflow/core/rng.h"
-#include "graspflow/refine/classifier.h"
-#include "graspflow/sim/labeler.h"
 #include "graspflow/objects/object.h"
+#include "graspflow/refine/classifier.h"
 #include "graspflow/render/observation.h"
+#include "graspflow/sim/labeler.h"
 
 namespace graspflow::learn {
 
 struct CloudConfig {
-  int clouds = 2;                      // observations per object (different seeds and azimuths)
-  double azimuth_step_deg = 22.5;      // cloud c turns the cameras by c times this
+  int clouds = 2;                         // observations per object (different seeds and azimuths)
+  double azimuth_step_deg = 22.5;         // cloud c turns the cameras by c times this
   render::ObservationConfig observation;  // cloud c uses observation.seed + c
 
   template <class V>
@@ -228,8 +228,8 @@ struct LoadOptions {
 // used. Fails on another shard schema, an object name not in `objects`, no shard, or (training)
 // a training set without both classes (positives for the VAE).
 TrainingData load_training_data(const std::filesystem::path& shards_dir,
-                                std::vector<objects::ObjectModel> objects, const TrainConfig& config,
-                                const LoadOptions& options);
+                                std::vector<objects::ObjectModel> objects,
+                                const TrainConfig& config, const LoadOptions& options);
 
 // Adds the mined perturbations and far-away grasps of the training positives, labeled by
 // `labeler` (built on data.objects). Returns the number of grasps simulated.
@@ -271,7 +271,7 @@ std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& con
                                 const std::string& provenance, const TrainOptions& options);
 
 // The clouds of one object as TrainingData renders them (cloud c of `config`).
-std::vector<Vec3> observe_cloud(const objects::ObjectModel& object, const CloudConfig& config, int c,
-                                render::OffscreenRenderer* renderer = nullptr);
+std::vector<Vec3> observe_cloud(const objects::ObjectModel& object, const CloudConfig& config,
+                                int c, render::OffscreenRenderer* renderer = nullptr);
 
 }  // namespace graspflow::learn

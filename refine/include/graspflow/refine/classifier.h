@@ -33,9 +33,9 @@ Mat3 reorthonormalize(const Mat3& R);
 
 // What the classifiers see besides the grasps (not render::Observation, the camera's fused cloud).
 struct Scene {
-  const objects::ObjectModel* object = nullptr;    // may be null for analytic classifiers
-  const std::vector<Vec3>* cloud_O = nullptr;  // object point cloud in O, m (optional)
-  Pose X_OB = Pose::Identity();                // robot base B in the object frame O
+  const objects::ObjectModel* object = nullptr;  // may be null for analytic classifiers
+  const std::vector<Vec3>* cloud_O = nullptr;    // object point cloud in O, m (optional)
+  Pose X_OB = Pose::Identity();                  // robot base B in the object frame O
 };
 
 // Per-grasp memory a classifier keeps between calls of one refinement run (the execution

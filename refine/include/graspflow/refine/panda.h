@@ -5,9 +5,10 @@
 //
 // Frames: B = robot base (panda_link0); F = flange (panda_link8, 0.107 m beyond joint 7's frame
 // along its z); H = panda_hand, the flange rotated by -45 deg about z, no offset; the grasp frame
-// G (graspflow/objects/grasp_frame.h) is H rotated by -90 deg about z, so X_GF = RotZ(+135 deg) with
-// no translation: the grasp frame origin is the hand base, which is the flange origin. (Franka's
-// TCP lies 0.1034 m further along z; the IK below works on the flange, so no TCP offset enters.)
+// G (graspflow/objects/grasp_frame.h) is H rotated by -90 deg about z, so X_GF = RotZ(+135 deg)
+// with no translation: the grasp frame origin is the hand base, which is the flange origin.
+// (Franka's TCP lies 0.1034 m further along z; the IK below works on the flange, so no TCP offset
+// enters.)
 //
 // Joint angles in rad, lengths in m. The Jacobian maps joint rates to the flange's twist
 // [v; omega], both in B, v being the velocity of the flange origin.

@@ -98,7 +98,8 @@ struct RenderSceneOptions {
 };
 
 // MJCF text of the render scene for `object`.
-std::string render_scene_mjcf(const objects::ObjectModel& object, const RenderSceneOptions& options);
+std::string render_scene_mjcf(const objects::ObjectModel& object,
+                              const RenderSceneOptions& options);
 
 // One hand box in the grasp frame G (open hand, fingers at 0.04 m): centre, rotation, half sizes.
 struct HandBox {

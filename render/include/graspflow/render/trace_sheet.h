@@ -30,8 +30,9 @@ std::vector<SheetFrame> trace_sheet_frames(const sim::TrialTrace& trace,
 
 // Renders the sheet. A trace without steps (collision, empty: no trial was run) gives one frame
 // of the open hand at X_OG.
-Image render_trace_sheet(const objects::ObjectModel& object, const sim::TrialTrace& trace, const Pose& X_OG,
-                         const sim::TrialResult& result, const std::vector<std::string>& motions,
+Image render_trace_sheet(const objects::ObjectModel& object, const sim::TrialTrace& trace,
+                         const Pose& X_OG, const sim::TrialResult& result,
+                         const std::vector<std::string>& motions,
                          const TraceSheetOptions& options = {});
 
 }  // namespace graspflow::render

@@ -30,8 +30,7 @@
 
 namespace graspflow::sim {
 
-inline constexpr h5::Schema kRelabelSchema{"graspflow.acronym_relabel", 1,
-                                           "ACRONYM relabel group"};
+inline constexpr h5::Schema kRelabelSchema{"graspflow.acronym_relabel", 1, "ACRONYM relabel group"};
 inline constexpr const char* kRelabelReportSchema = "graspflow.relabel_report";
 inline constexpr std::int64_t kRelabelReportSchemaVersion = 1;
 inline constexpr const char* kMujocoQuality = "mujoco";

@@ -50,11 +50,11 @@ struct GraspRecord {
 // A per-grasp column of a shard: an HDF5 dataset of N rows.
 struct ShardColumn {
   std::string name;
-  std::string dtype;    // numpy's name of the element type: float64, int64, int32, int8
-  std::string shape;    // "(N,)" or "(N,4,4)"
+  std::string dtype;              // numpy's name of the element type: float64, int64, int32, int8
+  std::string shape;              // "(N,)" or "(N,4,4)"
   std::vector<hsize_t> row_dims;  // the dims after N: {} or {4, 4}
-  std::string unit;     // "m", "rad", "s", or "" (none)
-  std::string meaning;  // one line
+  std::string unit;               // "m", "rad", "s", or "" (none)
+  std::string meaning;            // one line
 };
 // The columns in file order.
 const std::vector<ShardColumn>& shard_columns();

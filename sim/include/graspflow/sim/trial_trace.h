@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "graspflow/core/pose.h"
 #include "graspflow/core/h5.h"
+#include "graspflow/core/pose.h"
 #include "graspflow/sim/shake_test.h"
 
 namespace graspflow::sim {
@@ -22,9 +22,10 @@ inline constexpr h5::Schema kTraceSchema{"graspflow.trace", 1, "trial trace"};
 struct TraceContact {
   std::int32_t step = 0;  // index into the trace's steps
   std::int32_t geom1 = -1, geom2 = -1;
-  std::string hand_geom;           // the hand's geom (left_pad, right_finger_link, palm...)
-  std::string object_part;         // the object's convex part (objects::ConvexPart::name, e.g. wall_3)
-  std::string object_label;        // the named part it belongs to (objects::ConvexPart::label, e.g. handle)
+  std::string hand_geom;    // the hand's geom (left_pad, right_finger_link, palm...)
+  std::string object_part;  // the object's convex part (objects::ConvexPart::name, e.g. wall_3)
+  std::string
+      object_label;  // the named part it belongs to (objects::ConvexPart::label, e.g. handle)
   double penetration_m = 0;        // -dist: positive means the geoms overlap
   double normal_force_n = 0;       // mj_contactForce's normal component
   Vec3 normal = Vec3::Zero();      // contact frame's normal, from geom1 to geom2, world
