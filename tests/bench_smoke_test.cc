@@ -49,8 +49,10 @@ class SmokeBench : public ::testing::Test {
     std::ofstream(*dir_ / "objects.yaml")
         << "seed: 0\ninstances_per_category: 4\nunseen_per_category: 1\ndensity_kg_m3: 150\n"
            "friction: 1\ncategories: [box, cylinder]\n";
+    // 8 stability epochs: at 4, LibTorch's CPU-dependent rounding decided the gate (KL kept
+    // 0.892 of the antipodal successes on one machine, >= 0.9 on another); at 8 it keeps 0.975.
     std::ofstream(*dir_ / "train.yaml")
-        << "clouds:\n  clouds: 1\nstability:\n  epochs: 4\nvae:\n  epochs: 15\n";
+        << "clouds:\n  clouds: 1\nstability:\n  epochs: 8\nvae:\n  epochs: 15\n";
     const std::string d = dir_->path().string();
     for (const std::string& args :
          {fmt::format("objects --config {0}/objects.yaml --out {0}/objs", d),
