@@ -674,7 +674,7 @@ BenchOutcome run_into(const std::vector<objects::ObjectModel>& all_objects,
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                             static_cast<std::size_t>(options.threads));
   // One LibTorch thread: on 200-grasp chunks its intra-op threads cost more than they give
-  // (graspflow benchmark stability: 0.39 s per 1000 grasps with gradients on 1, 0.59 s on 2).
+  // (graspflow perf stability: 0.39 s per 1000 grasps with gradients on 1, 0.59 s on 2).
   learn::set_torch_threads(1);
   BenchRun run(objects, config, options, temp);
   run.run(start);

@@ -53,7 +53,7 @@ void claim_folder(const std::filesystem::path& dir, const DatasetPlan& plan);
 // Labels every shard of the dataset that this task owns and that is not complete yet, holding
 // the folder's locks (dataset_lock.h: the whole folder for one task, else this task's shards):
 // a run into a folder in use is refused naming the other run. A damaged shard (check_shard(),
-// shard_tools.h) is removed and relabeled; a whole shard of another dataset is never
+// shard.h) is removed and relabeled; a whole shard of another dataset is never
 // overwritten: the run is refused, naming it.
 LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options);
 
