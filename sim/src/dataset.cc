@@ -7,24 +7,16 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <regex>
 
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
 #include "graspflow/core/progress.h"
-#include "graspflow/core/version.h"
-#include "graspflow/objects/grasp_io.h"
 #include "graspflow/sim/dataset_lock.h"
-#include "graspflow/sim/provenance.h"
-#include "graspflow/sim/shard_tools.h"
 
 namespace graspflow::sim {
-namespace {
 
 using json = nlohmann::json;
-
-}  // namespace
 
 DatasetPlan plan_dataset(const Labeler& labeler) {
   const LabelConfig& config = labeler.config();
@@ -95,10 +87,8 @@ LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) 
   const DatasetPlan plan = plan_dataset(labeler);
   claim_folder(options.dir, plan);
   const auto start = std::chrono::steady_clock::now();
-  const std::uint64_t total = labeler.total_grasps();
-  const std::uint64_t shard_size = static_cast<std::uint64_t>(labeler.config().shards.shard_size);
   LabelRunSummary summary;
-  summary.shard_count = static_cast<std::int64_t>((total + shard_size - 1) / shard_size);
+  summary.shard_count = plan.shard_count;
   if (options.task_count > summary.shard_count)
     fail("label", "--shard-count {} is larger than the dataset's {} shards", options.task_count,
          summary.shard_count);
@@ -147,11 +137,9 @@ LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) 
       todo.push_back(s);
   }
   std::uint64_t todo_grasps = 0;
-  for (std::int64_t s : todo)
-    todo_grasps += std::min(shard_size, total - static_cast<std::uint64_t>(s) * shard_size);
+  for (std::int64_t s : todo) todo_grasps += expected_shard(plan, s).grasp_count;
 
   Progress progress("label", todo_grasps, options.progress);
-  const std::string config_yaml = config_to_yaml(labeler.config());
   for (std::int64_t s : todo) {
     const std::optional<FileLock> shard_lock = lock.lock_shard(s);
     if (shard_lock && !needs_labeling(s)) {  // completed by another task meanwhile
@@ -159,13 +147,13 @@ LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) 
       continue;
     }
     progress.set_label(fmt::format("label shard {}/{}", s + 1, summary.shard_count));
-    const std::uint64_t first = static_cast<std::uint64_t>(s) * shard_size;
-    const std::uint64_t last = std::min(total, first + shard_size);
+    const ShardExpectation shard = expected_shard(plan, s);
+    const auto first = static_cast<std::uint64_t>(shard.first_grasp);
     const std::vector<GraspRecord> records =
-        labeler.label_range(first, last, [&progress] { progress.add(); });
+        labeler.label_range(first, first + static_cast<std::uint64_t>(shard.grasp_count),
+                            [&progress] { progress.add(); });
     write_shard(shard_path(options.dir, s), records, labeler.objects(),
-                {config_yaml, labeler.config().seed, s, summary.shard_count,
-                 static_cast<std::int64_t>(first)},
+                {plan.config_yaml, plan.seed, s, plan.shard_count, shard.first_grasp},
                 labeler.config().shards.deflate_level, plan.identity);
     ++summary.shards_written;
     for (const GraspRecord& r : records) {

@@ -6,11 +6,8 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <regex>
-#include <sstream>
 
 #include "graspflow/core/atomic_file.h"
-#include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
 #include "graspflow/sim/dataset_lock.h"
