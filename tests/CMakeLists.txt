@@ -68,9 +68,12 @@ graspflow_test(bench_smoke_tests SOURCES bench_smoke_test.cc
 # /usr/bin/python3 and python3-torch).
 graspflow_test(torch_interop_tests SOURCES torch_interop_test.cc LIBS graspflow_learn USES_TOOL)
 
-# Same seed, same bytes: a seeded recipe of every command that writes data, its outputs' digests
-# against tests/golden/output_digests.json (tools/output-identity --update records a deliberate
-# change).
+# Same seed, same data: a seeded recipe of every command that writes data against
+# tests/golden/output_digests.json, byte digests for the deterministic outputs and behaviour
+# within a measured tolerance for the learned ones, whose last bits follow the CPU's BLAS kernels
+# (tools/output-identity --update records a deliberate change); and the comparison's own checks.
 add_test(NAME output_identity
          COMMAND ${PROJECT_SOURCE_DIR}/tools/output-identity --graspflow $<TARGET_FILE:graspflow>)
 set_tests_properties(output_identity PROPERTIES TIMEOUT 300)
+add_test(NAME output_identity_comparison
+         COMMAND ${PROJECT_SOURCE_DIR}/tools/output-identity --self-test)

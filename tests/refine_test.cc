@@ -506,14 +506,17 @@ TEST(RefineBudget, MhGivenTheFlowsEvaluationBudgetStopsWithinIt) {
   EXPECT_EQ(mh.used.total_evaluations(), flow.used.total_evaluations());
   EXPECT_EQ(mh.iterations, 50);
   EXPECT_EQ(mh.scores.size(), 100u * 51u);
-  // A time budget stops a long run.
+  // A time budget stops a long run, and not before the budget is all but spent: it stops when
+  // half an iteration more, at the mean pace, would overrun. (An upper bound on the time would
+  // measure the machine, not the budget.)
   o.budget = {};
   o.budget.max_wall_s = 0.05;
   o.iterations = 100000000;
   const RefineResult timed = refine(X, cs, Scene{}, o);
   EXPECT_EQ(timed.stop_reason, "time budget");
-  EXPECT_LT(timed.used.wall_s, 0.5);
   EXPECT_GT(timed.iterations, 1);
+  EXPECT_GT(timed.used.wall_s * (1 + 0.5 / timed.iterations), o.budget.max_wall_s);
+  EXPECT_LT(timed.iterations, o.iterations);
   EXPECT_THROW(matched_budget(flow.used, "flops"), Error);
 }
 
