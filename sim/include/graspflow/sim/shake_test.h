@@ -26,6 +26,13 @@
 
 namespace graspflow::sim {
 
+// The labeling protocol: what a label means and how the shake is run. Bumped whenever a change
+// can flip labels of the same poses under the same config (a resume across versions is refused).
+//   1: success judged by the mesh origin's motion in the hand, fixed-duration legs (until 2026-12)
+//   2: success = object in gripper (both fingers touch it, the opening above min_final_width_m),
+//      legs timed from the Panda's Cartesian limits, motions recorded at origin and COM
+inline constexpr int kLabelProtocolVersion = 2;
+
 // Stored as int8 in shards; the names are stored beside them (attribute `outcome_names`).
 enum class Outcome : std::int8_t {
   kHeld = 0,
