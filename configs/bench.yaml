@@ -112,12 +112,20 @@ judge:
     settle_time_s: 0.02
     motions: [forward, pitch_up, pitch_down]
     translation_m: 0.1
-    translation_time_s: 0.25
     rotation_deg: 30
-    rotation_time_s: 0.25
     rotation_axis: [1, 0, 0]
-    hold_translation_m: 0.02
-    hold_rotation_deg: 20
+    arm_limits:
+      translation_velocity_m_s: 1.7
+      translation_acceleration_m_s2: 13
+      translation_jerk_m_s3: 6500
+      rotation_velocity_rad_s: 2.5
+      rotation_acceleration_rad_s2: 25
+      rotation_jerk_rad_s3: 12500
+    translation_time_s: 0
+    rotation_time_s: 0
+    min_final_width_m: 0
+    hold_translation_m: 0
+    hold_rotation_deg: 0
     lost_distance_m: 0.05
     stall_speed_m_s: 0.002
 thresholds:

@@ -37,14 +37,22 @@ shake:
   close_time_s: 0.25
   settle_time_s: 0.02
   motions: [forward, pitch_up, pitch_down]
-  translation_m: 0.1
-  translation_time_s: 0.25
-  rotation_deg: 30
-  rotation_time_s: 0.25
+  translation_m: 0.1           # the paper's 10 cm forward and back
+  rotation_deg: 30             # the paper's 30 deg pitch and back
   rotation_axis: [1, 0, 0]     # pitch about the closing axis (the line through both pads)
-  hold_translation_m: 0.02
-  hold_rotation_deg: 20
-  lost_distance_m: 0.05
+  arm_limits:                  # the Panda's Cartesian limits (libfranka rate_limiting.h): each leg is timed to them
+    translation_velocity_m_s: 1.7
+    translation_acceleration_m_s2: 13
+    translation_jerk_m_s3: 6500
+    rotation_velocity_rad_s: 2.5
+    rotation_acceleration_rad_s2: 25
+    rotation_jerk_rad_s3: 12500
+  translation_time_s: 0        # 0: timed from arm_limits (0.44 s for 10 cm); a fixed time must be within them
+  rotation_time_s: 0           # 0: timed from arm_limits (0.84 s for 30 deg)
+  min_final_width_m: 0         # held = object in gripper: both fingers touch it, opening above this (GraspFlow: 0.0053)
+  hold_translation_m: 0        # optional limits on the centre of mass's motion in the hand (0: off)
+  hold_rotation_deg: 0
+  lost_distance_m: 0.05        # stop early: no finger touches it and its centre of mass moved this far
   stall_speed_m_s: 0.002
 shards:
   shard_size: 100000

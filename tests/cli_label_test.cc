@@ -88,7 +88,7 @@ TEST(LabelCommand, BadInputIsOneClearErrorAndNoShard) {
        "missing", true},
       {"label --objects " + objects + " --config " + (tmp / "bad.yaml").string() + " --shards " +
            (tmp / "s2").string(),
-       "bad.yaml:2: shake.translation_time_s: must be > 0"},
+       "bad.yaml:2: shake.translation_time_s: must be >= 0"},
       {"label --objects " + objects + " --config " + (tmp / "unknown.yaml").string() +
            " --shards " + (tmp / "s3").string(),
        "unknown key 'shake.wobble'"},

@@ -71,15 +71,13 @@ TEST(PandaHand, PadsSitWhereTheGraspFrameSays) {
   EXPECT_NEAR(m->body_mass[world.hand_body], 0.73, 1e-12);
 }
 
-// Puts the object's free body at p_WO, rotated by q_WO, and computes the contacts.
-void place_object(const World& world, mjData* raw, const Vec3& p_WO,
-                  const Eigen::Quaterniond& q_WO) {
-  for (int k = 0; k < 3; ++k) raw->qpos[world.object_qpos + k] = p_WO[k];
-  raw->qpos[world.object_qpos + 3] = q_WO.w();
-  raw->qpos[world.object_qpos + 4] = q_WO.x();
-  raw->qpos[world.object_qpos + 5] = q_WO.y();
-  raw->qpos[world.object_qpos + 6] = q_WO.z();
-  mj_forward(world.model(), raw);
+// Puts the object at p_WO, rotated by q_WO, and computes the contacts.
+void place_object(WorldData& data, const Vec3& p_WO, const Eigen::Quaterniond& q_WO) {
+  Pose X_WO = Pose::Identity();
+  X_WO.linear() = q_WO.toRotationMatrix();
+  X_WO.translation() = p_WO;
+  data.set_object_pose(X_WO);
+  mj_forward(data.world().model(), data.data());
 }
 
 // Contacts (within a 0.2 mm margin) between the pad and a cube whose edge crosses the pad's
@@ -105,7 +103,7 @@ std::vector<mjContact> pad_contacts_with_crossed_cube(double gap_m, Vec3* normal
   R_WO << d, (n + Vec3::UnitZ()).normalized(), (n - Vec3::UnitZ()).normalized();
   const Vec3 p_WO = corner + (gap_m + a / std::sqrt(2.0)) * n;  // the cube's edge at the gap
   mjData* raw = data.data();
-  place_object(world, raw, p_WO, Eigen::Quaterniond(R_WO));
+  place_object(data, p_WO, Eigen::Quaterniond(R_WO));
   // No face normal of either box separates them (else this tests nothing new).
   const Vec3 half_pad(m->geom_size[3 * pad], m->geom_size[3 * pad + 1], m->geom_size[3 * pad + 2]);
   for (const Vec3& axis : {Vec3(Vec3::UnitX()), Vec3(Vec3::UnitY()), Vec3(Vec3::UnitZ()),
@@ -208,7 +206,7 @@ TEST(PandaHand, PadContactDepthsMatchTheBruteForceSeparatingAxisTest) {
     rotation.normalize();
     const Vec3 offset(-m->geom_size[3 * pad] - rng.uniform(0.0, 0.02), rng.uniform(-0.012, 0.012),
                       rng.uniform(-0.012, 0.012));
-    place_object(world, raw, pad_centre + offset, rotation);
+    place_object(data, pad_centre + offset, rotation);
 
     const int object_geom = m->body_geomadr[world.object_body];
     const Eigen::Matrix3d R_box =
@@ -317,11 +315,9 @@ TEST(PandaHand, HeldBoxCreepsLessThanOneMillimetreUnderGravity) {
   // 1 mm off the box so they grip it before gravity pulls it away.
   data.reset(X_WG, 0.021);
   mjData* d = data.data();
-  const Eigen::Quaterniond q(X_WG.linear());
-  d->qpos[world.object_qpos + 3] = q.w();
-  d->qpos[world.object_qpos + 4] = q.x();
-  d->qpos[world.object_qpos + 5] = q.y();
-  d->qpos[world.object_qpos + 6] = q.z();
+  Pose X_WO = Pose::Identity();
+  X_WO.linear() = X_WG.linear();
+  data.set_object_pose(X_WO);
   mj_forward(world.model(), d);
   data.command_close();
   simulate(data, 0.5);

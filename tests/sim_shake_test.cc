@@ -9,6 +9,7 @@
 #include "graspflow/sim/labeler.h"
 #include "graspflow/sim/shake_test.h"
 #include "sim_fixture.h"
+#include "test_support.h"
 
 namespace graspflow::sim {
 namespace {
@@ -47,17 +48,17 @@ TEST(ShakeTest, HandSwallowedByALargeObjectIsCollision) {
   EXPECT_EQ(sim.label(top_down_grasp(Vec3::Zero())).outcome, Outcome::kCollision);
 }
 
-TEST(ShakeTest, RodHeldAtItsTipSlipsAsCoulombTorsionPredicts) {
+TEST(ShakeTest, RodHeldAtItsTipSlipsOnlyWhenTheArmOutpacesTorsionalFriction) {
   // A 40 cm, 216 g rod of friction 0.5 held 5 cm from its end. Pitching about the closing axis
-  // only torsional friction holds it: 2 pads x 70 N x 0.005 m = 0.7 N m, against the 1.28 N m
-  // the peak 165 rad/s^2 needs about the pads (I = 7.7e-3 kg m^2). A stick-slip integration of
-  // the two pitch legs by hand: the rod lags by up to 11 degrees and ends 2.5 degrees off, so
-  // the protocol (20 degrees) holds it; where it ends within the lag depends on when it sticks
-  // again. Held at its middle, I = 2.9e-3 kg m^2 needs 0.48 N m: it sticks and ends where it
-  // was.
+  // only torsional friction holds it: 2 pads x 70 N x 0.005 m = 0.7 N m, against I alpha about
+  // the pads (I = 7.7e-3 kg m^2 at the tip, 2.9e-3 at the middle). A cycloidal 30 deg leg peaks
+  // at alpha = 2 pi A / tau^2. At the Panda's limits (tau = 0.42 s, velocity-bound) that is
+  // 18.7 rad/s^2: 0.14 N m, so the rod sticks. An arm that turns at protocol 1's 165 rad/s^2
+  // needs 1.27 N m at the tip: a stick-slip integration of the two legs by hand has the rod lag
+  // by up to 9.4 deg and end 0.6 deg off (simulated: 1.4 deg); it is still in the gripper, so it
+  // is held. (At 300 rad/s^2 the simulated rod twists out of the pads and is dropped.)
   const double length = 0.4;
   objects::ObjectModel rod = objects::make_box_object("rod", Vec3(0.03, 0.03, length), 600.0, 0.5);
-  GraspSim sim(rod);
   // Approach along +x_O, fingers closing along y_O across the rod.
   auto side_grasp = [](double z) {
     Pose X_OG = Pose::Identity();
@@ -68,14 +69,89 @@ TEST(ShakeTest, RodHeldAtItsTipSlipsAsCoulombTorsionPredicts) {
     return X_OG;
   };
   const double degree = std::numbers::pi / 180;
-  const TrialResult tip = sim.label(side_grasp(length / 2 - 0.05));
+  GraspSim panda(rod);
+  for (double z : {length / 2 - 0.05, 0.0}) {
+    const TrialResult r = panda.label(side_grasp(z));
+    EXPECT_EQ(r.outcome, Outcome::kHeld) << outcome_name(r.outcome) << " at z " << z;
+    EXPECT_LT(r.shaking_angular_rad, 0.5 * degree) << "at the arm's limits it sticks, z " << z;
+    EXPECT_LT(r.shaking_com_m, 0.005);
+  }
+  ShakeConfig fast;
+  fast.arm_limits.rotation_velocity_rad_s = 100;
+  fast.arm_limits.rotation_acceleration_rad_s2 = 165;
+  GraspSim fast_arm(rod, {}, fast);
+  const TrialResult tip = fast_arm.label(side_grasp(length / 2 - 0.05));
   EXPECT_EQ(tip.outcome, Outcome::kHeld) << outcome_name(tip.outcome);
-  EXPECT_GT(tip.shaking_angular_rad, 1.0 * degree) << "torsional friction cannot hold it still";
-  EXPECT_LT(tip.shaking_angular_rad, 11.0 * degree) << "it slips no further than the lag";
-  const TrialResult middle = sim.label(side_grasp(0.0));
-  EXPECT_EQ(middle.outcome, Outcome::kHeld) << outcome_name(middle.outcome);
-  EXPECT_LT(middle.shaking_angular_rad, 0.5 * degree);
-  EXPECT_LT(middle.shaking_linear_m, 0.005);
+  EXPECT_GT(tip.shaking_angular_rad, 0.5 * degree) << "torsional friction cannot hold it still";
+  EXPECT_LT(tip.shaking_angular_rad, 10.0 * degree) << "it slips no further than the lag";
+}
+
+// The commanded hand motion of every leg, sampled at the timestep as MuJoCo gets it, with rest
+// before and after: its finite-difference velocity, acceleration and jerk at the TCP stay within
+// the Panda's Cartesian limits, and the binding limit is reached (the leg is as fast as allowed).
+TEST(ShakeTest, LegsStayWithinThePandasCartesianLimitsAndReachOne) {
+  const ShakeConfig config;
+  const ShakeTest test(config);
+  const double dt = 0.002;
+  const Vec3 axis(1, 0, 0), tcp(0, 0, gf::kTcpZ);
+  const CartesianLimits& l = config.arm_limits;
+  const std::vector<ShakeLeg> legs = test.legs(dt);
+  ASSERT_EQ(legs.size(), 3u);
+  for (const ShakeLeg& leg : legs) {
+    std::vector<double> x;  // m along z, or rad about the axis
+    for (int k = -3; k <= leg.steps + 3; ++k) {
+      const Pose M = leg.offset_at(axis, k * dt);
+      if (leg.rotation) {
+        EXPECT_LT((M * tcp - tcp).norm(), 1e-12) << "pitch turns about the TCP";
+        const Eigen::AngleAxisd turn(M.linear());
+        x.push_back(turn.angle() * (turn.axis().dot(axis) < 0 ? -1 : 1));
+      } else {
+        x.push_back(M.translation().z());
+      }
+    }
+    auto difference = [dt](const std::vector<double>& f) {
+      std::vector<double> d;
+      for (std::size_t i = 0; i + 1 < f.size(); ++i) d.push_back((f[i + 1] - f[i]) / dt);
+      return d;
+    };
+    auto peak = [](const std::vector<double>& f) {
+      double m = 0;
+      for (double v : f) m = std::max(m, std::abs(v));
+      return m;
+    };
+    const std::vector<double> v = difference(x), a = difference(v), j = difference(a);
+    const double v_max = leg.rotation ? l.rotation_velocity_rad_s : l.translation_velocity_m_s;
+    const double a_max =
+        leg.rotation ? l.rotation_acceleration_rad_s2 : l.translation_acceleration_m_s2;
+    const double j_max = leg.rotation ? l.rotation_jerk_rad_s3 : l.translation_jerk_m_s3;
+    const std::string what = leg.rotation ? "pitch" : "forward";
+    EXPECT_NEAR(peak(x), std::abs(leg.amplitude), 1e-3 * std::abs(leg.amplitude)) << what;
+    EXPECT_LE(peak(v), v_max) << what;
+    EXPECT_LE(peak(a), a_max) << what;
+    EXPECT_LE(peak(j), j_max) << what;
+    EXPECT_LE(leg.peak_velocity(), v_max);
+    EXPECT_LE(leg.peak_acceleration(), a_max);
+    EXPECT_LE(leg.peak_jerk(), j_max);
+    EXPECT_GT(std::max({peak(v) / v_max, peak(a) / a_max, peak(j) / j_max}), 0.97)
+        << what << ": slower than the limits need";
+    EXPECT_NEAR(x.front(), 0, 1e-15);
+    EXPECT_NEAR(x.back(), 0, 1e-12) << what << " ends where it started";
+  }
+  // The paper's motions at the Panda's limits: 10 cm in 0.44 s (acceleration-bound), 30 deg in
+  // 0.84 s (velocity-bound).
+  EXPECT_NEAR(legs[0].duration_s, 2 * std::sqrt(2 * std::numbers::pi * 0.1 / 13), dt);
+  EXPECT_NEAR(legs[1].duration_s, 2 * 2 * (std::numbers::pi / 6) / 2.5, dt);
+}
+
+TEST(ShakeTest, ALegFasterThanTheArmCanMoveIsRefused) {
+  ShakeConfig config;
+  config.translation_time_s = 0.25;  // protocol 1's leg: 31.6 m/s^2 peak
+  EXPECT_THROW_MESSAGE(ShakeTest{config}, "shake.translation_time_s", "faster than the arm",
+                       "at least 0.440 s");
+  config = {};
+  config.rotation_time_s = 1.0;  // slower than the limits need: allowed
+  const ShakeTest slow(config);
+  EXPECT_NEAR(slow.legs(0.002)[1].duration_s, 1.0, 1e-9);
 }
 
 TEST(ShakeTest, SameGraspSameResult) {

@@ -76,17 +76,22 @@ std::string world_mjcf(const objects::ObjectModel& object, const WorldConfig& co
 
   std::ostringstream assets, body;
   assets << "\n  <asset>\n";
+  // The body's frame B sits at the centre of mass (axes of O): a free body whose origin lies
+  // far from its mass (a ShapeNet mesh keeps its modelling origin, metres away) is integrated
+  // badly, since MuJoCo moves the origin along a straight line per step while the body turns
+  // about its centre of mass, and the contacts then push back the error. Vertices are in B.
   body << "    <body name=\"object\">\n      <freejoint name=\"object_free\"/>\n";
   const objects::MassProperties& mass = object.mass;
   const Mat3& I = mass.inertia_about_com;
   body << fmt::format(
-      "      <inertial pos=\"{} {} {}\" mass=\"{}\" fullinertia=\"{} {} {} {} {} {}\"/>\n",
-      mass.com.x(), mass.com.y(), mass.com.z(), mass.mass_kg, I(0, 0), I(1, 1), I(2, 2), I(0, 1),
-      I(0, 2), I(1, 2));
+      "      <inertial pos=\"0 0 0\" mass=\"{}\" fullinertia=\"{} {} {} {} {} {}\"/>\n",
+      mass.mass_kg, I(0, 0), I(1, 1), I(2, 2), I(0, 1), I(0, 2), I(1, 2));
   for (std::size_t p = 0; p < object.parts.size(); ++p) {
     assets << fmt::format("    <mesh name=\"object_part_{}\" vertex=\"", p);
-    for (const Vec3& v : object.parts[p].hull.vertices)
-      assets << fmt::format("{:.9g} {:.9g} {:.9g} ", v.x(), v.y(), v.z());
+    for (const Vec3& v : object.parts[p].hull.vertices) {
+      const Vec3 v_B = v - mass.com;
+      assets << fmt::format("{:.9g} {:.9g} {:.9g} ", v_B.x(), v_B.y(), v_B.z());
+    }
     assets << "\"/>\n";
     // priority 1: hand-object contacts take the object's friction and softness.
     body << fmt::format(
@@ -145,6 +150,7 @@ World::World(const objects::ObjectModel& object, const WorldConfig& config)
     finger_dof[i] = model_->jnt_dofadr[joint];
     finger_actuator[i] = require_id(model_, mjOBJ_ACTUATOR, fingers[i]);
     pad_geom[i] = require_id(model_, mjOBJ_GEOM, pads[i]);
+    finger_body[i] = require_id(model_, mjOBJ_BODY, fingers[i]);
   }
   const int hand_joint = require_id(model_, mjOBJ_JOINT, "hand_free");
   const int object_joint = require_id(model_, mjOBJ_JOINT, "object_free");
@@ -200,7 +206,7 @@ void WorldData::reset(const Pose& X_WG, double finger_opening_m) {
   const mjModel* m = world_.model();
   mj_resetData(m, data_);
   write_pose_qpos(data_->qpos + world_.hand_qpos, X_WG);
-  write_pose_qpos(data_->qpos + world_.object_qpos, Pose::Identity());
+  set_object_pose(Pose::Identity());
   for (int i = 0; i < 2; ++i) data_->qpos[world_.finger_qpos[i]] = finger_opening_m;
   command_finger_opening(finger_opening_m);
   set_hand_target(X_WG);
@@ -221,10 +227,10 @@ void WorldData::command_close() {
 
 void WorldData::update_close_command() {
   const mjModel* m = world_.model();
-  // As Franka's grasp: the fingers move at the closing speed until both pads are on the object,
+  // As Franka's grasp: the fingers move at the closing speed until both are on the object,
   // then squeeze with the grip force. Squeezing on first touch would throw a light object at
   // the other finger with the full force.
-  if (!squeezing_ && pad_touches_object(0) && pad_touches_object(1)) {
+  if (!squeezing_ && finger_touches_object(0) && finger_touches_object(1)) {
     squeezing_ = true;
     squeeze_start_s_ = data_->time;
   }
@@ -271,7 +277,17 @@ bool WorldData::step() {
 }
 
 Pose WorldData::hand_pose() const { return body_pose(data_, world_.hand_body); }
-Pose WorldData::object_pose() const { return body_pose(data_, world_.object_body); }
+Pose WorldData::object_pose() const {
+  Pose X_WO = body_pose(data_, world_.object_body);
+  X_WO.translation() -= X_WO.linear() * world_.object().mass.com;
+  return X_WO;
+}
+
+void WorldData::set_object_pose(const Pose& X_WO) {
+  Pose X_WB = X_WO;
+  X_WB.translation() += X_WO.linear() * world_.object().mass.com;
+  write_pose_qpos(data_->qpos + world_.object_qpos, X_WB);
+}
 
 double WorldData::finger_width() const {
   return data_->qpos[world_.finger_qpos[0]] + data_->qpos[world_.finger_qpos[1]];
@@ -302,6 +318,21 @@ bool WorldData::pad_touches_object(int pad, double* normal_force_n) const {
   }
   if (normal_force_n) *normal_force_n = force;
   return touches;
+}
+
+bool WorldData::finger_touches_object(int finger) const {
+  const mjModel* m = world_.model();
+  const int body = world_.finger_body[finger];
+  const int first = world_.object_first_geom, last = first + world_.object_geom_count;
+  for (int c = 0; c < data_->ncon; ++c) {
+    const mjContact& contact = data_->contact[c];
+    const bool finger1 = m->geom_bodyid[contact.geom1] == body;
+    const int other = finger1                                 ? contact.geom2
+                      : m->geom_bodyid[contact.geom2] == body ? contact.geom1
+                                                              : -1;
+    if (other >= first && other < last) return true;
+  }
+  return false;
 }
 
 }  // namespace graspflow::sim

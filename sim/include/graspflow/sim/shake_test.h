@@ -1,18 +1,22 @@
 // The shake test: is a grasp stable? The free-floating hand starts at the grasp pose around the
 // free object at rest (gravity off), closes with the force-limited drive until the fingers stall,
-// then runs the motion set, relative to the grasp frame. Each motion is a there-and-back leg
-// following A sin^2(pi t / T): it starts and ends at rest, and its acceleration changes sign
-// twice, so one leg loads the grip in both directions:
+// then runs the motion set, relative to the grasp frame:
 //   forward     along +z (approach) by translation_m and back
 //   backward    along -z by translation_m and back
 //   pitch_up    about rotation_axis (default: the closing axis x, the line through both pads,
 //               about which only torsional friction holds the object) through the pad centre
-//               by +rotation_deg and back
+//               (the TCP) by +rotation_deg and back
 //   pitch_down  the same by -rotation_deg
-// Gravity is off, so the load is inertial: peak acceleration 2 pi^2 A / T^2 (the defaults give
-// about 3 g and 160 rad/s^2). The grasp is held when, at the end, both pads touch the object
-// with a positive opening between them and the object has moved in the hand by at most the hold
-// tolerances since the fingers closed.
+// Each motion is a there-and-back leg: a cycloidal rest-to-rest move out and one back, so
+// velocity and acceleration start, turn and end at zero and the jerk stays bounded. Each leg is
+// as fast as the Panda's Cartesian limits allow (CartesianLimits: velocity, acceleration and jerk
+// of the TCP, from libfranka), so the load is what the arm can apply: gravity is off and the load
+// is inertial.
+// Success is the anchors' "object in gripper" (REFERENCE.md 3b): at the end both fingers (any
+// finger surface) touch the object and the opening between them exceeds min_final_width_m. The
+// object's motion is recorded, never judged at the mesh origin: ACRONYM's four motion values
+// (origin-based, as ACRONYM stores them) and the centre of mass's motion in the hand frame, which
+// the optional limits hold_translation_m / hold_rotation_deg use.
 #pragma once
 
 #include <array>
@@ -44,18 +48,48 @@ enum class Outcome : std::int8_t {
 inline constexpr int kOutcomeCount = 5;
 const char* outcome_name(Outcome outcome);
 
+// The Panda's Cartesian limits of the end effector (libfranka rate_limiting.h, Panda).
+struct CartesianLimits {
+  double translation_velocity_m_s = 1.7;
+  double translation_acceleration_m_s2 = 13.0;
+  double translation_jerk_m_s3 = 6500.0;
+  double rotation_velocity_rad_s = 2.5;
+  double rotation_acceleration_rad_s2 = 25.0;
+  double rotation_jerk_rad_s3 = 12500.0;
+
+  template <class V>
+  void visit(V& v) {
+    v("translation_velocity_m_s", translation_velocity_m_s, positive());
+    v("translation_acceleration_m_s2", translation_acceleration_m_s2, positive());
+    v("translation_jerk_m_s3", translation_jerk_m_s3, positive());
+    v("rotation_velocity_rad_s", rotation_velocity_rad_s, positive());
+    v("rotation_acceleration_rad_s2", rotation_acceleration_rad_s2, positive());
+    v("rotation_jerk_rad_s3", rotation_jerk_rad_s3, positive());
+  }
+};
+
 struct ShakeConfig {
   double close_time_s = 0.25;   // longest closing phase; ends earlier once the fingers stall
   double settle_time_s = 0.02;  // after closing, before the motions
   std::vector<std::string> motions{"forward", "pitch_up", "pitch_down"};  // run in this order
-  double translation_m = 0.10;       // forward/backward amplitude
-  double translation_time_s = 0.25;  // per there-and-back leg
-  double rotation_deg = 30.0;
-  double rotation_time_s = 0.25;                       // per there-and-back leg
+  double translation_m = 0.10;  // forward/backward amplitude (the paper's 10 cm)
+  double rotation_deg = 30.0;   // pitch amplitude (the paper's 30 deg)
   std::array<double, 3> rotation_axis{1.0, 0.0, 0.0};  // pitch: the closing axis
-  double hold_translation_m = 0.02;  // object motion in the hand allowed while shaking
-  double hold_rotation_deg = 20.0;
-  double lost_distance_m = 0.05;   // stop early once the object is this far from its grip
+  CartesianLimits arm_limits;  // each leg is timed to the fastest these allow
+  // A fixed duration per there-and-back leg instead (0: timed from arm_limits). A duration the
+  // limits do not allow is refused.
+  double translation_time_s = 0;
+  double rotation_time_s = 0;
+  // Held needs an opening above this at the end: 0 is FleX's "fingers still apart"; GraspFlow's
+  // Isaac labeler used 0.0053.
+  double min_final_width_m = 0;
+  // Optional limits on the object's motion in the hand while shaking, at its centre of mass
+  // (0: off, the anchors' definition).
+  double hold_translation_m = 0;
+  double hold_rotation_deg = 0;
+  // Stop early once no finger touches the object and its centre of mass is this far from where
+  // the fingers closed on it.
+  double lost_distance_m = 0.05;
   double stall_speed_m_s = 0.002;  // fingers count as stalled below this speed
 
   template <class V>
@@ -64,23 +98,42 @@ struct ShakeConfig {
     v("settle_time_s", settle_time_s, non_negative());
     v("motions", motions);
     v("translation_m", translation_m, non_negative());
-    v("translation_time_s", translation_time_s, positive());
     v("rotation_deg", rotation_deg, in_range(0.0, 180.0));
-    v("rotation_time_s", rotation_time_s, positive());
     v("rotation_axis", rotation_axis);
-    v("hold_translation_m", hold_translation_m, positive());
-    v("hold_rotation_deg", hold_rotation_deg, positive());
+    v.section("arm_limits", arm_limits);
+    v("translation_time_s", translation_time_s, non_negative());
+    v("rotation_time_s", rotation_time_s, non_negative());
+    v("min_final_width_m", min_final_width_m, non_negative());
+    v("hold_translation_m", hold_translation_m, non_negative());
+    v("hold_rotation_deg", hold_rotation_deg, non_negative());
     v("lost_distance_m", lost_distance_m, positive());
     v("stall_speed_m_s", stall_speed_m_s, positive());
   }
 };
 
+// One there-and-back leg of the shake, in the grasp frame G at the start of the motions.
+struct ShakeLeg {
+  bool rotation = false;
+  double amplitude = 0;  // m or rad
+  int steps = 1;         // timesteps of the whole leg
+  double duration_s = 0;
+  // The hand's commanded offset at time t in [0, duration_s] of the leg (X_G0 G(t)).
+  Pose offset_at(const Vec3& axis_G, double t_s) const;
+  // The peaks of the commanded motion (of the TCP: m/s, m/s^2, m/s^3, or rad/s, rad/s^2, rad/s^3).
+  double peak_velocity() const;
+  double peak_acceleration() const;
+  double peak_jerk() const;
+};
+
 struct TrialResult {
   Outcome outcome = Outcome::kDropped;
   // The object's motion (as ACRONYM records it, so success can be re-thresholded): during
-  // closing in the world, during shaking relative to the hand. Metres and radians.
+  // closing in the world, during shaking relative to the hand. Metres and radians. The linear
+  // values are ACRONYM's, of the mesh origin (which may lie far from the object: a rotation then
+  // reads as a large motion); the com values are of the centre of mass.
   double closing_linear_m = 0, closing_angular_rad = 0;
   double shaking_linear_m = 0, shaking_angular_rad = 0;
+  double closing_com_m = 0, shaking_com_m = 0;
   double final_width_m = 0;  // finger opening at the end
   double sim_time_s = 0;     // simulated time spent on this grasp
   int steps = 0;             // mj_step calls
@@ -108,16 +161,13 @@ class ShakeTest {
   // An observer, if given, sees the state after every step.
   TrialResult run(WorldData& data, const Pose& X_OG, TrialObserver* observer = nullptr) const;
   const ShakeConfig& config() const { return config_; }
+  // The motions' legs as commanded at `timestep_s`.
+  std::vector<ShakeLeg> legs(double timestep_s) const;
 
  private:
-  struct Leg {
-    bool rotation;
-    double amplitude;  // m or rad
-    double duration_s;
-  };
   ShakeConfig config_;
   Vec3 axis_G_;
-  std::vector<Leg> legs_;
+  double translation_leg_s_ = 0, rotation_leg_s_ = 0;  // before rounding to timesteps
 };
 
 }  // namespace graspflow::sim

@@ -141,6 +141,7 @@ class World {
   std::array<int, 2> finger_dof{};   // qvel address of each finger
   std::array<int, 2> finger_actuator{};
   std::array<int, 2> pad_geom{};
+  std::array<int, 2> finger_body{};
   int hand_qpos = -1, object_qpos = -1, hand_dof = -1, object_dof = -1;
   int object_first_geom = -1, object_geom_count = 0;
 
@@ -174,13 +175,17 @@ class WorldData {
   // One mj_step. Returns false when MuJoCo warned (bad qacc, NaN...) during the step.
   bool step();
 
-  Pose hand_pose() const;       // X_WG of the hand body (the grasp frame)
-  Pose object_pose() const;     // X_WO
+  Pose hand_pose() const;    // X_WG of the hand body (the grasp frame)
+  Pose object_pose() const;  // X_WO (of the object frame O, not of MuJoCo's body frame)
+  // Places the object (qpos only: call mj_forward or step after).
+  void set_object_pose(const Pose& X_WO);
   double finger_width() const;  // m, distance between the pads' inner faces
   double finger_speed() const;  // m/s, the faster finger's speed
   // Whether the pad (0 left, 1 right) touches the object; the summed normal force through
   // `normal_force_n` if given.
   bool pad_touches_object(int pad, double* normal_force_n = nullptr) const;
+  // Whether any surface of the finger (0 left, 1 right) touches the object: what gripping means.
+  bool finger_touches_object(int finger) const;
   double simulated_time() const { return data_->time; }
 
  private:
