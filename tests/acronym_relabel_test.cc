@@ -11,6 +11,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <optional>
 #include <set>
 
 #include "graspflow/core/h5.h"
@@ -490,6 +491,57 @@ TEST(AcronymRelabel, AnExistingMujocoGroupIsRefusedUnlessReplaced) {
   EXPECT_CONTAINS(file_entry(third, fx.box.file)["reason"].get<std::string>(),
                   "was not written by graspflow label --acronym; refusing to overwrite it");
   EXPECT_EQ(read_bytes(tmp / "third" / fx.box.file), foreign);
+}
+
+// Issue 23, item 6: the mujoco group says under which label protocol it was labeled; a rerun
+// takes an output of another protocol (or of none: protocol 1) as not its own and redoes it.
+TEST(AcronymRelabel, AnOutputOfAnotherLabelProtocolIsRedone) {
+  TempDir tmp;
+  const Fixture fx(tmp.path());
+  const fs::path out = tmp / "out";
+  std::string err;
+  ASSERT_EQ(run_graspflow(fx.args(out), &err), 0) << err;
+  auto protocol_of = [](const fs::path& file) {
+    const h5::File f = h5::File::open_read(file);
+    return h5::attr_int(h5::group(f.root(), "grasps/qualities/mujoco"), "label_protocol");
+  };
+  EXPECT_EQ(protocol_of(out / fx.box.file), kLabelProtocolVersion);
+  EXPECT_EQ(protocol_of(out / fx.can.file), kLabelProtocolVersion);
+  // The box's group as one labeled before the protocol was recorded, the can's as a newer
+  // graspflow's; their digests restamped, so the protocol is all that differs.
+  auto restamp = [](const fs::path& file, std::optional<std::int64_t> protocol) {
+    h5::File f = h5::File::open_write(file);
+    const h5::Location q = h5::group(f.root(), "grasps/qualities/mujoco");
+    if (protocol)
+      h5::set_attr(q, "label_protocol", *protocol);
+    else
+      ASSERT_GE(H5Adelete(q.id, "label_protocol"), 0);
+    h5::set_content_digests(q);
+    f.close();
+  };
+  restamp(out / fx.box.file, std::nullopt);
+  restamp(out / fx.can.file, kLabelProtocolVersion + 1);
+  ASSERT_EQ(run_graspflow(fx.args(out), &err), 0) << err;
+  const json rerun = read_json(out / "relabel_report.json");
+  const std::string ours =
+      fmt::format("this graspflow labels under protocol {}", kLabelProtocolVersion);
+  const json& box = file_entry(rerun, fx.box.file);
+  EXPECT_EQ(box["status"], "relabeled");
+  EXPECT_CONTAINS(box["reason"].get<std::string>(),
+                  "redone: it was labeled under label protocol 1");
+  EXPECT_CONTAINS(box["reason"].get<std::string>(), ours);
+  const json& can = file_entry(rerun, fx.can.file);
+  EXPECT_EQ(can["status"], "relabeled");
+  EXPECT_CONTAINS(can["reason"].get<std::string>(),
+                  fmt::format("label protocol {}", kLabelProtocolVersion + 1));
+  EXPECT_CONTAINS(can["reason"].get<std::string>(), ours);
+  EXPECT_EQ(protocol_of(out / fx.box.file), kLabelProtocolVersion);
+  EXPECT_EQ(protocol_of(out / fx.can.file), kLabelProtocolVersion);
+  // Redone, they are complete.
+  ASSERT_EQ(run_graspflow(fx.args(out), &err), 0) << err;
+  const json again = read_json(out / "relabel_report.json");
+  EXPECT_EQ(file_entry(again, fx.box.file)["status"], "complete");
+  EXPECT_EQ(file_entry(again, fx.can.file)["status"], "complete");
 }
 
 TEST(AcronymRelabel, SlurmArrayOverTheFiles) {

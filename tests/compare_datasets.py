@@ -53,7 +53,7 @@ def main():
         for name in shards[0]["objects"]:
             if not np.array_equal(merged["objects"][name][()], shards[0]["objects"][name][()]):
                 problems.append(f"objects/{name} differs")
-        for name in ["config", "seed", "schema", "schema_version"]:
+        for name in ["config", "seed", "schema", "schema_version", "label_protocol"]:
             if merged.attrs[name] != shards[0].attrs[name]:
                 problems.append(f"attribute {name} differs")
     for s in shards:

@@ -143,6 +143,11 @@ TEST(Labeling, ShardsAndAcronymExportReadBackInH5py) {
         << o.name;
   // Our own reader takes the ACRONYM file's poses back (label --poses accepts it).
   EXPECT_EQ(objects::read_grasp_poses(acronym / "box_a.h5").size(), 36u);
+  // Beside `simulator`: the label protocol of the shards it came from.
+  for (const auto& o : objects) {
+    const h5::File file = h5::File::open_read(acronym / (o.name + ".h5"));
+    EXPECT_EQ(h5::attr_int(file.root(), "label_protocol"), kLabelProtocolVersion) << o.name;
+  }
 }
 
 TEST(Labeling, BadPosesAreRefusedWithTheRow) {

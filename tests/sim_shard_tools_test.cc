@@ -406,6 +406,113 @@ TEST_F(ShardToolsTest, LostDatasetJsonIsRebuiltOrAnotherConfigRefused) {
   EXPECT_EQ(read_bytes(dir / "dataset.json"), description);
 }
 
+// Issue 23, item 6: every labeled output says under which label protocol it was labeled.
+TEST_F(ShardToolsTest, ShardsDatasetJsonVerifyAndMergeCarryTheLabelProtocol) {
+  const fs::path dir = dir_ / "a";
+  const auto description = nlohmann::json::parse(read_bytes(dir / "dataset.json"));
+  EXPECT_EQ(description["label_protocol"], kLabelProtocolVersion);
+  EXPECT_EQ(read_dataset_plan(dir).label_protocol, kLabelProtocolVersion);
+  for (int s = 0; s < 4; ++s) {
+    const h5::File file = h5::File::open_read(shard(s));
+    EXPECT_EQ(h5::attr_int(file.root(), "label_protocol"), kLabelProtocolVersion) << s;
+    EXPECT_EQ(read_shard(shard(s)).label_protocol, kLabelProtocolVersion) << s;
+  }
+  EXPECT_EQ(verify_dataset(dir, false).label_protocol, kLabelProtocolVersion);
+  merge_dataset(dir, dir_ / "merged.h5", {});
+  const h5::File merged = h5::File::open_read(dir_ / "merged.h5");
+  EXPECT_EQ(h5::attr_int(merged.root(), "label_protocol"), kLabelProtocolVersion);
+  EXPECT_EQ(read_shard(dir_ / "merged.h5").label_protocol, kLabelProtocolVersion);
+}
+
+// A resume across protocols would mix labels that mean different things: refused, naming the
+// folder and both protocols, before the generic "another dataset" comparison. The folder still
+// reads (verify and merge take folders of any protocol).
+TEST_F(ShardToolsTest, ResumeIntoAFolderOfAnotherLabelProtocolIsRefused) {
+  const fs::path dir = dir_ / "a";
+  fs::remove(shard(3));
+  auto description = nlohmann::json::parse(read_bytes(dir / "dataset.json"));
+  const std::string ours = fmt::format("protocol {}", kLabelProtocolVersion);
+  // Without the field (a folder labeled before it existed: protocol 1), and with it set to 1.
+  description.erase("label_protocol");
+  for (int round = 0; round < 2; ++round) {
+    SCOPED_TRACE(round);
+    std::ofstream(dir / "dataset.json") << description.dump(2) << "\n";
+    const std::string message = error_of([&] { label(dir, 1); });
+    EXPECT_CONTAINS(message, dir.string() + ": was labeled under label protocol 1");
+    EXPECT_CONTAINS(message, "this graspflow labels under " + ours);
+    EXPECT_CONTAINS(message, "label into a new folder");
+    EXPECT_NOT_CONTAINS(message, "another dataset");
+    EXPECT_FALSE(fs::exists(shard(3)));  // nothing labeled
+    for (int s = 0; s < 3; ++s) EXPECT_EQ(read_bytes(shard(s)), reference(s)) << s;
+    // Another config too: the protocol is what the user hears about.
+    EXPECT_THROW_MESSAGE(label(dir, 2), "protocol 1", ours);
+    EXPECT_EQ(read_dataset_plan(dir).label_protocol, 1);
+    description["label_protocol"] = 1;
+  }
+  // A protocol this graspflow does not know (a newer one's folder) is refused the same way.
+  description["label_protocol"] = kLabelProtocolVersion + 1;
+  std::ofstream(dir / "dataset.json") << description.dump(2) << "\n";
+  EXPECT_THROW_MESSAGE(label(dir, 1), fmt::format("label protocol {}", kLabelProtocolVersion + 1),
+                       ours);
+  EXPECT_EQ(read_dataset_plan(dir).label_protocol, kLabelProtocolVersion + 1);
+  // Not a protocol: named as a bad field.
+  for (const nlohmann::json& bad : {nlohmann::json("2"), nlohmann::json(0)}) {
+    description["label_protocol"] = bad;
+    std::ofstream(dir / "dataset.json") << description.dump(2) << "\n";
+    EXPECT_THROW_MESSAGE(read_dataset_plan(dir), "dataset.json", "field 'label_protocol'");
+  }
+}
+
+// Makes `path` a shard as graspflow wrote it before the label protocol was recorded: no
+// attribute label_protocol, a dataset_identity without the field, digests over what is left.
+void make_protocol_1_shard(const fs::path& path) {
+  h5::File file = h5::File::open_write(path);
+  const h5::Location root = file.root();
+  ASSERT_GE(H5Adelete(root.id, "label_protocol"), 0);
+  auto identity = nlohmann::json::parse(h5::attr_string(root, "dataset_identity"));
+  identity.erase("label_protocol");
+  h5::set_attr(root, "dataset_identity", identity.dump(2));
+  h5::set_content_digests(root);
+  file.close();
+}
+
+// A folder labeled before the protocol was recorded (protocol 1) verifies, merges and exports as
+// before; only a resume is refused, and a shard of this protocol in it is another dataset's.
+TEST_F(ShardToolsTest, AnOldFolderOfProtocol1VerifiesAndMergesButDoesNotResume) {
+  const fs::path dir = dir_ / "a";
+  for (int s = 0; s < 4; ++s) make_protocol_1_shard(shard(s));
+  {
+    const h5::File file = h5::File::open_read(shard(0));
+    std::ofstream(dir / "dataset.json") << h5::attr_string(file.root(), "dataset_identity") << "\n";
+  }
+  ASSERT_NOT_CONTAINS(read_bytes(dir / "dataset.json"), "label_protocol");
+  EXPECT_EQ(read_dataset_plan(dir).label_protocol, 1);
+  EXPECT_EQ(read_shard(shard(2)).label_protocol, 1);
+  const VerifyReport report = verify_dataset(dir, false);
+  EXPECT_TRUE(report.complete()) << (report.bad.empty() ? "" : report.bad[0].second);
+  EXPECT_EQ(report.label_protocol, 1);
+  merge_dataset(dir, dir_ / "merged.h5", {.copy = true});
+  {
+    const h5::File merged = h5::File::open_read(dir_ / "merged.h5");
+    EXPECT_EQ(h5::attr_int(merged.root(), "label_protocol"), 1);
+  }
+  EXPECT_THROW_MESSAGE(label(dir, 1), "protocol 1",
+                       fmt::format("protocol {}", kLabelProtocolVersion));
+  // A shard of today's protocol among them belongs to another dataset.
+  fs::copy_file(shard_path(root_ / "a", 1), shard(1), fs::copy_options::overwrite_existing);
+  const VerifyReport mixed = verify_dataset(dir, false);
+  EXPECT_EQ(mixed.foreign, std::vector<std::string>{"shard-00001.h5"});
+  EXPECT_CONTAINS(bad_reason(mixed, "shard-00001.h5"),
+                  fmt::format("labeled under label protocol {}, not 1", kLabelProtocolVersion));
+  // Without dataset.json, today's graspflow takes none of the old shards as its own.
+  fs::remove(shard(1));
+  fs::remove(dir / "dataset.json");
+  EXPECT_THROW_MESSAGE(
+      label(dir, 1), "has no dataset.json and holds shards of another dataset",
+      fmt::format("labeled under label protocol 1, not {}", kLabelProtocolVersion));
+  for (int s : {0, 2, 3}) EXPECT_FALSE(read_bytes(shard(s)).empty()) << s;
+}
+
 // Flips one byte of the first occurrence of `text` in the file that is not inside a JSON string
 // (the dataset_identity attribute quotes object names): the string table's copy.
 void flip_string_table_byte(const fs::path& file, const std::string& text) {

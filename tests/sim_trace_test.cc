@@ -94,6 +94,7 @@ TEST(TrialTrace, FileAndContactSheet) {
     EXPECT_EQ(h5::attr_string(root, "schema"), "graspflow.trace");
     EXPECT_EQ(h5::attr_int(root, "schema_version"), 1);
     EXPECT_EQ(h5::attr_int(root, "grasp_index"), 7);
+    EXPECT_EQ(h5::attr_int(root, "label_protocol"), kLabelProtocolVersion);
     EXPECT_EQ(h5::attr_string(root, "outcome"), "held");
     EXPECT_TRUE(h5::has_attr(root, "X_OG"));
     EXPECT_TRUE(h5::has_attr(root, "mujoco_version"));
@@ -148,6 +149,11 @@ TEST(LabelTrace, WritesTraceAndSheet) {
   EXPECT_CONTAINS(out, "max penetration");
   for (const char* name : {"trace-0.h5", "trace-0.png", "trace-3.h5", "trace-3.png"})
     EXPECT_TRUE(fs::exists(tmp / "traces" / name)) << name;
+  // The traces and the labels file (a shard) say under which label protocol they were made.
+  for (const fs::path& file : {tmp / "labels.h5", tmp / "traces" / "trace-0.h5"}) {
+    const h5::File h5file = h5::File::open_read(file);
+    EXPECT_EQ(h5::attr_int(h5file.root(), "label_protocol"), kLabelProtocolVersion) << file;
+  }
   const render::Image sheet = render::read_png(tmp / "traces" / "trace-0.png");
   EXPECT_EQ(sheet.width, 4 * 320);
   EXPECT_EQ(sheet.height, 2 * 240);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <map>
+#include <optional>
 #include <regex>
 
 #include "graspflow/core/atomic_file.h"
@@ -29,8 +30,13 @@ AcronymExportSummary export_acronym(const std::filesystem::path& shards_dir,
 
   // Group every record by object name, in shard order.
   std::map<std::string, std::vector<GraspRecord>> grasps;
+  std::optional<int> protocol;  // the shards' label protocol: one for all
   for (const auto& path : shards) {
     ShardContents contents = read_shard(path);
+    if (protocol && *protocol != contents.label_protocol)
+      fail(path.string(), "was labeled under label protocol {}, {} under protocol {}",
+           contents.label_protocol, shards.front().filename().string(), *protocol);
+    protocol = contents.label_protocol;
     for (GraspRecord& r : contents.records) {
       const auto& name = contents.object_names.at(static_cast<std::size_t>(r.object_index));
       if (!by_name.contains(name))
@@ -87,6 +93,7 @@ AcronymExportSummary export_acronym(const std::filesystem::path& shards_dir,
       h5::set_attr(root, "simulator",
                    fmt::format("graspflow {} shake test in MuJoCo {} (not FleX)", project_version(),
                                mujoco_version()));
+      h5::set_attr(root, "label_protocol", std::int64_t{*protocol});
       file.close();
     }
     out.commit();

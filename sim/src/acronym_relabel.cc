@@ -183,7 +183,8 @@ void write_output(const fs::path& input, const fs::path& final_path,
     if (h5::exists(root, kOwnQualityGroup)) h5::remove(root, kOwnQualityGroup);
     const std::size_t n = records.size();
     std::vector<std::int64_t> in_gripper;
-    std::vector<double> closing_linear, closing_angular, shaking_linear, shaking_angular, width;
+    std::vector<double> closing_linear, closing_angular, shaking_linear, shaking_angular, width,
+        closing_com, shaking_com;
     std::vector<std::int8_t> outcome;
     for (const GraspRecord& r : records) {
       in_gripper.push_back(r.result.held() ? 1 : 0);
@@ -192,6 +193,8 @@ void write_output(const fs::path& input, const fs::path& final_path,
       shaking_linear.push_back(r.result.shaking_linear_m);
       shaking_angular.push_back(r.result.shaking_angular_rad);
       width.push_back(r.result.final_width_m);
+      closing_com.push_back(r.result.closing_com_m);
+      shaking_com.push_back(r.result.shaking_com_m);
       outcome.push_back(static_cast<std::int8_t>(r.result.outcome));
     }
     h5::WriteOptions options;
@@ -203,6 +206,7 @@ void write_output(const fs::path& input, const fs::path& final_path,
     h5::write<double>(q, "object_motion_during_shaking_linear", shaking_linear, {n}, options);
     h5::write<double>(q, "object_motion_during_shaking_angular", shaking_angular, {n}, options);
     h5::stamp_schema(q, kRelabelSchema);
+    write_label_protocol(q);
     h5::set_attr(
         q, "simulator",
         fmt::format("graspflow {} shake test in MuJoCo {}", project_version(), mujoco_version()));
@@ -220,6 +224,8 @@ void write_output(const fs::path& input, const fs::path& final_path,
     const h5::Location own = h5::group(root, kOwnQualityGroup);
     h5::write<std::int8_t>(own, "outcome", outcome, {n}, options);
     h5::write<double>(own, "final_width", width, {n}, options);
+    h5::write<double>(own, "object_com_motion_during_closing", closing_com, {n}, options);
+    h5::write<double>(own, "object_com_motion_during_shaking", shaking_com, {n}, options);
     h5::set_attr(own, "outcome_names", outcome_names_text());
     h5::set_content_digests(q);
     h5::set_content_digests(h5::group(root, kOwnGroup));
@@ -268,6 +274,10 @@ std::string relabel_output_problem(const fs::path& input, const fs::path& output
     if (h5::attr_int(q, "schema_version") != kRelabelSchema.version)
       return fmt::format("it was written with schema version {}",
                          h5::attr_int(q, "schema_version"));
+    if (const int protocol = read_label_protocol(q); protocol != kLabelProtocolVersion)
+      return fmt::format(
+          "it was labeled under label protocol {}, this graspflow labels under protocol {}",
+          protocol, kLabelProtocolVersion);
     if (h5::attr_string(q, "source_digest") != file_digest(input))
       return "it was made from another version of the input file (source_digest differs)";
     if (h5::attr_string(q, "config") != config_yaml) return "it was made with another label config";

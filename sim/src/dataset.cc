@@ -54,6 +54,16 @@ void claim_folder(const std::filesystem::path& dir, const DatasetPlan& plan) {
   } catch (const json::exception& e) {
     fail(file.string(), "not a graspflow dataset description: {}", e.what());
   }
+  // Labels of another protocol mean something else: never mixed into one folder.
+  if (existing.is_object()) {
+    const json protocol = existing.value("label_protocol", json(kLabelProtocolUnrecorded));
+    if (protocol != json(plan.label_protocol))
+      fail(dir.string(),
+           "was labeled under label protocol {}, this graspflow labels under protocol {} (what "
+           "changed: see README, 'Label protocol'); label into a new folder, or use the "
+           "graspflow release that made it",
+           protocol.dump(), plan.label_protocol);
+  }
   if (existing != json::parse(identity))
     fail(dir.string(),
          "holds shards of another dataset (its dataset.json differs: {}); use an empty folder or "

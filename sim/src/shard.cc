@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
@@ -87,7 +88,7 @@ const std::vector<Column>& columns() {
           {[](const GraspRecord& r) { return static_cast<std::int8_t>(r.result.outcome); },
            [](GraspRecord& r, std::int8_t v) { r.result.outcome = static_cast<Outcome>(v); }}),
       column<double>("object_motion_during_closing_linear", "m",
-                     "object motion while the fingers close",
+                     "mesh origin's motion while the fingers close (ACRONYM's)",
                      {[](const GraspRecord& r) { return r.result.closing_linear_m; },
                       [](GraspRecord& r, double v) { r.result.closing_linear_m = v; }}),
       column<double>("object_motion_during_closing_angular", "rad",
@@ -95,13 +96,21 @@ const std::vector<Column>& columns() {
                      {[](const GraspRecord& r) { return r.result.closing_angular_rad; },
                       [](GraspRecord& r, double v) { r.result.closing_angular_rad = v; }}),
       column<double>("object_motion_during_shaking_linear", "m",
-                     "object motion in the hand while shaking",
+                     "mesh origin's motion in the hand while shaking (ACRONYM's)",
                      {[](const GraspRecord& r) { return r.result.shaking_linear_m; },
                       [](GraspRecord& r, double v) { r.result.shaking_linear_m = v; }}),
       column<double>("object_motion_during_shaking_angular", "rad",
                      "object rotation in the hand while shaking",
                      {[](const GraspRecord& r) { return r.result.shaking_angular_rad; },
                       [](GraspRecord& r, double v) { r.result.shaking_angular_rad = v; }}),
+      column<double>("object_com_motion_during_closing", "m",
+                     "centre of mass motion while the fingers close",
+                     {[](const GraspRecord& r) { return r.result.closing_com_m; },
+                      [](GraspRecord& r, double v) { r.result.closing_com_m = v; }}),
+      column<double>("object_com_motion_during_shaking", "m",
+                     "centre of mass motion in the hand while shaking",
+                     {[](const GraspRecord& r) { return r.result.shaking_com_m; },
+                      [](GraspRecord& r, double v) { r.result.shaking_com_m = v; }}),
       column<double>("final_width", "m", "finger opening at the end",
                      {[](const GraspRecord& r) { return r.result.final_width_m; },
                       [](GraspRecord& r, double v) { r.result.final_width_m = v; }}),
@@ -246,6 +255,9 @@ ShardCheck inspect(const std::filesystem::path& path, const ShardExpectation& e)
   if (config != e.config_yaml)
     return damaged(fmt::format("made with a different config than the dataset's ({})",
                                first_difference(config, e.config_yaml)));
+  if (const int protocol = read_label_protocol(root); protocol != e.label_protocol)
+    return damaged(fmt::format("attribute label_protocol is {}, the dataset's label protocol {}",
+                               protocol, e.label_protocol));
   const auto seed = static_cast<std::uint64_t>(h5::attr_int(root, "seed"));
   if (seed != e.seed) return damaged(fmt::format("seed {} is not the dataset's {}", seed, e.seed));
   auto plan_attr = [&](const char* name, std::int64_t wanted) -> std::string {
@@ -332,6 +344,7 @@ void write_shard(const std::filesystem::path& path, const std::vector<GraspRecor
     numbers("density", [](const ObjectModel& o) { return o.density_kg_m3; });
 
     h5::stamp_schema(root, kShardSchema);
+    write_label_protocol(root);
     h5::set_attr(root, "config", metadata.config_yaml);
     h5::set_attr(root, "seed", static_cast<std::int64_t>(metadata.seed));
     h5::set_attr(root, "shard_index", metadata.shard_index);
@@ -353,6 +366,7 @@ ShardContents read_shard(const std::filesystem::path& path) {
   const h5::Location root = file.root();
   h5::require_schema(root, kShardSchema);
   ShardContents contents;
+  contents.label_protocol = read_label_protocol(root);
   contents.metadata.config_yaml = h5::attr_string(root, "config");
   contents.metadata.seed = static_cast<std::uint64_t>(h5::attr_int(root, "seed"));
   contents.metadata.shard_index = h5::attr_int(root, "shard_index");
@@ -410,10 +424,14 @@ DatasetPlan make_dataset_plan(const std::string& config_yaml, std::uint64_t seed
     listed.push_back({{"name", object.name}, {"geometry_hash", object.geometry_hash()}});
     plan.object_names.push_back(object.name);
   }
-  plan.identity = json{{"schema", kShardSchema.name},     {"schema_version", kShardSchema.version},
-                       {"config", config_yaml},           {"total_grasps", total_grasps},
-                       {"shard_count", plan.shard_count}, {"objects", listed}}
-                      .dump(2);
+  const json identity = {{"schema", kShardSchema.name},
+                         {"schema_version", kShardSchema.version},
+                         {"label_protocol", plan.label_protocol},
+                         {"config", config_yaml},
+                         {"total_grasps", total_grasps},
+                         {"shard_count", plan.shard_count},
+                         {"objects", listed}};
+  plan.identity = identity.dump(2);
   return plan;
 }
 
@@ -431,9 +449,11 @@ DatasetPlan read_dataset_plan(const std::filesystem::path& dir) {
   }
   static const std::set<std::string> keys = {"schema",       "schema_version", "config",
                                              "total_grasps", "shard_count",    "objects"};
+  // Optional: a folder labeled before the protocol was recorded has none (protocol 1).
+  static const std::set<std::string> optional_keys = {"label_protocol"};
   if (!j.is_object()) fail(where, "not a graspflow dataset description: not a JSON object");
   for (const auto& [key, value] : j.items())
-    if (!keys.count(key)) fail(where, "unknown field '{}'", key);
+    if (!keys.count(key) && !optional_keys.count(key)) fail(where, "unknown field '{}'", key);
   for (const std::string& key : keys)
     if (!j.contains(key)) fail(where, "field '{}' is missing", key);
   DatasetPlan plan;
@@ -442,6 +462,15 @@ DatasetPlan read_dataset_plan(const std::filesystem::path& dir) {
     if (j["schema"] != kShardSchema.name || j["schema_version"] != kShardSchema.version)
       fail(where, "field 'schema': {} version {} is not the supported {} version {}",
            j["schema"].dump(), j["schema_version"].dump(), kShardSchema.name, kShardSchema.version);
+    plan.label_protocol = kLabelProtocolUnrecorded;
+    if (j.contains("label_protocol")) {
+      const json& protocol = j["label_protocol"];
+      if (!protocol.is_number_integer() || protocol.get<std::int64_t>() < 1 ||
+          protocol.get<std::int64_t>() > std::numeric_limits<int>::max())
+        fail(where, "field 'label_protocol': {} is not a label protocol (a positive integer)",
+             protocol.dump());
+      plan.label_protocol = protocol.get<int>();
+    }
     plan.config_yaml = j["config"].get<std::string>();
     plan.total_grasps = j["total_grasps"].get<std::int64_t>();
     plan.shard_count = j["shard_count"].get<std::int64_t>();
@@ -464,6 +493,7 @@ ShardExpectation expected_shard(const DatasetPlan& plan, std::int64_t index) {
   ShardExpectation e;
   e.identity = plan.identity;
   e.config_yaml = plan.config_yaml;
+  e.label_protocol = plan.label_protocol;
   e.seed = plan.seed;
   e.shard_index = index;
   e.shard_count = plan.shard_count;
@@ -500,6 +530,11 @@ std::string foreign_shard(const std::filesystem::path& path, const std::string& 
 std::string dataset_difference(const std::string& identity, const std::string& ours) {
   try {
     const json a = json::parse(identity), b = json::parse(ours);
+    if (a.value("label_protocol", kLabelProtocolUnrecorded) !=
+        b.value("label_protocol", kLabelProtocolUnrecorded))
+      return fmt::format("labeled under label protocol {}, not {}",
+                         a.value("label_protocol", kLabelProtocolUnrecorded),
+                         b.value("label_protocol", kLabelProtocolUnrecorded));
     if (a.value("config", "") != b.value("config", ""))
       return "made with a different config (" +
              first_difference(a.value("config", ""), b.value("config", "")) + ")";

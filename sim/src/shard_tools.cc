@@ -88,6 +88,7 @@ VerifyReport verify_locked(const std::filesystem::path& dir, bool repair, const 
   }
   const DatasetPlan plan = read_dataset_plan(dir);
   report.shard_count = plan.shard_count;
+  report.label_protocol = plan.label_protocol;
   std::vector<ShardFile> temporaries;
   std::map<std::int64_t, std::string> good_files;
   for (const ShardFile& file : shard_files(dir, &temporaries)) {
@@ -216,6 +217,8 @@ MergeSummary merge_dataset(const std::filesystem::path& dir, const std::filesyst
         h5::set_attr(root, attr, h5::attr_string(first_root, attr));
     }
     h5::set_attr(root, "schema_version", kShardSchema.version);
+    // The dataset's (every shard was verified to carry it; an older folder's: 1).
+    h5::set_attr(root, "label_protocol", std::int64_t{plan.label_protocol});
     h5::set_attr(root, "seed", static_cast<std::int64_t>(plan.seed));
     h5::set_attr(root, "shard_index", std::int64_t{0});
     h5::set_attr(root, "shard_count", std::int64_t{1});

@@ -162,6 +162,7 @@ void write_trial_trace(const std::filesystem::path& path, const TrialTrace& t,
     h5::write<double>(contacts, "position_m", position, {k, 3}, options);
 
     h5::stamp_schema(root, kTraceSchema);
+    write_label_protocol(root);
     h5::set_attr(root, "grasp_index", meta.grasp_index);
     h5::set_attr(root, "object_name", meta.object_name);
     h5::set_attr(root, "outcome", std::string(outcome_name(meta.result.outcome)));

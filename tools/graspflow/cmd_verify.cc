@@ -1,6 +1,7 @@
 // graspflow verify: checks every shard of a dataset folder; graspflow merge: one file over them.
 #include <cstdio>
 #include <memory>
+#include <string>
 
 #include "commands.h"
 #include "graspflow/core/error.h"
@@ -45,10 +46,17 @@ void run_verify(const VerifyOptions& options) {
   if (!report.manifest_problem.empty())
     std::fprintf(stderr, "graspflow verify: warning: manifest.json not rewritten: %s\n",
                  report.manifest_problem.c_str());
-  if (!options.quiet)
-    std::printf("%s: %zu of %lld shards good (%lld grasps), %zu bad, %zu missing\n",
-                options.dir.c_str(), report.good.size(), static_cast<long long>(report.shard_count),
-                static_cast<long long>(report.grasps), report.bad.size(), report.missing.size());
+  if (!options.quiet) {
+    // Readable whatever its protocol; a resume needs the graspflow of that protocol.
+    std::string protocol = "label protocol " + std::to_string(report.label_protocol);
+    if (report.label_protocol != sim::kLabelProtocolVersion)
+      protocol +=
+          " (this graspflow labels under " + std::to_string(sim::kLabelProtocolVersion) + ")";
+    std::printf("%s: %s, %zu of %lld shards good (%lld grasps), %zu bad, %zu missing\n",
+                options.dir.c_str(), protocol.c_str(), report.good.size(),
+                static_cast<long long>(report.shard_count), static_cast<long long>(report.grasps),
+                report.bad.size(), report.missing.size());
+  }
   // After --repair the removed shards count as missing; the ones it kept are still bad.
   bool bad_left = !report.bad.empty();
   if (options.repair) {

@@ -8,7 +8,8 @@
 //   /object/friction, /object/mass,
 //   /object/volume, /object/com (3,), /object/inertia (3,3)
 // The dataset names say "flex" because readers hard-code them; the root attribute `simulator`
-// says the labels come from graspflow's MuJoCo shake test (ACRONYM's files have no attributes).
+// says the labels come from graspflow's MuJoCo shake test (ACRONYM's files have no attributes),
+// `label_protocol` under which protocol (the shards'; they must agree).
 #pragma once
 
 #include <filesystem>
@@ -22,9 +23,10 @@ struct AcronymExportSummary {
   std::size_t files = 0, grasps = 0;
 };
 
-// Reads every shard of `shards_dir` and writes <out_dir>/<object name>.h5 for each object with
-// grasps. `objects_dir` is the object set the shards were labeled on (for mesh files and mass
-// properties); objects are matched by name and geometry hash.
+// Reads every shard of `shards_dir` (all of one label protocol) and writes
+// <out_dir>/<object name>.h5 for each object with grasps. `objects_dir` is the object set the
+// shards were labeled on (for mesh files and mass properties); objects are matched by name and
+// geometry hash.
 AcronymExportSummary export_acronym(const std::filesystem::path& shards_dir,
                                     const std::filesystem::path& objects_dir,
                                     const std::filesystem::path& out_dir);

@@ -6,9 +6,10 @@
 //   /grasps/qualities/mujoco/object_in_gripper (N,) i64 0/1
 //   /grasps/qualities/mujoco/object_motion_during_{closing,shaking}_{linear,angular} (N,) f64
 //       the names and types of ACRONYM's flex group; the group's attributes record what made
-//       it: schema, schema_version, simulator, config (YAML), seed, source_file, source_digest
-//       (FNV-1a of the input file's bytes), mesh_file (as in /object/file), mesh_digest,
-//       mesh_parts, mesh_method, outcome_names, versions and content_digests (written last)
+//       it: schema, schema_version, label_protocol (shake_test.h), simulator, config (YAML),
+//       seed, source_file, source_digest (FNV-1a of the input file's bytes), mesh_file (as in
+//       /object/file), mesh_digest, mesh_parts, mesh_method, outcome_names, versions and
+//       content_digests (written last)
 //   /graspflow/qualities/mujoco/outcome (N,) i8     sim::Outcome (attribute outcome_names)
 //   /graspflow/qualities/mujoco/final_width (N,) f64 finger opening at the end, m
 //       in graspflow's own namespace, which ACRONYM readers do not look at; content_digests
@@ -16,8 +17,9 @@
 //
 // An output is complete when it carries these, its digests hold, everything outside the two
 // groups equals the input's (content digests), and it was made from the same input bytes, mesh
-// bytes and label config; a rerun skips complete outputs and redoes the others. Each output is
-// written under a temporary name and renamed when whole.
+// bytes and label config under this label protocol (an output without label_protocol is of
+// protocol 1); a rerun skips complete outputs and redoes the others. Each output is written
+// under a temporary name and renamed when whole.
 #pragma once
 
 #include <array>

@@ -1,7 +1,8 @@
 // Labeled datasets on disk: a folder of HDF5 shards.
 //
-//   DIR/dataset.json     what the dataset is (config YAML, seed, objects, shard plan); a run into
-//                        a folder holding another dataset is refused. Every shard carries the
+//   DIR/dataset.json     what the dataset is (label protocol, config YAML, seed, objects, shard
+//                        plan); a run into a folder holding another dataset, or one labeled under
+//                        another label protocol (shake_test.h), is refused. Every shard carries the
 //                        same text (attribute dataset_identity), so a lost dataset.json is
 //                        rebuilt from the shards, and a shard of another dataset is never
 //                        overwritten
@@ -44,7 +45,8 @@ struct LabelRunSummary {
 DatasetPlan plan_dataset(const Labeler& labeler);
 
 // Creates DIR (if needed) and DIR/dataset.json, or checks that the one there describes the
-// dataset of `plan`; fails if the folder holds another dataset. Without a dataset.json, the
+// dataset of `plan`; fails if the folder holds another dataset, first (naming both versions)
+// if its dataset.json says another label protocol (none: protocol 1). Without a dataset.json, the
 // shards in DIR say whose they are: if any is a whole shard of another dataset the folder is
 // refused (naming it), else dataset.json is (re)written (created exclusively: of runs racing to
 // claim an empty folder, one wins and the others compare with it).

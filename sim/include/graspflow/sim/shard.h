@@ -6,7 +6,8 @@
 // Python checkers all take them from there), then
 //   objects/{name,category,split,geometry_hash} str, objects/{instance_seed} u64,
 //   objects/{scale,mass,friction,density} f64
-// and root attributes schema, schema_version (kShardSchema), config (YAML), seed, shard_index,
+// and root attributes schema, schema_version (kShardSchema), label_protocol
+// (kLabelProtocolVersion; absent from shards of protocol 1), config (YAML), seed, shard_index,
 // shard_count, first_grasp, grasp_count, outcome_names, source_names, versions,
 // dataset_identity (in a dataset folder's shards) and content_digests (written last: h5.h).
 #pragma once
@@ -20,6 +21,7 @@
 #include "graspflow/core/h5.h"
 #include "graspflow/objects/object.h"
 #include "graspflow/sim/candidates.h"
+#include "graspflow/sim/provenance.h"
 #include "graspflow/sim/shake_test.h"
 
 namespace graspflow::sim {
@@ -68,14 +70,16 @@ struct ShardMetadata {
   std::int64_t shard_index = 0, shard_count = 1, first_grasp = 0;
 };
 
-// Writes records as one shard, atomically; `dataset_identity` (a dataset folder's dataset.json
-// text, attribute dataset_identity) is left out when empty (a shard not in a dataset folder).
+// Writes records as one shard, atomically, stamped with kLabelProtocolVersion (attribute
+// label_protocol); `dataset_identity` (a dataset folder's dataset.json text, attribute
+// dataset_identity) is left out when empty (a shard not in a dataset folder).
 void write_shard(const std::filesystem::path& path, const std::vector<GraspRecord>& records,
                  const std::vector<objects::ObjectModel>& objects, const ShardMetadata& metadata,
                  int deflate_level, const std::string& dataset_identity = "");
 
 struct ShardContents {
   ShardMetadata metadata;
+  int label_protocol = kLabelProtocolUnrecorded;  // attribute label_protocol (absent: 1)
   std::vector<GraspRecord> records;
   std::vector<std::string> object_names;
 };
@@ -100,6 +104,9 @@ std::vector<std::filesystem::path> list_shards(const std::filesystem::path& dir)
 struct DatasetPlan {
   std::string identity;  // dataset.json's text (as the shards' dataset_identity attribute)
   std::string config_yaml;
+  // What its labels mean (shake_test.h): kLabelProtocolVersion for a plan made now, the field
+  // label_protocol of a dataset.json read (kLabelProtocolUnrecorded without one).
+  int label_protocol = kLabelProtocolVersion;
   std::uint64_t seed = 0;
   std::int64_t total_grasps = 0, shard_count = 0, shard_size = 0;
   std::vector<std::string> object_names;
@@ -109,12 +116,14 @@ DatasetPlan make_dataset_plan(const std::string& config_yaml, std::uint64_t seed
                               std::int64_t shard_size, std::int64_t total_grasps,
                               const std::vector<objects::ObjectModel>& objects);
 // Reads DIR/dataset.json strictly (its keys, its schema, its config as a label config, the
-// shard plan's consistency); fails naming the file and the field.
+// shard plan's consistency); fails naming the file and the field. label_protocol is the one
+// optional key (an older folder: protocol 1), so verify and merge read folders of any protocol.
 DatasetPlan read_dataset_plan(const std::filesystem::path& dir);
 
 // What shard `index` of a dataset must hold.
 struct ShardExpectation {
   std::string identity, config_yaml;
+  int label_protocol = kLabelProtocolVersion;  // its attribute label_protocol (absent: 1)
   std::uint64_t seed = 0;
   std::int64_t shard_index = 0, shard_count = 1, first_grasp = 0, grasp_count = 0;
   std::vector<std::string> object_names;  // empty: not checked
@@ -133,8 +142,9 @@ struct ShardCheck {
 ShardCheck check_shard(const std::filesystem::path& path, const ShardExpectation& expected);
 // check_shard(...).problem.
 std::string shard_problem(const std::filesystem::path& path, const ShardExpectation& expected);
-// How two dataset identities (dataset.json texts) differ, for messages: "made with a different
-// config (line 3: 'seed: 7' vs 'seed: 8')", "a different shard plan (...)", "different objects".
+// How two dataset identities (dataset.json texts) differ, for messages: "labeled under label
+// protocol 1, not 2", "made with a different config (line 3: 'seed: 7' vs 'seed: 8')", "a
+// different shard plan (...)", "different objects".
 std::string dataset_difference(const std::string& identity, const std::string& ours);
 // If `path` is a whole shard of a dataset other than the one whose dataset.json text is
 // `identity` (config: `config_yaml`), why ("belongs to another dataset: ..."); else "" (ours,

@@ -8,10 +8,10 @@
 // corrupt shard is relabeled, and a shard of another dataset is left alone.
 //
 // merge: one file presenting all shards as single datasets, in the shard layout (a merged file
-// reads like one shard with shard_count 1). By default the per-grasp datasets are HDF5 virtual
-// datasets mapping the shards by paths relative to the merged file (no data copied: keep the
-// shards next to it); --copy writes a self-contained file. The objects table is the shards'
-// (identical in every shard of a dataset, which verify checks).
+// reads like one shard with shard_count 1, with the dataset's label_protocol). By default the
+// per-grasp datasets are HDF5 virtual datasets mapping the shards by paths relative to the merged
+// file (no data copied: keep the shards next to it); --copy writes a self-contained file. The
+// objects table is the shards' (identical in every shard of a dataset, which verify checks).
 #pragma once
 
 #include <cstdint>
@@ -26,6 +26,7 @@ namespace graspflow::sim {
 
 struct VerifyReport {
   std::int64_t shard_count = 0, grasps = 0;  // grasps in good shards
+  int label_protocol = 0;                    // dataset.json's (shake_test.h; none: 1)
   std::vector<std::int64_t> good, missing;
   std::vector<std::pair<std::string, std::string>> bad;   // file name, reason
   std::vector<std::string> removed;                       // with repair
