@@ -21,7 +21,7 @@ def check_shard(path, expected_path):
             name = column["name"]
             assert f[name].shape == (n, *column["row_dims"]), (name, f[name].shape)
             assert f[name].dtype == np.dtype(column["dtype"]), (name, f[name].dtype)
-        assert len(expected["layout"]["columns"]) == 12
+        assert len(expected["layout"]["columns"]) == 14
         np.testing.assert_array_equal(f["label"][:], expected["label"])
         np.testing.assert_array_equal(f["outcome"][:], expected["outcome"])
         np.testing.assert_array_equal(f["object_index"][:], expected["object_index"])
