@@ -106,7 +106,6 @@ judge:
       squeeze_no_load_speed_m_s: 1   # squeeze force falls linearly with closing speed, to 0 here
       squeeze_ramp_time_s: 0.03      # squeeze force rises to the grip force over this
       hand_mass_kg: 0.73
-      pad_friction: 1
   shake:
     close_time_s: 0.25
     settle_time_s: 0.02

@@ -26,7 +26,6 @@ world:
     squeeze_no_load_speed_m_s: 1   # squeeze force falls linearly with closing speed, to 0 here
     squeeze_ramp_time_s: 0.03      # squeeze force rises to the grip force over this
     hand_mass_kg: 0.73
-    pad_friction: 1
 candidates:
   antipodal_fraction: 0.5      # share of candidate groups from ACRONYM's antipodal sampler
   rolls: 12                    # candidates per group (rolls about the closing axis)
@@ -54,6 +53,14 @@ shake:
   hold_rotation_deg: 0
   lost_distance_m: 0.05        # stop early: no finger touches it and its centre of mass moved this far
   stall_speed_m_s: 0.002
+robust:                        # robust labels as NVIDIA's FleX shake scene made ACRONYM's (REFERENCE.md 3b); configs/label-acronym.yaml turns them on
+  replicas: 1                  # copies of each grasp; 1 = the nominal trial only (the plain shake test); FleX ran many, label-acronym 5
+  position_sigma_m: [0.0025, 0.0025, 0.0025]  # pose noise along the grasp frame's x (closing), y, z (approach): FleX's 2.5 mm
+  rotation_sigma_rad: 0.01     # rotation-vector noise, about the grasp frame's origin: FleX's 0.01 rad
+  com_sigma_m: 0.01            # centre-of-mass offset per object axis: FleX's 1 cm
+  friction_sigma: 0            # friction times exp(sigma N(0,1)); FleX perturbs no friction (its friction is fixed at 1.0)
+  success_threshold: 0.5       # held when this share of the replicas holds: FleX's binSuccessThrshldFlex
+  stop_when_decided: true      # stop once the replicas left cannot change the label (graspflow's; same labels, fewer trials)
 shards:
   shard_size: 100000
   deflate_level: 4

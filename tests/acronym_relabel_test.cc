@@ -23,6 +23,7 @@
 #include "graspflow/objects/primitives.h"
 #include "graspflow/sim/dataset_lock.h"
 #include "graspflow/sim/label_compare.h"
+#include "graspflow/sim/labeler.h"
 #include "test_support.h"
 
 namespace graspflow::sim {
@@ -229,11 +230,28 @@ TEST(AcronymRelabel, KeepsTheInputAddsMujocoLabelsAsLabelPosesAndReportsBadFiles
     EXPECT_TRUE(h5::has_attr(q, "graspflow_version"));
     EXPECT_EQ(h5::digest_problem(q), "");
 
-    // The same labels as graspflow label --poses on the same mesh, scale and (default) config.
+    // Without --config, the ACRONYM preset (FleX's robust labels), as `config label-acronym`.
+    EXPECT_EQ(h5::attr_string(q, "config"), config_to_yaml(acronym_label_config()));
+    EXPECT_CONTAINS(h5::attr_string(q, "config"), "replicas: 5");
+    // Beside the label, the share of replicas held (0 without replicas: collision, empty).
+    const std::vector<double> fraction = h5::read<double>(q, "success_fraction");
+    ASSERT_EQ(fraction.size(), o->poses.size());
+    const h5::Location own = h5::group(out_file.root(), "graspflow/qualities/mujoco");
+    const std::vector<std::int32_t> successes = h5::read<std::int32_t>(own, "replica_successes");
+    const std::vector<std::int32_t> trials = h5::read<std::int32_t>(own, "replica_trials");
+    for (std::size_t i = 0; i < fraction.size(); ++i) {
+      EXPECT_LE(trials[i], 5) << i;
+      EXPECT_EQ(fraction[i], trials[i] ? static_cast<double>(successes[i]) / trials[i] : 0.0) << i;
+      EXPECT_EQ(held[i] == 1, trials[i] > 0 && 2 * successes[i] >= trials[i]) << i;
+    }
+
+    // The same labels as graspflow label --poses on the same mesh, scale and config (the
+    // preset's file, configs/label-acronym.yaml).
     const fs::path direct = tmp / ("direct-" + o->file);
-    ASSERT_EQ(run_graspflow(fmt::format("label --mesh {} --scale {} --poses {} --out {} -q",
+    ASSERT_EQ(run_graspflow(fmt::format("label --mesh {} --scale {} --poses {} --out {} -q "
+                                        "--config {}/configs/label-acronym.yaml",
                                         (fx.meshes / o->mesh_file).string(), o->scale,
-                                        input.string(), direct.string()),
+                                        input.string(), direct.string(), GRASPFLOW_SOURCE_DIR),
                             &err),
               0)
         << err;
@@ -263,6 +281,8 @@ TEST(AcronymRelabel, KeepsTheInputAddsMujocoLabelsAsLabelPosesAndReportsBadFiles
       "    for k in ('closing_linear', 'closing_angular', 'shaking_linear', 'shaking_angular'):\n"
       "        d = f['grasps/qualities/' + g + '/object_motion_during_' + k]\n"
       "        assert d.shape == (8,) and d.dtype == np.float64, (g, k)\n"
+      "p = f['grasps/qualities/mujoco/success_fraction'][()]\n"
+      "assert p.shape == (8,) and p.dtype == np.float64 and ((p >= 0) & (p <= 1)).all()\n"
       "o = f['graspflow/qualities/mujoco/outcome'][()]\n"
       "m = f['grasps/qualities/mujoco/object_in_gripper'][()]\n"
       "assert ((o == 0) == (m == 1)).all()\n"
@@ -374,10 +394,12 @@ TEST(AcronymRelabel, AFileWrittenWithH5pyIsRelabeledLikeOurs) {
                 &err),
             0)
       << err;
-  ASSERT_EQ(run_graspflow(fmt::format("label --mesh {} --scale 0.5 --poses {} --out {} -q",
-                                      (fx.meshes / fx.box.mesh_file).string(),
-                                      (fx.in / fx.box.file).string(), (tmp / "direct.h5").string()),
-                          &err),
+  ASSERT_EQ(run_graspflow(
+                fmt::format("label --mesh {} --scale 0.5 --poses {} --out {} -q "
+                            "--config {}/configs/label-acronym.yaml",
+                            (fx.meshes / fx.box.mesh_file).string(), (fx.in / fx.box.file).string(),
+                            (tmp / "direct.h5").string(), GRASPFLOW_SOURCE_DIR),
+                &err),
             0)
       << err;
   EXPECT_EQ(read_labels(tmp / "py_out" / fx.box.file, {"mujoco", ""}).held,
@@ -606,7 +628,8 @@ TEST(AcronymRelabel, SlurmArrayOverTheFiles) {
   EXPECT_CONTAINS(stdout_text, "--acronym");
 }
 
-// Our own export relabeled: the mujoco labels are the exported (flex-named) labels, and the
+// Our own export relabeled with the plain shake test (configs/label.yaml, not label --acronym's
+// default robust preset): the mujoco labels are the exported (flex-named) labels, and the
 // outputs are the same bytes for any thread count.
 TEST(AcronymRelabel, OurOwnExportRelabeledGivesItsLabelsForAnyThreadCount) {
   TempDir tmp;
@@ -629,9 +652,11 @@ TEST(AcronymRelabel, OurOwnExportRelabeledGivesItsLabelsForAnyThreadCount) {
             0)
       << err;
   for (int threads : {1, 2})
-    ASSERT_EQ(run_graspflow(fmt::format("label --acronym {} --meshes {} --out {} -q --threads {}",
+    ASSERT_EQ(run_graspflow(fmt::format("label --acronym {} --meshes {} --out {} -q --threads {} "
+                                        "--config {}/configs/label.yaml",
                                         (tmp / "acronym").string(), (tmp / "shards").string(),
-                                        (tmp / fmt::format("out{}", threads)).string(), threads),
+                                        (tmp / fmt::format("out{}", threads)).string(), threads,
+                                        GRASPFLOW_SOURCE_DIR),
                             &err),
               0)
         << err;

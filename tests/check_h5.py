@@ -21,7 +21,12 @@ def check_shard(path, expected_path):
             name = column["name"]
             assert f[name].shape == (n, *column["row_dims"]), (name, f[name].shape)
             assert f[name].dtype == np.dtype(column["dtype"]), (name, f[name].dtype)
-        assert len(expected["layout"]["columns"]) == 14
+        assert len(expected["layout"]["columns"]) == 16
+        # Robust labels: successes of replicas run; held needs a success, no run no success.
+        successes, trials = f["replica_successes"][:], f["replica_trials"][:]
+        assert ((0 <= successes) & (successes <= trials)).all()
+        assert (successes[f["label"][:] == 1] > 0).all()
+        assert (trials[(f["outcome"][:] == 2) | (f["outcome"][:] == 3)] == 0).all()
         np.testing.assert_array_equal(f["label"][:], expected["label"])
         np.testing.assert_array_equal(f["outcome"][:], expected["outcome"])
         np.testing.assert_array_equal(f["object_index"][:], expected["object_index"])
@@ -51,6 +56,10 @@ def check_acronym(path):
         success = f["grasps/qualities/flex/object_in_gripper"][:]
         assert success.shape == (n,) and success.dtype == np.int64
         assert set(np.unique(success)) <= {0, 1}
+        # graspflow's addition beside the label: the share of its replicas held.
+        fraction = f["grasps/qualities/flex/success_fraction"][:]
+        assert fraction.shape == (n,) and fraction.dtype == np.float64
+        assert ((0 <= fraction) & (fraction <= 1)).all() and (fraction[success == 1] > 0).all()
         for key in ["closing_linear", "closing_angular", "shaking_linear", "shaking_angular"]:
             d = f["grasps/qualities/flex/object_motion_during_" + key]
             assert d.shape == (n,) and d.dtype == np.float64

@@ -157,6 +157,24 @@ TEST(CommandLine, HelpAndVersionExitZeroAndEveryCommandsUsageErrorsExitOne) {
   EXPECT_FALSE(fs::exists(tmp / "x"));  // the objects runs wrote nothing
 }
 
+// `graspflow config label-acronym` prints the preset `label --acronym` uses without --config
+// (configs/label-acronym.yaml), and the help says so.
+TEST(CommandLine, ConfigLabelAcronymIsThePresetOfLabelAcronym) {
+  std::string err, out;
+  ASSERT_EQ(run_graspflow("config label-acronym", &err, &out), 0) << err;
+  EXPECT_EQ(out, config_to_yaml(sim::acronym_label_config()));
+  EXPECT_CONTAINS(out, "replicas: 5");
+  EXPECT_EQ(config_to_yaml(load_config<sim::LabelConfig>(fs::path(GRASPFLOW_SOURCE_DIR) /
+                                                         "configs/label-acronym.yaml")),
+            out);
+  ASSERT_EQ(run_graspflow("config label", &err, &out), 0) << err;
+  EXPECT_CONTAINS(out, "replicas: 1");
+  ASSERT_EQ(run_graspflow("config --help", &err, &out), 0) << err;
+  EXPECT_CONTAINS(out, "label-acronym");
+  ASSERT_EQ(run_graspflow("label --help", &err, &out), 0) << err;
+  EXPECT_CONTAINS(out, "configs/label-acronym.yaml");
+}
+
 // The shard's columns, declared once: `graspflow schema shard` lists them in file order, as a
 // shard written by the labeler holds them, and README's table is that listing.
 TEST(CommandLine, SchemaShardIsTheShardsLayoutAndTheReadmesTable) {

@@ -61,6 +61,34 @@ TEST(Config, UnknownKeyNamesFileLineAndKey) {
   EXPECT_CONTAINS(error, "inner.lenght_m");
 }
 
+// A removed field listed as retired: configs stored with it (in older outputs) still load, its
+// value ignored whatever it is; it is never written; a key never known still fails.
+struct WithRetired {
+  double kept = 1.0;
+  Inner inner;
+  template <class V>
+  void visit(V& v) {
+    v("kept", kept);
+    v.retired("removed");
+    v.section("inner", inner);
+  }
+};
+
+TEST(Config, RetiredKeyLoadsIgnoredAndIsNotWritten) {
+  WithRetired config;
+  load_config_text("kept: 2\nremoved: 1\n", "old.yaml", config);
+  EXPECT_EQ(config.kept, 2);
+  load_config_text("removed: [a, b]\n", "old.yaml", config);  // any value
+  load_config_text("removed:\n  deeper: 3\n", "old.yaml", config);
+  EXPECT_EQ(config_to_yaml(WithRetired{}).find("removed"), std::string::npos);
+  validate_config(config);
+  EXPECT_THROW_MESSAGE(load_config_text("kept: 2\nremovd: 1\n", "typo.yaml", config), "typo.yaml:2",
+                       "unknown key 'removd'");
+  // Retired in one section only: the same key elsewhere is unknown.
+  EXPECT_THROW_MESSAGE(load_config_text("inner:\n  removed: 1\n", "other.yaml", config),
+                       "other.yaml:2", "unknown key 'inner.removed'");
+}
+
 TEST(Config, WrongTypeAndRangeAndChoiceAreErrors) {
   EXPECT_CONTAINS(load_error("count: many\n"), "test.yaml:1: count: expected an integer");
   EXPECT_CONTAINS(load_error("count: 2.5\n"), "count");

@@ -193,10 +193,11 @@ TEST(PhysicsAcceptance, PadsBeyondTheEdgeHoldNothing) {
 // At these loads friction, not inertia, decides: a tenfold heavier mug must keep its labels
 // wherever the contact is resolved cleanly (pads less than 1 mm in the object). Trials where a
 // pad sinks deeper while closing are counted apart: there the label reflects the contact
-// resolution, not the physics. Measured: 0 flips in 114 clean trials; 66 of 180 mug trials
+// resolution, not the physics. Measured: 0 flips in 127 clean trials; 53 of 180 mug trials
 // are not clean (a pad more than 1 mm in for a few steps while closing on part edges and
-// seams: 93 were clean before the exact separating axes and the finger drive), which the bound
-// below guards against getting worse; the goal is all of them.
+// seams: 115 were clean with the fingers as two boxes, 93 before the exact separating axes and
+// the finger drive), which the bound below guards against getting worse; the goal is all of
+// them.
 TEST(PhysicsAcceptance, TopDownAntipodalGraspsOnLightBuiltInMugsHold) {
   // ACRONYM's FleX shake test holds 82 % of the top-down antipodal grasps (approach within 60
   // degrees of straight down) on a 13 g ShapeNet mug; those grasps pinch the rim or a wall with
@@ -226,6 +227,7 @@ TEST(PhysicsAcceptance, TopDownAntipodalGraspsOnLightBuiltInMugsHold) {
   }
   RecordProperty("trials", trials);
   RecordProperty("held", held);
+  RecordProperty("deep", deep);
   EXPECT_EQ(trials, 60);
   EXPECT_GE(held, 0.7 * trials) << held << " of " << trials << " held";
   EXPECT_EQ(crossed, 0) << "fingers ended past each other";

@@ -513,6 +513,46 @@ TEST_F(ShardToolsTest, AnOldFolderOfProtocol1VerifiesAndMergesButDoesNotResume) 
   for (int s : {0, 2, 3}) EXPECT_FALSE(read_bytes(shard(s)).empty()) << s;
 }
 
+// Issue 23 item 3: world.hand.pad_friction was removed (it had no effect: hand-object contacts
+// take the object's friction). Every folder labeled before carries it in the config of its
+// dataset.json and of each shard: such a folder still verifies and merges. A key graspflow
+// never knew is still refused.
+TEST_F(ShardToolsTest, AFolderWhoseConfigHasTheRetiredPadFrictionVerifiesAndMerges) {
+  const fs::path dir = dir_ / "a";
+  auto description = nlohmann::json::parse(read_bytes(dir / "dataset.json"));
+  auto with_key = [&](const std::string& key) {
+    std::string config = description["config"].get<std::string>();
+    const std::string anchor = "    hand_mass_kg: 0.73\n";
+    const std::size_t at = config.find(anchor);
+    EXPECT_NE(at, std::string::npos) << config;
+    return config.insert(at + anchor.size(), "    " + key + ": 1\n");
+  };
+  // As graspflow wrote the folder before: dataset.json and every shard's config and identity.
+  const std::string old_config = with_key("pad_friction");
+  description["config"] = old_config;
+  std::ofstream(dir / "dataset.json") << description.dump(2) << "\n";
+  for (int s = 0; s < 4; ++s) {
+    h5::File file = h5::File::open_write(shard(s));
+    const h5::Location root = file.root();
+    h5::set_attr(root, "config", old_config);
+    auto identity = nlohmann::json::parse(h5::attr_string(root, "dataset_identity"));
+    identity["config"] = old_config;
+    h5::set_attr(root, "dataset_identity", identity.dump(2));
+    h5::set_content_digests(root);
+    file.close();
+  }
+  EXPECT_EQ(read_dataset_plan(dir).config_yaml, old_config);
+  const VerifyReport report = verify_dataset(dir, false);
+  EXPECT_TRUE(report.complete()) << (report.bad.empty() ? "" : report.bad[0].second);
+  merge_dataset(dir, dir_ / "merged.h5", {});
+  EXPECT_EQ(read_shard(dir_ / "merged.h5").records.size(), 32u);
+  // A misspelt key is no retired one.
+  description["config"] = with_key("pad_frictoin");
+  std::ofstream(dir / "dataset.json") << description.dump(2) << "\n";
+  EXPECT_THROW_MESSAGE(read_dataset_plan(dir), "dataset.json (field 'config')",
+                       "unknown key 'world.hand.pad_frictoin'");
+}
+
 // Flips one byte of the first occurrence of `text` in the file that is not inside a JSON string
 // (the dataset_identity attribute quotes object names): the string table's copy.
 void flip_string_table_byte(const fs::path& file, const std::string& text) {

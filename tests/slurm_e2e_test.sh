@@ -161,8 +161,9 @@ say "bad input refused"
 #    array and its report job, gives the exported labels back (the same shake test).
 "$graspflow" export --acronym --shards "$work/single" --objects "$work/objects" \
   --out "$work/acronym" >/dev/null
+# The plain shake test (label.yaml), not label --acronym's default robust preset: the labels back.
 "$graspflow" slurm label --acronym "$work/acronym" --meshes "$work" --out "$work/relabeled" \
-  --tasks 2 --cpus-per-task 2 --time 10 >"$work/submit4"
+  --config "$src/configs/label.yaml" --tasks 2 --cpus-per-task 2 --time 10 >"$work/submit4"
 cat "$work/submit4"
 grep -q -- '--task-count 2' "$work/relabeled/slurm/label.sbatch" || die "no --task-count 2 in label.sbatch"
 mapfile -t ids < <(job_ids "$work/submit4")

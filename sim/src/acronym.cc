@@ -55,10 +55,12 @@ AcronymExportSummary export_acronym(const std::filesystem::path& shards_dir,
       const std::size_t n = records.size();
       std::vector<Pose> poses;
       std::vector<std::int64_t> in_gripper;
-      std::vector<double> closing_linear, closing_angular, shaking_linear, shaking_angular;
+      std::vector<double> closing_linear, closing_angular, shaking_linear, shaking_angular,
+          success_fraction;
       for (const auto& r : records) {
         poses.push_back(r.X_OG);
         in_gripper.push_back(r.result.held() ? 1 : 0);
+        success_fraction.push_back(replica_success_fraction(r));
         closing_linear.push_back(r.result.closing_linear_m);
         closing_angular.push_back(r.result.closing_angular_rad);
         shaking_linear.push_back(r.result.shaking_linear_m);
@@ -67,6 +69,8 @@ AcronymExportSummary export_acronym(const std::filesystem::path& shards_dir,
       objects::write_grasp_poses(h5::group(root, "grasps"), poses);
       const h5::Location flex = h5::group(root, "grasps/qualities/flex");
       h5::write<std::int64_t>(flex, "object_in_gripper", in_gripper, {n});
+      // FleX's own share of replicas held beside the label (robust labels; 0 or 1 with one).
+      h5::write<double>(flex, "success_fraction", success_fraction, {n});
       h5::write<double>(flex, "object_motion_during_closing_linear", closing_linear, {n});
       h5::write<double>(flex, "object_motion_during_closing_angular", closing_angular, {n});
       h5::write<double>(flex, "object_motion_during_shaking_linear", shaking_linear, {n});

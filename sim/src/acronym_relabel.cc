@@ -184,10 +184,14 @@ void write_output(const fs::path& input, const fs::path& final_path,
     const std::size_t n = records.size();
     std::vector<std::int64_t> in_gripper;
     std::vector<double> closing_linear, closing_angular, shaking_linear, shaking_angular, width,
-        closing_com, shaking_com;
+        closing_com, shaking_com, success_fraction;
     std::vector<std::int8_t> outcome;
+    std::vector<std::int32_t> replica_successes, replica_trials;
     for (const GraspRecord& r : records) {
       in_gripper.push_back(r.result.held() ? 1 : 0);
+      success_fraction.push_back(replica_success_fraction(r));
+      replica_successes.push_back(r.replica_successes);
+      replica_trials.push_back(r.replica_trials);
       closing_linear.push_back(r.result.closing_linear_m);
       closing_angular.push_back(r.result.closing_angular_rad);
       shaking_linear.push_back(r.result.shaking_linear_m);
@@ -201,6 +205,7 @@ void write_output(const fs::path& input, const fs::path& final_path,
     options.deflate_level = deflate_level;
     const h5::Location q = h5::group(root, kQualityGroup);
     h5::write<std::int64_t>(q, "object_in_gripper", in_gripper, {n}, options);
+    h5::write<double>(q, "success_fraction", success_fraction, {n}, options);
     h5::write<double>(q, "object_motion_during_closing_linear", closing_linear, {n}, options);
     h5::write<double>(q, "object_motion_during_closing_angular", closing_angular, {n}, options);
     h5::write<double>(q, "object_motion_during_shaking_linear", shaking_linear, {n}, options);
@@ -226,6 +231,8 @@ void write_output(const fs::path& input, const fs::path& final_path,
     h5::write<double>(own, "final_width", width, {n}, options);
     h5::write<double>(own, "object_com_motion_during_closing", closing_com, {n}, options);
     h5::write<double>(own, "object_com_motion_during_shaking", shaking_com, {n}, options);
+    h5::write<std::int32_t>(own, "replica_successes", replica_successes, {n}, options);
+    h5::write<std::int32_t>(own, "replica_trials", replica_trials, {n}, options);
     h5::set_attr(own, "outcome_names", outcome_names_text());
     h5::set_content_digests(q);
     h5::set_content_digests(h5::group(root, kOwnGroup));

@@ -288,6 +288,28 @@ std::vector<Vec3> spanning_points(const std::vector<Vec3>& polygon, const Vec3& 
   return {a, c, b, d};
 }
 
+// Where a pressure spread evenly over a convex polygon acts: its area centroid (a fan of
+// triangles from the first vertex, each at its centroid, weighted by its area along normal_W).
+// The vertex average it replaced leans towards wherever clipping left many vertices close
+// together (a patch under a part's rounded or many-sided outline). A degenerate patch (less than
+// 1e-12 m^2, say 1 um by 1 mm: a segment or a point) gets the vertex average.
+Vec3 area_centroid(const std::vector<Vec3>& polygon, const Vec3& normal_W) {
+  Vec3 average = Vec3::Zero();
+  for (const Vec3& p : polygon) average += p;
+  average /= static_cast<double>(polygon.size());
+  Vec3 moment = Vec3::Zero();
+  double area = 0;
+  for (std::size_t i = 1; i + 1 < polygon.size(); ++i) {
+    const Vec3 a = polygon[i] - polygon[0], b = polygon[i + 1] - polygon[0];
+    const double triangle = 0.5 * normal_W.dot(a.cross(b));  // signed: one sign for all
+    moment += triangle * (a + b) / 3.0;
+    area += triangle;
+  }
+  constexpr double kDegenerateArea = 1e-12;  // m^2
+  if (!(std::abs(area) > kDegenerateArea)) return average;
+  return polygon[0] + moment / area;
+}
+
 // How deep point p (inside the mesh) lies along the contact normal: the distance from p back
 // along -normal_W to where that ray leaves the mesh.
 double depth_at(const Mesh& mesh, const Vec3& p_W, const Vec3& normal_W) {
@@ -394,9 +416,7 @@ int collide_box_mesh(const mjModel* m, const mjData* d, mjContact* contact, int 
   }
   // The patch's centre, not a vertex of either shape: a single point elsewhere on a long part
   // lets the part spin out of the grip.
-  Vec3 centre = Vec3::Zero();
-  for (const Vec3& p : patch) centre += p;
-  emit_at(contact[0], centre / static_cast<double>(patch.size()), depth);
+  emit_at(contact[0], area_centroid(patch, normal), depth);
   return 1;
 }
 

@@ -173,8 +173,10 @@ LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) 
                                        .category];
       held += r.result.held();
       ++all;
-      if (r.result.steps > 0) ++summary.shake_tests;
-      summary.mj_steps += static_cast<std::uint64_t>(r.result.steps);
+      summary.shake_tests += static_cast<std::uint64_t>(r.shake_tests);  // every replica's
+      summary.mj_steps += static_cast<std::uint64_t>(r.mj_steps);
+      summary.replica_trials += static_cast<std::uint64_t>(r.replica_trials);
+      summary.grasps_with_replicas += r.replica_trials > 0;
     }
     summary.grasps_labeled += records.size();
   }

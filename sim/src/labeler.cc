@@ -3,10 +3,24 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include <cmath>
+
 #include "graspflow/core/error.h"
+#include "graspflow/core/rng.h"
 #include "graspflow/sim/grasp_checks.h"
 
 namespace graspflow::sim {
+
+LabelConfig acronym_label_config() {
+  LabelConfig config;
+  config.robust.replicas = 5;
+  config.robust.position_sigma_m = {0.0025, 0.0025, 0.0025};
+  config.robust.rotation_sigma_rad = 0.01;
+  config.robust.com_sigma_m = 0.01;
+  config.robust.friction_sigma = 0;
+  config.robust.success_threshold = 0.5;
+  return config;
+}
 
 struct Labeler::ObjectContext {
   ObjectContext(const objects::ObjectModel& object, const LabelConfig& config)
@@ -100,7 +114,15 @@ std::vector<GraspRecord> Labeler::run(int given_object, std::uint64_t first, std
         record.X_OG = candidate.X_OG;
         record.source = candidate.source;
       }
-      record.result = label_grasp(ctx.checker, shake_, *worker.data, record.X_OG);
+      const RobustLabel label =
+          label_grasp_robust(ctx.checker, shake_, config_.robust, *worker.data, record.X_OG,
+                             {config_.seed, static_cast<std::uint64_t>(k),
+                              static_cast<std::uint64_t>(record.grasp_index)});
+      record.result = label.result;
+      record.replica_successes = label.successes;
+      record.replica_trials = label.trials;
+      record.shake_tests = label.shake_tests;
+      record.mj_steps = label.steps;
       if (on_done) on_done();
     }
   });
@@ -118,6 +140,89 @@ TrialResult label_grasp(const GraspChecker& checker, const ShakeTest& test, Worl
       break;
   }
   return test.run(data, X_OG, observer);
+}
+
+ReplicaPerturbation replica_perturbation(const RobustConfig& robust, const GraspStream& stream,
+                                         int replica) {
+  ReplicaPerturbation p;
+  if (replica == 0) return p;
+  // Always the same ten draws, in this order, whichever sigmas are zero: switching one noise
+  // on or off leaves the others' values as they were.
+  Rng rng(stream.seed, {stream.object_index, stream.grasp_index,
+                        static_cast<std::uint64_t>(replica), kReplicaStream});
+  Vec3 t;
+  for (int j = 0; j < 3; ++j)
+    t[j] = robust.position_sigma_m[static_cast<std::size_t>(j)] * rng.normal();
+  const Vec3 w = robust.rotation_sigma_rad * rng.normal3();
+  const Vec3 c = robust.com_sigma_m * rng.normal3();
+  const double f = rng.normal();
+  p.X_GGr.translation() = t;
+  if (w.norm() > 0) p.X_GGr.linear() = Eigen::AngleAxisd(w.norm(), w / w.norm()).toRotationMatrix();
+  p.com_offset_O = c;
+  p.friction_scale = robust.friction_sigma > 0 ? std::exp(robust.friction_sigma * f) : 1.0;
+  return p;
+}
+
+RobustLabel label_grasp_robust(const GraspChecker& checker, const ShakeTest& test,
+                               const RobustConfig& robust, WorldData& data, const Pose& X_OG,
+                               const GraspStream& stream, TrialObserver* observer) {
+  RobustLabel label;
+  // One prefilter per grasp: the nominal pose's checks decide it without replicas.
+  switch (checker.check(X_OG)) {
+    case GeometricVerdict::kCollision:
+      label.result = label.nominal = TrialResult{.outcome = Outcome::kCollision};
+      return label;
+    case GeometricVerdict::kEmpty:
+      label.result = label.nominal = TrialResult{.outcome = Outcome::kEmpty};
+      return label;
+    case GeometricVerdict::kClear:
+      break;
+  }
+  const int K = robust.replicas;
+  // Held iff successes / K >= threshold, i.e. successes >= need (the small slack absorbs the
+  // rounding of threshold * K: 0.7 * 10 is 7.000000000000001).
+  const int need = std::max(1, static_cast<int>(std::ceil(robust.success_threshold * K - 1e-9)));
+  for (int r = 0; r < K; ++r) {
+    TrialResult trial;
+    if (r == 0) {
+      data.set_object_perturbation(Vec3::Zero(), 1.0);
+      trial = test.run(data, X_OG, observer);
+      label.nominal = trial;
+      ++label.shake_tests;
+    } else {
+      const ReplicaPerturbation p = replica_perturbation(robust, stream, r);
+      const Pose X_OGr = X_OG * p.X_GGr;
+      switch (checker.check(X_OGr)) {
+        case GeometricVerdict::kCollision:
+          trial.outcome = Outcome::kCollision;
+          break;
+        case GeometricVerdict::kEmpty:
+          trial.outcome = Outcome::kEmpty;
+          break;
+        case GeometricVerdict::kClear:
+          data.set_object_perturbation(p.com_offset_O, p.friction_scale);
+          trial = test.run(data, X_OGr);
+          ++label.shake_tests;
+          break;
+      }
+    }
+    ++label.trials;
+    label.steps += trial.steps;
+    label.successes += trial.held();
+    label.replica_outcomes.push_back(trial.outcome);
+    if (robust.stop_when_decided) {
+      const int left = K - label.trials;
+      if (label.successes >= need || label.successes + left < need) break;
+    }
+  }
+  data.set_object_perturbation(Vec3::Zero(), 1.0);
+  const bool held = label.successes >= need;
+  label.result = label.nominal;
+  if (held)
+    label.result.outcome = Outcome::kHeld;
+  else if (label.nominal.held())
+    label.result.outcome = Outcome::kDropped;
+  return label;
 }
 
 }  // namespace graspflow::sim

@@ -117,6 +117,17 @@ const std::vector<Column>& columns() {
       column<double>("sim_time", "s", "simulated time of the trial",
                      {[](const GraspRecord& r) { return r.result.sim_time_s; },
                       [](GraspRecord& r, double v) { r.result.sim_time_s = v; }}),
+      column<std::int32_t>(
+          "replica_successes", "",
+          "replicas held (config robust: perturbed copies of the grasp, replica 0 the nominal one)",
+          {[](const GraspRecord& r) { return r.replica_successes; },
+           [](GraspRecord& r, std::int32_t v) { r.replica_successes = v; }}),
+      column<std::int32_t>(
+          "replica_trials", "",
+          "replicas run (0: the nominal pose is in collision or empty; fewer than robust.replicas "
+          "once the label was decided)",
+          {[](const GraspRecord& r) { return r.replica_trials; },
+           [](GraspRecord& r, std::int32_t v) { r.replica_trials = v; }}),
   };
   return table;
 }

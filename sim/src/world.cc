@@ -172,7 +172,6 @@ World::World(const objects::ObjectModel& object, const WorldConfig& config)
     model_->actuator_forcerange[2 * a + 1] = hand.grip_force_n;
     model_->dof_damping[finger_dof[i]] = 0;
     model_->dof_armature[finger_dof[i]] = hand.finger_drive_inertia_kg;
-    model_->geom_friction[3 * pad_geom[i]] = hand.pad_friction;
   }
   const double mass_scale = hand.hand_mass_kg / model_->body_mass[hand_body];
   model_->body_mass[hand_body] *= mass_scale;
@@ -183,6 +182,7 @@ World::World(const objects::ObjectModel& object, const WorldConfig& config)
     for (int k = 0; k < mjNIMP; ++k)
       model_->geom_solimp[mjNIMP * g + k] = config_.physics.contact_solimp[k];
   }
+  // Every equality (the hand's weld, the fingers' coupling) as stiff as the contacts.
   for (int e = 0; e < model_->neq; ++e)
     model_->eq_solref[mjNREF * e] = config_.physics.contact_timeconst_s;
   mjData* scratch = mj_makeData(model_);
@@ -203,7 +203,7 @@ WorldData::WorldData(const World& world) : world_(world), data_(mj_makeData(worl
 WorldData::~WorldData() { mj_deleteData(data_); }
 
 void WorldData::reset(const Pose& X_WG, double finger_opening_m) {
-  const mjModel* m = world_.model();
+  const mjModel* m = model();
   mj_resetData(m, data_);
   write_pose_qpos(data_->qpos + world_.hand_qpos, X_WG);
   set_object_pose(Pose::Identity());
@@ -230,6 +230,12 @@ void WorldData::update_close_command() {
   // As Franka's grasp: the fingers move at the closing speed until both are on the object,
   // then squeeze with the grip force. Squeezing on first touch would throw a light object at
   // the other finger with the full force.
+  // The finger joints are coupled (the asset's finger_coupling), and both servos stay, given the
+  // same commands: on the coupled pair they act as one drive of twice the stiffness and force.
+  // So the pair closes at the closing speed, a free object that one finger reaches first is
+  // pushed along until the other touches it, and squeezed between them it takes
+  // (F_left + F_right) / 2 = the grip force from each (the coupling carries the difference).
+  // One servo per finger also keeps each finger's force limit and the traces' per-finger forces.
   if (!squeezing_ && finger_touches_object(0) && finger_touches_object(1)) {
     squeezing_ = true;
     squeeze_start_s_ = data_->time;
@@ -269,7 +275,7 @@ void WorldData::set_hand_target(const Pose& X_WG) {
 bool WorldData::step() {
   if (closing_) update_close_command();
   const int before = trouble_count(data_);
-  mj_step(world_.model(), data_);
+  mj_step(model(), data_);
   if (trouble_count(data_) != before) return false;
   for (int i = 0; i < world_.model()->nq; ++i)
     if (!std::isfinite(data_->qpos[i])) return false;
@@ -312,7 +318,7 @@ bool WorldData::pad_touches_object(int pad, double* normal_force_n) const {
     touches = true;
     if (normal_force_n) {
       mjtNum wrench[6];
-      mj_contactForce(world_.model(), data_, c, wrench);
+      mj_contactForce(model(), data_, c, wrench);
       force += wrench[0];
     }
   }
@@ -333,6 +339,55 @@ bool WorldData::finger_touches_object(int finger) const {
     if (other >= first && other < last) return true;
   }
   return false;
+}
+
+void WorldData::ModelDeleter::operator()(mjModel* m) const {
+  unregister_model_meshes(m);
+  mj_deleteModel(m);
+}
+
+const mjModel* WorldData::model() const { return perturbed_ ? own_model_.get() : world_.model(); }
+
+void WorldData::set_object_perturbation(const Vec3& com_offset_O, double friction_scale) {
+  if (com_offset_O.isZero(0) && friction_scale == 1) {
+    perturbed_ = false;
+    return;
+  }
+  const mjModel* base = world_.model();
+  if (!own_model_) {
+    own_model_.reset(mj_copyModel(nullptr, base));
+    if (!own_model_)
+      fail("WorldData", "MuJoCo could not copy the model of '{}'", world_.object().name);
+    register_model_meshes(own_model_.get());  // the box-mesh contacts' per-mesh data
+  }
+  mjModel* m = own_model_.get();
+  const int b = world_.object_body;
+  for (int k = 0; k < 3; ++k)
+    m->body_ipos[3 * b + k] = base->body_ipos[3 * b + k] + com_offset_O[k];
+  // The compiler's shortcuts for a centre of mass at the body frame no longer hold: the inertial
+  // frame is not the body frame (a geom placed "as the inertial frame" keeps its own pose) and
+  // the body's block of the mass matrix is not diagonal.
+  const bool moved = !com_offset_O.isZero(0);
+  m->body_sameframe[b] = moved ? 0 : base->body_sameframe[b];
+  m->body_simple[b] = moved ? 0 : base->body_simple[b];
+  const int first_dof = m->body_dofadr[b], last_dof = first_dof + m->body_dofnum[b];
+  for (int i = 0; i < m->nv; ++i) {
+    m->dof_simplenum[i] = base->dof_simplenum[i];
+    if (moved && i < last_dof)  // no run of simple dofs reaches into the object's
+      m->dof_simplenum[i] = std::min(m->dof_simplenum[i], std::max(0, first_dof - i));
+  }
+  for (int g = world_.object_first_geom; g < world_.object_first_geom + world_.object_geom_count;
+       ++g) {
+    for (int k = 0; k < 3; ++k)
+      m->geom_friction[3 * g + k] = base->geom_friction[3 * g + k] * friction_scale;
+    m->geom_sameframe[g] = moved && base->geom_sameframe[g] == 2 ? 0 : base->geom_sameframe[g];
+  }
+  // The constants derived from the mass distribution (inverse weights at qpos0, mean inertia),
+  // as compiling the model with this centre of mass gives them; from a reset state, so they do
+  // not depend on the previous trial.
+  mj_resetData(m, data_);
+  mj_setConst(m, data_);
+  perturbed_ = true;
 }
 
 }  // namespace graspflow::sim

@@ -1,5 +1,6 @@
 // graspflow config NAME: prints a config's built-in defaults as YAML, the starting point for a
-// config file (configs/NAME.yaml holds the same values).
+// config file (configs/NAME.yaml holds the same values; label-acronym, a preset, is the label
+// defaults with FleX's robust labels, and its file lists only what differs).
 #include <cstdio>
 #include <functional>
 #include <map>
@@ -22,6 +23,8 @@ const std::map<std::string, std::function<std::string()>>& default_configs() {
   static const std::map<std::string, std::function<std::string()>> configs{
       {"bench", [] { return config_to_yaml(bench::BenchConfig{}); }},
       {"label", [] { return config_to_yaml(sim::LabelConfig{}); }},
+      // The preset of `label --acronym` (configs/label-acronym.yaml): FleX's robust labels.
+      {"label-acronym", [] { return config_to_yaml(sim::acronym_label_config()); }},
       {"objects", [] { return config_to_yaml(objects::ObjectSetConfig{}); }},
       {"refine", [] { return config_to_yaml(refine::RefineConfig{}); }},
       {"observation", [] { return config_to_yaml(render::ObservationConfig{}); }},

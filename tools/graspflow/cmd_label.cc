@@ -53,13 +53,26 @@ void trace_grasp(const objects::ObjectModel& object, const sim::LabelConfig& con
   const sim::ShakeTest test(config.shake);
   sim::WorldData data(world);
   sim::TrialRecorder recorder;
-  const sim::TrialResult result = sim::label_grasp(checker, test, data, record.X_OG, &recorder);
-  if (result.outcome != record.result.outcome || result.steps != record.result.steps)
+  // The whole robust label again (config robust), the recorder on replica 0: the nominal trial.
+  const sim::RobustLabel label = sim::label_grasp_robust(
+      checker, test, config.robust, data, record.X_OG,
+      {config.seed, 0, static_cast<std::uint64_t>(record.grasp_index)}, &recorder);
+  if (label.result.outcome != record.result.outcome || label.result.steps != record.result.steps ||
+      label.successes != record.replica_successes || label.trials != record.replica_trials)
     fail(fmt::format("{} pose {}", poses_file, k),
-         "the traced re-run gave {} in {} steps, the label {} in {} steps (the trial is not "
-         "deterministic: a bug)",
-         sim::outcome_name(result.outcome), result.steps, sim::outcome_name(record.result.outcome),
-         record.result.steps);
+         "the traced re-run gave {} in {} steps ({} of {} replicas held), the label {} in {} "
+         "steps ({} of {}) (the trial is not deterministic: a bug)",
+         sim::outcome_name(label.result.outcome), label.result.steps, label.successes, label.trials,
+         sim::outcome_name(record.result.outcome), record.result.steps, record.replica_successes,
+         record.replica_trials);
+  // The trace is of the nominal trial: its own outcome, beside the grasp's label.
+  const sim::TrialResult& result = label.nominal;
+  const std::string replicas =
+      config.robust.replicas > 1
+          ? fmt::format(" (the nominal trial; label {}: {} of {} replicas held)",
+                        sim::outcome_name(record.result.outcome), record.replica_successes,
+                        record.replica_trials)
+          : "";
   const sim::TrialTrace& trace = recorder.trace();
   const std::filesystem::path h5_path = dir / fmt::format("trace-{}.h5", k);
   const std::filesystem::path png_path = dir / fmt::format("trace-{}.png", k);
@@ -80,14 +93,14 @@ void trace_grasp(const objects::ObjectModel& object, const sim::LabelConfig& con
     return;
   }
   std::printf(
-      "trace %d: %s; object moved %.1f mm / %.1f deg while closing; max penetration %.2f mm; "
+      "trace %d: %s%s; object moved %.1f mm / %.1f deg while closing; max penetration %.2f mm; "
       "final width %.1f mm; %zu steps -> %s, %s\n",
-      k, sim::outcome_name(result.outcome), 1000 * result.closing_linear_m,
+      k, sim::outcome_name(result.outcome), replicas.c_str(), 1000 * result.closing_linear_m,
       result.closing_angular_rad * 180 / std::numbers::pi, 1000 * trace.max_penetration_m(),
       1000 * result.final_width_m, trace.steps(), h5_path.c_str(), png_path.c_str());
 }
 
-void print_summary(const sim::LabelRunSummary& s, int threads) {
+void print_summary(const sim::LabelRunSummary& s, int threads, int robust_replicas) {
   std::printf("labeled %llu grasps in %.1f s (%d threads): %.0f grasps/s, %.0f shake tests/s\n",
               static_cast<unsigned long long>(s.grasps_labeled), s.wall_s, threads,
               s.grasps_labeled / std::max(s.wall_s, 1e-9),
@@ -96,6 +109,15 @@ void print_summary(const sim::LabelRunSummary& s, int threads) {
               static_cast<long long>(s.shards_written), static_cast<long long>(s.shards_skipped),
               static_cast<long long>(s.shard_count));
   if (s.grasps_labeled == 0) return;
+  if (robust_replicas > 1)
+    std::printf(
+        "robust labels: %llu replicas run for the %llu grasps past the checks (%.2f per grasp of "
+        "up to %d), %llu of them shake-tested\n",
+        static_cast<unsigned long long>(s.replica_trials),
+        static_cast<unsigned long long>(s.grasps_with_replicas),
+        static_cast<double>(s.replica_trials) /
+            static_cast<double>(std::max<std::uint64_t>(s.grasps_with_replicas, 1)),
+        robust_replicas, static_cast<unsigned long long>(s.shake_tests));
   std::printf("%-14s %10s %7s\n", "outcome", "grasps", "share");
   for (int i = 0; i < sim::kOutcomeCount; ++i)
     std::printf("%-14s %10llu %6.1f%%\n", sim::outcome_name(static_cast<sim::Outcome>(i)),
@@ -163,7 +185,9 @@ void run_relabel(const LabelOptions& options, const sim::LabelConfig& config, in
 }
 
 void run_label(const LabelOptions& options) {
-  sim::LabelConfig config;
+  // --acronym compares with FleX's labels: FleX's robust labels unless a config says otherwise.
+  sim::LabelConfig config =
+      options.acronym_dir.empty() ? sim::LabelConfig{} : sim::acronym_label_config();
   if (!options.config_file.empty()) config = load_config<sim::LabelConfig>(options.config_file);
   if (options.grasps_per_object > 0) config.grasps_per_object = options.grasps_per_object;
   if (options.seed_given) config.seed = options.seed;
@@ -203,10 +227,19 @@ void run_label(const LabelOptions& options) {
     progress.finish();
     sim::write_shard(options.out_file, records, one, {config_to_yaml(config), config.seed, 0, 1, 0},
                      config.shards.deflate_level);
-    std::size_t held = 0;
-    for (const auto& r : records) held += r.result.held();
+    std::size_t held = 0, trials = 0, shaken = 0;
+    for (const auto& r : records) {
+      held += r.result.held();
+      trials += static_cast<std::size_t>(r.replica_trials);
+      shaken += r.replica_trials > 0;
+    }
     std::printf("labeled %zu given poses on %s: %zu held (%.1f%%), written to %s\n", records.size(),
                 one[0].name.c_str(), held, 100.0 * held / records.size(), options.out_file.c_str());
+    if (config.robust.replicas > 1)
+      std::printf(
+          "robust labels: %zu replicas run for the %zu poses past the checks (up to %d "
+          "each)\n",
+          trials, shaken, config.robust.replicas);
     for (int k : options.trace)
       trace_grasp(one[0], config, options.poses_file, k, records[static_cast<std::size_t>(k)],
                   trace_dir);
@@ -222,7 +255,7 @@ void run_label(const LabelOptions& options) {
   sim::Labeler labeler(std::move(objects), config);
   const sim::LabelRunSummary summary = sim::label_dataset(
       labeler, {options.shards_dir, options.shard_index, options.shard_count, !options.quiet});
-  print_summary(summary, threads);
+  print_summary(summary, threads, config.robust.replicas);
 }
 
 }  // namespace
@@ -246,8 +279,9 @@ void add_label_command(CLI::App& app) {
       "poses");
   add_object_source_options(*cmd, options->objects);
   cmd->add_option("--config", options->config_file,
-                  "Label config YAML (default: built-in, as "
-                  "configs/label.yaml)")
+                  "Label config YAML (default: built-in, as configs/label.yaml; with --acronym "
+                  "the ACRONYM preset, as configs/label-acronym.yaml: FleX's robust labels, 5 "
+                  "perturbed replicas per grasp, held when half hold)")
       ->check(CLI::ExistingFile);
   CLI::Option* per_object = cmd->add_option("--grasps-per-object,-n", options->grasps_per_object,
                                             "Candidates per object (overrides the config)")
@@ -285,7 +319,8 @@ void add_label_command(CLI::App& app) {
       cmd->add_option("--acronym", options->acronym_dir,
                       "Relabel every ACRONYM file (*.h5) of this folder: each is written to --out "
                       "unchanged plus a grasps/qualities/mujoco group (resumable; see README "
-                      "'Relabeling ACRONYM files')")
+                      "'Relabeling ACRONYM files'); without --config, with the ACRONYM preset "
+                      "(configs/label-acronym.yaml, `graspflow config label-acronym`)")
           ->check(CLI::ExistingDirectory);
   CLI::Option* meshes =
       cmd->add_option("--meshes", options->meshes_dir,

@@ -146,7 +146,9 @@ void submit(const SlurmLabelOptions& o, const std::string& sbatch, const std::ve
 }
 
 sim::LabelConfig slurm_config(const SlurmLabelOptions& o) {
-  sim::LabelConfig config;
+  // As `label --acronym`: the ACRONYM preset (FleX's robust labels) unless --config says.
+  sim::LabelConfig config =
+      o.acronym_dir.empty() ? sim::LabelConfig{} : sim::acronym_label_config();
   if (!o.config_file.empty()) config = load_config<sim::LabelConfig>(o.config_file);
   if (o.grasps_per_object > 0) config.grasps_per_object = o.grasps_per_object;
   if (o.seed >= 0) config.seed = static_cast<std::uint64_t>(o.seed);
@@ -319,7 +321,10 @@ void add_slurm_command(CLI::App& app) {
       "Label a dataset as a Slurm job array (task i: --shard-index i --shard-count N) and a merge "
       "job after it; re-submitting runs only the tasks with missing shards");
   add_object_source_options(*cmd, o->objects);
-  cmd->add_option("--config", o->config_file, "Label config YAML")->check(CLI::ExistingFile);
+  cmd->add_option("--config", o->config_file,
+                  "Label config YAML (default: configs/label.yaml's values; with --acronym the "
+                  "ACRONYM preset, configs/label-acronym.yaml)")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--grasps-per-object,-n", o->grasps_per_object, "Candidates per object")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--seed", o->seed, "Random seed")->check(CLI::NonNegativeNumber);

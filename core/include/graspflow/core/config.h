@@ -8,10 +8,13 @@
 //     template <class V> void visit(V& v) {
 //       v("close_time_s", close_time_s, positive());
 //       v.choice("order", order, {"translate_first", "rotate_first"});
+//       v.retired("shake_count");  // a field that no longer exists
 //     }
 //   };
 //
 // Loading rejects unknown keys, wrong types and out-of-range values with "file:line: key: problem".
+// A retired key (a field that was removed) is accepted with any value and ignored, so that the
+// configs stored in older outputs (dataset.json, shards) still load; it is never written.
 #pragma once
 
 #include <yaml-cpp/yaml.h>
@@ -91,6 +94,8 @@ class ConfigReader {
 
   void choice(std::string_view key, std::string& value,
               std::initializer_list<std::string_view> allowed);
+  // A removed field: claimed (not an unknown key), its value ignored.
+  void retired(std::string_view key) { lookup(key); }
 
   template <class S>
   void section(std::string_view key, S& sub) {
@@ -165,6 +170,7 @@ class ConfigWriter {
               std::initializer_list<std::string_view>) {
     (*this)(key, value);
   }
+  void retired(std::string_view) {}
   template <class S>
   void section(std::string_view key, const S& sub) {
     out_ << YAML::Key << std::string(key) << YAML::Value << YAML::BeginMap;
@@ -198,6 +204,7 @@ class ConfigValidator {
   }
   void choice(std::string_view key, const std::string& value,
               std::initializer_list<std::string_view> allowed);
+  void retired(std::string_view) {}
   template <class S>
   void section(std::string_view key, const S& sub) {
     ConfigValidator inner(prefix_ + std::string(key) + ".");

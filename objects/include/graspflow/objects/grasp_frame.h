@@ -18,16 +18,18 @@
 namespace graspflow::grasp_frame {
 
 inline constexpr double kFingerMountZ = 0.0584;     // m, finger base plane
-inline constexpr double kFingertipZ = 0.112;        // m, end of the fingertips
+inline constexpr double kFingertipZ = 0.1122;       // m, end of the fingertips
 inline constexpr double kTcpZ = 0.1034;             // m, pad centre (Franka's TCP)
 inline constexpr double kContactMidpointZ = 0.100;  // m, where samplers put the contact midpoint
 inline constexpr double kMaxFingerOpening = 0.04;   // m per finger
 inline constexpr double kMaxWidth = 2 * kMaxFingerOpening;  // m, full opening
 
-// Finger pad (rubber tip) box, full extents in G: thickness along x, width along y, height
-// along z; it spans z in [kPadBottomZ, kPadBottomZ + kPadSize.z()].
-inline const Eigen::Vector3d kPadSize{0.0152, 0.0175, 0.0185};
-inline constexpr double kPadBottomZ = 0.094;
+// Fingertip box (the rubber pad and the metal behind it; ACRONYM's gripper collision mesh), full
+// extents in G: thickness along x, width along y, height along z; its inner face is the
+// finger's contact face, 17.4 x 17.6 mm, spanning z in [kPadBottomZ, kPadBottomZ +
+// kPadSize.z()] = [0.0946, kFingertipZ], centred on kTcpZ.
+inline const Eigen::Vector3d kPadSize{0.0143, 0.0174, 0.0176};
+inline constexpr double kPadBottomZ = 0.0946;
 
 // Palm (hand body) box, full extents, spanning z in [0, kFingerMountZ].
 inline const Eigen::Vector3d kPalmSize{0.20, 0.06, kFingerMountZ};

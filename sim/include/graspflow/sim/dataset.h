@@ -37,7 +37,9 @@ struct LabelRunSummary {
   std::int64_t shards_written = 0, shards_skipped = 0, shard_count = 0;
   std::array<std::uint64_t, kOutcomeCount> outcome_counts{};
   std::map<std::string, std::pair<std::uint64_t, std::uint64_t>> held_by_category;  // held, all
-  std::uint64_t shake_tests = 0, mj_steps = 0;
+  std::uint64_t shake_tests = 0, mj_steps = 0;  // every replica's (robust labels)
+  // Robust labels: replicas run over the grasps whose nominal pose passed the checks.
+  std::uint64_t replica_trials = 0, grasps_with_replicas = 0;
   double wall_s = 0;
 };
 

@@ -47,7 +47,17 @@ struct GraspRecord {
   std::int64_t grasp_index = 0;  // within its object
   CandidateSource source = CandidateSource::kGiven;
   TrialResult result;
+  // Robust labels (labeler.h RobustConfig): replicas held of replicas run (0 of 0 when the
+  // nominal pose failed the geometric checks; 1 of 1 or 0 of 1 with a single replica).
+  std::int32_t replica_successes = 0, replica_trials = 0;
+  // Not stored: replicas shake-tested and their mj_step calls, for the run's figures.
+  std::int32_t shake_tests = 0;
+  std::int64_t mj_steps = 0;
 };
+// replica_successes / replica_trials, 0 without replicas (the nominal pose failed the checks).
+inline double replica_success_fraction(const GraspRecord& r) {
+  return r.replica_trials > 0 ? static_cast<double>(r.replica_successes) / r.replica_trials : 0.0;
+}
 
 // A per-grasp column of a shard: an HDF5 dataset of N rows.
 struct ShardColumn {

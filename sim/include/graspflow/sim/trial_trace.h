@@ -22,7 +22,7 @@ inline constexpr h5::Schema kTraceSchema{"graspflow.trace", 1, "trial trace"};
 struct TraceContact {
   std::int32_t step = 0;  // index into the trace's steps
   std::int32_t geom1 = -1, geom2 = -1;
-  std::string hand_geom;    // the hand's geom (left_pad, right_finger_link, palm...)
+  std::string hand_geom;    // the hand's geom (left_pad, right_finger_web, palm...)
   std::string object_part;  // the object's convex part (objects::ConvexPart::name, e.g. wall_3)
   std::string
       object_label;  // the named part it belongs to (objects::ConvexPart::label, e.g. handle)

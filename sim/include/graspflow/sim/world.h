@@ -67,8 +67,9 @@ struct PhysicsConfig {
 
 // The hand's drive, as Franka's gripper grasps: each finger is a position servo (stiffness
 // finger_gain, damping finger_damping, force limited to grip_force_n) whose set point moves at
-// closing_speed; once both pads touch the object each finger squeezes with the grip force
-// whatever the object's width.
+// closing_speed; once both fingers touch the object each finger squeezes with the grip force
+// whatever the object's width. The two finger joints are coupled (equal openings), as the real
+// fingers move symmetrically.
 // The damping is the servo's own (explicit), not joint damping: MuJoCo 2.2's Euler integrator
 // applies joint damping implicitly, after the constraint solver, which absorbed most of each
 // contact impulse on the light fingers and let the pads sink through thin walls.
@@ -85,7 +86,8 @@ struct HandConfig {
   double squeeze_no_load_speed_m_s = 1.0;  // closing speed at which the squeeze force is 0
   double squeeze_ramp_time_s = 0.03;       // the squeeze force rises to the grip force over this
   double hand_mass_kg = 0.73;
-  double pad_friction = 1.0;  // hand-object contacts use the object's friction (priority)
+  // No pad friction: hand-object contacts take the object's friction (the object's geoms have
+  // contact priority), as ACRONYM stores one friction per object (/object/friction) for the pair.
 
   template <class V>
   void visit(V& v) {
@@ -97,7 +99,7 @@ struct HandConfig {
     v("squeeze_no_load_speed_m_s", squeeze_no_load_speed_m_s, positive());
     v("squeeze_ramp_time_s", squeeze_ramp_time_s, non_negative());
     v("hand_mass_kg", hand_mass_kg, positive());
-    v("pad_friction", pad_friction, positive());
+    v.retired("pad_friction");  // had no effect (see above); in older datasets' configs
   }
 };
 
@@ -168,8 +170,8 @@ class WorldData {
   void reset(const Pose& X_WG, double finger_opening_m);
 
   void command_finger_opening(double opening_m);  // per finger, 0..0.04
-  // Closes at the closing speed until both pads touch the object, then squeezes with the grip
-  // force (step() moves the set points).
+  // Closes at the closing speed until both fingers touch the object, then squeezes with the
+  // grip force (step() moves the set points).
   void command_close();
   void set_hand_target(const Pose& X_WG);  // moves the mocap body
   // One mj_step. Returns false when MuJoCo warned (bad qacc, NaN...) during the step.
@@ -188,8 +190,24 @@ class WorldData {
   bool finger_touches_object(int finger) const;
   double simulated_time() const { return data_->time; }
 
+  // Per-trial changes to the object (robust labels' replicas) without touching the shared
+  // World: its centre of mass moved by `com_offset_O` (object axes; MuJoCo's body_ipos, the body
+  // frame sitting at the nominal centre of mass) and its geoms' friction coefficients (sliding,
+  // torsional, rolling) multiplied by `friction_scale`. The first change makes this worker's own
+  // copy of the World's model (mj_copyModel), kept for later trials; each change starts from the
+  // World's values. No change (zero offset, scale 1) steps the World's own model again, so a
+  // nominal trial is bit for bit what it is without this. Takes effect at the next reset().
+  void set_object_perturbation(const Vec3& com_offset_O, double friction_scale);
+  // The model reset() and step() use: the World's, or this worker's perturbed copy.
+  const mjModel* model() const;
+
  private:
   void update_close_command();
+  struct ModelDeleter {
+    void operator()(mjModel* m) const;
+  };
+  std::unique_ptr<mjModel, ModelDeleter> own_model_;  // made on the first perturbation
+  bool perturbed_ = false;                            // step own_model_, not the World's
 
   const World& world_;
   mjData* data_ = nullptr;
