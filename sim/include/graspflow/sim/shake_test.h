@@ -34,7 +34,9 @@ namespace graspflow::sim {
 // can flip labels of the same poses under the same config (a resume across versions is refused).
 //   1: success judged by the mesh origin's motion in the hand, fixed-duration legs (until 2026-12)
 //   2: success = object in gripper (both fingers touch it, the opening above min_final_width_m),
-//      legs timed from the Panda's Cartesian limits, motions recorded at origin and COM
+//      legs timed from the Panda's Cartesian limits, motions recorded at origin and COM, the
+//      object's body frame at its COM, fingers as built (ACRONYM's finger shape) and coupled,
+//      optional replicas (robust labels; 1 by default)
 inline constexpr int kLabelProtocolVersion = 2;
 
 // Stored as int8 in shards; the names are stored beside them (attribute `outcome_names`).
