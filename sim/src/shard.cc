@@ -55,11 +55,13 @@ struct Column {
 };
 
 template <class T>
-Column column(const char* name, const char* unit, const char* meaning, Field<T> field) {
+Column column(const char* name, const char* unit, const char* meaning, Field<T> field,
+              int since_protocol = 1) {
   const bool pose = std::is_same_v<T, Pose>;
-  return {{name, dtype_name<T>(), pose ? "(N,4,4)" : "(N,)",
-           pose ? std::vector<hsize_t>{4, 4} : std::vector<hsize_t>{}, unit, meaning},
-          field};
+  return {
+      {name, dtype_name<T>(), pose ? "(N,4,4)" : "(N,)",
+       pose ? std::vector<hsize_t>{4, 4} : std::vector<hsize_t>{}, unit, meaning, since_protocol},
+      field};
 }
 
 // The shard's per-grasp columns, in file order: the one declaration of the layout.
@@ -106,11 +108,13 @@ const std::vector<Column>& columns() {
       column<double>("object_com_motion_during_closing", "m",
                      "centre of mass motion while the fingers close",
                      {[](const GraspRecord& r) { return r.result.closing_com_m; },
-                      [](GraspRecord& r, double v) { r.result.closing_com_m = v; }}),
+                      [](GraspRecord& r, double v) { r.result.closing_com_m = v; }},
+                     2),
       column<double>("object_com_motion_during_shaking", "m",
                      "centre of mass motion in the hand while shaking",
                      {[](const GraspRecord& r) { return r.result.shaking_com_m; },
-                      [](GraspRecord& r, double v) { r.result.shaking_com_m = v; }}),
+                      [](GraspRecord& r, double v) { r.result.shaking_com_m = v; }},
+                     2),
       column<double>("final_width", "m", "finger opening at the end",
                      {[](const GraspRecord& r) { return r.result.final_width_m; },
                       [](GraspRecord& r, double v) { r.result.final_width_m = v; }}),
@@ -121,13 +125,15 @@ const std::vector<Column>& columns() {
           "replica_successes", "",
           "replicas held (config robust: perturbed copies of the grasp, replica 0 the nominal one)",
           {[](const GraspRecord& r) { return r.replica_successes; },
-           [](GraspRecord& r, std::int32_t v) { r.replica_successes = v; }}),
+           [](GraspRecord& r, std::int32_t v) { r.replica_successes = v; }},
+          2),
       column<std::int32_t>(
           "replica_trials", "",
           "replicas run (0: the nominal pose is in collision or empty; fewer than robust.replicas "
           "once the label was decided)",
           {[](const GraspRecord& r) { return r.replica_trials; },
-           [](GraspRecord& r, std::int32_t v) { r.replica_trials = v; }}),
+           [](GraspRecord& r, std::int32_t v) { r.replica_trials = v; }},
+          2),
   };
   return table;
 }
@@ -284,6 +290,7 @@ ShardCheck inspect(const std::filesystem::path& path, const ShardExpectation& e)
   const auto n = static_cast<hsize_t>(e.grasp_count);
   for (const Column& column : columns()) {
     const std::string& name = column.info.name;
+    if (column.info.since_protocol > e.label_protocol) continue;
     if (!h5::exists(root, name)) return damaged(fmt::format("missing dataset '{}'", name));
     const std::vector<hsize_t> dims = h5::dims(root, name);
     if (dims.empty() || dims[0] != n)
@@ -384,7 +391,8 @@ ShardContents read_shard(const std::filesystem::path& path) {
   contents.metadata.shard_count = h5::attr_int(root, "shard_count");
   contents.metadata.first_grasp = h5::attr_int(root, "first_grasp");
   for (const Column& column : columns())
-    read_column(root, column, &column == &columns().front(), contents.records);
+    if (column.info.since_protocol <= contents.label_protocol)
+      read_column(root, column, &column == &columns().front(), contents.records);
   for (std::size_t i = 0; i < contents.records.size(); ++i) {
     const int outcome = static_cast<int>(contents.records[i].result.outcome);
     if (outcome < 0 || outcome >= kOutcomeCount)

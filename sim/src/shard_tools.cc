@@ -199,6 +199,7 @@ MergeSummary merge_dataset(const std::filesystem::path& dir, const std::filesyst
     h5::File file = h5::File::create(output.temp_path());
     const h5::Location root = file.root();
     for (const ShardColumn& column : shard_columns()) {
+      if (column.since_protocol > plan.label_protocol) continue;
       const std::string& name = column.name;
       std::vector<h5::ConcatSource> sources;
       for (std::int64_t s = 0; s < plan.shard_count; ++s) {

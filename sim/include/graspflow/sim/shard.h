@@ -67,6 +67,9 @@ struct ShardColumn {
   std::vector<hsize_t> row_dims;  // the dims after N: {} or {4, 4}
   std::string unit;               // "m", "rad", "s", or "" (none)
   std::string meaning;            // one line
+  // Written from this label protocol on: a shard of an older protocol lacks the column, and
+  // read, verify and merge pass over it there (its values read as the record's defaults).
+  int since_protocol = 1;
 };
 // The columns in file order.
 const std::vector<ShardColumn>& shard_columns();
