@@ -85,8 +85,8 @@ TEST(BenchTTest, IncompleteBetaClosedForms) {
                 1 - regularized_incomplete_beta(7, 2.5, 1 - x), 1e-13);
   }
   EXPECT_NEAR(regularized_incomplete_beta(40, 40, 0.5), 0.5, 1e-13);  // symmetric
-  EXPECT_THROW(regularized_incomplete_beta(0, 1, 0.5), Error);
-  EXPECT_THROW(regularized_incomplete_beta(1, 1, 1.5), Error);
+  EXPECT_THROW_MESSAGE(regularized_incomplete_beta(0, 1, 0.5), "needs a, b > 0", "a=0");
+  EXPECT_THROW_MESSAGE(regularized_incomplete_beta(1, 1, 1.5), "0 <= x <= 1", "x=1.5");
 }
 
 TEST(BenchTTest, CdfMatchesClosedFormsForOneAndTwoDegreesOfFreedom) {
@@ -107,7 +107,7 @@ TEST(BenchTTest, CdfMatchesTableValues) {
   EXPECT_NEAR(two_sided(1.96, 1e6), 0.05, 1e-4);
   // 1 % critical value at df = 10: 3.169.
   EXPECT_NEAR(two_sided(3.169, 10), 0.01, 1e-4);
-  EXPECT_THROW(student_t_cdf(1, 0), Error);
+  EXPECT_THROW_MESSAGE(student_t_cdf(1, 0), "degrees of freedom must be positive", "got 0");
 }
 
 TEST(BenchTTest, PairedTestOnHandExample) {
@@ -132,7 +132,7 @@ TEST(BenchTTest, DegenerateInputs) {
   const std::vector<double> one = {1};
   EXPECT_TRUE(std::isnan(paired_t_test(one, one).p_value));
   const std::vector<double> b = {1, 2};
-  EXPECT_THROW(paired_t_test(a, b), Error);
+  EXPECT_THROW_MESSAGE(paired_t_test(a, b), "3 values", "paired with 2");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -281,7 +281,7 @@ TEST(BenchWilcoxon, AllEqualPairsGivePOne) {
   EXPECT_EQ(r.p_value, 1.0);
   EXPECT_TRUE(std::isnan(wilcoxon_signed_rank({}, {}).p_value));
   const std::vector<double> shorter = {1, 2};
-  EXPECT_THROW(wilcoxon_signed_rank(x, shorter), Error);
+  EXPECT_THROW_MESSAGE(wilcoxon_signed_rank(x, shorter), "4 values", "paired with 2");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -294,7 +294,8 @@ TEST(BenchReport, RelativeImprovementArithmetic) {
   EXPECT_FALSE(relative_improvement(0, 3, ZeroBefore::kExclude).has_value());
   EXPECT_DOUBLE_EQ(*relative_improvement(0, 3, ZeroBefore::kAddOne), 4.0);  // (3 + 1) / (0 + 1)
   EXPECT_DOUBLE_EQ(*relative_improvement(0, 0, ZeroBefore::kAddOne), 1.0);
-  EXPECT_THROW(relative_improvement(-1, 3, ZeroBefore::kExclude), Error);
+  EXPECT_THROW_MESSAGE(relative_improvement(-1, 3, ZeroBefore::kExclude), "negative success count",
+                       "before -1");
 }
 
 BenchRow row(const std::string& object, const std::string& classifiers, const std::string& method,
@@ -386,9 +387,15 @@ TEST(BenchReport, GroupSummariesOnHandMadeRows) {
 TEST(BenchReport, DuplicateRowsAreRefused) {
   std::vector<BenchRow> rows = hand_made_rows();
   rows.push_back(rows[2]);
-  EXPECT_THROW(summarize_groups(rows), Error);
-  EXPECT_THROW(compare_methods(rows), Error);
-  EXPECT_THROW(compute_checks(rows), Error);
+  // The message names the repeated row: its object, sampler, classifiers and method.
+  const BenchRow& twice = rows[2];
+  const std::string object = "two rows for object '" + twice.object + "'",
+                    sampler = "sampler " + twice.sampler,
+                    classifiers = "classifiers " + twice.classifiers,
+                    method = "method " + twice.method;
+  EXPECT_THROW_MESSAGE(summarize_groups(rows), object, sampler, classifiers, method);
+  EXPECT_THROW_MESSAGE(compare_methods(rows), object, sampler, classifiers, method);
+  EXPECT_THROW_MESSAGE(compute_checks(rows), object, sampler, classifiers, method);
 }
 
 TEST(BenchReport, ComparisonsPickPairsAndBonferroni) {

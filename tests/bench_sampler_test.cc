@@ -135,7 +135,8 @@ TEST(AntipodalSampler, ShippedConfigEqualsTheDefaults) {
   EXPECT_EQ(config_to_yaml(loaded), config_to_yaml(AntipodalConfig{}));
   AntipodalConfig bad;
   bad.finger_width_m = 0.07;  // fingers wider than half the outer diameter
-  EXPECT_THROW(check_antipodal_config(bad), Error);
+  EXPECT_THROW_MESSAGE(check_antipodal_config(bad), "outer_diameter_m", "no aperture",
+                       "finger_width_m 0.07");
 }
 
 }  // namespace

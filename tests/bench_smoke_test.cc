@@ -24,7 +24,13 @@ TEST(BenchConfigFiles, ShippedConfigEqualsTheDefaultsAndTheOthersLoad) {
         << name;
   bench::BenchConfig no_flow;
   no_flow.methods = {"mh"};
-  EXPECT_THROW(bench::check_bench_config(no_flow), Error) << "MH needs the flow's budget";
+  // MH needs the flow's budget.
+  EXPECT_THROW_MESSAGE(bench::check_bench_config(no_flow), "methods", "[mh]", "must include kl");
+  // The sampler's fields are named by their section in the benchmark's config.
+  bench::BenchConfig narrow;
+  narrow.antipodal.finger_width_m = 0.07;
+  EXPECT_THROW_MESSAGE(bench::check_bench_config(narrow), "antipodal.outer_diameter_m",
+                       "no aperture", "antipodal.finger_width_m 0.07");
 }
 
 TEST(BenchConfigFiles, BadCoverageValuesNameTheKey) {

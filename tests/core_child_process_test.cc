@@ -114,8 +114,10 @@ TEST(ChildProcesses, AMemoryCapTurnsAHugeAllocationIntoBadAlloc) {
 TEST(ChildProcesses, BadArgumentsAreErrors) {
   auto job = [](std::size_t) { return 0; };
   auto done = [](std::size_t, const ChildOutcome&) {};
-  EXPECT_THROW(run_in_child_processes(1, 0, 1.0, 0, job, done), Error);
-  EXPECT_THROW(run_in_child_processes(1, 1, 0.0, 0, job, done), Error);
+  EXPECT_THROW_MESSAGE(run_in_child_processes(1, 0, 1.0, 0, job, done),
+                       "parallel must be at least 1", "got 0");
+  EXPECT_THROW_MESSAGE(run_in_child_processes(1, 1, 0.0, 0, job, done), "timeout must be positive",
+                       "got 0");
 }
 
 TEST(ChildProcesses, AProgramsExitStatusAndBothStreamsComeBack) {
@@ -129,7 +131,7 @@ TEST(ChildProcesses, AProgramsExitStatusAndBothStreamsComeBack) {
   EXPECT_EQ(killed.outcome.kind, Kind::kSignaled);
   EXPECT_EQ(killed.outcome.signal, SIGKILL);
   ASSERT_THROW_MESSAGE(run_program({"/nonexistent/program"}), "/nonexistent/program");
-  EXPECT_THROW(run_program({}), Error);
+  EXPECT_THROW_MESSAGE(run_program({}), "no program given");
 }
 
 }  // namespace

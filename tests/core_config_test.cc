@@ -123,10 +123,18 @@ struct Seeded {
 };
 
 TEST(Config, IntegersOutOfTheirTypeAreErrorsNotClampedOrWrapped) {
-  for (const char* text : {"seed: -1\n", "seed: 18446744073709551616\n", "count: 4294967296\n",
-                           "count: 2147483648\n"}) {
+  struct Case {
+    const char *text, *field, *value;
+  };
+  for (const Case& c : {Case{"seed: -1\n", "seed", "'-1'"},
+                        Case{"seed: 18446744073709551616\n", "seed", "'18446744073709551616'"},
+                        Case{"count: 4294967296\n", "count", "'4294967296'"},
+                        Case{"count: 2147483648\n", "count", "'2147483648'"}}) {
+    const char* text = c.text;
+    SCOPED_TRACE(text);
     Seeded config;
-    EXPECT_THROW(load_config_text(text, "test.yaml", config), Error) << text;
+    EXPECT_THROW_MESSAGE(load_config_text(text, "test.yaml", config), "test.yaml:1", c.field,
+                         "expected an integer", c.value);
     EXPECT_EQ(config.seed, 1u) << text;
     EXPECT_EQ(config.count, 3) << text;
   }
@@ -158,10 +166,10 @@ TEST(Config, DumpReadsBackToTheSameValues) {
 TEST(Config, ValidatorChecksValuesSetInCode) {
   Outer config;
   config.count = 0;
-  EXPECT_THROW(validate_config(config), Error);
+  EXPECT_THROW_MESSAGE(validate_config(config), "count", "must be in [1, 10]", "got 0");
   config.count = 2;
   config.mode = "other";
-  EXPECT_THROW(validate_config(config), Error);
+  EXPECT_THROW_MESSAGE(validate_config(config), "mode", "'other'", "not one of: fast, slow");
 }
 
 TEST(AtomicOutput, NothingVisibleUntilCommitted) {
@@ -178,7 +186,8 @@ TEST(AtomicOutput, NothingVisibleUntilCommitted) {
   std::string text;
   in >> text;
   EXPECT_EQ(text, "whole");
-  EXPECT_THROW(AtomicOutput(dir / "missing" / "x.txt"), Error);
+  EXPECT_THROW_MESSAGE(AtomicOutput(dir / "missing" / "x.txt"), (dir / "missing").string(),
+                       "output folder does not exist");
 }
 
 TEST(Rng, StreamsAreReproducibleAndIndependent) {
@@ -238,8 +247,11 @@ TEST(H5, DatasetsStringsAndAttributesRoundTrip) {
   EXPECT_EQ(h5::read_strings(g, "names"), (std::vector<std::string>{"mug", "", "hammer"}));
   EXPECT_EQ(h5::attr_string(file.root(), "config"), "x: 1\n");
   EXPECT_EQ(h5::attr_int(file.root(), "count"), 12);
-  EXPECT_THROW(h5::read<double>(g, "missing"), Error);
-  EXPECT_THROW(h5::read<std::int64_t>(g, "values"), Error);  // wrong element type
+  // Named by their path from the file's root, as h5dump shows them.
+  EXPECT_THROW_MESSAGE(h5::read<double>(g, "missing"), path.string(),
+                       "missing dataset 'a/b/missing'");
+  EXPECT_THROW_MESSAGE(h5::read<std::int64_t>(g, "values"), path.string(), "dataset 'a/b/values'",
+                       "holds floating-point values", "expected integer");
 }
 
 }  // namespace

@@ -71,7 +71,8 @@ TEST(LearnMetrics, CalibrationBinsAndErrorByHand) {
   EXPECT_EQ(bins[1].count, 2u);  // 1.0 falls in the last, closed bin
   EXPECT_NEAR(bins[1].mean_probability, 0.8, 1e-12);
   EXPECT_NEAR(expected_calibration_error(bins), 0.5 * 0.3 + 0.5 * 0.2, 1e-12);
-  EXPECT_THROW(reliability_bins(std::vector<double>{1.5}, std::vector<std::int8_t>{1}), Error);
+  EXPECT_THROW_MESSAGE(reliability_bins(std::vector<double>{1.5}, std::vector<std::int8_t>{1}),
+                       "probability 0", "1.5", "not in [0, 1]");
 }
 
 TEST(LearnMetrics, CalibratedPredictionsHaveSmallErrorAndShiftedOnesTheShift) {
@@ -322,13 +323,21 @@ TEST_F(TrainedTiny, BadModelsAndCloudsAreRefused) {
   const std::vector<Pose> X{Pose::Identity()};
   std::vector<Vec3> cloud = set_->data.clouds[0][0];
   cloud.pop_back();
-  EXPECT_THROW(m.evaluate(cloud, X, d, {}), Error);
+  const std::string model = (*dir_ / "m.pt").string();
+  EXPECT_THROW_MESSAGE(m.evaluate(cloud, X, d, {}), model,
+                       fmt::format("cloud has {} points", cloud.size()),
+                       fmt::format("model takes {}", cloud.size() + 1));
   cloud.push_back(Vec3(std::nan(""), 0, 0));
-  EXPECT_THROW(m.evaluate(cloud, X, d, {}), Error);
+  EXPECT_THROW_MESSAGE(m.evaluate(cloud, X, d, {}), model,
+                       fmt::format("cloud point {} is not finite", cloud.size() - 1));
   { std::ofstream(*dir_ / "corrupt.pt") << "not a zip archive"; }
-  EXPECT_THROW(StabilityModel::load(*dir_ / "corrupt.pt"), Error);
-  EXPECT_THROW(StabilityModel::load(*dir_ / "missing.pt"), Error);
-  EXPECT_THROW(VaeModel::load(*dir_ / "m.pt"), Error) << "a stability model is not a VAE";
+  EXPECT_THROW_MESSAGE(StabilityModel::load(*dir_ / "corrupt.pt"), (*dir_ / "corrupt.pt").string(),
+                       "not a readable TorchScript model");
+  EXPECT_THROW_MESSAGE(StabilityModel::load(*dir_ / "missing.pt"), (*dir_ / "missing.pt").string(),
+                       "no such model file");
+  // A stability model is not a VAE.
+  EXPECT_THROW_MESSAGE(VaeModel::load(*dir_ / "m.pt"), model, "model kind is 'graspflow.stability'",
+                       "expected 'graspflow.vae'");
 }
 
 class LearnVae : public ::testing::TestWithParam<std::string> {};
@@ -374,7 +383,9 @@ TEST_P(LearnVae, LearnsAndSamplesDeterministically) {
   }
   EXPECT_LT(mean_tcp_distance / 50, 0.01) << "samples put the pads where the training grasps do";
   EXPECT_GT(widest_turn, 0.5) << "the latent spreads the samples over the turn about the vertical";
-  EXPECT_THROW(StabilityModel::load(options.out), Error) << "a VAE is not a stability model";
+  // A VAE is not a stability model.
+  EXPECT_THROW_MESSAGE(StabilityModel::load(options.out), options.out.string(),
+                       "model kind is 'graspflow.vae'", "expected 'graspflow.stability'");
 }
 
 INSTANTIATE_TEST_SUITE_P(Conditioning, LearnVae, ::testing::Values("global", "anchor"));

@@ -376,7 +376,7 @@ TEST(Generator, SameSeedSameObjectOtherSeedOtherObject) {
   EXPECT_EQ(a.geometry_hash(), b.geometry_hash());
   EXPECT_NE(a.geometry_hash(), c.geometry_hash());
   EXPECT_NE(a.geometry_hash(), d.geometry_hash());
-  EXPECT_THROW(generate_object("teapot", 0, 0), Error);
+  EXPECT_THROW_MESSAGE(generate_object("teapot", 0, 0), "unknown category 'teapot'", "known: ");
 }
 
 // --- object files -------------------------------------------------------------------------------
@@ -482,11 +482,11 @@ TEST(ObjectSets, AnExistingSetIsReplacedOnlyWhenAskedAndThenWhole) {
   // A set that fails half-way (an object without parts) leaves the old one as it was.
   std::vector<ObjectModel> broken = eight;
   broken[2].parts.clear();
-  EXPECT_THROW(write_object_set(broken, dir, true), Error);
+  EXPECT_THROW_MESSAGE(write_object_set(broken, dir, true), broken[2].name, "has no parts");
   EXPECT_EQ(folder_contents(dir), seven);
   EXPECT_TRUE(leftovers_beside(dir).empty()) << leftovers_beside(dir)[0];
   // Into a new folder: nothing at all under the final name.
-  EXPECT_THROW(write_object_set(broken, tmp / "fresh"), Error);
+  EXPECT_THROW_MESSAGE(write_object_set(broken, tmp / "fresh"), broken[2].name, "has no parts");
   EXPECT_FALSE(fs::exists(tmp / "fresh"));
   EXPECT_TRUE(leftovers_beside(tmp / "fresh").empty());
   // Asked: the new set, whole, and nothing beside it.
@@ -499,7 +499,8 @@ TEST(ObjectSets, AnExistingSetIsReplacedOnlyWhenAskedAndThenWhole) {
   // A foreign folder is never replaced, --force or not.
   fs::create_directories(tmp / "mine");
   write_text(tmp / "mine" / "notes.txt", "mine");
-  EXPECT_THROW(write_object_set(eight, tmp / "mine", true), Error);
+  EXPECT_THROW_MESSAGE(write_object_set(eight, tmp / "mine", true), (tmp / "mine").string(),
+                       "holds no object set (no index.json)", "refusing to write there");
   EXPECT_EQ(file_count(tmp / "mine"), 1u);
 }
 
@@ -575,12 +576,13 @@ TEST(Config, ObjectsYamlHoldsExactlyTheDefaults) {
   EXPECT_EQ(config_to_yaml(loaded), config_to_yaml(ObjectSetConfig{}));
   ObjectSetConfig bad;
   bad.categories = {"mug", "teapot"};
-  EXPECT_THROW(check_object_set_config(bad), Error);
+  EXPECT_THROW_MESSAGE(check_object_set_config(bad), "categories", "unknown category 'teapot'");
   bad.categories = {"mug", "mug"};
-  EXPECT_THROW(check_object_set_config(bad), Error);
+  EXPECT_THROW_MESSAGE(check_object_set_config(bad), "categories", "'mug' is listed twice");
   bad = {};
   bad.unseen_per_category = 21;
-  EXPECT_THROW(check_object_set_config(bad), Error);
+  EXPECT_THROW_MESSAGE(check_object_set_config(bad), "unseen_per_category", "21 exceeds",
+                       fmt::format("instances_per_category ({})", bad.instances_per_category));
 }
 
 // --- mesh import --------------------------------------------------------------------------------

@@ -517,40 +517,53 @@ TEST(RefineBudget, MhGivenTheFlowsEvaluationBudgetStopsWithinIt) {
   EXPECT_GT(timed.iterations, 1);
   EXPECT_GT(timed.used.wall_s * (1 + 0.5 / timed.iterations), o.budget.max_wall_s);
   EXPECT_LT(timed.iterations, o.iterations);
-  EXPECT_THROW(matched_budget(flow.used, "flops"), Error);
+  EXPECT_THROW_MESSAGE(matched_budget(flow.used, "flops"), "unknown budget kind 'flops'",
+                       "known: time, evaluations");
 }
 
 TEST(RefineBadInput, IsRejectedWithClearErrors) {
   const std::vector<ClassifierPtr> cs{std::make_shared<Quadratic>(kA, kB)};
   RefineOptions o;
   std::vector<Pose> X(3, Pose::Identity());
-  EXPECT_THROW(refine(std::vector<Pose>{}, cs, Scene{}, o), Error);
+  EXPECT_THROW_MESSAGE(refine(std::vector<Pose>{}, cs, Scene{}, o), "grasps", "batch is empty");
   X[1].translation().x() = std::nan("");
   EXPECT_THROW_MESSAGE(refine(X, cs, Scene{}, o), "grasp 1");  // a NaN
   X[1] = Pose::Identity();
   X[2].linear()(0, 1) = 0.1;  // not orthonormal
-  EXPECT_THROW(refine(X, cs, Scene{}, o), Error);
+  EXPECT_THROW_MESSAGE(refine(X, cs, Scene{}, o), "grasp 2", "not orthonormal");
   X[2] = Pose::Identity();
   EXPECT_NO_THROW(refine(X, cs, Scene{}, o));
-  for (auto set : std::vector<std::function<void(RefineOptions&)>>{
-           [](RefineOptions& p) { p.iterations = 0; },
-           [](RefineOptions& p) { p.flow.eta_trans = 0; },
-           [](RefineOptions& p) { p.flow.eta_rot = -1e-3; },
-           [](RefineOptions& p) { p.mh.translation_step_m = 0; },
-           [](RefineOptions& p) { p.gradient.max_translation_step_m = -1; },
-           [](RefineOptions& p) { p.threads = 0; }}) {
+  // Each bad option is named as refine.yaml names it (a method's by its section), with its value.
+  struct Case {
+    std::function<void(RefineOptions&)> set;
+    std::string field, problem;
+  };
+  for (const Case& c : std::vector<Case>{
+           {[](RefineOptions& p) { p.iterations = 0; }, "iterations", "must be >= 1, got 0"},
+           {[](RefineOptions& p) { p.flow.eta_trans = 0; }, "flow.eta_trans", "must be > 0, got 0"},
+           {[](RefineOptions& p) { p.flow.eta_rot = -1e-3; }, "flow.eta_rot", "got -0.001"},
+           {[](RefineOptions& p) { p.mh.translation_step_m = 0; }, "mh.translation_step_m",
+            "must be > 0"},
+           {[](RefineOptions& p) { p.gradient.max_translation_step_m = -1; },
+            "gradient.max_translation_step_m", "got -1"},
+           {[](RefineOptions& p) { p.threads = 0; }, "threads", "must be >= 1, got 0"}}) {
+    SCOPED_TRACE(c.field);
     RefineOptions bad;
-    set(bad);
-    EXPECT_THROW(refine(X, cs, Scene{}, bad), Error);
+    c.set(bad);
+    EXPECT_THROW_MESSAGE(refine(X, cs, Scene{}, bad), c.field, c.problem);
   }
-  EXPECT_THROW(parse_method("langevin"), Error);
-  EXPECT_THROW(make_classifiers({"stability"}, RefineConfig{}, nullptr), Error);
-  EXPECT_THROW(make_classifiers({"execution", "execution"}, RefineConfig{}, nullptr), Error);
-  EXPECT_THROW(make_classifiers({"handover"}, RefineConfig{}, nullptr), Error);
-  EXPECT_THROW(make_classifiers({}, RefineConfig{}, nullptr), Error);
+  EXPECT_THROW_MESSAGE(parse_method("langevin"), "method", "unknown method 'langevin'", "known: ");
+  EXPECT_THROW_MESSAGE(make_classifiers({"stability"}, RefineConfig{}, nullptr), "classifiers",
+                       "unknown classifier 'stability'");
+  EXPECT_THROW_MESSAGE(make_classifiers({"execution", "execution"}, RefineConfig{}, nullptr),
+                       "classifiers", "'execution' is named twice");
+  EXPECT_THROW_MESSAGE(make_classifiers({"handover"}, RefineConfig{}, nullptr), "classifiers",
+                       "handover classifier needs an object");
+  EXPECT_THROW_MESSAGE(make_classifiers({}, RefineConfig{}, nullptr), "classifiers",
+                       "no classifier named");
   RefineConfig bad_cfg;
   bad_cfg.flow.eta_trans = 0;
-  EXPECT_THROW(options_from_config(bad_cfg, 0, 1), Error);
+  EXPECT_THROW_MESSAGE(options_from_config(bad_cfg, 0, 1), "flow.eta_trans", "must be > 0, got 0");
 }
 
 TEST(RefineBadInput, AllUnreachableBasePoseIsDetectedAndPenalised) {
@@ -621,7 +634,9 @@ TEST(RefineOutput, FileHoldsTheResultAndIsAtomic) {
   // An inconsistent report leaves no file behind.
   rep.classifier_names.clear();
   const auto bad = dir / "bad.h5";
-  EXPECT_THROW(write_refine_file(bad, rep), Error);
+  // A bug's message, but one that says which counts disagree.
+  EXPECT_THROW_MESSAGE(write_refine_file(bad, rep), bad.string(), "inconsistent refine report",
+                       "0 classifier names", "5 grasps x 1 classifiers");
   EXPECT_FALSE(std::filesystem::exists(bad));
   for (const auto& e : std::filesystem::directory_iterator(dir.path()))
     EXPECT_NOT_CONTAINS(e.path().string(), ".tmp.");

@@ -148,7 +148,7 @@ TEST(CompareBins, EdgesAndBreakdowns) {
   EXPECT_EQ(bins[1].agreement.n(), 2u);  // 30, 59
   EXPECT_EQ(bins[2].agreement.n(), 1u);  // 60
   EXPECT_EQ(bins[3].agreement.n(), 2u);  // 90 and 180 (closed); 181 and -1 in no bin
-  EXPECT_THROW(make_bins({0, 30, 30}), Error);
+  EXPECT_THROW_MESSAGE(make_bins({0, 30, 30}), "edges must ascend", "30 then 30");
 
   EXPECT_NEAR(approach_angle_deg(grasp_at(0, 0), {0, 0, -1}), 0, 1e-9);
   EXPECT_NEAR(approach_angle_deg(grasp_at(45, 0), {0, 0, -1}), 45, 1e-9);

@@ -172,21 +172,26 @@ TEST(Labeling, BadPosesAreRefusedWithTheRow) {
            {"nan.h5", "NaN"}, {"skewed.h5", "not orthonormal"}}) {
     ASSERT_THROW_MESSAGE(objects::read_grasp_poses(dir / file), file, "row 1", problem);
   }
-  EXPECT_THROW(objects::read_grasp_poses(dir / "missing.h5"), Error);
+  EXPECT_THROW_MESSAGE(objects::read_grasp_poses(dir / "missing.h5"), (dir / "missing.h5").string(),
+                       "does not exist");
   std::ofstream(dir / "garbage.h5") << "not hdf5";
-  EXPECT_THROW(objects::read_grasp_poses(dir / "garbage.h5"), Error);
+  EXPECT_THROW_MESSAGE(objects::read_grasp_poses(dir / "garbage.h5"), (dir / "garbage.h5").string(),
+                       "not a readable HDF5 file");
 }
 
 TEST(Labeling, InvalidConfigValuesAreRefused) {
   LabelConfig config = small_config();
   config.shake.translation_time_s = -1;
-  EXPECT_THROW(Labeler(small_set(), config), Error);
+  // Named by its path in label.yaml, not by the section's own check.
+  EXPECT_THROW_MESSAGE(Labeler(small_set(), config), "shake.translation_time_s", "must be >= 0",
+                       "got -1");
   config = small_config();
   config.shards.shard_size = 0;
-  EXPECT_THROW(Labeler(small_set(), config), Error);
+  EXPECT_THROW_MESSAGE(Labeler(small_set(), config), "shards.shard_size", "must be in [1, ",
+                       "got 0");
   config = small_config();
   config.shake.motions = {"forward", "wiggle"};
-  EXPECT_THROW(Labeler(small_set(), config), Error);
+  EXPECT_THROW_MESSAGE(Labeler(small_set(), config), "shake.motions", "unknown motion 'wiggle'");
 }
 
 TEST(Labeling, DefaultConfigFileHoldsTheBuiltInDefaults) {

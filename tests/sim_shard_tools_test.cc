@@ -145,7 +145,7 @@ TEST_F(ShardToolsTest, FlippedByteIsCaughtByChecksumsAndRepaired) {
   }
   ASSERT_NE(read_bytes(shard(2)), reference(2));
   // The plain reader sees the damage too (the checksums are checked on every read).
-  EXPECT_THROW(read_shard(shard(2)), Error);
+  EXPECT_THROW_MESSAGE(read_shard(shard(2)), shard(2).string(), "transforms", "corrupt");
   const VerifyReport report = verify_dataset(dir_ / "a", true);
   const std::string reason = bad_reason(report, "shard-00002.h5");
   EXPECT_CONTAINS(reason, "transforms");
@@ -190,7 +190,8 @@ TEST_F(ShardToolsTest, ForeignMisplacedAndMissingShardsAreNamed) {
 
 TEST_F(ShardToolsTest, VerifyRefusesAFolderWithoutDatasetJson) {
   fs::remove(dir_ / "a" / "dataset.json");
-  EXPECT_THROW(verify_dataset(dir_ / "a", false), Error);
+  EXPECT_THROW_MESSAGE(verify_dataset(dir_ / "a", false), (dir_ / "a").string(), "no dataset.json",
+                       "graspflow verify --repair");
 }
 
 TEST_F(ShardToolsTest, MergeRefusesMismatchedConfigsNamingTheShard) {
@@ -206,12 +207,14 @@ TEST_F(ShardToolsTest, MergeRefusesMismatchedConfigsNamingTheShard) {
 
 TEST_F(ShardToolsTest, MergeRefusesIncompleteFoldersAndExistingOutput) {
   fs::remove(shard(3));
-  EXPECT_THROW(merge_dataset(dir_ / "a", dir_ / "merged.h5", {}), Error);
+  EXPECT_THROW_MESSAGE(merge_dataset(dir_ / "a", dir_ / "merged.h5", {}), (dir_ / "a").string(),
+                       "refusing to merge", "1 of 4 shards missing (3)");
   EXPECT_FALSE(fs::exists(dir_ / "merged.h5"));
   label(dir_ / "a", 1);
   merge_dataset(dir_ / "a", dir_ / "merged.h5", {});
   const std::string first = read_bytes(dir_ / "merged.h5");
-  EXPECT_THROW(merge_dataset(dir_ / "a", dir_ / "merged.h5", {.copy = true}), Error);
+  EXPECT_THROW_MESSAGE(merge_dataset(dir_ / "a", dir_ / "merged.h5", {.copy = true}),
+                       (dir_ / "merged.h5").string(), "exists", "--force");
   EXPECT_EQ(read_bytes(dir_ / "merged.h5"), first);
   merge_dataset(dir_ / "a", dir_ / "merged.h5", {.copy = true, .force = true});
   EXPECT_NE(read_bytes(dir_ / "merged.h5"), first);
@@ -604,7 +607,9 @@ TEST_F(ShardToolsTest, RenamedDatasetAndChangedAttributeAreCaught) {
   const std::string changed = bad_reason(report, "shard-00002.h5");
   EXPECT_CONTAINS(changed, "attribute 'source_names' differs");
   EXPECT_EQ(report.good, (std::vector<std::int64_t>{0, 3}));
-  EXPECT_THROW(merge_dataset(dir_ / "a", dir_ / "merged.h5", {}), Error);
+  EXPECT_THROW_MESSAGE(merge_dataset(dir_ / "a", dir_ / "merged.h5", {}), "refusing to merge",
+                       "2 bad shard(s)", "shard-00001.h5", "shard-00002.h5", "renamed?",
+                       "differs from its stored digest");
 }
 
 }  // namespace

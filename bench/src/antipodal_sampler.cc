@@ -30,14 +30,16 @@ struct HandPoint {
 
 }  // namespace
 
-void check_antipodal_config(const AntipodalConfig& config) {
-  validate_config(config);
+void check_antipodal_config(const AntipodalConfig& config, const std::string& prefix) {
+  ConfigValidator validator(prefix);
+  const_cast<AntipodalConfig&>(config).visit(validator);
   if (!(config.aperture_m() > 0))
-    fail("outer_diameter_m", "{} leaves no aperture between fingers {} m wide",
-         config.outer_diameter_m, config.finger_width_m);
+    fail(prefix + "outer_diameter_m",
+         "{} m leaves no aperture between two fingers of {}finger_width_m {} m",
+         config.outer_diameter_m, prefix, config.finger_width_m);
   if (config.init_bite_m > config.hand_depth_m)
-    fail("init_bite_m", "{} is deeper than hand_depth_m {}", config.init_bite_m,
-         config.hand_depth_m);
+    fail(prefix + "init_bite_m", "{} m is deeper than {}hand_depth_m {} m", config.init_bite_m,
+         prefix, config.hand_depth_m);
 }
 
 OrientedCloud mesh_cloud(const objects::ObjectModel& object, int count, std::uint64_t seed) {

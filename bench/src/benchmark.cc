@@ -269,11 +269,12 @@ void check_bench_config(const BenchConfig& config) {
     if (m == "js") fail("methods", "js is not part of the benchmark (kl, logd, mh, gradient)");
   }
   if (!contains(config.methods, "kl"))
-    fail("methods", "must include kl: the other methods' compute is matched to its");
+    fail("methods", "[{}] must include kl: the other methods' compute budget is matched to kl's",
+         fmt::join(config.methods, ", "));
   parse_classifier_sets(config.classifier_sets);
   if (config.samplers.empty() || config.classifier_sets.empty())
     fail("samplers", "the benchmark needs at least one sampler and one classifier set");
-  check_antipodal_config(config.antipodal);
+  check_antipodal_config(config.antipodal, "antipodal.");
 }
 
 namespace {

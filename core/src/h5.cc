@@ -51,8 +51,32 @@ Id untimed_dataset_props() {
   return props;
 }
 
+// `name` as seen from the file's root ("a/b/values" for "values" in group a/b), for messages.
+std::string path_in_file(const Location& loc, const std::string& name) {
+  const ssize_t size = H5Iget_name(loc.id, nullptr, 0);
+  if (size <= 1) return name;  // the root ("/"), or no name to give
+  std::string group(static_cast<std::size_t>(size) + 1, '\0');
+  H5Iget_name(loc.id, group.data(), group.size());
+  group.resize(static_cast<std::size_t>(size));
+  return group.substr(1) + "/" + name;
+}
+
+// The kind of element a dataset holds, in words.
+const char* class_name(H5T_class_t c) {
+  switch (c) {
+    case H5T_INTEGER:
+      return "integer";
+    case H5T_FLOAT:
+      return "floating-point";
+    case H5T_STRING:
+      return "string";
+    default:
+      return "non-numeric";
+  }
+}
+
 Id open_dataset(const Location& loc, const std::string& name) {
-  if (!exists(loc, name)) fail(loc.file, "missing dataset '{}'", name);
+  if (!exists(loc, name)) fail(loc.file, "missing dataset '{}'", path_in_file(loc, name));
   return Id(check(H5Dopen2(loc.id, name.c_str(), H5P_DEFAULT), loc, "open dataset " + name),
             H5Dclose);
 }
@@ -224,8 +248,10 @@ template <class T>
 std::vector<T> read(const Location& loc, const std::string& name, std::vector<hsize_t>* shape) {
   Id dataset = open_dataset(loc, name);
   Id type(H5Dget_type(dataset.get()), H5Tclose);
-  if (H5Tget_class(type.get()) != H5Tget_class(native_type<T>()))
-    fail(loc.file, "dataset '{}' has the wrong element type", name);
+  const H5T_class_t stored = H5Tget_class(type.get()), wanted = H5Tget_class(native_type<T>());
+  if (stored != wanted)
+    fail(loc.file, "dataset '{}' holds {} values, expected {}", path_in_file(loc, name),
+         class_name(stored), class_name(wanted));
   std::vector<hsize_t> s = dims(loc, name);
   hsize_t count = 1;
   for (hsize_t d : s) count *= d;

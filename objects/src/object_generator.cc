@@ -315,8 +315,11 @@ const CategoryInfo& category_info(const std::string& category) { return entry(ca
 void check_object_set_config(const ObjectSetConfig& config) {
   validate_config(config);
   if (config.categories.empty()) fail("categories", "must list at least one category");
+  const std::vector<std::string>& known = object_categories();
   for (std::size_t i = 0; i < config.categories.size(); ++i) {
-    entry(config.categories[i]);
+    if (std::find(known.begin(), known.end(), config.categories[i]) == known.end())
+      fail("categories", "unknown category '{}' (known: {})", config.categories[i],
+           fmt::join(known, ", "));
     for (std::size_t j = 0; j < i; ++j)
       if (config.categories[j] == config.categories[i])
         fail("categories", "'{}' is listed twice", config.categories[i]);

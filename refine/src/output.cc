@@ -69,7 +69,11 @@ void write_refine_file(const std::filesystem::path& path, const RefineReport& re
   const hsize_t n = r.n, k = r.k, cols = static_cast<hsize_t>(r.iterations + 1);
   if (rep.initial.size() != r.n || rep.classifier_names.size() != r.k ||
       r.initial_logits.size() != r.n * r.k || r.logits.size() != r.n * r.k)
-    fail(path.string(), "inconsistent refine report");
+    fail(path.string(),
+         "inconsistent refine report: {} initial grasps, {} classifier names, {} initial logits "
+         "and {} final logits for {} grasps x {} classifiers",
+         rep.initial.size(), rep.classifier_names.size(), r.initial_logits.size(), r.logits.size(),
+         r.n, r.k);
   AtomicOutput out(path);
   {
     h5::File f = h5::File::create(out.temp_path());

@@ -11,6 +11,7 @@
 #include <functional>
 #include <numeric>
 #include <set>
+#include <type_traits>
 #include <utility>
 
 #include "graspflow/core/error.h"
@@ -198,9 +199,14 @@ void check_refine_inputs(std::span<const Pose> X_OG, std::span<const ClassifierP
   if (o.threads < 1) fail("refine", "threads must be >= 1, got {}", o.threads);
   if (o.budget.max_evaluations < 0 || !(o.budget.max_wall_s >= 0))
     fail("refine", "budgets must be non-negative");
-  validate_config(o.flow);
-  validate_config(o.mh);
-  validate_config(o.gradient);
+  // Named by their section, as in refine.yaml ("flow.eta_trans").
+  const auto validate_section = [](auto& section, const char* prefix) {
+    ConfigValidator validator(prefix);
+    const_cast<std::remove_cvref_t<decltype(section)>&>(section).visit(validator);
+  };
+  validate_section(o.flow, "flow.");
+  validate_section(o.mh, "mh.");
+  validate_section(o.gradient, "gradient.");
 }
 
 // The classifiers of a run, evaluated on grasps by id: batched ones in one call from this

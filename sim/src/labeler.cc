@@ -32,9 +32,19 @@ struct Labeler::ObjectContext {
   CandidateGenerator candidates;
 };
 
+namespace {
+
+// The whole config checked before the members built from its sections, so that a bad value is
+// named by its full path (shake.translation_time_s), not by the section's own check.
+LabelConfig validated(LabelConfig config) {
+  validate_config(config);
+  return config;
+}
+
+}  // namespace
+
 Labeler::Labeler(std::vector<objects::ObjectModel> objects, LabelConfig config)
-    : objects_(std::move(objects)), config_(std::move(config)), shake_(config_.shake) {
-  validate_config(config_);
+    : objects_(std::move(objects)), config_(validated(std::move(config))), shake_(config_.shake) {
   if (objects_.empty()) fail("Labeler", "no objects to label");
   contexts_.resize(objects_.size());
 }

@@ -85,8 +85,10 @@ struct AntipodalConfig {
   double aperture_m() const { return outer_diameter_m - 2 * finger_width_m; }
 };
 
-// Fails (naming the field) on parameters that describe no hand.
-void check_antipodal_config(const AntipodalConfig& config);
+// Fails (naming the field) on parameters that describe no hand. `prefix` is the section the
+// config sits in ("antipodal." in the benchmark's config), so the field is named as the user wrote
+// it.
+void check_antipodal_config(const AntipodalConfig& config, const std::string& prefix = "");
 
 struct OrientedCloud {
   std::vector<Vec3> points;   // O, m
