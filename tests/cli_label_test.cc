@@ -50,6 +50,13 @@ TEST(LabelCommand, LabelsResumesAndSummarises) {
   EXPECT_CONTAINS(out, "cylinder");
   ASSERT_EQ(run_graspflow(args, &err, &out), 0) << err;
   EXPECT_CONTAINS(out, "0 written, 3 already complete");
+  // verify names what makes the dataset: protocol, schema and the config's non-default values.
+  ASSERT_EQ(run_graspflow("verify --shards " + (tmp / "shards").string(), &err, &out), 0) << err;
+  EXPECT_CONTAINS(out, fmt::format("label protocol {}, 3 of 3 shards good (48 grasps)",
+                                   sim::kLabelProtocolVersion));
+  EXPECT_CONTAINS(out,
+                  "schema graspflow.shard version 1; config: these non-default values:\n"
+                  "  grasps_per_object: 24\n  shards:\n    shard_size: 16\n");
   // Export, then label the exported ACRONYM file's poses again: same labels.
   ASSERT_EQ(run_graspflow(fmt::format("export --acronym --shards {} --objects {} --out {}",
                                       (tmp / "shards").string(), (tmp / "objects").string(),

@@ -163,6 +163,39 @@ TEST(Config, DumpReadsBackToTheSameValues) {
   EXPECT_EQ(back.axis[2], 0.7);
 }
 
+// A dataset's identity holds its config's non-default values (issue 24 item 1).
+TEST(Config, ChangesAreTheNonDefaultValuesOnly) {
+  Outer config;
+  EXPECT_EQ(config_changes_yaml(config), "");
+  config.count = 9;
+  config.inner.names = {"c"};
+  const std::string changes = config_changes_yaml(config);
+  EXPECT_EQ(changes, "count: 9\ninner:\n  names: [c]\n");
+  // Read over the defaults, the changes are the config again.
+  Outer back;
+  load_config_text(changes, "changes.yaml", back);
+  EXPECT_EQ(config_to_yaml(back), config_to_yaml(config));
+}
+
+// Stored configs are compared as today's code reads them: a field missing from an old output (it
+// was added since, with a default that keeps the old behaviour) or a retired one is no
+// difference; a changed value is, named by its field.
+TEST(Config, StoredConfigsDifferOnlyInValues) {
+  const std::string today = config_to_yaml(Outer{});
+  std::string without_names = today;
+  const std::string names_line = "  names: [a, b]\n";
+  ASSERT_NE(without_names.find(names_line), std::string::npos) << today;
+  without_names.erase(without_names.find(names_line), names_line.size());
+  EXPECT_EQ(config_difference<Outer>(without_names, "old.yaml", today, "new.yaml"), "");
+  EXPECT_EQ(config_difference<Outer>("count: 3\n", "old.yaml", today, "new.yaml"), "");
+  EXPECT_EQ(config_difference<Outer>("inner:\n  length_m: 0.25\n", "old.yaml", today, "new.yaml"),
+            "inner.length_m: 0.25 vs 0.5");
+  EXPECT_EQ(config_difference<Outer>(today, "old.yaml", "axis: [0, 1, 0]\n", "new.yaml"),
+            "axis: [1, 0, 0] vs [0, 1, 0]");
+  EXPECT_THROW_MESSAGE(config_difference<Outer>("cuont: 3\n", "old.yaml", today, "new.yaml"),
+                       "old.yaml:1", "unknown key 'cuont'");
+}
+
 TEST(Config, ValidatorChecksValuesSetInCode) {
   Outer config;
   config.count = 0;

@@ -16,6 +16,7 @@
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
 #include "graspflow/objects/object_generator.h"
+#include "graspflow/objects/object_io.h"
 #include "graspflow/sim/dataset.h"
 #include "graspflow/sim/dataset_lock.h"
 #include "graspflow/sim/labeler.h"
@@ -516,40 +517,51 @@ TEST_F(ShardToolsTest, AnOldFolderOfProtocol1VerifiesAndMergesButDoesNotResume) 
   for (int s : {0, 2, 3}) EXPECT_FALSE(read_bytes(shard(s)).empty()) << s;
 }
 
+// Replaces the config stored in the folder (dataset.json, and each shard's config and
+// identity, digests renewed) with `config`, as another release would have written it.
+void store_config(const fs::path& dir, const std::string& config) {
+  auto description = nlohmann::json::parse(read_bytes(dir / "dataset.json"));
+  description["config"] = config;
+  std::ofstream(dir / "dataset.json") << description.dump(2) << "\n";
+  for (const ShardFile& file : shard_files(dir)) {
+    h5::File shard = h5::File::open_write(dir / file.name);
+    const h5::Location root = shard.root();
+    h5::set_attr(root, "config", config);
+    auto identity = nlohmann::json::parse(h5::attr_string(root, "dataset_identity"));
+    identity["config"] = config;
+    h5::set_attr(root, "dataset_identity", identity.dump(2));
+    h5::set_content_digests(root);
+    shard.close();
+  }
+}
+
+// `config` with the line `line` inserted after `anchor` (both whole lines).
+std::string with_line_after(std::string config, const std::string& anchor,
+                            const std::string& line) {
+  const std::size_t at = config.find(anchor);
+  EXPECT_NE(at, std::string::npos) << anchor << " in " << config;
+  return at == std::string::npos ? config : config.insert(at + anchor.size(), line);
+}
+
 // Issue 23 item 3: world.hand.pad_friction was removed (it had no effect: hand-object contacts
 // take the object's friction). Every folder labeled before carries it in the config of its
 // dataset.json and of each shard: such a folder still verifies and merges. A key graspflow
 // never knew is still refused.
 TEST_F(ShardToolsTest, AFolderWhoseConfigHasTheRetiredPadFrictionVerifiesAndMerges) {
   const fs::path dir = dir_ / "a";
-  auto description = nlohmann::json::parse(read_bytes(dir / "dataset.json"));
+  const std::string config = read_dataset_plan(dir).config_yaml;
   auto with_key = [&](const std::string& key) {
-    std::string config = description["config"].get<std::string>();
-    const std::string anchor = "    hand_mass_kg: 0.73\n";
-    const std::size_t at = config.find(anchor);
-    EXPECT_NE(at, std::string::npos) << config;
-    return config.insert(at + anchor.size(), "    " + key + ": 1\n");
+    return with_line_after(config, "    hand_mass_kg: 0.73\n", "    " + key + ": 1\n");
   };
-  // As graspflow wrote the folder before: dataset.json and every shard's config and identity.
   const std::string old_config = with_key("pad_friction");
-  description["config"] = old_config;
-  std::ofstream(dir / "dataset.json") << description.dump(2) << "\n";
-  for (int s = 0; s < 4; ++s) {
-    h5::File file = h5::File::open_write(shard(s));
-    const h5::Location root = file.root();
-    h5::set_attr(root, "config", old_config);
-    auto identity = nlohmann::json::parse(h5::attr_string(root, "dataset_identity"));
-    identity["config"] = old_config;
-    h5::set_attr(root, "dataset_identity", identity.dump(2));
-    h5::set_content_digests(root);
-    file.close();
-  }
+  store_config(dir, old_config);
   EXPECT_EQ(read_dataset_plan(dir).config_yaml, old_config);
   const VerifyReport report = verify_dataset(dir, false);
   EXPECT_TRUE(report.complete()) << (report.bad.empty() ? "" : report.bad[0].second);
   merge_dataset(dir, dir_ / "merged.h5", {});
   EXPECT_EQ(read_shard(dir_ / "merged.h5").records.size(), 32u);
   // A misspelt key is no retired one.
+  auto description = nlohmann::json::parse(read_bytes(dir / "dataset.json"));
   description["config"] = with_key("pad_frictoin");
   std::ofstream(dir / "dataset.json") << description.dump(2) << "\n";
   EXPECT_THROW_MESSAGE(read_dataset_plan(dir), "dataset.json (field 'config')",
@@ -610,6 +622,85 @@ TEST_F(ShardToolsTest, RenamedDatasetAndChangedAttributeAreCaught) {
   EXPECT_THROW_MESSAGE(merge_dataset(dir_ / "a", dir_ / "merged.h5", {}), "refusing to merge",
                        "2 bad shard(s)", "shard-00001.h5", "shard-00002.h5", "renamed?",
                        "differs from its stored digest");
+}
+
+// Issue 24 item 1: a folder written by the previous release (tests/fixtures, committed as that
+// release wrote it) verifies, merges and resumes with this one; a resume relabels a lost shard
+// to the same labels. If the label protocol has changed since, the resume is refused naming both
+// protocols instead, and the folder still verifies and merges.
+const fs::path kPreviousRelease =
+    fs::path(GRASPFLOW_SOURCE_DIR) / "tests" / "fixtures" / "release-2026-12-20";
+
+LabelConfig stored_config(const fs::path& dir) {
+  LabelConfig config;
+  load_config_text(read_dataset_plan(dir).config_yaml, "dataset.json", config);
+  return config;
+}
+
+LabelRunSummary resume(const fs::path& dir, const LabelConfig& config) {
+  Labeler labeler(objects::read_object_set(kPreviousRelease / "objects"), config);
+  return label_dataset(labeler, {dir, 0, 1, false});
+}
+
+TEST(PreviousRelease, FolderVerifiesMergesAndResumesOrIsRefusedByProtocol) {
+  TempDir tmp;
+  const fs::path dir = tmp.path() / "dataset";
+  fs::copy(kPreviousRelease / "dataset", dir);
+  const VerifyReport report = verify_dataset(dir, false);
+  ASSERT_TRUE(report.complete()) << (report.bad.empty() ? "" : report.bad[0].second);
+  EXPECT_EQ(report.grasps, 32);
+  merge_dataset(dir, tmp.path() / "merged.h5", {});
+  const std::vector<GraspRecord> merged = read_shard(tmp.path() / "merged.h5").records;
+  ASSERT_EQ(merged.size(), 32u);
+
+  const ShardContents lost = read_shard(shard_path(dir, 2));
+  fs::remove(shard_path(dir, 2));
+  if (report.label_protocol != kLabelProtocolVersion) {
+    EXPECT_THROW_MESSAGE(resume(dir, stored_config(dir)),
+                         fmt::format("label protocol {}", report.label_protocol),
+                         fmt::format("protocol {}", kLabelProtocolVersion));
+    return;
+  }
+  const LabelRunSummary summary = resume(dir, stored_config(dir));
+  EXPECT_EQ(summary.shards_written, 1);
+  EXPECT_EQ(summary.shards_skipped, 3);
+  const ShardContents relabeled = read_shard(shard_path(dir, 2));
+  ASSERT_EQ(relabeled.records.size(), lost.records.size());
+  for (std::size_t i = 0; i < lost.records.size(); ++i) {
+    EXPECT_EQ(relabeled.records[i].grasp_index, lost.records[i].grasp_index) << i;
+    EXPECT_EQ(relabeled.records[i].result.outcome, lost.records[i].result.outcome) << i;
+    EXPECT_TRUE(relabeled.records[i].X_OG.isApprox(lost.records[i].X_OG, 1e-12)) << i;
+  }
+  EXPECT_TRUE(verify_dataset(dir, false).complete());
+}
+
+// A config field added after a folder was written, whose default keeps the old behaviour, does
+// not make the folder another dataset: the stored config lacks the field (simulated by removing
+// one from the fixture's), and the resume skips its complete shards. A changed value does, and
+// the refusal names the field.
+TEST(PreviousRelease, AFieldAddedSinceDoesNotBreakResumeAChangedValueIsRefused) {
+  TempDir tmp;
+  const fs::path dir = tmp.path() / "dataset";
+  fs::copy(kPreviousRelease / "dataset", dir);
+  if (read_dataset_plan(dir).label_protocol != kLabelProtocolVersion)
+    GTEST_SKIP() << "the fixture's protocol is not this release's (the test above covers it)";
+  const LabelConfig config = stored_config(dir);
+  std::string older = read_dataset_plan(dir).config_yaml;
+  const std::string added = "  stop_when_decided: true\n";
+  ASSERT_NE(older.find(added), std::string::npos) << older;
+  older.erase(older.find(added), added.size());
+  store_config(dir, older);
+  fs::remove(shard_path(dir, 1));
+  const LabelRunSummary summary = resume(dir, config);
+  EXPECT_EQ(summary.shards_written, 1);
+  EXPECT_EQ(summary.shards_skipped, 3);
+  EXPECT_TRUE(verify_dataset(dir, false).complete());
+
+  LabelConfig changed = config;
+  changed.shake.lost_distance_m *= 2;
+  const std::string message = error_of([&] { resume(dir, changed); });
+  EXPECT_CONTAINS(message, dir.string() + ": holds shards of another dataset");
+  EXPECT_CONTAINS(message, "shake.lost_distance_m: 0.05 vs 0.1");
 }
 
 }  // namespace

@@ -115,4 +115,64 @@ std::string read_text_file(const std::filesystem::path& file) {
   return text.str();
 }
 
+namespace {
+
+// A scalar or flow list as its YAML text (the dumps write lists in flow style).
+std::string node_text(const YAML::Node& node) {
+  if (node.IsScalar()) return node.Scalar();
+  YAML::Emitter out;
+  out << YAML::Flow << node;
+  return out.c_str();
+}
+
+// The keys of `full` whose values differ from `defaults`'s, nested as in `full`.
+YAML::Node changes(const YAML::Node& full, const YAML::Node& defaults) {
+  YAML::Node changed(YAML::NodeType::Map);
+  for (const auto& item : full) {
+    const std::string key = item.first.Scalar();
+    const YAML::Node base = defaults.IsMap() ? defaults[key] : YAML::Node();
+    if (item.second.IsMap()) {
+      const YAML::Node inner = changes(item.second, base ? base : YAML::Node());
+      if (inner.size() > 0) changed[key] = inner;
+    } else if (!base || base.IsMap() || node_text(base) != node_text(item.second)) {
+      changed[key] = item.second;
+    }
+  }
+  return changed;
+}
+
+std::string first_difference(const YAML::Node& a, const YAML::Node& b, const std::string& prefix) {
+  auto text = [](const YAML::Node& n) { return n ? node_text(n) : std::string("<absent>"); };
+  if (a && b && a.IsMap() && b.IsMap()) {
+    for (const auto& item : a) {
+      const std::string key = item.first.Scalar();
+      if (std::string d = first_difference(item.second, b[key], prefix + key + "."); !d.empty())
+        return d;
+    }
+    for (const auto& item : b)
+      if (!a[item.first.Scalar()])
+        return first_difference(YAML::Node(), item.second, prefix + item.first.Scalar() + ".");
+    return "";
+  }
+  if (a && b && !a.IsMap() && !b.IsMap() && node_text(a) == node_text(b)) return "";
+  const std::string field = prefix.empty() ? prefix : prefix.substr(0, prefix.size() - 1);
+  return fmt::format("{}: {} vs {}", field, a && a.IsMap() ? "{...}" : text(a),
+                     b && b.IsMap() ? "{...}" : text(b));
+}
+
+}  // namespace
+
+std::string yaml_changes(const std::string& full, const std::string& defaults) {
+  const YAML::Node changed = changes(YAML::Load(full), YAML::Load(defaults));
+  if (changed.size() == 0) return "";
+  YAML::Emitter out;
+  out.SetSeqFormat(YAML::Flow);
+  out << changed;
+  return std::string(out.c_str()) + "\n";
+}
+
+std::string yaml_first_difference(const std::string& a, const std::string& b) {
+  return first_difference(YAML::Load(a), YAML::Load(b), "");
+}
+
 }  // namespace graspflow

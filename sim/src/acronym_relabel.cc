@@ -287,7 +287,10 @@ std::string relabel_output_problem(const fs::path& input, const fs::path& output
           protocol, kLabelProtocolVersion);
     if (h5::attr_string(q, "source_digest") != file_digest(input))
       return "it was made from another version of the input file (source_digest differs)";
-    if (h5::attr_string(q, "config") != config_yaml) return "it was made with another label config";
+    if (const std::string difference =
+            label_config_difference(h5::attr_string(q, "config"), config_yaml);
+        !difference.empty())
+      return fmt::format("it was made with another label config ({})", difference);
     const h5::File in_file = h5::File::open_read(input);
     const fs::path mesh = resolve_mesh(meshes_dir, h5::read_string(in_file.root(), "object/file"));
     if (!fs::exists(mesh)) return fmt::format("its mesh {} is missing", mesh.string());

@@ -64,11 +64,12 @@ void claim_folder(const std::filesystem::path& dir, const DatasetPlan& plan) {
            "graspflow release that made it",
            protocol.dump(), plan.label_protocol);
   }
-  if (existing != json::parse(identity))
+  if (const std::string difference = dataset_difference(existing.dump(2), identity);
+      !difference.empty())
     fail(dir.string(),
          "holds shards of another dataset (its dataset.json differs: {}); use an empty folder or "
          "the same config",
-         dataset_difference(existing.dump(2), identity));
+         difference);
 }
 
 void write_manifest(const std::filesystem::path& dir) {

@@ -210,20 +210,17 @@ std::string names_of_outcomes() {
   return names;
 }
 
-// The first line where two YAML texts differ, for messages.
-std::string first_difference(const std::string& a, const std::string& b) {
-  std::istringstream sa(a), sb(b);
-  std::string la, lb;
-  int line = 0;
-  while (true) {
-    const bool ga = static_cast<bool>(std::getline(sa, la));
-    const bool gb = static_cast<bool>(std::getline(sb, lb));
-    ++line;
-    if (!ga && !gb) return "";
-    if (!ga || !gb || la != lb)
-      return fmt::format("line {}: '{}' vs '{}'", line, ga ? la : "<end>", gb ? lb : "<end>");
+}  // namespace
+
+std::string label_config_difference(const std::string& theirs, const std::string& ours) {
+  try {
+    return config_difference<LabelConfig>(theirs, "their config", ours, "this config");
+  } catch (const std::exception& e) {
+    return fmt::format("its config does not load in this graspflow ({})", e.what());
   }
 }
+
+namespace {
 
 // Whether the open shard `root` belongs to another dataset (see foreign_shard()).
 std::string foreign_reason(const h5::Location& root, const std::string& identity,
@@ -232,9 +229,9 @@ std::string foreign_reason(const h5::Location& root, const std::string& identity
     // Older shards: their config says whose they are.
     if (!h5::has_attr(root, "config")) return "";
     const std::string config = h5::attr_string(root, "config");
-    if (config == config_yaml) return "";
-    return "belongs to another dataset: made with a different config (" +
-           first_difference(config, config_yaml) + ")";
+    const std::string difference = label_config_difference(config, config_yaml);
+    if (difference.empty()) return "";
+    return "belongs to another dataset: made with a different config (" + difference + ")";
   }
   const std::string theirs = h5::attr_string(root, "dataset_identity");
   json parsed;
@@ -243,10 +240,11 @@ std::string foreign_reason(const h5::Location& root, const std::string& identity
   } catch (const json::exception&) {
     return "";  // damaged (the digests say so)
   }
-  if (parsed == json::parse(identity)) return "";
+  const std::string difference = dataset_difference(theirs, identity);
+  if (difference.empty()) return "";
   // Another dataset's, or ours with its identity damaged: whole files are the former.
   if (!h5::has_content_digests(root) || !h5::digest_problem(root).empty()) return "";
-  return "belongs to another dataset: " + dataset_difference(theirs, identity);
+  return "belongs to another dataset: " + difference;
 }
 
 ShardCheck inspect(const std::filesystem::path& path, const ShardExpectation& e) {
@@ -268,10 +266,10 @@ ShardCheck inspect(const std::filesystem::path& path, const ShardExpectation& e)
   }
   if (std::string problem = h5::digest_problem(root); !problem.empty()) return damaged(problem);
   if (!h5::has_attr(root, "dataset_identity")) return damaged("no attribute 'dataset_identity'");
-  const std::string config = h5::attr_string(root, "config");
-  if (config != e.config_yaml)
-    return damaged(fmt::format("made with a different config than the dataset's ({})",
-                               first_difference(config, e.config_yaml)));
+  if (std::string difference =
+          label_config_difference(h5::attr_string(root, "config"), e.config_yaml);
+      !difference.empty())
+    return damaged(fmt::format("made with a different config than the dataset's ({})", difference));
   if (const int protocol = read_label_protocol(root); protocol != e.label_protocol)
     return damaged(fmt::format("attribute label_protocol is {}, the dataset's label protocol {}",
                                protocol, e.label_protocol));
@@ -548,15 +546,22 @@ std::string foreign_shard(const std::filesystem::path& path, const std::string& 
 
 std::string dataset_difference(const std::string& identity, const std::string& ours) {
   try {
-    const json a = json::parse(identity), b = json::parse(ours);
+    json a = json::parse(identity), b = json::parse(ours);
     if (a.value("label_protocol", kLabelProtocolUnrecorded) !=
         b.value("label_protocol", kLabelProtocolUnrecorded))
       return fmt::format("labeled under label protocol {}, not {}",
                          a.value("label_protocol", kLabelProtocolUnrecorded),
                          b.value("label_protocol", kLabelProtocolUnrecorded));
-    if (a.value("config", "") != b.value("config", ""))
-      return "made with a different config (" +
-             first_difference(a.value("config", ""), b.value("config", "")) + ")";
+    if (a.value("schema", "") != b.value("schema", "") ||
+        a.value("schema_version", -1) != b.value("schema_version", -1))
+      return fmt::format("another schema ({} version {}, not {} version {})", a.value("schema", ""),
+                         a.value("schema_version", -1), b.value("schema", ""),
+                         b.value("schema_version", -1));
+    // The same config when its non-default values are (read under today's defaults).
+    if (std::string difference =
+            label_config_difference(a.value("config", ""), b.value("config", ""));
+        !difference.empty())
+      return "made with a different config (" + difference + ")";
     if (a.value("total_grasps", -1) != b.value("total_grasps", -1) ||
         a.value("shard_count", -1) != b.value("shard_count", -1))
       return fmt::format("a different shard plan ({} grasps in {} shards, not {} in {})",
@@ -564,7 +569,11 @@ std::string dataset_difference(const std::string& identity, const std::string& o
                          b.value("total_grasps", -1), b.value("shard_count", -1));
     if (a.value("objects", json()) != b.value("objects", json()))
       return "different objects (names or geometry)";
-    return a == b ? "none" : "a different description";
+    for (json* j : {&a, &b}) {
+      j->erase("config");
+      j->erase("label_protocol");
+    }
+    return a == b ? "" : "a different description";
   } catch (const json::exception& e) {
     return fmt::format("unreadable description ({})", e.what());
   }

@@ -11,6 +11,7 @@
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
 #include "graspflow/sim/dataset_lock.h"
+#include "graspflow/sim/labeler.h"
 
 namespace graspflow::sim {
 namespace {
@@ -48,13 +49,18 @@ namespace {
 
 // Rewrites a lost DIR/dataset.json from the shards' dataset_identity, if they agree.
 void rebuild_description(const std::filesystem::path& dir) {
-  std::map<std::string, std::string> identities;  // identity -> a shard holding it
+  // The distinct identities (as the same dataset, not the same text) -> a shard holding each.
+  std::vector<std::pair<std::string, std::string>> identities;
   for (const ShardFile& file : shard_files(dir, nullptr)) {
     try {
       const h5::File shard = h5::File::open_read(dir / file.name);
-      if (h5::has_attr(shard.root(), "dataset_identity"))
-        identities.emplace(json::parse(h5::attr_string(shard.root(), "dataset_identity")).dump(2),
-                           file.name);
+      if (!h5::has_attr(shard.root(), "dataset_identity")) continue;
+      const std::string identity =
+          json::parse(h5::attr_string(shard.root(), "dataset_identity")).dump(2);
+      if (std::none_of(identities.begin(), identities.end(), [&](const auto& known) {
+            return dataset_difference(known.first, identity).empty();
+          }))
+        identities.emplace_back(identity, file.name);
     } catch (const std::exception&) {
       // a damaged shard says nothing
     }
@@ -68,9 +74,9 @@ void rebuild_description(const std::filesystem::path& dir) {
     fail(dir.string(),
          "has no dataset.json, and its shards are of {} different datasets ({} and {} differ: "
          "{}); sort them into folders of their own",
-         identities.size(), identities.begin()->second, std::next(identities.begin())->second,
-         dataset_difference(identities.begin()->first, std::next(identities.begin())->first));
-  write_file_if_absent(dir / "dataset.json", identities.begin()->first + "\n");
+         identities.size(), identities[0].second, identities[1].second,
+         dataset_difference(identities[0].first, identities[1].first));
+  write_file_if_absent(dir / "dataset.json", identities[0].first + "\n");
 }
 
 // verify_dataset() under `lock` (null: the folder is in use by `in_use`, only read it). One lock
@@ -89,6 +95,10 @@ VerifyReport verify_locked(const std::filesystem::path& dir, bool repair, const 
   const DatasetPlan plan = read_dataset_plan(dir);
   report.shard_count = plan.shard_count;
   report.label_protocol = plan.label_protocol;
+  report.schema = fmt::format("{} version {}", kShardSchema.name, kShardSchema.version);
+  LabelConfig config;
+  load_config_text(plan.config_yaml, (dir / "dataset.json").string() + " (field 'config')", config);
+  report.config_changes = config_changes_yaml(config);
   std::vector<ShardFile> temporaries;
   std::map<std::int64_t, std::string> good_files;
   for (const ShardFile& file : shard_files(dir, &temporaries)) {

@@ -1,6 +1,7 @@
 // graspflow verify: checks every shard of a dataset folder; graspflow merge: one file over them.
 #include <cstdio>
 #include <memory>
+#include <sstream>
 #include <string>
 
 #include "commands.h"
@@ -56,6 +57,11 @@ void run_verify(const VerifyOptions& options) {
                 options.dir.c_str(), protocol.c_str(), report.good.size(),
                 static_cast<long long>(report.shard_count), static_cast<long long>(report.grasps),
                 report.bad.size(), report.missing.size());
+    // What makes it this dataset besides its objects and plan (README "Dataset identity").
+    std::printf("schema %s; config: %s\n", report.schema.c_str(),
+                report.config_changes.empty() ? "the defaults" : "these non-default values:");
+    std::istringstream changes(report.config_changes);
+    for (std::string line; std::getline(changes, line);) std::printf("  %s\n", line.c_str());
   }
   // After --repair the removed shards count as missing; the ones it kept are still bad.
   bool bad_left = !report.bad.empty();

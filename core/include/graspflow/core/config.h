@@ -257,4 +257,33 @@ std::string config_to_yaml(const C& config) {
   return std::string(out.c_str()) + "\n";
 }
 
+// The fields of one full config dump that differ from another's (both from config_to_yaml), as
+// YAML of the same nesting; "" when none differ.
+std::string yaml_changes(const std::string& full, const std::string& defaults);
+// The first field (in dump order) whose value differs between two full dumps, as
+// "shake.friction: 1 vs 1.2"; "" when they are the same.
+std::string yaml_first_difference(const std::string& a, const std::string& b);
+
+// What `config` sets differently from C's defaults, as YAML (as Drake's SaveYamlString with
+// defaults writes only those): "" for the defaults.
+template <class C>
+std::string config_changes_yaml(const C& config) {
+  return yaml_changes(config_to_yaml(config), config_to_yaml(C{}));
+}
+
+// Whether two stored configs (YAML texts as written into outputs, possibly by older releases)
+// mean the same config of type C today: each is read over today's defaults, so a field added
+// since with a default that keeps the old behaviour, or one retired, makes no difference; a
+// value that differs does. Returns the first differing field ("" when the same); a text that
+// does not load throws, naming `file_a` or `file_b`.
+template <class C>
+std::string config_difference(const std::string& a, const std::string& file_a, const std::string& b,
+                              const std::string& file_b) {
+  if (a == b) return "";
+  C config_a, config_b;
+  load_config_text(a, file_a, config_a);
+  load_config_text(b, file_b, config_b);
+  return yaml_first_difference(config_to_yaml(config_a), config_to_yaml(config_b));
+}
+
 }  // namespace graspflow

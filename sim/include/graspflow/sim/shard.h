@@ -155,10 +155,17 @@ struct ShardCheck {
 ShardCheck check_shard(const std::filesystem::path& path, const ShardExpectation& expected);
 // check_shard(...).problem.
 std::string shard_problem(const std::filesystem::path& path, const ShardExpectation& expected);
-// How two dataset identities (dataset.json texts) differ, for messages: "labeled under label
-// protocol 1, not 2", "made with a different config (line 3: 'seed: 7' vs 'seed: 8')", "a
-// different shard plan (...)", "different objects".
+// How two dataset identities (dataset.json texts) differ: "labeled under label protocol 1, not
+// 2", "made with a different config (seed: 7 vs 8)", "a different shard plan (...)", "different
+// objects"; "" when they are the same dataset. A dataset is its label protocol, schema, shard
+// plan, objects and its config's non-default values: configs are compared as read under today's
+// defaults (label_config_difference), so a folder written before a field was added (with a
+// default that keeps the old behaviour) or retired is still the same dataset.
 std::string dataset_difference(const std::string& identity, const std::string& ours);
+// The first field in which two stored label configs differ once read over today's defaults, as
+// "shake.friction: 1 vs 1.2"; "" when they are the same config; a config that does not load
+// here (a newer release's field) is a difference, never an error.
+std::string label_config_difference(const std::string& theirs, const std::string& ours);
 // If `path` is a whole shard of a dataset other than the one whose dataset.json text is
 // `identity` (config: `config_yaml`), why ("belongs to another dataset: ..."); else "" (ours,
 // or too damaged to tell). Reads the file in full only when the identities differ.

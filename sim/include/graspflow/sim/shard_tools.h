@@ -27,6 +27,8 @@ namespace graspflow::sim {
 struct VerifyReport {
   std::int64_t shard_count = 0, grasps = 0;  // grasps in good shards
   int label_protocol = 0;                    // dataset.json's (shake_test.h; none: 1)
+  std::string schema;                        // dataset.json's shard schema, "name version N"
+  std::string config_changes;                // its config's non-default values, YAML ("": none)
   std::vector<std::int64_t> good, missing;
   std::vector<std::pair<std::string, std::string>> bad;   // file name, reason
   std::vector<std::string> removed;                       // with repair
