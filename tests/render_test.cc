@@ -190,7 +190,8 @@ TEST(Render, PngsDecodeBack) {
   EXPECT_EQ(grid.height, 128);
   for (const auto& entry : fs::directory_iterator(dir.path()))
     EXPECT_EQ(entry.path().filename(), "snap.png") << "temporary file left behind";
-  EXPECT_THROW(read_png(dir / "missing.png"), Error);
+  EXPECT_THROW_MESSAGE(read_png(dir / "missing.png"), (dir / "missing.png").string(),
+                       "cannot read PNG");
 }
 
 TEST(Render, ObservationRoundTripsThroughItsFile) {
