@@ -1,6 +1,7 @@
 #include "graspflow/render/render.h"
 
 #include <GL/osmesa.h>
+#include <dlfcn.h>
 #include <fmt/format.h>
 #include <mujoco/mujoco.h>
 
@@ -120,6 +121,38 @@ const std::vector<HandBox>& open_hand_boxes() {
   return boxes;
 }
 
+namespace {
+
+// libOSMesa is opened at the first renderer, not linked: with the LLVM it loads it takes ~0.1 s
+// of relocation at every program start, and most graspflow commands never render.
+struct OsMesa {
+  decltype(&OSMesaCreateContextExt) create_context_ext = nullptr;
+  decltype(&OSMesaMakeCurrent) make_current = nullptr;
+  decltype(&OSMesaDestroyContext) destroy_context = nullptr;
+};
+
+const OsMesa& osmesa() {
+  static const OsMesa api = [] {
+    // RTLD_GLOBAL: its symbols are global, as when linked; MuJoCo's GL loader looks up
+    // OSMesaGetProcAddress there.
+    void* library = dlopen(GRASPFLOW_OSMESA_LIBRARY, RTLD_NOW | RTLD_GLOBAL);
+    if (!library)
+      fail("OffscreenRenderer", "cannot load OSMesa ({}): {}", GRASPFLOW_OSMESA_LIBRARY, dlerror());
+    auto symbol = [&]<class F>(F& function, const char* name) {
+      function = reinterpret_cast<F>(dlsym(library, name));
+      if (!function) fail("OffscreenRenderer", "{} has no {}", GRASPFLOW_OSMESA_LIBRARY, name);
+    };
+    OsMesa out;
+    symbol(out.create_context_ext, "OSMesaCreateContextExt");
+    symbol(out.make_current, "OSMesaMakeCurrent");
+    symbol(out.destroy_context, "OSMesaDestroyContext");
+    return out;
+  }();
+  return api;
+}
+
+}  // namespace
+
 struct OffscreenRenderer::State {
   OSMesaContext gl = nullptr;
   std::vector<unsigned char> window;  // OSMesa's default framebuffer (MuJoCo draws to its FBO)
@@ -131,14 +164,14 @@ struct OffscreenRenderer::State {
   bool scene_made = false, context_made = false;
 
   void make_current() {
-    if (!OSMesaMakeCurrent(gl, window.data(), GL_UNSIGNED_BYTE, 16, 16))
+    if (!osmesa().make_current(gl, window.data(), GL_UNSIGNED_BYTE, 16, 16))
       fail("OffscreenRenderer", "OSMesaMakeCurrent failed");
   }
   ~State() {
     if (gl) {
-      OSMesaMakeCurrent(gl, window.data(), GL_UNSIGNED_BYTE, 16, 16);
+      osmesa().make_current(gl, window.data(), GL_UNSIGNED_BYTE, 16, 16);
       if (context_made) mjr_freeContext(&context);
-      OSMesaDestroyContext(gl);
+      osmesa().destroy_context(gl);
     }
     if (scene_made) mjv_freeScene(&scene);
     if (data) mj_deleteData(data);
@@ -172,7 +205,7 @@ OffscreenRenderer::OffscreenRenderer(const objects::ObjectModel& object,
   State& s = *state_;
   s.data = mj_makeData(s.model);
   mj_forward(s.model, s.data);
-  s.gl = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
+  s.gl = osmesa().create_context_ext(OSMESA_RGBA, 24, 8, 0, nullptr);
   if (!s.gl) fail("OffscreenRenderer", "OSMesaCreateContextExt failed (is libOSMesa usable?)");
   s.window.assign(16 * 16 * 4, 0);
   s.make_current();
