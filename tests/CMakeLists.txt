@@ -67,6 +67,8 @@ graspflow_test(bench_smoke_tests SOURCES bench_smoke_test.cc
 # PyTorch both ways (tests/torch_roundtrip.py and tools/torch_models.py with Debian's
 # /usr/bin/python3 and python3-torch).
 graspflow_test(torch_interop_tests SOURCES torch_interop_test.cc LIBS graspflow_learn USES_TOOL)
+# graspflow neither links nor loads LibTorch; the learning commands hand over to graspflow-learn.
+graspflow_test(cli_startup_tests SOURCES cli_startup_test.cc LIBS graspflow_objects USES_TOOL)
 
 # Same seed, same data: a seeded recipe of every command that writes data against
 # tests/golden/output_digests.json, byte digests for the deterministic outputs and behaviour

@@ -1,64 +1,10 @@
-// graspflow bench: the refinement benchmark (bench/benchmark.h) and its report folder.
-#include <fmt/format.h>
-
-#include <cstdio>
+// graspflow bench: the refinement benchmark (bench/benchmark.h) and its report folder. The options;
+// the body runs LibTorch models: learn_bench.cc (learn_commands.h says where it runs).
 #include <memory>
-#include <optional>
-#include <thread>
 
-#include "commands.h"
-#include "graspflow/bench/benchmark.h"
-#include "graspflow/core/config.h"
-#include "graspflow/core/error.h"
+#include "learn_commands.h"
 
 namespace graspflow::cli {
-namespace {
-
-struct BenchArgs {
-  ObjectSource objects;
-  std::string config, out, stability_model, vae_model;
-  std::optional<std::uint64_t> seed;
-  std::optional<int> grasps;
-  int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  bool force = false, quiet = false;
-};
-
-void run_bench(const BenchArgs& a) {
-  bench::BenchConfig config;
-  if (!a.config.empty()) config = load_config<bench::BenchConfig>(a.config);
-  if (a.seed) config.seed = *a.seed;
-  if (a.grasps) config.grasps_per_object = *a.grasps;
-  if (!a.stability_model.empty()) config.models.stability = a.stability_model;
-  if (!a.vae_model.empty()) config.models.vae = a.vae_model;
-  if (!a.objects.mesh.empty()) config.objects.split = "all";  // a given mesh is the object set
-  bench::check_bench_config(config);
-  ObjectSource source = a.objects;
-  if (source.dir.empty() && source.mesh.empty()) source.dir = "out/objects";
-  bench::BenchOptions options;
-  options.out = a.out;
-  options.force = a.force;
-  options.threads = a.threads;
-  options.progress = !a.quiet;
-  options.config_file = a.config;
-  const bench::BenchOutcome outcome = bench::run_benchmark(load_objects(source), config, options);
-
-  std::printf("%-10s %-6s %-9s %8s %8s %8s %8s\n", "sampler", "set", "method", "objects", "median",
-              "q1", "q3");
-  for (const bench::GroupSummary& g : bench::summarize_groups(outcome.report.rows))
-    std::printf("%-10s %-6s %-9s %8zu %8.3f %8.3f %8.3f   success %.1f%% -> %.1f%%\n",
-                g.sampler.c_str(), g.classifiers.c_str(), g.method.c_str(),
-                g.relative_improvement.n, g.relative_improvement.median, g.relative_improvement.q1,
-                g.relative_improvement.q3, 100 * g.success_rate_before, 100 * g.success_rate_after);
-  std::printf("benchmark finished in %.0f s; report: %s/report.md\n", outcome.wall_s,
-              options.out.string().c_str());
-  if (!outcome.threshold_failures.empty()) {
-    for (const auto& f : outcome.threshold_failures)
-      std::fprintf(stderr, "graspflow bench: threshold missed: %s\n", f.c_str());
-    std::exit(1);
-  }
-}
-
-}  // namespace
 
 void add_bench_command(CLI::App& app) {
   auto a = std::make_shared<BenchArgs>();

@@ -1,20 +1,18 @@
 // graspflow refine: refine a file of grasps with a GraspFlow flow or a baseline.
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <optional>
 #include <thread>
 
-#include "commands.h"
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
-#include "graspflow/learn/models.h"
-#include "graspflow/learn/train.h"
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/refine/execution.h"
 #include "graspflow/refine/output.h"
 #include "graspflow/refine/refine.h"
-#include "graspflow/render/observation.h"
+#include "learn_commands.h"
 
 namespace graspflow::cli {
 
@@ -63,6 +61,10 @@ void run_refine(const RefineArgs& a) {
   if (a.max_wall_s) cfg.budget.max_wall_s = *a.max_wall_s;
   if (a.threads < 1) fail("--threads", "must be >= 1, got {}", a.threads);
   validate_config(cfg);
+  // The learned classifier runs in graspflow-learn: hand over before any output or work.
+  const bool stability = std::find(cfg.classifiers.begin(), cfg.classifiers.end(), "stability") !=
+                         cfg.classifiers.end();
+  if (stability) ensure_libtorch("refine");
 
   const std::filesystem::path out = a.out;
   require_writable_dir(out.parent_path().empty() ? "." : out.parent_path(), false);
@@ -85,25 +87,14 @@ void run_refine(const RefineArgs& a) {
           ? std::vector<refine::ClassifierPtr>{}
           : refine::make_classifiers(analytic, cfg, object ? &*object : nullptr, handover_point);
   std::vector<Vec3> cloud;
-  if (analytic.size() != cfg.classifiers.size()) {
+  if (stability) {
     if (a.stability_model.empty())
       fail("--classifiers", "'stability' needs --stability-model MODEL.pt");
-    auto model = std::make_shared<const learn::StabilityModel>(
-        learn::StabilityModel::load(a.stability_model));
-    if (!a.cloud.empty()) {
-      cloud = render::read_observation(a.cloud).points;
-    } else {
-      if (!object)
-        fail("--classifiers",
-             "'stability' needs --cloud C.h5 or an object (--objects DIR --object NAME "
-             "or --mesh FILE)");
-      learn::CloudConfig clouds;
-      clouds.observation.points = model->num_points();
-      cloud = learn::observe_cloud(*object, clouds, 0);
-    }
+    LearnedStability learned =
+        load_stability_classifier(a.stability_model, a.cloud, object ? &*object : nullptr);
+    cloud = std::move(learned.cloud);
     const auto at = std::find(cfg.classifiers.begin(), cfg.classifiers.end(), "stability");
-    classifiers.insert(classifiers.begin() + (at - cfg.classifiers.begin()),
-                       std::make_shared<learn::StabilityClassifier>(model));
+    classifiers.insert(classifiers.begin() + (at - cfg.classifiers.begin()), learned.classifier);
   }
   refine::Scene scene;
   scene.object = object ? &*object : nullptr;

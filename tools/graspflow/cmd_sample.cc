@@ -1,4 +1,5 @@
-// graspflow sample: heuristic grasp candidates for an object (the antipodal GPD-style sampler).
+// graspflow sample: heuristic grasp candidates for an object (the antipodal GPD-style sampler);
+// --sampler vae runs the learned VAE (learn_models.cc).
 #include <fmt/format.h>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
@@ -6,50 +7,17 @@
 #include <cstdio>
 #include <memory>
 
-#include "commands.h"
 #include "graspflow/bench/antipodal_sampler.h"
 #include "graspflow/bench/grasp_file.h"
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/progress.h"
-#include "graspflow/learn/models.h"
-#include "graspflow/learn/train.h"
 #include "graspflow/render/observation.h"
+#include "learn_commands.h"
 
 namespace graspflow::cli {
 namespace {
-
-struct SampleOptions {
-  ObjectSource objects;
-  std::string object_name, sampler = "antipodal", config_file, cloud_from = "mesh", out_file;
-  std::string model;
-  std::int64_t count = 0, seed = 0;
-  int threads = 0;
-  bool quiet = false;
-};
-
-// The VAE on the object's observed cloud (rendered as in training).
-void run_vae_sample(const SampleOptions& options) {
-  if (options.model.empty()) fail("--sampler vae", "needs --model VAE.pt (graspflow train vae)");
-  { AtomicOutput check(options.out_file); }
-  const learn::VaeModel vae = learn::VaeModel::load(options.model);
-  const objects::ObjectModel object = load_one_object(options.objects, options.object_name);
-  learn::CloudConfig clouds;
-  clouds.observation.points = vae.num_points();
-  const std::vector<Vec3> cloud = learn::observe_cloud(object, clouds, 0);
-  bench::GraspFile file;
-  file.X_OG = vae.sample(cloud, static_cast<std::size_t>(options.count),
-                         static_cast<std::uint64_t>(options.seed));
-  file.object = object.name;
-  file.sampler = "vae";
-  file.seed = static_cast<std::uint64_t>(options.seed);
-  file.config_yaml = "model: " + options.model + "\n" + vae.provenance();
-  file.cloud_from = "observation";
-  bench::write_grasp_file(options.out_file, file);
-  std::printf("sampled %zu grasps on %s with the VAE %s; written to %s\n", file.X_OG.size(),
-              object.name.c_str(), options.model.c_str(), options.out_file.c_str());
-}
 
 void run_sample(const SampleOptions& options) {
   if (options.out_file.empty()) fail("sample", "give --out FILE.h5");

@@ -8,6 +8,7 @@
 #include "commands.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/version.h"
+#include "learn_commands.h"
 
 namespace graspflow::cli {
 
@@ -103,6 +104,7 @@ int main(int argc, char** argv) {
   graspflow::cli::add_compare_command(app);
   graspflow::cli::check_integer_options(app);
   graspflow::cli::rename_old_commands(argc, argv);
+  graspflow::cli::start_process(argc, argv);  // a hand-over passes on the renamed command line
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
