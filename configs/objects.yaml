@@ -7,8 +7,8 @@ unseen_per_category: 2
 density_kg_m3: 150  # ACRONYM's
 friction: 1
 categories: [mug, hammer, bottle, box, cylinder, scissors, spatula, fork, pan, bowl]
-# How meshes are imported: graspflow objects --mesh FILE and --meshes DIR (README "Mesh
-# collections"). Command-line options of the same names override these.
+# How meshes are imported: graspflow objects --mesh FILE and --meshes DIR (docs/mesh-import.md,
+# "Mesh collections"). Command-line options of the same names override these.
 import:
   convex_tolerance: 0.01       # a mesh whose hull exceeds its volume by at most this is one part
   deviation_samples: 20000     # surface points of the reported deviation

@@ -171,7 +171,7 @@ std::string median_range(std::vector<double> v) {
   return fmt::format("{} [{}, {}]", g3(quantile_sorted(v, 0.5)), g3(v.front()), g3(v.back()));
 }
 
-// The coverage tables (README "Refinement benchmark"); empty when no row has coverage.
+// The coverage tables (docs/refinement-and-benchmark.md); empty when no row has coverage.
 std::string coverage_markdown(const std::vector<GroupSummary>& groups,
                               const std::vector<BenchRow>& rows) {
   if (std::none_of(rows.begin(), rows.end(),

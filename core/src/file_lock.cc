@@ -43,7 +43,7 @@ std::optional<FileLock> FileLock::try_acquire(const std::filesystem::path& file,
   ::close(fd);
   if (error == EWOULDBLOCK) return std::nullopt;
   fail(file.string(),
-       "cannot lock: {} (does this file system support flock? see README \"Reliability\")",
+       "cannot lock: {} (does this file system support flock? see docs/reliability.md)",
        std::strerror(error));
 }
 
@@ -57,7 +57,7 @@ FileLock FileLock::acquire(const std::filesystem::path& file, LockMode mode) {
     const int error = errno;
     ::close(fd);
     fail(file.string(),
-         "cannot lock: {} (does this file system support flock? see README \"Reliability\")",
+         "cannot lock: {} (does this file system support flock? see docs/reliability.md)",
          std::strerror(error));
   }
   return FileLock(file, fd, mode);

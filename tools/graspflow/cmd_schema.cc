@@ -1,5 +1,5 @@
 // graspflow schema shard: the shard's per-grasp columns (sim/shard.h, declared once) as the
-// README's Markdown table or as JSON, for the Python checkers and for other readers.
+// table in docs/output-formats.md (Markdown) or as JSON, for the Python checkers and others.
 #include <cstdio>
 #include <memory>
 
@@ -26,7 +26,7 @@ void add_schema_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "schema", "Print a file format's per-grasp columns (the shard's: 'graspflow schema shard')");
   cmd->add_option("format_name", *name, "The format: shard")->required();
-  cmd->add_option("--format", *format, "markdown (README's table) or json")
+  cmd->add_option("--format", *format, "markdown (the table in docs/output-formats.md) or json")
       ->check(CLI::IsMember({"markdown", "json"}))
       ->capture_default_str();
   cmd->callback([name, format] {

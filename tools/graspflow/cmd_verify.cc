@@ -57,7 +57,8 @@ void run_verify(const VerifyOptions& options) {
                 options.dir.c_str(), protocol.c_str(), report.good.size(),
                 static_cast<long long>(report.shard_count), static_cast<long long>(report.grasps),
                 report.bad.size(), report.missing.size());
-    // What makes it this dataset besides its objects and plan (README "Dataset identity").
+    // What makes it this dataset besides its objects and plan (docs/reliability.md, "A dataset
+    // outlives a release").
     std::printf("schema %s; config: %s\n", report.schema.c_str(),
                 report.config_changes.empty() ? "the defaults" : "these non-default values:");
     std::istringstream changes(report.config_changes);

@@ -1,7 +1,7 @@
 // The command bodies that run LibTorch models (learn/), and where they run.
 //
 // The command sources are built into two executables: `graspflow`, which does not link LibTorch
-// (its loading and relocation take most of a second at every start, README "Startup"), and
+// (its loading and relocation take most of a second at every start, docs/performance.md), and
 // `graspflow-learn` beside it, which does. Both define every command and option the same way
 // (main.cc and cmd_*.cc); only the bodies declared here differ. In graspflow-learn they are
 // learn_*.cc. In graspflow (handover.cc) each one replaces the process by graspflow-learn with

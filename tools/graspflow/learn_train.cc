@@ -161,7 +161,7 @@ nlohmann::ordered_json group_json(const EvaluatedGroup& g, int bins) {
   return j;
 }
 
-// a.out/stability_calibration.json (schema graspflow.calibration, README "Output formats") and
+// a.out/stability_calibration.json (schema graspflow.calibration, docs/output-formats.md) and
 // its reliability diagram a.out/stability_reliability.png, each written atomically.
 void write_calibration(const EvaluateArgs& a, const learn::TrainConfig& config,
                        const nlohmann::ordered_json& groups,

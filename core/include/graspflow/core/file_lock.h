@@ -5,7 +5,7 @@
 // On NFS (Linux clients, NFSv4, or NFSv3 with lockd) flock is emulated with whole-file
 // byte-range locks that the server arbitrates, so it holds across machines; it does not where
 // locks are node-local (mounted with "nolock" or "local_lock=flock|all", or file systems such as
-// Lustre mounted "localflock" or BeeGFS without global file locks): see README "Reliability".
+// Lustre mounted "localflock" or BeeGFS without global file locks): see docs/reliability.md.
 // Take each lock file at most once per process: under that emulation locks belong to the
 // process, and closing any descriptor of the file drops them.
 #pragma once

@@ -1,6 +1,6 @@
 // A thin RAII layer over the HDF5 C API: files, groups, whole-array datasets (chunked and
 // compressed), string tables and attributes. Every failure throws Error naming the file and
-// the dataset. Layouts are documented in README.md ("Output formats").
+// the dataset. Layouts are documented in docs/output-formats.md.
 #pragma once
 
 #include <hdf5.h>

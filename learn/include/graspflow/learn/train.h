@@ -94,7 +94,8 @@ struct StabilityTrainConfig {
   // through a shared per-point MLP (point_layers), are max-pooled, joined with the cloud centroid
   // in G, and go through the head MLP (head_layers) to the logit and the 6-vector auxiliary output.
   // 96 neighbours and a 64-wide middle layer: 2.6x less per-point work than 128 and
-  // {64, 128, 128}, for the refinement's 0.2 s per 1000 grasps with gradients (README).
+  // {64, 128, 128}, for the refinement's 0.2 s per 1000 grasps with gradients
+  // (docs/performance.md).
   int neighbours = 96;
   std::vector<int> point_layers{64, 64, 128};
   std::vector<int> head_layers{128, 64};

@@ -148,7 +148,7 @@ FolderCompareReport compare_acronym_folder(const std::filesystem::path& dir,
                                            const std::string& quality_a,
                                            const std::string& quality_b, double pose_tolerance);
 // As text (a table of the files and the pooled row) and JSON (schema graspflow.compare_acronym,
-// version 1; README "Output formats").
+// version 1; docs/output-formats.md, "Folder comparison").
 std::string format_folder_compare_text(const FolderCompareReport& report);
 std::string format_folder_compare_json(const FolderCompareReport& report);
 

@@ -1,7 +1,7 @@
 // A trace of one shake-test trial, for people: every step's finger and object state and every
 // contact, so anyone can see why a grasp got its label. TrialRecorder collects it through the
-// TrialObserver hook; write_trial_trace() stores it as HDF5 (layout in README.md, "Trial
-// traces"). Rendering the trace (the contact sheet) is in trace_sheet.h (graspflow_render).
+// TrialObserver hook; write_trial_trace() stores it as HDF5 (layout in docs/output-formats.md,
+// "Trial traces"). Rendering the trace (the contact sheet) is in trace_sheet.h (graspflow_render).
 #pragma once
 
 #include <array>
