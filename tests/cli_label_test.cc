@@ -183,8 +183,8 @@ TEST(CommandLine, ConfigLabelAcronymIsThePresetOfLabelAcronym) {
 }
 
 // The shard's columns, declared once: `graspflow schema shard` lists them in file order, as a
-// shard written by the labeler holds them, and README's table is that listing.
-TEST(CommandLine, SchemaShardIsTheShardsLayoutAndTheReadmesTable) {
+// shard written by the labeler holds them, and the table in docs/output-formats.md is that listing.
+TEST(CommandLine, SchemaShardIsTheShardsLayoutAndTheDocumentedTable) {
   std::string err, markdown, json_text;
   ASSERT_EQ(run_graspflow("schema shard", &err, &markdown), 0) << err;
   ASSERT_EQ(run_graspflow("schema shard --format json", &err, &json_text), 0) << err;
@@ -196,7 +196,7 @@ TEST(CommandLine, SchemaShardIsTheShardsLayoutAndTheReadmesTable) {
     names.push_back(column["name"]);
     EXPECT_CONTAINS(markdown, "| `" + names.back() + "` | " + column["dtype"].get<std::string>());
   }
-  EXPECT_CONTAINS(read_bytes(fs::path(GRASPFLOW_SOURCE_DIR) / "README.md"), markdown);
+  EXPECT_CONTAINS(read_bytes(fs::path(GRASPFLOW_SOURCE_DIR) / "docs/output-formats.md"), markdown);
 
   TempDir tmp;
   const std::vector<objects::ObjectModel> set = {
