@@ -79,3 +79,13 @@ add_test(NAME output_identity
 set_tests_properties(output_identity PROPERTIES TIMEOUT 300)
 add_test(NAME output_identity_comparison
          COMMAND ${PROJECT_SOURCE_DIR}/tools/output-identity --self-test)
+
+# Every `graspflow ...` command line shown in README.md and docs/*.md parses: its subcommands and
+# options exist (read from each subcommand's --help); and the check's own test, which feeds it a
+# fake page of good and bad lines and expects exactly the bad ones, named by file and line.
+add_test(NAME docs_command_lines
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_command_lines.py
+                 --graspflow $<TARGET_FILE:graspflow> --root ${PROJECT_SOURCE_DIR})
+add_test(NAME docs_command_lines_self_test
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_command_lines.py
+                 --graspflow $<TARGET_FILE:graspflow> --self-test)
