@@ -61,8 +61,8 @@ double positive_scalar(const h5::Location& root, const std::string& name) {
   return values[0];
 }
 
-// Reads and checks the layout (REFERENCE/README: ACRONYM's HDF5 layout); errors name the file
-// and the dataset.
+// Reads and checks the layout (REFERENCE.md, docs/output-formats.md: ACRONYM's layout); errors
+// name the file and the dataset.
 AcronymInput read_acronym_input(const fs::path& file) {
   const h5::File h5file = h5::File::open_read(file);
   const h5::Location root = h5file.root();

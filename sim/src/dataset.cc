@@ -60,7 +60,7 @@ void claim_folder(const std::filesystem::path& dir, const DatasetPlan& plan) {
     if (protocol != json(plan.label_protocol))
       fail(dir.string(),
            "was labeled under label protocol {}, this graspflow labels under protocol {} (what "
-           "changed: see README, 'Label protocol'); label into a new folder, or use the "
+           "changed: see docs/label-protocol.md); label into a new folder, or use the "
            "graspflow release that made it",
            protocol.dump(), plan.label_protocol);
   }

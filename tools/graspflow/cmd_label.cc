@@ -318,9 +318,9 @@ void add_label_command(CLI::App& app) {
   CLI::Option* acronym =
       cmd->add_option("--acronym", options->acronym_dir,
                       "Relabel every ACRONYM file (*.h5) of this folder: each is written to --out "
-                      "unchanged plus a grasps/qualities/mujoco group (resumable; see README "
-                      "'Relabeling ACRONYM files'); without --config, with the ACRONYM preset "
-                      "(configs/label-acronym.yaml, `graspflow config label-acronym`)")
+                      "unchanged plus a grasps/qualities/mujoco group (resumable; see "
+                      "docs/comparing-and-relabeling.md); without --config, with the ACRONYM "
+                      "preset (configs/label-acronym.yaml, `graspflow config label-acronym`)")
           ->check(CLI::ExistingDirectory);
   CLI::Option* meshes =
       cmd->add_option("--meshes", options->meshes_dir,

@@ -109,7 +109,7 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // CLI11 prints the message (or the help); every command-line error exits 1, as errors
-    // found later do (README: one exit status for bad input).
+    // found later do (docs/reliability.md, "Strict inputs": one exit status).
     return app.exit(e) == 0 ? 0 : 1;
   }
   return 0;

@@ -98,7 +98,7 @@ std::filesystem::path relabel_report_path(const std::filesystem::path& out_dir, 
 // whole run (folders, locks, the config) throw.
 RelabelSummary relabel_acronym(const LabelConfig& config, const RelabelOptions& options);
 
-// The report (schema graspflow.relabel_report, version 1; README "Output formats").
+// The report (schema graspflow.relabel_report, version 1; docs/output-formats.md).
 std::string format_relabel_report_json(const RelabelSummary& summary, const RelabelOptions& options,
                                        const LabelConfig& config);
 
