@@ -47,6 +47,8 @@ add_test(NAME fault_inject_kill_resume
          COMMAND ${PROJECT_SOURCE_DIR}/tools/fault-inject --points 5 --graspflow $<TARGET_FILE:graspflow>)
 add_test(NAME disk_full_resume
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/disk_full_test.sh $<TARGET_FILE:graspflow>)
+add_test(NAME library_output
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/library_output_test.sh ${PROJECT_SOURCE_DIR})
 add_test(NAME objects_atomic_set
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/objects_atomic_test.sh $<TARGET_FILE:graspflow>)
 add_test(NAME slurm_end_to_end

@@ -455,6 +455,7 @@ TEST(AcronymRelabel, TasksSplitTheFilesAndBadRunsExitOne) {
   EXPECT_EQ(run_graspflow(fx.args(tmp / "o2") + " --task-index 0 --task-count 5", &err), 1);
   EXPECT_CONTAINS(err, "--task-count: 5 is larger than the 4 ACRONYM files");
   EXPECT_EQ(run_graspflow(fx.args(tmp / "o3") + " --task-index 2 --task-count 2", &err), 1);
+  EXPECT_CONTAINS(err, "--task-index: 2 is not below --task-count 2");
   EXPECT_EQ(run_graspflow(fmt::format("label --acronym {} --out {} -q", fx.in.string(),
                                       (tmp / "o4").string()),
                           &err),
@@ -464,7 +465,8 @@ TEST(AcronymRelabel, TasksSplitTheFilesAndBadRunsExitOne) {
                                       fx.meshes.string(), fx.in.string()),
                           &err),
             1);
-  EXPECT_CONTAINS(err, "is the --acronym folder");
+  // The library's words (the folder of the inputs), under the command's flag.
+  EXPECT_CONTAINS(err, "--out: " + fx.in.string() + " is the folder of the ACRONYM files");
   fs::create_directories(tmp / "only_bad");
   fs::copy_file(fx.in / "Bad_layout_1.h5", tmp / "only_bad" / "Bad_layout_1.h5");
   EXPECT_EQ(run_graspflow(

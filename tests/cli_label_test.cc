@@ -106,7 +106,7 @@ TEST(LabelCommand, BadInputIsOneClearErrorAndNoShard) {
            " --out " + (tmp / "s5" / "out.h5").string(),
        "poses.h5"},
       {"label --objects " + objects + " -n 4 --shard-count 9 --shards " + (tmp / "s6").string(),
-       "--shard-count 9 is larger than the dataset's 1 shards"},
+       "--shard-count: 9 is larger than the dataset's 1 shards"},
       {"label --objects " + objects + " --config " + (tmp / "dup.yaml").string() + " --shards " +
            (tmp / "s7").string(),
        "dup.yaml:4: duplicate key 'seed' (first at line 1)"},

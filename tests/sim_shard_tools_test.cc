@@ -109,11 +109,17 @@ TEST_F(ShardToolsTest, TruncatedShardIsNamedAndRelabeledByResume) {
   EXPECT_EQ(manifest["bad"][0]["file"], "shard-00001.h5");
   EXPECT_EQ(manifest["missing"], nlohmann::json::array({1}));
 
+  // The user hears of it through the command's reporter, naming the shard and the problem.
+  const graspflow::testing::CapturedNotices notices;
   const LabelRunSummary summary = label(dir_ / "a", 1);
   EXPECT_EQ(summary.shards_written, 1);
   EXPECT_EQ(summary.shards_skipped, 3);
   EXPECT_EQ(read_bytes(shard(1)), reference(1));
   EXPECT_TRUE(verify_dataset(dir_ / "a", false).complete());
+  ASSERT_EQ(notices.lines().size(), 1u);
+  EXPECT_CONTAINS(notices.lines()[0], "label: " + shard(1).string() + ": ");
+  EXPECT_CONTAINS(notices.lines()[0], "truncated");
+  EXPECT_CONTAINS(notices.lines()[0], "; relabeling it");
 }
 
 // The file offset of the first chunk of a dataset.

@@ -16,8 +16,10 @@
 #include <sstream>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "graspflow/core/error.h"
+#include "graspflow/core/progress.h"
 
 namespace graspflow::testing {
 
@@ -43,6 +45,26 @@ inline ::testing::AssertionResult not_contains_format(const char* text_expr, con
          << text_expr << " contains " << part_expr << " at offset " << at << "\n  text: \"" << text
          << "\"\n  part: \"" << part << "\"";
 }
+
+// While alive, the library's notices (core/progress.h) are recorded here as "source: message"
+// lines instead of being dropped; progress is not shown.
+class CapturedNotices final : public Reporter {
+ public:
+  CapturedNotices() : previous_(set_reporter(this)) {}
+  ~CapturedNotices() override { set_reporter(previous_); }
+  CapturedNotices(const CapturedNotices&) = delete;
+  CapturedNotices& operator=(const CapturedNotices&) = delete;
+  void notice(std::string_view source, std::string_view message) override {
+    lines_.push_back(fmt::format("{}: {}", source, message));
+  }
+  bool shows_progress() const override { return false; }
+  void progress(const ProgressState&) override {}
+  const std::vector<std::string>& lines() const { return lines_; }
+
+ private:
+  Reporter* previous_;
+  std::vector<std::string> lines_;
+};
 
 }  // namespace graspflow::testing
 

@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
-#include <cstdio>
 #include <map>
 #include <memory>
 #include <numbers>
@@ -368,10 +367,10 @@ void BenchRun::run(Clock::time_point start) {
     run_object(ctx);
     if (options_.progress) {  // one line per object, for logs (the bar is terminal-only)
       const double elapsed = seconds_since(start);
-      std::fprintf(
-          stderr, "bench: %zu/%zu objects done (%s), %.0f s, ETA %.0f s\n", oi + 1, objects_.size(),
-          ctx.object->name.c_str(), elapsed,
-          elapsed / static_cast<double>(oi + 1) * static_cast<double>(objects_.size() - oi - 1));
+      notice("bench", fmt::format("{}/{} objects done ({}), {:.0f} s, ETA {:.0f} s", oi + 1,
+                                  objects_.size(), ctx.object->name, elapsed,
+                                  elapsed / static_cast<double>(oi + 1) *
+                                      static_cast<double>(objects_.size() - oi - 1)));
     }
   }
   progress_.finish();

@@ -1,11 +1,21 @@
 #include "graspflow/core/progress.h"
 
 #include <fmt/format.h>
-#include <unistd.h>
 
-#include <cstdio>
+#include <atomic>
 
 namespace graspflow {
+namespace {
+
+std::atomic<Reporter*> installed_reporter{nullptr};
+
+}  // namespace
+
+Reporter* set_reporter(Reporter* reporter) { return installed_reporter.exchange(reporter); }
+
+void notice(std::string_view source, std::string_view message) {
+  if (Reporter* reporter = installed_reporter.load()) reporter->notice(source, message);
+}
 
 std::string format_duration(double seconds) {
   if (!(seconds >= 0) || seconds > 1e7) return "--";
@@ -19,7 +29,7 @@ Progress::Progress(std::string label, std::uint64_t total, bool enabled)
     : label_(std::move(label)),
       total_(total),
       start_(std::chrono::steady_clock::now()),
-      display_(enabled && ::isatty(STDERR_FILENO)) {
+      display_(enabled && installed_reporter.load() && installed_reporter.load()->shows_progress()) {
   if (!display_) return;
   thread_ = std::thread([this] {
     std::unique_lock lock(mutex_);
@@ -49,15 +59,8 @@ double Progress::elapsed_s() const {
 }
 
 void Progress::draw(bool final) {
-  const std::uint64_t done = this->done();
-  const double elapsed = elapsed_s();
-  const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
-  const double eta = rate > 0 ? static_cast<double>(total_ - std::min(done, total_)) / rate : -1;
-  std::fprintf(stderr, "\r%s  %llu/%llu  %.0f/s  %s %s\033[K%s", label_.c_str(),
-               static_cast<unsigned long long>(done), static_cast<unsigned long long>(total_), rate,
-               final ? "took" : "ETA", format_duration(final ? elapsed : eta).c_str(),
-               final ? "\n" : "");
-  std::fflush(stderr);
+  if (Reporter* reporter = installed_reporter.load())
+    reporter->progress({label_, done(), total_, elapsed_s(), final});
 }
 
 void Progress::finish() {

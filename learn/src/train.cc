@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -193,20 +192,17 @@ void set_provenance(torch::jit::Module& m, const std::string& provenance) {
 }
 
 void report_stability_epoch(const EpochLog& e, int epochs) {
-  std::fprintf(
-      stderr,
-      "stability epoch %d/%d  loss %.4f (bce %.4f aux %.4f)  validation loss %.4f auc %.4f "
-      "ap %.4f  %.1f s\n",
-      e.epoch, epochs, e.train_loss, e.train_bce, e.train_aux, e.validation_loss, e.validation_auc,
-      e.validation_ap, e.seconds);
+  notice("", fmt::format("stability epoch {}/{}  loss {:.4f} (bce {:.4f} aux {:.4f})  validation "
+                         "loss {:.4f} auc {:.4f} ap {:.4f}  {:.1f} s",
+                         e.epoch, epochs, e.train_loss, e.train_bce, e.train_aux,
+                         e.validation_loss, e.validation_auc, e.validation_ap, e.seconds));
 }
 
 void report_vae_epoch(const EpochLog& e, int epochs) {
-  std::fprintf(stderr,
-               "vae epoch %d/%d  loss %.4f (reconstruction %.4f m, kl %.3f, anchor %.3f)  "
-               "validation loss %.4f  %.1f s\n",
-               e.epoch, epochs, e.train_loss, e.train_reconstruction_m, e.train_kl,
-               e.train_anchor_ce, e.validation_loss, e.seconds);
+  notice("", fmt::format("vae epoch {}/{}  loss {:.4f} (reconstruction {:.4f} m, kl {:.3f}, "
+                         "anchor {:.3f})  validation loss {:.4f}  {:.1f} s",
+                         e.epoch, epochs, e.train_loss, e.train_reconstruction_m, e.train_kl,
+                         e.train_anchor_ce, e.validation_loss, e.seconds));
 }
 
 // The cloud point nearest the grasp's pad centre: the anchor of an anchored VAE (the model's

@@ -465,7 +465,7 @@ void remove_object_files(const fs::path& dir, const std::string& name) {
 
 MeshCollectionSummary import_mesh_collection(const MeshCollectionOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  if (options.parallel < 1) fail("--threads", "must be at least 1, got {}", options.parallel);
+  if (options.parallel < 1) fail("parallel", "must be at least 1, got {}", options.parallel);
   validate_config(options.import);
   const fs::path& out = options.out_dir;
   const fs::path records_dir = out / kRecordFolder;

@@ -343,14 +343,15 @@ RelabelSummary relabel_acronym(const LabelConfig& config, const RelabelOptions& 
   const auto start = std::chrono::steady_clock::now();
   validate_config(config);
   if (options.task_count < 1 || options.task_index < 0 || options.task_index >= options.task_count)
-    fail("--task-index", "{} is not below --task-count {}", options.task_index, options.task_count);
+    fail("task_index", "{} is not in [0, {}) (the number of tasks)", options.task_index,
+         options.task_count);
   const std::vector<fs::path> all = list_acronym_files(options.acronym_dir);
   if (static_cast<std::size_t>(options.task_count) > all.size())
-    fail("--task-count", "{} is larger than the {} ACRONYM files of {}: use at most {} tasks",
+    fail("task_count", "{} is larger than the {} ACRONYM files of {}: use at most {} tasks",
          options.task_count, all.size(), options.acronym_dir.string(), all.size());
   std::error_code ec;
   if (fs::exists(options.out_dir, ec) && fs::equivalent(options.out_dir, options.acronym_dir, ec))
-    fail("--out", "{} is the --acronym folder: the outputs would replace their inputs",
+    fail("out_dir", "{} is the folder of the ACRONYM files: the outputs would replace their inputs",
          options.out_dir.string());
   require_writable_dir(options.out_dir, true);
   const std::string what = "graspflow label --acronym";

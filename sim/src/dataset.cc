@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <nlohmann/json.hpp>
 #include <optional>
 
@@ -40,10 +39,9 @@ void claim_folder(const std::filesystem::path& dir, const DatasetPlan& plan) {
              shard.name, foreign);
     if (write_file_if_absent(file, identity + "\n")) {
       if (!shards.empty())
-        std::fprintf(stderr,
-                     "label: %s: dataset.json was missing; rewrote it (the %zu shards there are "
-                     "of this dataset or damaged)\n",
-                     dir.c_str(), shards.size());
+        notice("label", fmt::format("{}: dataset.json was missing; rewrote it (the {} shards "
+                                    "there are of this dataset or damaged)",
+                                    dir.string(), shards.size()));
       return;
     }
     // Another run created it meanwhile: compare with that one.
@@ -86,7 +84,7 @@ void write_manifest(const std::filesystem::path& dir) {
 
 LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) {
   if (options.task_count < 1 || options.task_index < 0 || options.task_index >= options.task_count)
-    fail("label", "--shard-index {} must be in [0, --shard-count {})", options.task_index,
+    fail("task_index", "{} is not in [0, {}) (the number of tasks)", options.task_index,
          options.task_count);
   require_writable_dir(options.dir, true);
   const DatasetLock lock =
@@ -101,7 +99,7 @@ LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) 
   LabelRunSummary summary;
   summary.shard_count = plan.shard_count;
   if (options.task_count > summary.shard_count)
-    fail("label", "--shard-count {} is larger than the dataset's {} shards", options.task_count,
+    fail("task_count", "{} is larger than the dataset's {} shards", options.task_count,
          summary.shard_count);
 
   // Complete by construction (written under a temporary name), unless damaged since: a
@@ -120,7 +118,7 @@ LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) 
     const ShardCheck check = check_shard(path, expected_shard(plan, s));
     if (check.state == ShardState::kGood) return false;
     refuse_foreign(path, check);
-    std::fprintf(stderr, "label: %s: %s; relabeling it\n", path.c_str(), check.problem.c_str());
+    notice("label", fmt::format("{}: {}; relabeling it", path.string(), check.problem));
     std::filesystem::remove(path);
     return true;
   };

@@ -2,10 +2,10 @@
 
 #include <fmt/format.h>
 
-#include <cstdio>
 #include <regex>
 
 #include "graspflow/core/error.h"
+#include "graspflow/core/progress.h"
 
 namespace graspflow::sim {
 namespace {
@@ -102,8 +102,7 @@ std::optional<FileLock> DatasetLock::lock_shard(std::int64_t index) const {
   if (whole_) return std::nullopt;
   std::string holder;
   if (std::optional<FileLock> lock = try_lock_shard(index, &holder)) return lock;
-  std::fprintf(stderr, "%s: shard %lld is being worked on by %s; waiting for it\n", what_.c_str(),
-               static_cast<long long>(index), holder.c_str());
+  notice(what_, fmt::format("shard {} is being worked on by {}; waiting for it", index, holder));
   FileLock lock = FileLock::acquire(shard_lock_path(dir_, index), LockMode::kExclusive);
   lock.record_holder(what_);
   return lock;

@@ -339,7 +339,7 @@ double pad_to_com_distance_m(const Pose& X_OG, const Vec3& com_O) {
 }
 
 CompareReport compare_labels(const LabelSet& a, const LabelSet& b, const CompareOptions& options) {
-  if (!(options.down_O.norm() > 0)) fail("--down-axis", "must be a non-zero vector");
+  if (!(options.down_O.norm() > 0)) fail("down_axis", "must be a non-zero vector");
   CompareReport report;
   report.max_pose_difference = check_same_poses(a, b, options.pose_tolerance);
   report.pose_tolerance = options.pose_tolerance;

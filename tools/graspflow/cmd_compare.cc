@@ -89,7 +89,9 @@ void run_compare(const CompareOptions& options) {
       }
   }
 
-  const sim::CompareReport report = sim::compare_labels(a, b, compare);
+  sim::CompareReport report;
+  with_flag_names({{"down_axis", "--down-axis"}},
+                  [&] { report = sim::compare_labels(a, b, compare); });
   std::fputs(sim::format_compare_text(report).c_str(), stdout);
   if (!options.json_out.empty()) {
     write_file_atomically(options.json_out, sim::format_compare_json(report));

@@ -173,7 +173,10 @@ void run_relabel(const LabelOptions& options, const sim::LabelConfig& config, in
   relabel.replace_quality = options.replace_quality;
   relabel.progress = !options.quiet;
   relabel.threads = threads;
-  const sim::RelabelSummary summary = sim::relabel_acronym(config, relabel);
+  sim::RelabelSummary summary;
+  with_flag_names({{"task_index", "--task-index"}, {"task_count", "--task-count"},
+                   {"out_dir", "--out"}},
+                  [&] { summary = sim::relabel_acronym(config, relabel); });
   print_relabel_summary(summary, threads);
   const std::size_t failed = summary.count(sim::RelabelStatus::kFailed);
   if (failed == summary.files.size())
@@ -253,8 +256,11 @@ void run_label(const LabelOptions& options) {
           : std::vector{load_one_object(options.objects, options.object_name)};
   check_shard_plan(objects.size(), config.grasps_per_object, config.shards.shard_size);
   sim::Labeler labeler(std::move(objects), config);
-  const sim::LabelRunSummary summary = sim::label_dataset(
-      labeler, {options.shards_dir, options.shard_index, options.shard_count, !options.quiet});
+  sim::LabelRunSummary summary;
+  with_flag_names({{"task_index", "--shard-index"}, {"task_count", "--shard-count"}}, [&] {
+    summary = sim::label_dataset(
+        labeler, {options.shards_dir, options.shard_index, options.shard_count, !options.quiet});
+  });
   print_summary(summary, threads, config.robust.replicas);
 }
 

@@ -65,7 +65,9 @@ void run_collection(const ObjectsOptions& opt, const objects::ObjectSetConfig& c
   options.seed = config.seed;
   options.retry_failed = opt.retry_failed;
   options.progress = !opt.quiet;
-  const objects::MeshCollectionSummary summary = objects::import_mesh_collection(options);
+  objects::MeshCollectionSummary summary;
+  with_flag_names({{"parallel", "--threads"}},
+                  [&] { summary = objects::import_mesh_collection(options); });
   std::fputs(objects::format_import_table(summary).c_str(), stdout);
   std::printf("report: %s/import_report.json\n", opt.out.c_str());
   if (summary.imported + summary.reused == 0)

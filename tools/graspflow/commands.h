@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "graspflow/core/error.h"
 #include "graspflow/objects/object.h"
 
 namespace graspflow::cli {
@@ -18,6 +19,20 @@ namespace graspflow::cli {
 // Runs `body`, printing "graspflow <command>: error: <message>" and exiting with status 1 on
 // any exception.
 void run_guarded(const std::string& command, const std::function<void()>& body);
+
+// Library errors name the library's fields (an options member such as "task_count"); the user
+// knows the command's flags. Runs `body`; an Error whose where() is a field in `flags` is
+// rethrown under that field's flag ("--shard-count: 9 is larger than ...").
+using FlagNames = std::map<std::string, std::string>;  // field -> flag
+inline void with_flag_names(const FlagNames& flags, const std::function<void()>& body) {
+  try {
+    body();
+  } catch (const Error& e) {
+    const auto flag = flags.find(e.where());
+    if (flag == flags.end()) throw;
+    throw Error(flag->second, e.detail());
+  }
+}
 
 // Where a command's objects come from: an object set folder, or a mesh file.
 struct ObjectSource {

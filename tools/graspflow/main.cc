@@ -9,6 +9,7 @@
 #include "graspflow/core/error.h"
 #include "graspflow/core/version.h"
 #include "learn_commands.h"
+#include "stderr_reporter.h"
 
 namespace graspflow::cli {
 
@@ -105,6 +106,7 @@ int main(int argc, char** argv) {
   graspflow::cli::check_integer_options(app);
   graspflow::cli::rename_old_commands(argc, argv);
   graspflow::cli::start_process(argc, argv);  // a hand-over passes on the renamed command line
+  graspflow::cli::install_stderr_reporter();   // the library's notices and progress
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,5 +1,9 @@
-// Progress of long work on a terminal: "label  12345/100000  850/s  ETA 1m40s", redrawn in place
-// twice a second on stderr, only when stderr is a terminal (logs and CI stay clean).
+// How library code reports to its user: progress of long counted work ("label  12345/100000
+// 850/s  ETA 1m40s") and notices (a damaged shard being relabeled, a wait for another task's
+// lock, one line per finished object). Library code never writes to stderr itself: it goes
+// through the process's Reporter, which the command installs (tools/graspflow: notices on
+// stderr, progress redrawn in place only when stderr is a terminal). Without one, nothing is
+// shown (tests, embedding). One per process, as MuJoCo's mju_user_warning.
 #pragma once
 
 #include <atomic>
@@ -8,13 +12,38 @@
 #include <cstdint>
 #include <mutex>
 #include <string>
+#include <string_view>
 #include <thread>
 
 namespace graspflow {
 
+// A progress display's state, for Reporter::progress.
+struct ProgressState {
+  std::string label;
+  std::uint64_t done = 0, total = 0;
+  double elapsed_s = 0;
+  bool final = false;  // the last report of this work
+};
+
+class Reporter {
+ public:
+  virtual ~Reporter() = default;
+  // One line of information for the user; `source` names the work ("label").
+  virtual void notice(std::string_view source, std::string_view message) = 0;
+  // Whether progress displays are shown at all (none: Progress runs no drawing thread).
+  virtual bool shows_progress() const = 0;
+  // Called about twice a second while work is counted, and once with final = true.
+  virtual void progress(const ProgressState& state) = 0;
+};
+
+// Installs `reporter` for the process (nullptr: report nothing); returns the previous one.
+Reporter* set_reporter(Reporter* reporter);
+// Tells the installed reporter, if any.
+void notice(std::string_view source, std::string_view message);
+
 class Progress {
  public:
-  // `enabled` false (or stderr not a terminal) makes every call a counter update only.
+  // `enabled` false (or a reporter that shows no progress) makes every call a counter update.
   Progress(std::string label, std::uint64_t total, bool enabled = true);
   ~Progress();  // stops the display
   Progress(const Progress&) = delete;
