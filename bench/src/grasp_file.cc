@@ -5,7 +5,7 @@
 #include "graspflow/core/h5.h"
 #include "graspflow/core/version.h"
 #include "graspflow/objects/grasp_io.h"
-#include "graspflow/sim/provenance.h"
+#include "graspflow/core/provenance.h"
 #include "graspflow/sim/world.h"
 
 namespace graspflow::bench {
@@ -25,7 +25,7 @@ void write_grasp_file(const std::filesystem::path& path, const GraspFile& g) {
     if (!g.cloud_from.empty()) h5::set_attr(root, "cloud_from", g.cloud_from);
     h5::set_attr(root, "seed", static_cast<std::int64_t>(g.seed));
     h5::set_attr(root, "config", g.config_yaml);
-    sim::write_version_attributes(root);
+    write_version_attributes(root);
     file.close();
   }
   out.commit();

@@ -10,7 +10,7 @@
 #include "graspflow/core/version.h"
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/refine/execution.h"
-#include "graspflow/sim/provenance.h"
+#include "graspflow/core/provenance.h"
 
 namespace graspflow::refine {
 
@@ -104,7 +104,7 @@ void write_refine_file(const std::filesystem::path& path, const RefineReport& re
     h5::set_attr(root, "gradient_evaluations", r.used.gradient_evaluations);
     h5::set_attr(root, "wall_time_s", r.used.wall_s);
     h5::set_attr(root, "config", rep.config_yaml);
-    sim::write_version_attributes(root);
+    write_version_attributes(root);
     std::string warnings;
     for (const auto& w : rep.warnings) warnings += w + "\n";
     h5::set_attr(root, "warnings", warnings);

@@ -15,7 +15,7 @@
 #include "graspflow/core/rng.h"
 #include "graspflow/core/version.h"
 #include "graspflow/objects/point_grid.h"
-#include "graspflow/sim/provenance.h"
+#include "graspflow/core/provenance.h"
 #include "graspflow/sim/world.h"
 
 namespace graspflow::render {
@@ -219,7 +219,7 @@ void write_observation(const std::filesystem::path& path, const Observation& obs
     h5::set_attr(root, "width", static_cast<std::int64_t>(config.width));
     h5::set_attr(root, "height", static_cast<std::int64_t>(config.height));
     h5::set_attr(root, "fused_points", static_cast<std::int64_t>(obs.fused_points));
-    sim::write_version_attributes(root);
+    write_version_attributes(root);
     file.close();
   }
   out.commit();

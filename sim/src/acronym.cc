@@ -15,7 +15,6 @@
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/object_io.h"
 #include "graspflow/sim/dataset.h"
-#include "graspflow/sim/world.h"
 
 namespace graspflow::sim {
 

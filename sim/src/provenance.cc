@@ -1,17 +1,8 @@
 #include "graspflow/sim/provenance.h"
 
-#include "graspflow/core/version.h"
 #include "graspflow/sim/shake_test.h"
-#include "graspflow/sim/world.h"
 
 namespace graspflow::sim {
-
-void write_version_attributes(const h5::Location& loc) {
-  h5::set_attr(loc, "graspflow_version", project_version());
-  h5::set_attr(loc, "project_revision", project_revision());
-  h5::set_attr(loc, "mujoco_version", mujoco_version());
-  h5::set_attr(loc, "hdf5_version", hdf5_version());
-}
 
 void write_label_protocol(const h5::Location& loc) {
   h5::set_attr(loc, "label_protocol", std::int64_t{kLabelProtocolVersion});

@@ -10,6 +10,7 @@
 
 #include "convex_collision.h"
 #include "graspflow/core/error.h"
+#include "graspflow/core/version.h"
 
 namespace graspflow::sim {
 namespace {
@@ -58,7 +59,21 @@ std::mutex& mujoco_compile_mutex() {
   return mutex;
 }
 
-std::string mujoco_version() { return mj_versionString(); }
+namespace {
+
+// Outputs record the MuJoCo graspflow was built with (core/version.h): the one that runs must be
+// it.
+void check_mujoco_library() {
+  static const bool checked = [] {
+    if (mj_version() != mjVERSION_HEADER || mujoco_version() != mj_versionString())
+      fail("MuJoCo", "the library loaded is {} (header {}), graspflow was built with {}",
+           mj_versionString(), mjVERSION_HEADER, mujoco_version());
+    return true;
+  }();
+  (void)checked;
+}
+
+}  // namespace
 
 std::string world_mjcf(const objects::ObjectModel& object, const WorldConfig& config) {
   const PhysicsConfig& physics = config.physics;
@@ -110,6 +125,7 @@ std::string world_mjcf(const objects::ObjectModel& object, const WorldConfig& co
 
 World::World(const objects::ObjectModel& object, const WorldConfig& config)
     : object_(object), config_(config) {
+  check_mujoco_library();
   validate_config(config_);
   const auto& solimp = config_.physics.contact_solimp;
   if (!(solimp[0] > 0 && solimp[0] < 1 && solimp[1] > 0 && solimp[1] < 1 && solimp[2] > 0 &&

@@ -1,12 +1,11 @@
-// What made a file: every HDF5 output of graspflow carries the same version attributes.
+// What made a labeled file: the version attributes of every output (core/provenance.h) and the
+// label protocol of its labels.
 #pragma once
 
 #include "graspflow/core/h5.h"
+#include "graspflow/core/provenance.h"
 
 namespace graspflow::sim {
-
-// Sets graspflow_version, project_revision, mujoco_version and hdf5_version on `loc`.
-void write_version_attributes(const h5::Location& loc);
 
 // The label protocol (shake_test.h, kLabelProtocolVersion) of an output that records none: it
 // was made before the protocol was recorded.

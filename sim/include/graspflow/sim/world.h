@@ -119,9 +119,6 @@ const std::string& panda_hand_mjcf();
 // Held around every mj_loadXML in the process (its parser and error callbacks are global).
 std::mutex& mujoco_compile_mutex();
 
-// MuJoCo's version string, for output metadata.
-std::string mujoco_version();
-
 // MJCF text of the world: options, the hand (included) and the object as a free body of mesh
 // geoms, one per convex part, with its inertia from the object's mass properties.
 std::string world_mjcf(const objects::ObjectModel& object, const WorldConfig& config);
