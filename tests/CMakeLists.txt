@@ -34,6 +34,9 @@ graspflow_test(acronym_relabel_tests SOURCES acronym_relabel_test.cc
                LIBS graspflow_sim nlohmann_json::nlohmann_json USES_TOOL)
 graspflow_test(sim_shard_tools_tests SOURCES sim_shard_tools_test.cc
                LIBS graspflow_sim nlohmann_json::nlohmann_json)
+# The per-grasp field table against every writer's files, and the enum name tables.
+graspflow_test(sim_grasp_fields_tests SOURCES sim_grasp_fields_test.cc
+               LIBS graspflow_sim graspflow_refine USES_TOOL)
 graspflow_test(render_tests SOURCES render_test.cc LIBS graspflow_render USES_TOOL)
 graspflow_test(sim_trace_tests SOURCES sim_trace_test.cc LIBS graspflow_render USES_TOOL)
 graspflow_test(bench_sampler_tests SOURCES bench_sampler_test.cc LIBS graspflow_bench)

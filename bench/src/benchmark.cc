@@ -16,6 +16,7 @@
 
 #include "graspflow/bench/coverage.h"
 #include "graspflow/core/atomic_file.h"
+#include "graspflow/core/enum_names.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/progress.h"
 #include "graspflow/core/rng.h"
@@ -60,27 +61,24 @@ std::vector<const objects::ObjectModel*> select_objects(
 // The classifier sets of reference section 7, parsed once from config.classifier_sets.
 enum class ClassifierSet { kS, kSE, kSEH };
 
-constexpr std::array<std::pair<ClassifierSet, std::string_view>, 3> kClassifierSetNames{{
+constexpr auto kClassifierSetNames = enum_names<ClassifierSet>({
     {ClassifierSet::kS, "S"},
     {ClassifierSet::kSE, "S+E"},
     {ClassifierSet::kSEH, "S+E+H"},
-}};
+});
+static_assert(kClassifierSetNames.unique());
 
-std::string set_name(ClassifierSet set) {
-  for (const auto& [s, name] : kClassifierSetNames)
-    if (s == set) return std::string(name);
-  return "?";
-}
+std::string set_name(ClassifierSet set) { return kClassifierSetNames.name(set); }
 
 // Fails naming the field classifier_sets on an unknown name.
 std::vector<ClassifierSet> parse_classifier_sets(const std::vector<std::string>& names) {
   std::vector<ClassifierSet> out;
   for (const std::string& name : names) {
-    const auto it = std::find_if(kClassifierSetNames.begin(), kClassifierSetNames.end(),
-                                 [&](const auto& entry) { return entry.second == name; });
-    if (it == kClassifierSetNames.end())
-      fail("classifier_sets", "unknown set '{}' (known: S, S+E, S+E+H)", name);
-    out.push_back(it->first);
+    const std::optional<ClassifierSet> set = kClassifierSetNames.parse(name);
+    if (!set)
+      fail("classifier_sets", "unknown set '{}' (known: {})", name,
+           kClassifierSetNames.joined(", "));
+    out.push_back(*set);
   }
   return out;
 }

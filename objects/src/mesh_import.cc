@@ -24,28 +24,6 @@
 
 namespace graspflow::objects {
 
-const char* mesh_failure_name(MeshFailure failure) {
-  switch (failure) {
-    case MeshFailure::kUnreadable:
-      return "unreadable";
-    case MeshFailure::kEmpty:
-      return "empty";
-    case MeshFailure::kDegenerate:
-      return "degenerate";
-    case MeshFailure::kNotClosed:
-      return "not_closed";
-    case MeshFailure::kTooManyParts:
-      return "too_many_parts";
-    case MeshFailure::kTooLarge:
-      return "too_large";
-    case MeshFailure::kTooSmall:
-      return "too_small";
-    case MeshFailure::kTooManyTriangles:
-      return "too_many_triangles";
-  }
-  return "unknown";
-}
-
 namespace {
 
 // Throws MeshImportError("<where>: <message>") of the given kind.

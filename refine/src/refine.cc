@@ -1,6 +1,5 @@
 #include "graspflow/refine/refine.h"
 
-#include <fmt/ranges.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -10,10 +9,12 @@
 #include <cmath>
 #include <functional>
 #include <numeric>
+#include <optional>
 #include <set>
 #include <type_traits>
 #include <utility>
 
+#include "graspflow/core/enum_names.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/rng.h"
 #include "graspflow/refine/execution.h"
@@ -24,30 +25,23 @@ namespace graspflow::refine {
 namespace {
 
 // Every method and its name (printed in reports and parsed from configs and --method).
-constexpr std::array<std::pair<Method, std::string_view>, 5> kMethodNames{{
+constexpr auto kMethodNames = enum_names<Method>({
     {Method::kKl, "kl"},
     {Method::kLogd, "logd"},
     {Method::kJs, "js"},
     {Method::kMh, "mh"},
     {Method::kGradient, "gradient"},
-}};
+});
+static_assert(kMethodNames.unique());
 
 }  // namespace
 
 Method parse_method(std::string_view name) {
-  std::vector<std::string_view> known;
-  for (const auto& [method, method_name] : kMethodNames) {
-    if (name == method_name) return method;
-    known.push_back(method_name);
-  }
-  fail("method", "unknown method '{}' (known: {})", name, fmt::join(known, ", "));
+  if (const std::optional<Method> method = kMethodNames.parse(name)) return *method;
+  fail("method", "unknown method '{}' (known: {})", name, kMethodNames.joined(", "));
 }
 
-std::string method_name(Method method) {
-  for (const auto& [m, name] : kMethodNames)
-    if (m == method) return std::string(name);
-  return "?";
-}
+std::string method_name(Method method) { return kMethodNames.name(method); }
 
 Budget matched_budget(const ComputeUsed& used, std::string_view by) {
   Budget b;

@@ -12,9 +12,9 @@
 #include "graspflow/core/h5.h"
 #include "graspflow/core/version.h"
 #include "graspflow/objects/grasp_frame.h"
-#include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/object_io.h"
 #include "graspflow/sim/dataset.h"
+#include "graspflow/sim/grasp_fields.h"
 
 namespace graspflow::sim {
 
@@ -51,29 +51,11 @@ AcronymExportSummary export_acronym(const std::filesystem::path& shards_dir,
     {
       h5::File file = h5::File::create(out.temp_path());
       const h5::Location root = file.root();
-      const std::size_t n = records.size();
-      std::vector<Pose> poses;
-      std::vector<std::int64_t> in_gripper;
-      std::vector<double> closing_linear, closing_angular, shaking_linear, shaking_angular,
-          success_fraction;
-      for (const auto& r : records) {
-        poses.push_back(r.X_OG);
-        in_gripper.push_back(r.result.held() ? 1 : 0);
-        success_fraction.push_back(replica_success_fraction(r));
-        closing_linear.push_back(r.result.closing_linear_m);
-        closing_angular.push_back(r.result.closing_angular_rad);
-        shaking_linear.push_back(r.result.shaking_linear_m);
-        shaking_angular.push_back(r.result.shaking_angular_rad);
-      }
-      objects::write_grasp_poses(h5::group(root, "grasps"), poses);
-      const h5::Location flex = h5::group(root, "grasps/qualities/flex");
-      h5::write<std::int64_t>(flex, "object_in_gripper", in_gripper, {n});
-      // FleX's own share of replicas held beside the label (robust labels; 0 or 1 with one).
-      h5::write<double>(flex, "success_fraction", success_fraction, {n});
-      h5::write<double>(flex, "object_motion_during_closing_linear", closing_linear, {n});
-      h5::write<double>(flex, "object_motion_during_closing_angular", closing_angular, {n});
-      h5::write<double>(flex, "object_motion_during_shaking_linear", shaking_linear, {n});
-      h5::write<double>(flex, "object_motion_during_shaking_angular", shaking_angular, {n});
+      // The poses and ACRONYM's qualities, as the field table names and types them.
+      const h5::WriteOptions options;  // ACRONYM's layout: whole-array defaults
+      write_grasp_fields(h5::group(root, "grasps"), FieldGroup::kAcronymGrasps, records, options);
+      write_grasp_fields(h5::group(root, "grasps/qualities/flex"), FieldGroup::kAcronymQualities,
+                         records, options);
       const h5::Location gripper = h5::group(root, "gripper");
       h5::write_string(gripper, "type", "panda");
       const std::vector<double> configuration{grasp_frame::kMaxFingerOpening};

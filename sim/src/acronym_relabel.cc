@@ -22,6 +22,7 @@
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/mesh_import.h"
 #include "graspflow/sim/dataset_lock.h"
+#include "graspflow/sim/grasp_fields.h"
 #include "graspflow/sim/provenance.h"
 #include "graspflow/sim/world.h"
 
@@ -34,13 +35,6 @@ using json = nlohmann::json;
 constexpr const char* kQualityGroup = "grasps/qualities/mujoco";
 constexpr const char* kOwnGroup = "graspflow";
 constexpr const char* kOwnQualityGroup = "graspflow/qualities/mujoco";
-
-std::string outcome_names_text() {
-  std::string names;
-  for (int i = 0; i < kOutcomeCount; ++i)
-    names += (i ? "," : "") + std::string(outcome_name(static_cast<Outcome>(i)));
-  return names;
-}
 
 // What an ACRONYM input gives the relabeling.
 struct AcronymInput {
@@ -153,8 +147,9 @@ bool written_by_relabel(const fs::path& output) {
 std::uint64_t held_in_output(const fs::path& output) {
   const h5::File file = h5::File::open_read(output);
   std::uint64_t held = 0;
-  for (std::int64_t v :
-       h5::read<std::int64_t>(file.root(), std::string(kQualityGroup) + "/object_in_gripper"))
+  for (std::int64_t v : h5::read<std::int64_t>(
+           file.root(), std::string(kQualityGroup) + "/" +
+                            grasp_field("label").name_in(FieldGroup::kAcronymQualities)))
     held += v == 1;
   return held;
 }
@@ -181,35 +176,11 @@ void write_output(const fs::path& input, const fs::path& final_path,
     // --replace-quality: the input's own mujoco group goes (the rest stays as it was).
     if (h5::exists(root, kQualityGroup)) h5::remove(root, kQualityGroup);
     if (h5::exists(root, kOwnQualityGroup)) h5::remove(root, kOwnQualityGroup);
-    const std::size_t n = records.size();
-    std::vector<std::int64_t> in_gripper;
-    std::vector<double> closing_linear, closing_angular, shaking_linear, shaking_angular, width,
-        closing_com, shaking_com, success_fraction;
-    std::vector<std::int8_t> outcome;
-    std::vector<std::int32_t> replica_successes, replica_trials;
-    for (const GraspRecord& r : records) {
-      in_gripper.push_back(r.result.held() ? 1 : 0);
-      success_fraction.push_back(replica_success_fraction(r));
-      replica_successes.push_back(r.replica_successes);
-      replica_trials.push_back(r.replica_trials);
-      closing_linear.push_back(r.result.closing_linear_m);
-      closing_angular.push_back(r.result.closing_angular_rad);
-      shaking_linear.push_back(r.result.shaking_linear_m);
-      shaking_angular.push_back(r.result.shaking_angular_rad);
-      width.push_back(r.result.final_width_m);
-      closing_com.push_back(r.result.closing_com_m);
-      shaking_com.push_back(r.result.shaking_com_m);
-      outcome.push_back(static_cast<std::int8_t>(r.result.outcome));
-    }
     h5::WriteOptions options;
     options.deflate_level = deflate_level;
+    // ACRONYM's qualities and graspflow's own fields, as the field table names and types them.
     const h5::Location q = h5::group(root, kQualityGroup);
-    h5::write<std::int64_t>(q, "object_in_gripper", in_gripper, {n}, options);
-    h5::write<double>(q, "success_fraction", success_fraction, {n}, options);
-    h5::write<double>(q, "object_motion_during_closing_linear", closing_linear, {n}, options);
-    h5::write<double>(q, "object_motion_during_closing_angular", closing_angular, {n}, options);
-    h5::write<double>(q, "object_motion_during_shaking_linear", shaking_linear, {n}, options);
-    h5::write<double>(q, "object_motion_during_shaking_angular", shaking_angular, {n}, options);
+    write_grasp_fields(q, FieldGroup::kAcronymQualities, records, options);
     h5::stamp_schema(q, kRelabelSchema);
     write_label_protocol(q);
     h5::set_attr(
@@ -224,16 +195,11 @@ void write_output(const fs::path& input, const fs::path& final_path,
     h5::set_attr(q, "mesh_method", p.mesh_report.method);
     h5::set_attr(q, "mesh_parts", static_cast<std::int64_t>(p.mesh_report.part_count));
     h5::set_attr(q, "mass_from", p.mass_from);
-    h5::set_attr(q, "outcome_names", outcome_names_text());
+    write_value_names(q, FieldGroup::kRelabelOwn);  // outcome_names: the own group's codes
     write_version_attributes(q);
     const h5::Location own = h5::group(root, kOwnQualityGroup);
-    h5::write<std::int8_t>(own, "outcome", outcome, {n}, options);
-    h5::write<double>(own, "final_width", width, {n}, options);
-    h5::write<double>(own, "object_com_motion_during_closing", closing_com, {n}, options);
-    h5::write<double>(own, "object_com_motion_during_shaking", shaking_com, {n}, options);
-    h5::write<std::int32_t>(own, "replica_successes", replica_successes, {n}, options);
-    h5::write<std::int32_t>(own, "replica_trials", replica_trials, {n}, options);
-    h5::set_attr(own, "outcome_names", outcome_names_text());
+    write_grasp_fields(own, FieldGroup::kRelabelOwn, records, options);
+    write_value_names(own, FieldGroup::kRelabelOwn);
     h5::set_content_digests(q);
     h5::set_content_digests(h5::group(root, kOwnGroup));
     file.close();
@@ -317,17 +283,7 @@ std::string relabel_output_problem(const fs::path& input, const fs::path& output
   }
 }
 
-const char* relabel_status_name(RelabelStatus status) {
-  switch (status) {
-    case RelabelStatus::kRelabeled:
-      return "relabeled";
-    case RelabelStatus::kComplete:
-      return "complete";
-    case RelabelStatus::kFailed:
-      return "failed";
-  }
-  return "?";
-}
+const char* relabel_status_name(RelabelStatus status) { return kRelabelStatusNames.name(status); }
 
 std::size_t RelabelSummary::count(RelabelStatus status) const {
   return static_cast<std::size_t>(std::count_if(

@@ -31,18 +31,6 @@ Pose grasp_at(const Vec3& midpoint, const Vec3& x_O, const Vec3& z_O) {
 
 }  // namespace
 
-const char* candidate_source_name(CandidateSource source) {
-  switch (source) {
-    case CandidateSource::kAntipodal:
-      return "antipodal";
-    case CandidateSource::kUniform:
-      return "uniform";
-    case CandidateSource::kGiven:
-      return "given";
-  }
-  return "unknown";
-}
-
 SurfaceSampler::SurfaceSampler(const objects::ObjectModel& object) : object_(object) {
   for (std::size_t p = 0; p < object.parts.size(); ++p) {
     const objects::TriangleMesh& hull = object.parts[p].hull;

@@ -33,34 +33,6 @@ double shortest_half_leg_s(double A, double v_max, double a_max, double j_max) {
 
 }  // namespace
 
-const char* outcome_name(Outcome outcome) {
-  switch (outcome) {
-    case Outcome::kHeld:
-      return "held";
-    case Outcome::kDropped:
-      return "dropped";
-    case Outcome::kCollision:
-      return "collision";
-    case Outcome::kEmpty:
-      return "empty";
-    case Outcome::kSimUnstable:
-      return "sim_unstable";
-  }
-  return "unknown";
-}
-
-const char* trial_phase_name(TrialPhase phase) {
-  switch (phase) {
-    case TrialPhase::kClosing:
-      return "closing";
-    case TrialPhase::kSettling:
-      return "settling";
-    case TrialPhase::kMotion:
-      return "motion";
-  }
-  return "unknown";
-}
-
 Pose ShakeLeg::offset_at(const Vec3& axis_G, double t_s) const {
   const double half = duration_s / 2;
   const double t = std::clamp(t_s, 0.0, duration_s);

@@ -9,11 +9,9 @@
 #include <set>
 #include <sstream>
 #include <tuple>
-#include <variant>
 
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/error.h"
-#include "graspflow/objects/grasp_io.h"
 #include "graspflow/sim/labeler.h"
 #include "graspflow/sim/provenance.h"
 
@@ -22,130 +20,10 @@ namespace {
 
 using json = nlohmann::json;
 
-// A column's accessors: the value of a record and, where it is not derived from others, how a
-// read value is stored.
-template <class T>
-struct Field {
-  T (*get)(const GraspRecord&);
-  void (*set)(GraspRecord&, T);  // null: derived (label = outcome is held)
-};
-// numpy's name of a column's element type (a pose is stored as 4x4 float64).
-template <class T>
-constexpr const char* dtype_name() {
-  if constexpr (std::is_same_v<T, double> || std::is_same_v<T, Pose>)
-    return "float64";
-  else if constexpr (std::is_same_v<T, std::int64_t>)
-    return "int64";
-  else if constexpr (std::is_same_v<T, std::int32_t>)
-    return "int32";
-  else
-    return "int8";
-}
-
-struct Column {
-  ShardColumn info;
-  std::variant<Field<Pose>, Field<std::int32_t>, Field<std::int64_t>, Field<std::int8_t>,
-               Field<double>>
-      field;
-  std::vector<hsize_t> dims(hsize_t n) const {
-    std::vector<hsize_t> all = {n};
-    all.insert(all.end(), info.row_dims.begin(), info.row_dims.end());
-    return all;
-  }
-};
-
-template <class T>
-Column column(const char* name, const char* unit, const char* meaning, Field<T> field,
-              int since_protocol = 1) {
-  const bool pose = std::is_same_v<T, Pose>;
-  return {
-      {name, dtype_name<T>(), pose ? "(N,4,4)" : "(N,)",
-       pose ? std::vector<hsize_t>{4, 4} : std::vector<hsize_t>{}, unit, meaning, since_protocol},
-      field};
-}
-
-// The shard's per-grasp columns, in file order: the one declaration of the layout.
-const std::vector<Column>& columns() {
-  static const std::vector<Column> table = {
-      column<Pose>("transforms", "m", "X_OG, the grasp frame G in the object frame O, row-major",
-                   {[](const GraspRecord& r) { return r.X_OG; },
-                    [](GraspRecord& r, Pose X) { r.X_OG = X; }}),
-      column<std::int32_t>("object_index", "", "row of objects/*",
-                           {[](const GraspRecord& r) { return r.object_index; },
-                            [](GraspRecord& r, std::int32_t v) { r.object_index = v; }}),
-      column<std::int64_t>("grasp_index", "", "candidate index within its object",
-                           {[](const GraspRecord& r) { return r.grasp_index; },
-                            [](GraspRecord& r, std::int64_t v) { r.grasp_index = v; }}),
-      column<std::int8_t>(
-          "source", "", "0 antipodal, 1 uniform, 2 given (attribute source_names)",
-          {[](const GraspRecord& r) { return static_cast<std::int8_t>(r.source); },
-           [](GraspRecord& r, std::int8_t v) { r.source = static_cast<CandidateSource>(v); }}),
-      column<std::int8_t>(
-          "label", "", "1 = held",
-          {[](const GraspRecord& r) { return static_cast<std::int8_t>(r.result.held()); },
-           nullptr}),
-      column<std::int8_t>(
-          "outcome", "",
-          "0 held, 1 dropped, 2 collision, 3 empty, 4 sim_unstable (attribute outcome_names)",
-          {[](const GraspRecord& r) { return static_cast<std::int8_t>(r.result.outcome); },
-           [](GraspRecord& r, std::int8_t v) { r.result.outcome = static_cast<Outcome>(v); }}),
-      column<double>("object_motion_during_closing_linear", "m",
-                     "mesh origin's motion while the fingers close (ACRONYM's)",
-                     {[](const GraspRecord& r) { return r.result.closing_linear_m; },
-                      [](GraspRecord& r, double v) { r.result.closing_linear_m = v; }}),
-      column<double>("object_motion_during_closing_angular", "rad",
-                     "object rotation while the fingers close",
-                     {[](const GraspRecord& r) { return r.result.closing_angular_rad; },
-                      [](GraspRecord& r, double v) { r.result.closing_angular_rad = v; }}),
-      column<double>("object_motion_during_shaking_linear", "m",
-                     "mesh origin's motion in the hand while shaking (ACRONYM's)",
-                     {[](const GraspRecord& r) { return r.result.shaking_linear_m; },
-                      [](GraspRecord& r, double v) { r.result.shaking_linear_m = v; }}),
-      column<double>("object_motion_during_shaking_angular", "rad",
-                     "object rotation in the hand while shaking",
-                     {[](const GraspRecord& r) { return r.result.shaking_angular_rad; },
-                      [](GraspRecord& r, double v) { r.result.shaking_angular_rad = v; }}),
-      column<double>("object_com_motion_during_closing", "m",
-                     "centre of mass motion while the fingers close",
-                     {[](const GraspRecord& r) { return r.result.closing_com_m; },
-                      [](GraspRecord& r, double v) { r.result.closing_com_m = v; }},
-                     2),
-      column<double>("object_com_motion_during_shaking", "m",
-                     "centre of mass motion in the hand while shaking",
-                     {[](const GraspRecord& r) { return r.result.shaking_com_m; },
-                      [](GraspRecord& r, double v) { r.result.shaking_com_m = v; }},
-                     2),
-      column<double>("final_width", "m", "finger opening at the end",
-                     {[](const GraspRecord& r) { return r.result.final_width_m; },
-                      [](GraspRecord& r, double v) { r.result.final_width_m = v; }}),
-      column<double>("sim_time", "s", "simulated time of the trial",
-                     {[](const GraspRecord& r) { return r.result.sim_time_s; },
-                      [](GraspRecord& r, double v) { r.result.sim_time_s = v; }}),
-      column<std::int32_t>(
-          "replica_successes", "",
-          "replicas held (config robust: perturbed copies of the grasp, replica 0 the nominal one)",
-          {[](const GraspRecord& r) { return r.replica_successes; },
-           [](GraspRecord& r, std::int32_t v) { r.replica_successes = v; }},
-          2),
-      column<std::int32_t>(
-          "replica_trials", "",
-          "replicas run (0: the nominal pose is in collision or empty; fewer than robust.replicas "
-          "once the label was decided)",
-          {[](const GraspRecord& r) { return r.replica_trials; },
-           [](GraspRecord& r, std::int32_t v) { r.replica_trials = v; }},
-          2),
-  };
-  return table;
-}
-
 }  // namespace
 
 const std::vector<ShardColumn>& shard_columns() {
-  static const std::vector<ShardColumn> infos = [] {
-    std::vector<ShardColumn> out;
-    for (const Column& column : columns()) out.push_back(column.info);
-    return out;
-  }();
+  static const std::vector<ShardColumn> infos = grasp_fields_in(FieldGroup::kShard);
   return infos;
 }
 
@@ -164,53 +42,6 @@ std::string shard_columns_json() {
              .dump(2) +
          "\n";
 }
-
-namespace {
-
-void write_column(const h5::Location& root, const Column& column,
-                  const std::vector<GraspRecord>& records, const h5::WriteOptions& options) {
-  std::visit(
-      [&]<class T>(const Field<T>& field) {
-        std::vector<T> values;
-        values.reserve(records.size());
-        for (const GraspRecord& r : records) values.push_back(field.get(r));
-        if constexpr (std::is_same_v<T, Pose>)
-          objects::write_grasp_poses(root, values, column.info.name);
-        else
-          h5::write<T>(root, column.info.name, values, {records.size()}, options);
-      },
-      column.field);
-}
-
-// Reads `column` into `records`; the first column (`sizes`) gives the row count, which the
-// others must have.
-void read_column(const h5::Location& root, const Column& column, bool sizes,
-                 std::vector<GraspRecord>& records) {
-  std::visit(
-      [&]<class T>(const Field<T>& field) {
-        if (!field.set) return;
-        std::vector<T> values;
-        if constexpr (std::is_same_v<T, Pose>)
-          values = objects::read_grasp_poses(root, column.info.name);
-        else
-          values = h5::read<T>(root, column.info.name);
-        if (sizes) records.resize(values.size());
-        if (values.size() != records.size())
-          fail(root.file, "dataset '{}' has {} rows, transforms has {}", column.info.name,
-               values.size(), records.size());
-        for (std::size_t i = 0; i < values.size(); ++i) field.set(records[i], values[i]);
-      },
-      column.field);
-}
-
-std::string names_of_outcomes() {
-  std::string names;
-  for (int i = 0; i < kOutcomeCount; ++i)
-    names += (i ? "," : "") + std::string(outcome_name(static_cast<Outcome>(i)));
-  return names;
-}
-
-}  // namespace
 
 std::string label_config_difference(const std::string& theirs, const std::string& ours) {
   try {
@@ -286,16 +117,16 @@ ShardCheck inspect(const std::filesystem::path& path, const ShardExpectation& e)
     if (std::string p = plan_attr(name, wanted); !p.empty()) return damaged(p);
 
   const auto n = static_cast<hsize_t>(e.grasp_count);
-  for (const Column& column : columns()) {
-    const std::string& name = column.info.name;
-    if (column.info.since_protocol > e.label_protocol) continue;
+  for (const ShardColumn& column : shard_columns()) {
+    const std::string& name = column.name;
+    if (column.since_protocol > e.label_protocol) continue;
     if (!h5::exists(root, name)) return damaged(fmt::format("missing dataset '{}'", name));
     const std::vector<hsize_t> dims = h5::dims(root, name);
     if (dims.empty() || dims[0] != n)
       return damaged(fmt::format("dataset '{}' has {} rows, expected {}", name,
                                  dims.empty() ? 0 : dims[0], n));
     if (dims != column.dims(n))
-      return damaged(fmt::format("dataset '{}' is not {}", name, column.info.shape));
+      return damaged(fmt::format("dataset '{}' is not {}", name, column.shape));
   }
   if (!h5::exists(root, "objects/name")) return damaged("missing dataset 'objects/name'");
   const h5::Location objects = h5::group(root, "objects");
@@ -333,7 +164,7 @@ void write_shard(const std::filesystem::path& path, const std::vector<GraspRecor
     const h5::Location root = file.root();
     const std::uint64_t n = records.size();
     const h5::WriteOptions options{.chunk_rows = 4096, .deflate_level = deflate_level};
-    for (const Column& column : columns()) write_column(root, column, records, options);
+    write_grasp_fields(root, FieldGroup::kShard, records, options);
 
     const h5::Location table = h5::group(root, "objects");
     auto strings = [&](const char* name, auto get) {
@@ -367,8 +198,7 @@ void write_shard(const std::filesystem::path& path, const std::vector<GraspRecor
     h5::set_attr(root, "shard_count", metadata.shard_count);
     h5::set_attr(root, "first_grasp", metadata.first_grasp);
     h5::set_attr(root, "grasp_count", static_cast<std::int64_t>(n));
-    h5::set_attr(root, "outcome_names", names_of_outcomes());
-    h5::set_attr(root, "source_names", std::string("antipodal,uniform,given"));
+    write_value_names(root, FieldGroup::kShard);  // source_names, outcome_names
     if (!dataset_identity.empty()) h5::set_attr(root, "dataset_identity", dataset_identity);
     write_version_attributes(root);
     h5::set_content_digests(root);  // last: covers everything above
@@ -388,14 +218,7 @@ ShardContents read_shard(const std::filesystem::path& path) {
   contents.metadata.shard_index = h5::attr_int(root, "shard_index");
   contents.metadata.shard_count = h5::attr_int(root, "shard_count");
   contents.metadata.first_grasp = h5::attr_int(root, "first_grasp");
-  for (const Column& column : columns())
-    if (column.info.since_protocol <= contents.label_protocol)
-      read_column(root, column, &column == &columns().front(), contents.records);
-  for (std::size_t i = 0; i < contents.records.size(); ++i) {
-    const int outcome = static_cast<int>(contents.records[i].result.outcome);
-    if (outcome < 0 || outcome >= kOutcomeCount)
-      fail(path.string(), "dataset 'outcome' row {}: invalid value {}", i, outcome);
-  }
+  contents.records = read_shard_fields(root, contents.label_protocol);
   contents.object_names = h5::read_strings(h5::group(root, "objects"), "name");
   return contents;
 }

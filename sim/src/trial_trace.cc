@@ -7,7 +7,9 @@
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
+#include "graspflow/sim/grasp_fields.h"
 #include "graspflow/sim/provenance.h"
+#include "graspflow/sim/shard.h"
 
 namespace graspflow::sim {
 namespace {
@@ -25,21 +27,6 @@ std::vector<double> matrices(const std::vector<Pose>& poses) {
     for (int r = 0; r < 4; ++r)
       for (int c = 0; c < 4; ++c) out.push_back(X.matrix()(r, c));
   return out;
-}
-
-// A small numeric array attribute (h5.h has scalars only).
-void set_matrix_attr(const h5::Location& loc, const std::string& name, const Pose& X) {
-  const hsize_t dims[2] = {4, 4};
-  const hid_t space = H5Screate_simple(2, dims, nullptr);
-  const hid_t attr =
-      H5Acreate2(loc.id, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT);
-  double values[16];
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) values[4 * r + c] = X.matrix()(r, c);
-  const herr_t status = attr < 0 ? -1 : H5Awrite(attr, H5T_NATIVE_DOUBLE, values);
-  if (attr >= 0) H5Aclose(attr);
-  H5Sclose(space);
-  if (status < 0) fail(loc.file, "cannot write attribute {}", name);
 }
 
 }  // namespace
@@ -163,23 +150,18 @@ void write_trial_trace(const std::filesystem::path& path, const TrialTrace& t,
 
     h5::stamp_schema(root, kTraceSchema);
     write_label_protocol(root);
-    h5::set_attr(root, "grasp_index", meta.grasp_index);
+    // The grasp's fields as the field table places them in traces: X_OG, grasp_index, outcome
+    // (its name) and outcome_code, ACRONYM's four motions, final_width.
+    GraspRecord grasp;
+    grasp.X_OG = meta.X_OG;
+    grasp.grasp_index = meta.grasp_index;
+    grasp.result = meta.result;
+    write_trace_fields(root, grasp);
     h5::set_attr(root, "object_name", meta.object_name);
-    h5::set_attr(root, "outcome", std::string(outcome_name(meta.result.outcome)));
-    h5::set_attr(root, "outcome_code", static_cast<std::int64_t>(meta.result.outcome));
-    h5::set_attr(root, "object_motion_during_closing_linear", meta.result.closing_linear_m);
-    h5::set_attr(root, "object_motion_during_closing_angular", meta.result.closing_angular_rad);
-    h5::set_attr(root, "object_motion_during_shaking_linear", meta.result.shaking_linear_m);
-    h5::set_attr(root, "object_motion_during_shaking_angular", meta.result.shaking_angular_rad);
-    h5::set_attr(root, "final_width", meta.result.final_width_m);
     std::string motions;
     for (const std::string& name : meta.motions) motions += (motions.empty() ? "" : ",") + name;
     h5::set_attr(root, "motion_names", motions);
-    std::string phases;
-    for (int p = 0; p < kTrialPhaseCount; ++p)
-      phases += std::string(p ? "," : "") + trial_phase_name(static_cast<TrialPhase>(p));
-    h5::set_attr(root, "phase_names", phases);
-    set_matrix_attr(root, "X_OG", meta.X_OG);
+    h5::set_attr(root, "phase_names", kTrialPhaseNames.joined());
     h5::set_attr(root, "config", meta.config_yaml);
     h5::set_attr(root, "seed", static_cast<std::int64_t>(meta.seed));
     write_version_attributes(root);

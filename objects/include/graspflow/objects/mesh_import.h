@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "graspflow/core/config.h"
+#include "graspflow/core/enum_names.h"
 #include "graspflow/core/error.h"
 #include "graspflow/objects/object.h"
 
@@ -35,7 +36,20 @@ enum class MeshFailure {
   kTooSmall,          // smaller than min_size_m after scaling
   kTooManyTriangles,  // over max_triangles
 };
-const char* mesh_failure_name(MeshFailure failure);
+// The names of MeshFailure (import_report.json's `failure`; "unknown" outside it).
+inline constexpr auto kMeshFailureNames =
+    enum_names<MeshFailure>({{MeshFailure::kUnreadable, "unreadable"},
+                             {MeshFailure::kEmpty, "empty"},
+                             {MeshFailure::kDegenerate, "degenerate"},
+                             {MeshFailure::kNotClosed, "not_closed"},
+                             {MeshFailure::kTooManyParts, "too_many_parts"},
+                             {MeshFailure::kTooLarge, "too_large"},
+                             {MeshFailure::kTooSmall, "too_small"},
+                             {MeshFailure::kTooManyTriangles, "too_many_triangles"}});
+static_assert(kMeshFailureNames.unique());
+inline const char* mesh_failure_name(MeshFailure failure) {
+  return kMeshFailureNames.name(failure);
+}
 
 // An Error that says which MeshFailure it is.
 class MeshImportError : public Error {

@@ -1,5 +1,6 @@
 // Export to ACRONYM's layout: one HDF5 file per object, readable unchanged by tools written for
-// ACRONYM (acronym_tools.load_grasps, Contact-GraspNet's loaders):
+// ACRONYM (acronym_tools.load_grasps, Contact-GraspNet's loaders); the grasps/ datasets are
+// named and typed by the field table (grasp_fields.h: kAcronymGrasps, kAcronymQualities):
 //   /grasps/transforms (N,4,4) f64          X_OG in the object (mesh) frame
 //   /grasps/qualities/flex/object_in_gripper (N,) i64 0/1
 //   /grasps/qualities/flex/object_motion_during_{closing,shaking}_{linear,angular} (N,) f64

@@ -3,6 +3,7 @@
 // the same name in the output folder:
 //
 //   everything of the input, unchanged (copied byte for byte, the `flex` group included), plus
+//   (names and types from the field table, grasp_fields.h: kAcronymQualities, kRelabelOwn)
 //   /grasps/qualities/mujoco/object_in_gripper (N,) i64 0/1
 //   /grasps/qualities/mujoco/object_motion_during_{closing,shaking}_{linear,angular} (N,) f64
 //       the names and types of ACRONYM's flex group; the group's attributes record what made
@@ -28,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "graspflow/core/enum_names.h"
 #include "graspflow/sim/labeler.h"
 
 namespace graspflow::sim {
@@ -62,7 +64,13 @@ struct RelabelOptions {
 };
 
 enum class RelabelStatus { kRelabeled, kComplete, kFailed };
-// "relabeled", "complete" (skipped: the output was complete), "failed".
+// "relabeled", "complete" (skipped: the output was complete), "failed" (the report's `status`;
+// "unknown" outside the table).
+inline constexpr auto kRelabelStatusNames =
+    enum_names<RelabelStatus>({{RelabelStatus::kRelabeled, "relabeled"},
+                               {RelabelStatus::kComplete, "complete"},
+                               {RelabelStatus::kFailed, "failed"}});
+static_assert(kRelabelStatusNames.unique());
 const char* relabel_status_name(RelabelStatus status);
 
 struct RelabelFileResult {

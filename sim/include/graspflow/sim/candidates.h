@@ -12,13 +12,22 @@
 #include <vector>
 
 #include "graspflow/core/config.h"
+#include "graspflow/core/enum_names.h"
 #include "graspflow/core/rng.h"
 #include "graspflow/objects/object.h"
 
 namespace graspflow::sim {
 
 enum class CandidateSource : std::int8_t { kAntipodal = 0, kUniform = 1, kGiven = 2 };
-const char* candidate_source_name(CandidateSource source);
+// The names of CandidateSource (a shard's attribute source_names; "unknown" outside it).
+inline constexpr auto kCandidateSourceNames =
+    enum_names<CandidateSource>({{CandidateSource::kAntipodal, "antipodal"},
+                                 {CandidateSource::kUniform, "uniform"},
+                                 {CandidateSource::kGiven, "given"}});
+static_assert(kCandidateSourceNames.dense() && kCandidateSourceNames.unique());
+inline const char* candidate_source_name(CandidateSource source) {
+  return kCandidateSourceNames.name(source);
+}
 
 struct CandidateConfig {
   double antipodal_fraction = 0.5;  // share of groups from the antipodal sampler

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "graspflow/core/config.h"
+#include "graspflow/core/enum_names.h"
 #include "graspflow/sim/grasp_checks.h"
 #include "graspflow/sim/world.h"
 
@@ -47,8 +48,16 @@ enum class Outcome : std::int8_t {
   kEmpty = 3,
   kSimUnstable = 4,
 };
-inline constexpr int kOutcomeCount = 5;
-const char* outcome_name(Outcome outcome);
+// The names of Outcome (core/enum_names.h; "unknown" for a value outside it).
+inline constexpr auto kOutcomeNames =
+    enum_names<Outcome>({{Outcome::kHeld, "held"},
+                         {Outcome::kDropped, "dropped"},
+                         {Outcome::kCollision, "collision"},
+                         {Outcome::kEmpty, "empty"},
+                         {Outcome::kSimUnstable, "sim_unstable"}});
+static_assert(kOutcomeNames.dense() && kOutcomeNames.unique());
+inline constexpr int kOutcomeCount = static_cast<int>(kOutcomeNames.size());
+inline const char* outcome_name(Outcome outcome) { return kOutcomeNames.name(outcome); }
 
 // The Panda's Cartesian limits of the end effector (libfranka rate_limiting.h, Panda).
 struct CartesianLimits {
@@ -144,8 +153,14 @@ struct TrialResult {
 
 // Phases of a trial, as reported to a TrialObserver.
 enum class TrialPhase : std::int8_t { kClosing = 0, kSettling = 1, kMotion = 2 };
-inline constexpr int kTrialPhaseCount = 3;
-const char* trial_phase_name(TrialPhase phase);  // "closing", "settling", "motion"
+// The names of TrialPhase (a trace's attribute phase_names; "unknown" outside it).
+inline constexpr auto kTrialPhaseNames =
+    enum_names<TrialPhase>({{TrialPhase::kClosing, "closing"},
+                            {TrialPhase::kSettling, "settling"},
+                            {TrialPhase::kMotion, "motion"}});
+static_assert(kTrialPhaseNames.dense() && kTrialPhaseNames.unique());
+inline constexpr int kTrialPhaseCount = static_cast<int>(kTrialPhaseNames.size());
+inline const char* trial_phase_name(TrialPhase phase) { return kTrialPhaseNames.name(phase); }
 
 // Sees every step of a trial (for traces and diagnostics); `motion` is the index into
 // ShakeConfig::motions during kMotion, -1 otherwise.

@@ -2,8 +2,8 @@
 // (dataset.h labels into a folder, shard_tools.h verifies and merges one).
 //
 // A shard is a flat table of N grasps: the per-grasp columns of shard_columns() (declared once,
-// in shard.cc: writing, reading, verify, merge, `graspflow schema` for the README table and the
-// Python checkers all take them from there), then
+// in grasp_fields.cc: writing, reading, verify, merge, `graspflow schema` for the README table
+// and the Python checkers all take them from there), then
 //   objects/{name,category,split,geometry_hash} str, objects/{instance_seed} u64,
 //   objects/{scale,mass,friction,density} f64
 // and root attributes schema, schema_version (kShardSchema), label_protocol
@@ -21,6 +21,7 @@
 #include "graspflow/core/h5.h"
 #include "graspflow/objects/object.h"
 #include "graspflow/sim/candidates.h"
+#include "graspflow/sim/grasp_fields.h"
 #include "graspflow/sim/provenance.h"
 #include "graspflow/sim/shake_test.h"
 
@@ -59,18 +60,10 @@ inline double replica_success_fraction(const GraspRecord& r) {
   return r.replica_trials > 0 ? static_cast<double>(r.replica_successes) / r.replica_trials : 0.0;
 }
 
-// A per-grasp column of a shard: an HDF5 dataset of N rows.
-struct ShardColumn {
-  std::string name;
-  std::string dtype;              // numpy's name of the element type: float64, int64, int32, int8
-  std::string shape;              // "(N,)" or "(N,4,4)"
-  std::vector<hsize_t> row_dims;  // the dims after N: {} or {4, 4}
-  std::string unit;               // "m", "rad", "s", or "" (none)
-  std::string meaning;            // one line
-  // Written from this label protocol on: a shard of an older protocol lacks the column, and
-  // read, verify and merge pass over it there (its values read as the record's defaults).
-  int since_protocol = 1;
-};
+// A per-grasp column of a shard: an HDF5 dataset of N rows, one of the per-grasp fields
+// (grasp_fields.h, where the table that also drives the ACRONYM export, the relabel output and
+// the trace is declared).
+using ShardColumn = GraspField;
 // The columns in file order.
 const std::vector<ShardColumn>& shard_columns();
 // {"schema", "schema_version", "columns": [{name, dtype, shape, row_dims, unit, meaning}]}: what
