@@ -2,8 +2,8 @@
 // (dataset.h labels into a folder, shard_tools.h verifies and merges one).
 //
 // A shard is a flat table of N grasps: the per-grasp columns of shard_columns() (declared once,
-// in grasp_fields.cc: writing, reading, verify, merge, `graspflow schema` for the README table
-// and the Python checkers all take them from there), then
+// in grasp_fields.cc: writing, reading, verify, merge, `graspflow schema` for the table in
+// docs/output-formats.md and the Python checkers all take them from there), then
 //   objects/{name,category,split,geometry_hash} str, objects/{instance_seed} u64,
 //   objects/{scale,mass,friction,density} f64
 // and root attributes schema, schema_version (kShardSchema), label_protocol
