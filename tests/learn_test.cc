@@ -208,6 +208,25 @@ TEST(LearnStability, TinyModelOverfitsATinySet) {
   EXPECT_TRUE(std::filesystem::exists(dir / "m.pt.checkpoint.pt"));
 }
 
+// A layer width of 0 is refused as the config file is read, naming file, line and field, and as
+// a config set in code trains, naming the field; no model is written.
+TEST(LearnStability, ALayerWidthOfZeroNamesTheField) {
+  TrainConfig loaded;
+  EXPECT_THROW_MESSAGE(load_config_text("stability:\n  point_layers: [64, 0]\n", "my.yaml", loaded),
+                       "my.yaml:2: stability.point_layers: must be > 0, got 0");
+  EXPECT_THROW_MESSAGE(load_config_text("vae:\n  mlp_layers: [-3]\n", "my.yaml", loaded),
+                       "my.yaml:2: vae.mlp_layers: must be > 0, got -3");
+  TempDir dir;
+  TinySet s = tiny_set(8, false, 1);
+  s.config.stability.head_layers = {32, 0};
+  TrainOptions options;
+  options.out = dir / "m.pt";
+  options.progress = false;
+  EXPECT_THROW_MESSAGE(train_stability(s.data, s.config, "test", options), "stability.head_layers",
+                       "got 0");
+  EXPECT_FALSE(std::filesystem::exists(options.out));
+}
+
 class TrainedTiny : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {

@@ -90,13 +90,14 @@ namespace {
 
 // Registers an MLP's weights ("{prefix}{i}_w" (in,out), "{prefix}{i}_b") and returns the
 // TorchScript lines applying it to variable `var` (ReLU after every layer but the last if
-// `last_linear`).
-std::string mlp(torch::jit::Module& m, Rng& rng, const std::string& prefix, const std::string& var,
-                int in, const std::vector<int>& widths, bool last_linear) {
+// `last_linear`). `field` is the config's list of the widths, for errors ("stability.head_layers").
+std::string mlp(torch::jit::Module& m, Rng& rng, const std::string& field,
+                const std::string& prefix, const std::string& var, int in,
+                const std::vector<int>& widths, bool last_linear) {
   std::string code;
   for (std::size_t i = 0; i < widths.size(); ++i) {
     const int out = widths[i];
-    if (out <= 0) fail("model", "layer width {} must be positive", out);
+    if (out <= 0) fail(field, "layer {} has width {}; widths must be positive", i + 1, out);
     const double bound = 1.0 / std::sqrt(static_cast<double>(in));
     torch::Tensor w = torch::empty({in, out}, torch::kFloat64);
     torch::Tensor b = torch::empty({out}, torch::kFloat64);
@@ -138,8 +139,8 @@ torch::jit::Module build_stability_module(const StabilityTrainConfig& config, in
                                           Rng& rng) {
   if (config.neighbours > num_points)
     fail("stability.neighbours", "{} exceeds the cloud's {} points", config.neighbours, num_points);
-  if (config.point_layers.empty() || config.head_layers.empty())
-    fail("stability", "point_layers and head_layers need at least one layer each");
+  if (config.point_layers.empty()) fail("stability.point_layers", "needs at least one layer");
+  if (config.head_layers.empty()) fail("stability.head_layers", "needs at least one layer");
   torch::jit::Module m("GraspflowStability");
   common_attributes(m, kStabilityKind, num_points);
   m.register_attribute("neighbours", c10::IntType::get(),
@@ -150,12 +151,13 @@ torch::jit::Module build_stability_module(const StabilityTrainConfig& config, in
   // region.
   m.register_buffer("centre", torch::tensor({0.0, 0.0, 0.06}, torch::kFloat32));
   m.register_buffer("axes", torch::tensor({0.11, 0.035, 0.07}, torch::kFloat32));
-  const std::string point_mlp = mlp(m, rng, "p", "h", 3, config.point_layers, false);
-  const std::string head_mlp =
-      mlp(m, rng, "h", "x", config.point_layers.back() + 3, config.head_layers, false);
+  const std::string point_mlp =
+      mlp(m, rng, "stability.point_layers", "p", "h", 3, config.point_layers, false);
+  const std::string head_mlp = mlp(m, rng, "stability.head_layers", "h", "x",
+                                   config.point_layers.back() + 3, config.head_layers, false);
   const int last = config.head_layers.back();
-  const std::string out_mlp = mlp(m, rng, "out", "logit", last, {1}, true);
-  const std::string aux_mlp = mlp(m, rng, "aux", "aux", last, {6}, true);
+  const std::string out_mlp = mlp(m, rng, "", "out", "logit", last, {1}, true);
+  const std::string aux_mlp = mlp(m, rng, "", "aux", "aux", last, {6}, true);
   define(m, R"(
     def score(self, points: Tensor, grasps: Tensor) -> Tuple[Tensor, Tensor]:
         # points (B,P,3) in O, grasps (B,4,4) X_OG: everything below is in the grasp frame.
@@ -208,8 +210,8 @@ constexpr const char* kDecodePose = R"(
 }  // namespace
 
 torch::jit::Module build_vae_module(const VaeTrainConfig& config, int num_points, Rng& rng) {
-  if (config.cloud_layers.empty() || config.mlp_layers.empty())
-    fail("vae", "cloud_layers and mlp_layers need at least one layer each");
+  if (config.cloud_layers.empty()) fail("vae.cloud_layers", "needs at least one layer");
+  if (config.mlp_layers.empty()) fail("vae.mlp_layers", "needs at least one layer");
   const bool anchored = config.conditioning == "anchor";
   if (anchored && config.anchor_layers.empty())
     fail("vae.anchor_layers", "needs at least one layer with conditioning: anchor");
@@ -226,9 +228,12 @@ torch::jit::Module build_vae_module(const VaeTrainConfig& config, int num_points
   std::vector<int> encoder = config.mlp_layers, decoder = config.mlp_layers;
   encoder.push_back(2 * latent);
   decoder.push_back(7);
-  const std::string cloud_mlp = mlp(m, rng, "c", "h", 3, config.cloud_layers, false);
-  const std::string encoder_mlp = mlp(m, rng, "e", "x", code + position + 9, encoder, true);
-  const std::string decoder_mlp = mlp(m, rng, "d", "x", code + position + latent, decoder, true);
+  const std::string cloud_mlp =
+      mlp(m, rng, "vae.cloud_layers", "c", "h", 3, config.cloud_layers, false);
+  const std::string encoder_mlp =
+      mlp(m, rng, "vae.mlp_layers", "e", "x", code + position + 9, encoder, true);
+  const std::string decoder_mlp =
+      mlp(m, rng, "vae.mlp_layers", "d", "x", code + position + latent, decoder, true);
   if (!anchored) {
     define(m, R"(
     def cloud_code(self, points: Tensor) -> Tuple[Tensor, Tensor]:
@@ -263,8 +268,8 @@ torch::jit::Module build_vae_module(const VaeTrainConfig& config, int num_points
   }
   std::vector<int> anchor = config.anchor_layers;
   anchor.push_back(1);
-  const std::string anchor_mlp =
-      mlp(m, rng, "a", "a", config.cloud_layers.back() + code + 3, anchor, true);
+  const std::string anchor_mlp = mlp(m, rng, "vae.anchor_layers", "a", "a",
+                                     config.cloud_layers.back() + code + 3, anchor, true);
   m.register_attribute("tcp_z", c10::FloatType::get(), grasp_frame::kTcpZ);
   define(m, R"(
     def cloud_features(self, points: Tensor) -> Tuple[Tensor, Tensor, Tensor]:

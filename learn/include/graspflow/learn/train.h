@@ -123,8 +123,8 @@ struct StabilityTrainConfig {
   template <class V>
   void visit(V& v) {
     v("neighbours", neighbours, in_range(1, 100000));
-    v("point_layers", point_layers);
-    v("head_layers", head_layers);
+    v("point_layers", point_layers, positive());
+    v("head_layers", head_layers, positive());
     v("coordinate_scale_m", coordinate_scale_m, positive());
     v("epochs", epochs, in_range(1, 100000));
     v("batch", batch, in_range(1, 1000000));
@@ -172,10 +172,10 @@ struct VaeTrainConfig {
   void visit(V& v) {
     v("latent_size", latent_size, in_range(1, 1024));
     v.choice("conditioning", conditioning, {"global", "anchor"});
-    v("anchor_layers", anchor_layers);
+    v("anchor_layers", anchor_layers, positive());
     v("anchor_weight", anchor_weight, non_negative());
-    v("cloud_layers", cloud_layers);
-    v("mlp_layers", mlp_layers);
+    v("cloud_layers", cloud_layers, positive());
+    v("mlp_layers", mlp_layers, positive());
     v("coordinate_scale_m", coordinate_scale_m, positive());
     v("kl_weight", kl_weight, non_negative());
     v("kl_warmup_epochs", kl_warmup_epochs, in_range(0, 100000));
