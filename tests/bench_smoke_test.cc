@@ -26,6 +26,10 @@ TEST(BenchConfigFiles, ShippedConfigEqualsTheDefaultsAndTheOthersLoad) {
   no_flow.methods = {"mh"};
   // MH needs the flow's budget.
   EXPECT_THROW_MESSAGE(bench::check_bench_config(no_flow), "methods", "[mh]", "must include kl");
+  // A method refine does not know is named by the benchmark's field (refine's is "method").
+  bench::BenchConfig unknown;
+  unknown.methods = {"kl", "langevin"};
+  EXPECT_THROW_MESSAGE(bench::check_bench_config(unknown), "methods: unknown method 'langevin'");
   // The sampler's fields are named by their section in the benchmark's config.
   bench::BenchConfig narrow;
   narrow.antipodal.finger_width_m = 0.07;

@@ -539,14 +539,18 @@ TEST(RefineBadInput, IsRejectedWithClearErrors) {
     std::string field, problem;
   };
   for (const Case& c : std::vector<Case>{
-           {[](RefineOptions& p) { p.iterations = 0; }, "iterations", "must be >= 1, got 0"},
+           {[](RefineOptions& p) { p.iterations = 0; }, "iterations: ", "must be >= 1, got 0"},
            {[](RefineOptions& p) { p.flow.eta_trans = 0; }, "flow.eta_trans", "must be > 0, got 0"},
            {[](RefineOptions& p) { p.flow.eta_rot = -1e-3; }, "flow.eta_rot", "got -0.001"},
            {[](RefineOptions& p) { p.mh.translation_step_m = 0; }, "mh.translation_step_m",
             "must be > 0"},
            {[](RefineOptions& p) { p.gradient.max_translation_step_m = -1; },
             "gradient.max_translation_step_m", "got -1"},
-           {[](RefineOptions& p) { p.threads = 0; }, "threads", "must be >= 1, got 0"}}) {
+           {[](RefineOptions& p) { p.threads = 0; }, "threads: ", "must be >= 1, got 0"},
+           {[](RefineOptions& p) { p.budget.max_evaluations = -5; },
+            "budget.max_evaluations: ", "must be >= 0, got -5"},
+           {[](RefineOptions& p) { p.budget.max_wall_s = std::nan(""); },
+            "budget.max_wall_s: ", "must be >= 0, got nan"}}) {
     SCOPED_TRACE(c.field);
     RefineOptions bad;
     c.set(bad);

@@ -262,7 +262,11 @@ void check_bench_config(const BenchConfig& config) {
     if (s != "vae" && s != "antipodal")
       fail("samplers", "unknown sampler '{}' (known: vae, antipodal)", s);
   for (const auto& m : config.methods) {
-    refine::parse_method(m);
+    try {
+      refine::parse_method(m);
+    } catch (const Error& e) {  // refine's "method": here it is the list's field
+      throw Error("methods", e.detail());
+    }
     if (m == "js") fail("methods", "js is not part of the benchmark (kl, logd, mh, gradient)");
   }
   if (!contains(config.methods, "kl"))

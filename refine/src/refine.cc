@@ -189,10 +189,13 @@ void check_refine_inputs(std::span<const Pose> X_OG, std::span<const ClassifierP
   if (classifiers.empty()) fail("refine", "no classifiers");
   for (const auto& c : classifiers)
     if (!c) fail("refine", "null classifier");
-  if (o.iterations < 1) fail("refine", "iterations must be >= 1, got {}", o.iterations);
-  if (o.threads < 1) fail("refine", "threads must be >= 1, got {}", o.threads);
-  if (o.budget.max_evaluations < 0 || !(o.budget.max_wall_s >= 0))
-    fail("refine", "budgets must be non-negative");
+  // Named as refine.yaml names them (threads is an option only).
+  if (o.iterations < 1) fail("iterations", "must be >= 1, got {}", o.iterations);
+  if (o.threads < 1) fail("threads", "must be >= 1, got {}", o.threads);
+  if (o.budget.max_evaluations < 0)
+    fail("budget.max_evaluations", "must be >= 0, got {}", o.budget.max_evaluations);
+  if (!(o.budget.max_wall_s >= 0))
+    fail("budget.max_wall_s", "must be >= 0, got {}", o.budget.max_wall_s);
   // Named by their section, as in refine.yaml ("flow.eta_trans").
   const auto validate_section = [](auto& section, const char* prefix) {
     ConfigValidator validator(prefix);
