@@ -118,7 +118,7 @@ TEST(LabelCommand, BadInputIsOneClearErrorAndNoShard) {
       {"label --objects " + objects + " -n 4 --seed -1 --shards " + (tmp / "s10").string(),
        "--seed: '-1' is not an integer from 0 to", true},
       {"label --objects " + objects + " -n 1e3 --shards " + (tmp / "s11").string(),
-       "'1e3' is not an integer", true},
+       "--grasps-per-object: '1e3' is not a positive integer", true},
       {"label --objects " + objects + " --object box_a --poses " + (tmp / "dup.yaml").string() +
            " --out " + (tmp / "s12" / "out.h5").string() + " --shards " + (tmp / "s12").string(),
        "--shards excludes --poses", true},
@@ -162,6 +162,155 @@ TEST(CommandLine, HelpAndVersionExitZeroAndEveryCommandsUsageErrorsExitOne) {
     EXPECT_FALSE(err.empty()) << args;
   }
   EXPECT_FALSE(fs::exists(tmp / "x"));  // the objects runs wrote nothing
+}
+
+// The command line's own errors say what is wrong in its terms: the option, the value and what
+// is allowed; the word typed that is not a command or an option, with the commands or a close
+// name (tools/graspflow/option_checks.h). Each is a usage error: exit 1 and CLI11's hint line.
+TEST(CommandLine, UsageErrorsNameTheWordTheValueAndWhatIsAllowed) {
+  TempDir tmp;
+  const std::string x = (tmp / "x").string();
+  std::ofstream(tmp / "mesh.obj") << "v 0 0 0\n";
+  const std::string mesh = (tmp / "mesh.obj").string();
+  struct Case {
+    std::string args;
+    std::vector<std::string> parts;
+  };
+  const std::vector<Case> cases{
+      // Values: CLI11 said "Value 0 not in range 0.000000 to 1797693134862315708145274...".
+      {"label -n 0 --shards " + x, {"--grasps-per-object: 0 is not a positive integer"}},
+      {"label -n 4 --shard-index -2 --shards " + x,
+       {"--shard-index: -2 is not a non-negative integer"}},
+      {"objects --mesh " + mesh + " --density 0 --out " + x,
+       {"--density: 0 is not a positive number"}},
+      {"objects --mesh " + mesh + " --friction nan --out " + x,
+       {"--friction: nan is not a finite number"}},
+      {"evaluate stability --shards " + tmp.path().string() + " --model m --bins 0",
+       {"--bins: 0 is not an integer from 1 to 1000"}},
+      {"render --mesh " + mesh + " --width 99999999999 --out " + x,
+       {"--width: 99999999999 is not an integer from -2147483648 to 2147483647"}},
+      {"objects --meshes " + tmp.path().string() + " --table " + (tmp / "none.csv").string() +
+           " --out " + x,
+       {"--table: " + (tmp / "none.csv").string() + " does not exist"}},
+      {"sample --mesh " + tmp.path().string() + " -n 1 --out " + x,
+       {"--mesh: " + tmp.path().string() + " is a folder, not a file"}},
+      {"label --objects " + mesh + " --shards " + x,
+       {"--objects: " + mesh + " is a file, not a folder"}},
+      {"sample --sampler vea --mesh " + mesh + " -n 1 --out " + x,
+       {"--sampler: 'vea' is not one of antipodal, vae; did you mean 'vae'?"}},
+      // Words: CLI11 said "A subcommand is required", naming no word.
+      {"lable",
+       {"graspflow: 'lable' is not a command (commands: objects, label, config, ",
+        "; did you mean 'label'?"}},
+      {"perf lable",
+       {"graspflow perf: 'lable' is not a command (commands: label, render, sample, stability); "
+        "did you mean 'label'?"}},
+      {"train stabilty",
+       {"graspflow train: 'stabilty' is not a command (commands: stability, vae); did you mean "
+        "'stability'?"}},
+      {"slurm xyz", {"graspflow slurm: 'xyz' is not a command (commands: label)\n"}},
+      {"evaluate", {"graspflow evaluate: give a command (commands: stability, vae)"}},
+      {"", {"graspflow: give a command (commands: objects, label, "}},
+      {"config", {"graspflow config: give the name (One of: bench, label, "}},
+      {"label --grasp-per-object 3",
+       {"graspflow label: unknown option '--grasp-per-object'; did you mean "
+        "'--grasps-per-object'?"}},
+      {"label stray -n 4 --shards " + x,
+       {"graspflow label: unexpected argument 'stray' (label takes only options)"}},
+      {"config label extra",
+       {"graspflow config: unexpected argument 'extra' (config takes one argument, name)"}},
+  };
+  for (const Case& c : cases) {
+    std::string err;
+    EXPECT_EQ(run_graspflow(c.args, &err), 1) << c.args;
+    for (const std::string& part : c.parts) EXPECT_CONTAINS(err, part) << c.args;
+    EXPECT_CONTAINS(err, "Run with --help for more information.") << c.args;
+    EXPECT_NOT_CONTAINS(err, "not in range") << c.args;
+    EXPECT_NOT_CONTAINS(err, "is required") << c.args;
+  }
+  // Names the command checks itself, in the same words.
+  std::string err;
+  EXPECT_EQ(run_graspflow("config lable", &err), 1);
+  EXPECT_CONTAINS(err, "graspflow config: error: 'lable' is not a config (configs: bench, label, ");
+  EXPECT_CONTAINS(err, "; did you mean 'label'?");
+  EXPECT_FALSE(fs::exists(tmp / "x"));
+}
+
+// Integers are read as decimal: "010" is ten (CLI11 read it as octal eight, as its check's
+// rewrite to decimal was dropped).
+TEST(CommandLine, IntegersWithALeadingZeroAreDecimal) {
+  TempDir tmp;
+  write_small_set(tmp / "objects");
+  std::string err, out;
+  ASSERT_EQ(run_graspflow(fmt::format("label --objects {} -n 010 --shard-size 010 --shards {} -q",
+                                      (tmp / "objects").string(), (tmp / "shards").string()),
+                          &err, &out),
+            0)
+      << err;
+  EXPECT_CONTAINS(out, "labeled 20 grasps");
+  EXPECT_CONTAINS(out, "2 written, 0 already complete, 2 in the dataset");
+}
+
+// A config's checks after loading name a field in the config's terms; the message says where the
+// user wrote it: the --config file, or the flag that set the field.
+TEST(CommandLine, ConfigCheckErrorsNameTheFileOrTheFlag) {
+  TempDir tmp;
+  write_small_set(tmp / "objects");
+  const std::string objects = (tmp / "objects").string();
+  std::ofstream(tmp / "my.yaml") << "instances_per_category: 20\nunseen_per_category: 21\n";
+  std::ofstream(tmp / "sampler.yaml") << "outer_diameter_m: 0.01\n";
+  std::ofstream(tmp / "label.yaml") << "shards:\n  shard_size: 16\n";
+  std::ofstream(tmp / "refine.yaml") << "classifiers: [execution, bogus]\n";
+  std::ofstream(tmp / "model.yaml") << "stability:\n  point_layers: [64, 0]\n";
+  const std::string file = (tmp / "my.yaml").string();
+  const std::string grasps = (tmp / "grasps.h5").string();
+  std::string err;
+  ASSERT_EQ(
+      run_graspflow("sample --objects " + objects + " --object box_a -n 4 --out " + grasps, &err),
+      0)
+      << err;
+  struct Case {
+    std::string args;
+    std::vector<std::string> parts;
+  };
+  const std::vector<Case> cases{
+      {"objects --config " + file + " --out " + (tmp / "o").string(),
+       {"graspflow objects: error: " + file +
+        ": unseen_per_category: 21 exceeds instances_per_category (20)\n"}},
+      {"sample --config " + (tmp / "sampler.yaml").string() + " --objects " + objects +
+           " --object box_a -n 4 --out " + (tmp / "s.h5").string(),
+       {"graspflow sample: error: " + (tmp / "sampler.yaml").string() +
+        ": outer_diameter_m: 0.01 m leaves no aperture"}},
+      // A field a flag set is the flag's, though a file was given.
+      {"label --config " + (tmp / "label.yaml").string() + " --objects " + objects +
+           " -n 200000000 --shards " + (tmp / "shards").string(),
+       {"graspflow label: error: --grasps-per-object: must be in [1, 100000000], got 200000000"}},
+      {"refine --grasps " + file + " --max-evaluations -1 --out " + (tmp / "r.h5").string(),
+       {"graspflow refine: error: --max-evaluations: must be >= 0, got -1"}},
+      {"refine --grasps " + file + " --method klx --out " + (tmp / "r.h5").string(),
+       {"graspflow refine: error: --method: 'klx' is not one of: kl, logd, js, mh, gradient"}},
+      // Found when the config is used (the classifiers are built after the grasps are read).
+      {"refine --grasps " + grasps + " --config " + (tmp / "refine.yaml").string() +
+           " --handover-point 0,0,0 --out " + (tmp / "r.h5").string(),
+       {"graspflow refine: error: " + (tmp / "refine.yaml").string() +
+        ": classifiers: unknown classifier 'bogus'"}},
+      {"refine --grasps " + grasps + " --classifiers handover --out " + (tmp / "r.h5").string(),
+       {"graspflow refine: error: --classifiers: the handover classifier needs an object"}},
+      {"observe --mesh " + file + " --views 0 --out " + (tmp / "v.h5").string(),
+       {"graspflow observe: error: --views: must be in [1, 64], got 0"}},
+      // The model's layers (graspflow-learn runs train): file, line and field.
+      {"train stability --config " + (tmp / "model.yaml").string() + " --shards " +
+           tmp.path().string() + " --out " + (tmp / "m.pt").string(),
+       {"graspflow train stability: error: " + (tmp / "model.yaml").string() +
+        ":2: stability.point_layers: must be > 0, got 0"}},
+  };
+  for (const Case& c : cases) {
+    EXPECT_EQ(run_graspflow(c.args, &err), 1) << c.args;
+    for (const std::string& part : c.parts) EXPECT_CONTAINS(err, part) << c.args;
+  }
+  EXPECT_FALSE(fs::exists(tmp / "o"));
+  EXPECT_FALSE(fs::exists(tmp / "r.h5"));
+  EXPECT_FALSE(fs::exists(tmp / "shards"));
 }
 
 // `graspflow config label-acronym` prints the preset `label --acronym` uses without --config
@@ -213,7 +362,7 @@ TEST(CommandLine, SchemaShardIsTheShardsLayoutAndTheDocumentedTable) {
   std::sort(sorted_names.begin(), sorted_names.end());
   EXPECT_EQ(written, sorted_names);
   EXPECT_EQ(run_graspflow("schema observation", &err), 1);
-  EXPECT_CONTAINS(err, "unknown format 'observation'");
+  EXPECT_CONTAINS(err, "graspflow schema: error: 'observation' is not a format (formats: shard)");
 }
 
 // The speed measurements are `perf`; `benchmark`, their old name, still runs them for this

@@ -4,9 +4,10 @@
 
 # Every command's options and the bodies that need no LibTorch, compiled once for both.
 add_library(graspflow_commands OBJECT
-  main.cc cmd_bench.cc cmd_perf.cc cmd_perf_render.cc cmd_compare.cc cmd_config.cc cmd_export.cc
-  cmd_label.cc cmd_objects.cc cmd_observe.cc cmd_refine.cc cmd_render.cc cmd_sample.cc
-  cmd_slurm.cc cmd_train.cc cmd_schema.cc cmd_verify.cc object_source.cc)
+  main.cc option_checks.cc cmd_bench.cc cmd_perf.cc cmd_perf_render.cc cmd_compare.cc
+  cmd_config.cc cmd_export.cc cmd_label.cc cmd_objects.cc cmd_observe.cc cmd_refine.cc
+  cmd_render.cc cmd_sample.cc cmd_slurm.cc cmd_train.cc cmd_schema.cc cmd_verify.cc
+  object_source.cc)
 # graspflow_learn_headers: learn's configs for `graspflow config` and the learning commands'
 # options, without learn's code.
 target_link_libraries(graspflow_commands PUBLIC graspflow_sim graspflow_render graspflow_bench_base

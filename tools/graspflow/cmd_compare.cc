@@ -129,7 +129,7 @@ void add_compare_command(CLI::App& app) {
                   "Instead of A B: every ACRONYM file (*.h5) of this folder, its --quality-a "
                   "(default flex) against its --quality-b (default mujoco), per file and pooled "
                   "(JSON: schema graspflow.compare_acronym)")
-      ->check(CLI::ExistingDirectory);
+      ->check(ExistingDirectory);
   cmd->add_option("--quality-a", options->quality_a,
                   "ACRONYM quality group of A (e.g. flex, mujoco); default: its only group");
   cmd->add_option("--quality-b", options->quality_b, "ACRONYM quality group of B");
@@ -144,7 +144,7 @@ void add_compare_command(CLI::App& app) {
                   "it; default 0,0,-1)");
   cmd->add_option("--pose-tolerance", options->pose_tolerance,
                   "Largest allowed difference per X_OG entry (default 1e-6)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegativeNumber);
   cmd->add_option("--json", options->json_out,
                   "Also write the figures as JSON (schema graspflow.compare, version 1), "
                   "atomically");

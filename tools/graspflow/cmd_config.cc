@@ -1,10 +1,15 @@
 // graspflow config NAME: prints a config's built-in defaults as YAML, the starting point for a
 // config file (configs/NAME.yaml holds the same values; label-acronym, a preset, is the label
 // defaults with FleX's robust labels, and its file lists only what differs).
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include <cstdio>
 #include <functional>
 #include <map>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "commands.h"
 #include "graspflow/bench/antipodal_sampler.h"
@@ -37,13 +42,13 @@ const std::map<std::string, std::function<std::string()>>& default_configs() {
 void add_config_command(CLI::App& app) {
   auto name = std::make_shared<std::string>();
   CLI::App* cmd = app.add_subcommand("config", "Print a config's defaults as YAML");
-  std::string names;
-  for (const auto& [key, _] : default_configs()) names += (names.empty() ? "" : ", ") + key;
-  cmd->add_option("name", *name, "One of: " + names)->required();
-  cmd->callback([name] {
+  std::vector<std::string> names;
+  for (const auto& [key, _] : default_configs()) names.push_back(key);
+  cmd->add_option("name", *name, fmt::format("One of: {}", fmt::join(names, ", ")))->required();
+  cmd->callback([name, names] {
     run_guarded("config", [&] {
       const auto it = default_configs().find(*name);
-      if (it == default_configs().end()) fail("config", "unknown config '{}'", *name);
+      if (it == default_configs().end()) throw Error(not_one_of(*name, "config", names));
       std::fputs(it->second().c_str(), stdout);
     });
   });

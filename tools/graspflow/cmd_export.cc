@@ -20,10 +20,10 @@ void add_export_command(CLI::App& app) {
       ->required();
   cmd->add_option("--shards", options->shards, "Folder of shards from 'graspflow label'")
       ->required()
-      ->check(CLI::ExistingDirectory);
+      ->check(ExistingDirectory);
   cmd->add_option("--objects", options->objects, "The object set the shards were labeled on")
       ->required()
-      ->check(CLI::ExistingDirectory);
+      ->check(ExistingDirectory);
   cmd->add_option("--out", options->out, "Output folder (created)")->required();
   cmd->callback([options] {
     run_guarded("export", [&] {

@@ -8,6 +8,7 @@
 #include <memory>
 #include <numbers>
 
+#include "command_config.h"
 #include "commands.h"
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/config.h"
@@ -174,9 +175,9 @@ void run_relabel(const LabelOptions& options, const sim::LabelConfig& config, in
   relabel.progress = !options.quiet;
   relabel.threads = threads;
   sim::RelabelSummary summary;
-  with_flag_names({{"task_index", "--task-index"}, {"task_count", "--task-count"},
-                   {"out_dir", "--out"}},
-                  [&] { summary = sim::relabel_acronym(config, relabel); });
+  with_flag_names(
+      {{"task_index", "--task-index"}, {"task_count", "--task-count"}, {"out_dir", "--out"}},
+      [&] { summary = sim::relabel_acronym(config, relabel); });
   print_relabel_summary(summary, threads);
   const std::size_t failed = summary.count(sim::RelabelStatus::kFailed);
   if (failed == summary.files.size())
@@ -189,13 +190,22 @@ void run_relabel(const LabelOptions& options, const sim::LabelConfig& config, in
 
 void run_label(const LabelOptions& options) {
   // --acronym compares with FleX's labels: FleX's robust labels unless a config says otherwise.
-  sim::LabelConfig config =
-      options.acronym_dir.empty() ? sim::LabelConfig{} : sim::acronym_label_config();
-  if (!options.config_file.empty()) config = load_config<sim::LabelConfig>(options.config_file);
-  if (options.grasps_per_object > 0) config.grasps_per_object = options.grasps_per_object;
-  if (options.seed_given) config.seed = options.seed;
-  if (options.shard_size > 0) config.shards.shard_size = options.shard_size;
-  validate_config(config);
+  CommandConfig<sim::LabelConfig> given(options.config_file, options.acronym_dir.empty()
+                                                                 ? sim::LabelConfig{}
+                                                                 : sim::acronym_label_config());
+  if (options.grasps_per_object > 0) {
+    given->grasps_per_object = options.grasps_per_object;
+    given.set_by("grasps_per_object", "--grasps-per-object");
+  }
+  if (options.seed_given) {
+    given->seed = options.seed;
+    given.set_by("seed", "--seed");
+  }
+  if (options.shard_size > 0) {
+    given->shards.shard_size = options.shard_size;
+    given.set_by("shards.shard_size", "--shard-size");
+  }
+  const sim::LabelConfig& config = given.check();
   const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                             static_cast<std::size_t>(threads));
@@ -288,32 +298,32 @@ void add_label_command(CLI::App& app) {
                   "Label config YAML (default: built-in, as configs/label.yaml; with --acronym "
                   "the ACRONYM preset, as configs/label-acronym.yaml: FleX's robust labels, 5 "
                   "perturbed replicas per grasp, held when half hold)")
-      ->check(CLI::ExistingFile);
+      ->check(ExistingFile);
   CLI::Option* per_object = cmd->add_option("--grasps-per-object,-n", options->grasps_per_object,
                                             "Candidates per object (overrides the config)")
-                                ->check(CLI::PositiveNumber);
+                                ->check(PositiveInteger);
   CLI::Option* seed =
       cmd->add_option("--seed", options->seed, "Random seed (overrides the config)");
   CLI::Option* shard_size = cmd->add_option("--shard-size", options->shard_size,
                                             "Grasps per shard (overrides the config)")
-                                ->check(CLI::PositiveNumber);
+                                ->check(PositiveInteger);
   CLI::Option* shards =
       cmd->add_option("--shards", options->shards_dir,
                       "Output folder of shards; rerunning resumes, skipping complete shards");
   cmd->add_option("--threads,-j", options->threads, "Worker threads (default: all cores)")
-      ->check(CLI::PositiveNumber);
+      ->check(PositiveInteger);
   CLI::Option* shard_index =
       cmd->add_option("--shard-index", options->shard_index,
                       "Label only shards s with s % shard-count == shard-index (cluster tasks)")
-          ->check(CLI::NonNegativeNumber);
+          ->check(NonNegativeInteger);
   CLI::Option* shard_count =
       cmd->add_option("--shard-count", options->shard_count, "Number of tasks sharing the dataset")
-          ->check(CLI::PositiveNumber);
+          ->check(PositiveInteger);
   CLI::Option* poses =
       cmd->add_option("--poses", options->poses_file,
                       "Label these poses instead (graspflow grasp file, shard or ACRONYM file; a "
                       "file of several objects' grasps needs --object)")
-          ->check(CLI::ExistingFile);
+          ->check(ExistingFile);
   // Options of a dataset run mean nothing with --poses: refused rather than ignored.
   for (CLI::Option* dataset_option : {shards, per_object, shard_size, shard_index, shard_count})
     poses->excludes(dataset_option);
@@ -327,19 +337,19 @@ void add_label_command(CLI::App& app) {
                       "unchanged plus a grasps/qualities/mujoco group (resumable; see "
                       "docs/comparing-and-relabeling.md); without --config, with the ACRONYM "
                       "preset (configs/label-acronym.yaml, `graspflow config label-acronym`)")
-          ->check(CLI::ExistingDirectory);
+          ->check(ExistingDirectory);
   CLI::Option* meshes =
       cmd->add_option("--meshes", options->meshes_dir,
                       "With --acronym: the folder the files' /object/file paths are relative to")
-          ->check(CLI::ExistingDirectory);
+          ->check(ExistingDirectory);
   CLI::Option* task_index =
       cmd->add_option("--task-index", options->task_index,
                       "With --acronym: relabel only files k (sorted by name) with k % task-count "
                       "== task-index (cluster tasks)")
-          ->check(CLI::NonNegativeNumber);
+          ->check(NonNegativeInteger);
   CLI::Option* task_count = cmd->add_option("--task-count", options->task_count,
                                             "With --acronym: number of tasks sharing the files")
-                                ->check(CLI::PositiveNumber);
+                                ->check(PositiveInteger);
   CLI::Option* replace =
       cmd->add_flag("--replace-quality", options->replace_quality,
                     "With --acronym: relabel files that already have a mujoco quality group, "

@@ -11,6 +11,7 @@
 #include <optional>
 #include <thread>
 
+#include "command_config.h"
 #include "commands.h"
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
@@ -31,10 +32,11 @@ struct ObjectsOptions {
   std::optional<double> density_kg_m3, friction;
   bool force = false;
   // Import settings given on the command line; each overrides the config's `import` field
-  // (`overrides` copies those that were given).
+  // (`overrides` copies those that were given, `override_flags` names their flags by field).
   objects::MeshImportOptions import;
   bool no_repair = false;
   std::vector<std::function<void(objects::MeshImportOptions&)>> overrides;
+  FlagNames override_flags;
   // --meshes: a folder of meshes
   std::string meshes, table;
   int threads = 0;
@@ -48,7 +50,8 @@ objects::MeshImportOptions import_options(const ObjectsOptions& opt,
   import.scale = opt.scale;
   import.density_kg_m3 = opt.density_kg_m3.value_or(config.density_kg_m3);
   import.friction = opt.friction.value_or(config.friction);
-  validate_config(import);
+  // The config's values were checked as it loaded: a bad value here is a flag's.
+  with_flag_names(opt.override_flags, [&] { validate_config(import); });
   return import;
 }
 
@@ -109,10 +112,12 @@ void print_set_summary(const std::vector<objects::ObjectModel>& objects, double 
 
 void run_objects(const ObjectsOptions& opt, bool seed_given) {
   const auto start = std::chrono::steady_clock::now();
-  objects::ObjectSetConfig config;
-  if (!opt.config.empty()) config = load_config<objects::ObjectSetConfig>(opt.config);
-  if (seed_given) config.seed = opt.seed;
-  objects::check_object_set_config(config);
+  CommandConfig<objects::ObjectSetConfig> given(opt.config);
+  if (seed_given) {
+    given->seed = opt.seed;
+    given.set_by("seed", "--seed");
+  }
+  const objects::ObjectSetConfig& config = given.check(objects::check_object_set_config);
   const std::filesystem::path dir(opt.out);
   if (opt.meshes.empty())  // before the work; checked again at the end
     objects::check_object_set_destination(dir, opt.force);
@@ -187,19 +192,19 @@ void add_objects_command(CLI::App& app) {
   CLI::Option* density =
       cmd->add_option("--density", opt->density_kg_m3,
                       "Density, kg/m^3 (default: the config's density_kg_m3, 150)")
-          ->check(CLI::PositiveNumber);
+          ->check(PositiveNumber);
   CLI::Option* friction =
       cmd->add_option("--friction", opt->friction, "Friction coefficient (default: the config's)")
-          ->check(CLI::PositiveNumber);
+          ->check(PositiveNumber);
   CLI::Option* table = cmd->add_option(
       "--table", opt->table,
       "With --meshes: per-mesh settings, CSV with a header or JSON array; columns mesh (path under "
       "--meshes, extension optional), scale, density_kg_m3, friction, category, split "
       "(train|unseen); empty cells take the defaults");
-  table->check(CLI::ExistingFile)->needs(meshes);
+  table->check(ExistingFile)->needs(meshes);
   cmd->add_option("--threads,-j", opt->threads,
                   "With --meshes: meshes imported at once (default: all cores)")
-      ->check(CLI::PositiveNumber)
+      ->check(PositiveInteger)
       ->needs(meshes);
   cmd->add_flag("--retry-failed", opt->retry_failed,
                 "With --meshes: import again the unchanged meshes that failed in an earlier run")
@@ -207,60 +212,70 @@ void add_objects_command(CLI::App& app) {
   cmd->add_flag("--quiet,-q", opt->quiet, "No progress display");
   // Import settings: defaults from the config's `import` section (configs/objects.yaml).
   std::vector<CLI::Option*> import_only{scale, density, friction};
-  std::vector<std::pair<CLI::Option*, std::function<void(objects::MeshImportOptions&)>>> settings;
-  auto setting = [&](CLI::Option* option, auto field) {
+  // Each setting's option, its field (as validate_config names it) and how it is copied.
+  struct Setting {
+    CLI::Option* option;
+    std::string field;
+    std::function<void(objects::MeshImportOptions&)> apply;
+  };
+  std::vector<Setting> settings;
+  auto setting = [&](CLI::Option* option, auto field, const char* field_name) {
     option->capture_default_str();
     import_only.push_back(option);
-    settings.emplace_back(
-        option, [opt, field](objects::MeshImportOptions& to) { to.*field = opt->import.*field; });
+    settings.push_back({option, field_name, [opt, field](objects::MeshImportOptions& to) {
+                          to.*field = opt->import.*field;
+                        }});
     return option;
   };
   setting(cmd->add_option("--timeout", opt->import.timeout_s,
                           "With --meshes: seconds one mesh may take before its import is killed"),
-          &objects::MeshImportOptions::timeout_s)
+          &objects::MeshImportOptions::timeout_s, "timeout_s")
       ->needs(meshes);
   setting(cmd->add_option("--max-memory-mb", opt->import.max_memory_mb,
                           "With --meshes: memory one mesh's import may allocate, MiB"),
-          &objects::MeshImportOptions::max_memory_mb)
+          &objects::MeshImportOptions::max_memory_mb, "max_memory_mb")
       ->needs(meshes);
   setting(cmd->add_option("--unseen-fraction", opt->import.unseen_fraction,
                           "With --meshes: share of each category held out as unseen where the "
                           "table gives no split (seeded by the config's seed; at least one of two "
                           "or more)"),
-          &objects::MeshImportOptions::unseen_fraction)
+          &objects::MeshImportOptions::unseen_fraction, "unseen_fraction")
       ->needs(meshes);
   setting(cmd->add_option("--max-triangles", opt->import.max_triangles,
                           "Refuse a mesh with more triangles than this"),
-          &objects::MeshImportOptions::max_triangles);
+          &objects::MeshImportOptions::max_triangles, "max_triangles");
   setting(
       cmd->add_option("--max-hull-vertices", opt->import.max_hull_vertices,
                       "Vertices of each convex part at most (a larger hull is replaced by an "
                       "inscribed one of its farthest vertices; collision time grows with them)"),
-      &objects::MeshImportOptions::max_hull_vertices);
+      &objects::MeshImportOptions::max_hull_vertices, "max_hull_vertices");
   setting(cmd->add_option("--max-file-mb", opt->import.max_file_mb,
                           "Refuse a mesh file larger than this, MiB"),
-          &objects::MeshImportOptions::max_file_mb);
+          &objects::MeshImportOptions::max_file_mb, "max_file_mb");
   CLI::Option* no_repair = cmd->add_flag(
       "--no-repair", opt->no_repair,
       "Refuse a mesh that is not closed instead of repairing it (dropping degenerate and "
       "duplicate faces, sewing borders, filling holes up to 20 % of its area)");
   import_only.push_back(no_repair);
-  auto decomposition = [&](const char* name, auto field, const char* help) {
+  auto decomposition = [&](const char* name, auto field, const char* field_name, const char* help) {
     CLI::Option* option = cmd->add_option(name, opt->import.decomposition.*field, help);
     option->capture_default_str();
     import_only.push_back(option);
-    settings.emplace_back(option, [opt, field](objects::MeshImportOptions& to) {
-      to.decomposition.*field = opt->import.decomposition.*field;
-    });
+    settings.push_back({option, std::string("decomposition.") + field_name,
+                        [opt, field](objects::MeshImportOptions& to) {
+                          to.decomposition.*field = opt->import.decomposition.*field;
+                        }});
   };
-  decomposition("--resolution", &objects::DecompositionOptions::resolution,
+  decomposition("--resolution", &objects::DecompositionOptions::resolution, "resolution",
                 "Decomposition: scanlines across the largest extent");
-  decomposition("--max-parts", &objects::DecompositionOptions::max_parts,
+  decomposition("--max-parts", &objects::DecompositionOptions::max_parts, "max_parts",
                 "Decomposition: maximum number of convex parts (a file of more meshes, each a "
                 "closed convex part, is refused)");
   decomposition("--target-error", &objects::DecompositionOptions::target_volume_error,
+                "target_volume_error",
                 "Decomposition: stop once the parts exceed the mesh volume by this fraction");
   decomposition("--target-deviation", &objects::DecompositionOptions::target_surface_deviation_m,
+                "target_surface_deviation_m",
                 "Decomposition: and once no part's surface is farther than this from the mesh's, "
                 "m");
   cmd->footer(
@@ -273,8 +288,12 @@ void add_objects_command(CLI::App& app) {
         for (CLI::Option* option : import_only)
           if (option->count() > 0) fail(option->get_name(), "applies to --mesh or --meshes only");
       opt->overrides.clear();
-      for (const auto& [option, apply] : settings)
-        if (option->count() > 0) opt->overrides.push_back(apply);
+      opt->override_flags.clear();
+      for (const Setting& s : settings)
+        if (s.option->count() > 0) {
+          opt->overrides.push_back(s.apply);
+          opt->override_flags[s.field] = s.option->get_name();
+        }
       if (no_repair->count() > 0)
         opt->overrides.push_back([](objects::MeshImportOptions& to) { to.repair = false; });
       run_objects(*opt, seed->count() > 0);

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "command_config.h"
 #include "commands.h"
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/config.h"
@@ -25,19 +26,23 @@ struct ObserveOptions {
 void run_observe(const ObserveOptions& o) {
   if (o.out_file.empty() && o.ply_file.empty())
     fail("observe", "give --out FILE.h5 and/or --ply FILE.ply");
-  render::ObservationConfig config;
-  if (!o.config_file.empty()) config = load_config<render::ObservationConfig>(o.config_file);
-  const render::ObservationConfig& v = o.overrides;
-  if (o.views) config.views = v.views;
-  if (o.distance) config.distance_m = v.distance_m;
-  if (o.elevation) config.elevation_deg = v.elevation_deg;
-  if (o.width) config.width = v.width;
-  if (o.height) config.height = v.height;
-  if (o.fovy) config.fovy_deg = v.fovy_deg;
-  if (o.noise) config.depth_noise_m = v.depth_noise_m;
-  if (o.points) config.points = v.points;
-  if (o.seed) config.seed = v.seed;
-  validate_config(config);
+  CommandConfig<render::ObservationConfig> given(o.config_file);
+  const auto set = [&](bool flag_given, auto member, const char* field, const char* flag) {
+    if (!flag_given) return;
+    (*given).*member = o.overrides.*member;
+    given.set_by(field, flag);
+  };
+  using Config = render::ObservationConfig;
+  set(o.views, &Config::views, "views", "--views");
+  set(o.distance, &Config::distance_m, "distance_m", "--distance");
+  set(o.elevation, &Config::elevation_deg, "elevation_deg", "--elevation");
+  set(o.width, &Config::width, "width", "--width");
+  set(o.height, &Config::height, "height", "--height");
+  set(o.fovy, &Config::fovy_deg, "fovy_deg", "--fovy");
+  set(o.noise, &Config::depth_noise_m, "depth_noise_m", "--noise");
+  set(o.points, &Config::points, "points", "--points");
+  set(o.seed, &Config::seed, "seed", "--seed");
+  const render::ObservationConfig& config = given.check();
   if (!o.out_file.empty()) {
     AtomicOutput check(o.out_file);
   }
@@ -67,7 +72,7 @@ void add_observe_command(CLI::App& app) {
   add_object_source_options(*cmd, o->objects);
   cmd->add_option("--object", o->object_name, "Object name in the --objects set");
   cmd->add_option("--config", o->config_file, "Observation config YAML (configs/observation.yaml)")
-      ->check(CLI::ExistingFile);
+      ->check(ExistingFile);
   auto flag = [&](CLI::Option* opt, bool& given) {
     opt->each([&given](const std::string&) { given = true; });
   };

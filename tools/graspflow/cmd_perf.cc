@@ -160,9 +160,9 @@ void add_perf_command(CLI::App& app) {
       "label", "Labeler vs a bare mj_step loop on the same model, per category; thread scaling");
   add_object_source_options(*label, options->objects);
   label->add_option("--grasps-per-object,-n", options->per_object, "Candidates per object")
-      ->check(CLI::PositiveNumber);
+      ->check(PositiveInteger);
   label->add_option("--threads-max", options->threads_max, "Measure 1..N threads")
-      ->check(CLI::PositiveNumber);
+      ->check(PositiveInteger);
   label->callback([options] {
     run_guarded("perf label", [&] {
       run_label_perf(options->objects, options->per_object, options->threads_max);

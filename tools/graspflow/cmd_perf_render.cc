@@ -110,14 +110,14 @@ void add_render_perf_commands(CLI::App& perf) {
     CLI::App* cmd = perf.add_subcommand(name, help);
     add_object_source_options(*cmd, o->objects);
     cmd->add_option("--object", o->object_name, "Object name (default: a generated mug)");
-    cmd->add_option("--threads,-j", o->threads, "Threads (default 1)")->check(CLI::PositiveNumber);
+    cmd->add_option("--threads,-j", o->threads, "Threads (default 1)")->check(PositiveInteger);
     if (o->what == "render") {
       cmd->add_option("--repeats", o->repeats, "Observation repeats (median reported)");
       cmd->add_option("--views", o->observation.views, "Cameras");
       cmd->add_option("--width", o->observation.width, "Image width");
       cmd->add_option("--height", o->observation.height, "Image height");
     } else {
-      cmd->add_option("--grasps", o->grasps, "Grasps to sample")->check(CLI::PositiveNumber);
+      cmd->add_option("--grasps", o->grasps, "Grasps to sample")->check(PositiveInteger);
     }
     cmd->callback([o] { run_guarded("perf " + o->what, [&] { run_render_perf(*o); }); });
   }

@@ -5,6 +5,7 @@
 #include <optional>
 #include <thread>
 
+#include "command_config.h"
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
@@ -46,21 +47,28 @@ std::vector<std::string> split_list(const std::string& s) {
 }
 
 void run_refine(const RefineArgs& a) {
-  refine::RefineConfig cfg;
-  if (!a.config.empty()) cfg = load_config<refine::RefineConfig>(a.config);
+  CommandConfig<refine::RefineConfig> given(a.config);
   if (!a.method.empty()) {
-    refine::parse_method(a.method);  // a clear error for an unknown name
-    cfg.method = a.method;
+    given->method = a.method;  // the check refuses an unknown name
+    given.set_by("method", "--method");
   }
   if (a.iterations) {
-    if (*a.iterations < 1) fail("--iterations", "must be >= 1, got {}", *a.iterations);
-    cfg.iterations = *a.iterations;
+    given->iterations = *a.iterations;
+    given.set_by("iterations", "--iterations");
   }
-  if (!a.classifiers.empty()) cfg.classifiers = split_list(a.classifiers);
-  if (a.max_evaluations) cfg.budget.max_evaluations = *a.max_evaluations;
-  if (a.max_wall_s) cfg.budget.max_wall_s = *a.max_wall_s;
-  if (a.threads < 1) fail("--threads", "must be >= 1, got {}", a.threads);
-  validate_config(cfg);
+  if (!a.classifiers.empty()) {
+    given->classifiers = split_list(a.classifiers);
+    given.set_by("classifiers", "--classifiers");
+  }
+  if (a.max_evaluations) {
+    given->budget.max_evaluations = *a.max_evaluations;
+    given.set_by("budget.max_evaluations", "--max-evaluations");
+  }
+  if (a.max_wall_s) {
+    given->budget.max_wall_s = *a.max_wall_s;
+    given.set_by("budget.max_wall_s", "--max-wall-s");
+  }
+  const refine::RefineConfig& cfg = given.check();
   // The learned classifier runs in graspflow-learn: hand over before any output or work.
   const bool stability = std::find(cfg.classifiers.begin(), cfg.classifiers.end(), "stability") !=
                          cfg.classifiers.end();
@@ -82,10 +90,12 @@ void run_refine(const RefineArgs& a) {
   // The learned stability classifier lives above refine: built here, the others by refine.
   std::vector<std::string> analytic = cfg.classifiers;
   std::erase(analytic, "stability");
-  std::vector<refine::ClassifierPtr> classifiers =
-      analytic.empty()
-          ? std::vector<refine::ClassifierPtr>{}
-          : refine::make_classifiers(analytic, cfg, object ? &*object : nullptr, handover_point);
+  std::vector<refine::ClassifierPtr> classifiers;
+  if (!analytic.empty())  // refused by their field, classifiers
+    given.naming_fields([&] {
+      classifiers =
+          refine::make_classifiers(analytic, cfg, object ? &*object : nullptr, handover_point);
+    });
   std::vector<Vec3> cloud;
   if (stability) {
     if (a.stability_model.empty())
@@ -141,7 +151,7 @@ void add_refine_command(CLI::App& app) {
                   "Input grasps: HDF5 with /transforms or ACRONYM's "
                   "/grasps/transforms (N,4,4), object frame, m")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(ExistingFile);
   add_object_source_options(*cmd, args->objects);
   cmd->add_option("--object", args->object,
                   "Object name in the --objects set (the handover classifier takes the centroid "
@@ -157,21 +167,23 @@ void add_refine_command(CLI::App& app) {
                   "the config, execution,handover)");
   cmd->add_option("--stability-model", args->stability_model,
                   "The stability classifier (TorchScript, graspflow train stability)")
-      ->check(CLI::ExistingFile);
+      ->check(ExistingFile);
   cmd->add_option("--cloud", args->cloud,
                   "The observed cloud for 'stability' (graspflow observe); default: rendered "
                   "from the object as in training")
-      ->check(CLI::ExistingFile);
+      ->check(ExistingFile);
   cmd->add_option("--method", args->method,
                   "kl | logd | js (GraspFlow flows), mh (Metropolis-Hastings), gradient "
                   "(GraspNet gradient ascent); default: from the config (kl)");
   cmd->add_option("--iterations", args->iterations,
-                  "Iterations T (maximum if a budget is set); default: from the config (50)");
+                  "Iterations T (maximum if a budget is set); default: from the config (50)")
+      ->check(PositiveInteger);
   cmd->add_option("--config", args->config, "YAML config (defaults: configs/refine.yaml)")
-      ->check(CLI::ExistingFile);
+      ->check(ExistingFile);
   cmd->add_option("--seed", args->seed, "Random seed (per-grasp streams)")->capture_default_str();
   cmd->add_option("--threads", args->threads, "Worker threads (results do not depend on it)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(PositiveInteger);
   cmd->add_option("--max-evaluations", args->max_evaluations,
                   "Budget: total grasp evaluations (overrides budget.max_evaluations)");
   cmd->add_option("--max-wall-s", args->max_wall_s,
@@ -179,10 +191,10 @@ void add_refine_command(CLI::App& app) {
   cmd->add_option("--budget-from", args->budget_from,
                   "Matched compute: take the budget from the compute used by this refine output "
                   "(e.g. give MH a KL flow's budget)")
-      ->check(CLI::ExistingFile);
+      ->check(ExistingFile);
   cmd->add_option("--budget-by", args->budget_by,
                   "With --budget-from: match 'time' (wall seconds) or 'evaluations'")
-      ->check(CLI::IsMember({"time", "evaluations"}))
+      ->check(OneOf({"time", "evaluations"}))
       ->capture_default_str();
   cmd->add_option("--out", args->out, "Output HDF5 file (written atomically)")->required();
   cmd->callback([args] { run_guarded("refine", [&] { run_refine(*args); }); });

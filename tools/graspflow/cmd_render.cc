@@ -145,14 +145,14 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--object", o->object_name, "Object name in the --objects set");
   cmd->add_option("--grasps", o->grasps_file,
                   "Grasp file, shard or labeled file whose grasps to draw")
-      ->check(CLI::ExistingFile);
+      ->check(ExistingFile);
   cmd->add_option("--top", o->top, "Draw the best K grasps (by score, else held first)");
   cmd->add_option("--order", o->order, "Which grasps --top takes: best (score, else held) or file")
-      ->check(CLI::IsMember({"best", "file"}));
+      ->check(OneOf({"best", "file"}));
   cmd->add_option("--color-by", o->color_by, "Hand colours: label (green held, red not), score")
-      ->check(CLI::IsMember({"auto", "label", "score", "none"}));
+      ->check(OneOf({"auto", "label", "score", "none"}));
   cmd->add_option("--cloud", o->cloud_file, "Observation file whose points to draw")
-      ->check(CLI::ExistingFile);
+      ->check(ExistingFile);
   cmd->add_flag("--hide-object", o->hide_object, "Draw only the overlays");
   cmd->add_option("--distance", o->distance, "Camera distance, m (default: fit the object)");
   cmd->add_option("--azimuth", o->azimuth, "Camera azimuth, deg");

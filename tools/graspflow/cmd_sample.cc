@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "command_config.h"
 #include "graspflow/bench/antipodal_sampler.h"
 #include "graspflow/bench/grasp_file.h"
 #include "graspflow/core/atomic_file.h"
@@ -21,13 +22,10 @@ namespace {
 
 void run_sample(const SampleOptions& options) {
   if (options.out_file.empty()) fail("sample", "give --out FILE.h5");
-  if (options.count <= 0)
-    fail("-n", "the number of grasps must be positive (got {})", options.count);
   if (options.sampler == "vae") return run_vae_sample(options);
-  bench::AntipodalConfig config;
-  if (!options.config_file.empty())
-    config = load_config<bench::AntipodalConfig>(options.config_file);
-  bench::check_antipodal_config(config);
+  const bench::AntipodalConfig config =
+      CommandConfig<bench::AntipodalConfig>(options.config_file)
+          .check([](const bench::AntipodalConfig& c) { bench::check_antipodal_config(c); });
   { AtomicOutput check(options.out_file); }  // an unwritable destination fails before the work
   const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
@@ -92,20 +90,22 @@ void add_sample_command(CLI::App& app) {
   add_object_source_options(*cmd, options->objects);
   cmd->add_option("--object", options->object_name, "Object name in the --objects set");
   cmd->add_option("--sampler", options->sampler, "Sampler: antipodal (heuristic) or vae (learned)")
-      ->check(CLI::IsMember({"antipodal", "vae"}));
+      ->check(OneOf({"antipodal", "vae"}));
   cmd->add_option("--model", options->model, "The VAE (TorchScript) for --sampler vae")
-      ->check(CLI::ExistingFile);
+      ->check(ExistingFile);
   cmd->add_option("--config", options->config_file,
                   "Sampler config YAML (default: built-in, as configs/sampler.yaml)")
-      ->check(CLI::ExistingFile);
+      ->check(ExistingFile);
   cmd->add_option("--cloud-from", options->cloud_from,
                   "Points to sample from: the mesh surface or the 4-view observation (fused)")
-      ->check(CLI::IsMember({"mesh", "observation"}));
-  cmd->add_option("-n,--count", options->count, "Number of grasps")->required();
-  cmd->add_option("--seed", options->seed, "Random seed")->check(CLI::NonNegativeNumber);
+      ->check(OneOf({"mesh", "observation"}));
+  cmd->add_option("-n,--count", options->count, "Number of grasps")
+      ->required()
+      ->check(PositiveInteger);
+  cmd->add_option("--seed", options->seed, "Random seed")->check(NonNegativeInteger);
   cmd->add_option("--out", options->out_file, "Output grasp file (.h5)")->required();
   cmd->add_option("--threads,-j", options->threads, "Worker threads (default: all cores)")
-      ->check(CLI::PositiveNumber);
+      ->check(PositiveInteger);
   cmd->add_flag("--quiet,-q", options->quiet, "No progress display");
   cmd->callback([options] { run_guarded("sample", [&] { run_sample(*options); }); });
 }

@@ -27,11 +27,11 @@ void add_schema_command(CLI::App& app) {
       "schema", "Print a file format's per-grasp columns (the shard's: 'graspflow schema shard')");
   cmd->add_option("format_name", *name, "The format: shard")->required();
   cmd->add_option("--format", *format, "markdown (the table in docs/output-formats.md) or json")
-      ->check(CLI::IsMember({"markdown", "json"}))
+      ->check(OneOf({"markdown", "json"}))
       ->capture_default_str();
   cmd->callback([name, format] {
     run_guarded("schema", [&] {
-      if (*name != "shard") fail("schema", "unknown format '{}' (known: shard)", *name);
+      if (*name != "shard") throw Error(not_one_of(*name, "format", {"shard"}));
       std::fputs((*format == "json" ? sim::shard_columns_json() : columns_markdown()).c_str(),
                  stdout);
     });

@@ -19,6 +19,7 @@
 #include <memory>
 #include <sstream>
 
+#include "command_config.h"
 #include "commands.h"
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/config.h"
@@ -147,14 +148,21 @@ void submit(const SlurmLabelOptions& o, const std::string& sbatch, const std::ve
 
 sim::LabelConfig slurm_config(const SlurmLabelOptions& o) {
   // As `label --acronym`: the ACRONYM preset (FleX's robust labels) unless --config says.
-  sim::LabelConfig config =
-      o.acronym_dir.empty() ? sim::LabelConfig{} : sim::acronym_label_config();
-  if (!o.config_file.empty()) config = load_config<sim::LabelConfig>(o.config_file);
-  if (o.grasps_per_object > 0) config.grasps_per_object = o.grasps_per_object;
-  if (o.seed >= 0) config.seed = static_cast<std::uint64_t>(o.seed);
-  if (o.shard_size > 0) config.shards.shard_size = o.shard_size;
-  validate_config(config);
-  return config;
+  CommandConfig<sim::LabelConfig> given(
+      o.config_file, o.acronym_dir.empty() ? sim::LabelConfig{} : sim::acronym_label_config());
+  if (o.grasps_per_object > 0) {
+    given->grasps_per_object = o.grasps_per_object;
+    given.set_by("grasps_per_object", "--grasps-per-object");
+  }
+  if (o.seed >= 0) {
+    given->seed = static_cast<std::uint64_t>(o.seed);
+    given.set_by("seed", "--seed");
+  }
+  if (o.shard_size > 0) {
+    given->shards.shard_size = o.shard_size;
+    given.set_by("shards.shard_size", "--shard-size");
+  }
+  return given.check();
 }
 
 // slurm label --acronym: a job array over the files and a report job after it.
@@ -324,21 +332,21 @@ void add_slurm_command(CLI::App& app) {
   cmd->add_option("--config", o->config_file,
                   "Label config YAML (default: configs/label.yaml's values; with --acronym the "
                   "ACRONYM preset, configs/label-acronym.yaml)")
-      ->check(CLI::ExistingFile);
+      ->check(ExistingFile);
   cmd->add_option("--grasps-per-object,-n", o->grasps_per_object, "Candidates per object")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--seed", o->seed, "Random seed")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--shard-size", o->shard_size, "Grasps per shard")->check(CLI::PositiveNumber);
+      ->check(PositiveInteger);
+  cmd->add_option("--seed", o->seed, "Random seed")->check(NonNegativeInteger);
+  cmd->add_option("--shard-size", o->shard_size, "Grasps per shard")->check(PositiveInteger);
   cmd->add_option("--shards", o->shards_dir, "Output folder of shards (shared filesystem)");
   cmd->add_option(
          "--acronym", o->acronym_dir,
          "Instead of a dataset: relabel the ACRONYM files (*.h5) of this folder, as "
          "'graspflow label --acronym' does, each array task a share of the files (--task-index), "
          "then a report job")
-      ->check(CLI::ExistingDirectory);
+      ->check(ExistingDirectory);
   cmd->add_option("--meshes", o->meshes_dir,
                   "With --acronym: the folder the files' /object/file paths are relative to")
-      ->check(CLI::ExistingDirectory);
+      ->check(ExistingDirectory);
   cmd->add_option("--out", o->out_dir,
                   "With --acronym: the relabeled files' folder (shared filesystem)");
   cmd->add_flag("--replace-quality", o->replace_quality,
@@ -346,10 +354,10 @@ void add_slurm_command(CLI::App& app) {
   cmd->add_option("--tasks", o->tasks,
                   "Array tasks (at most the number of shards, or of ACRONYM files)")
       ->required()
-      ->check(CLI::PositiveNumber);
+      ->check(PositiveInteger);
   cmd->add_option("--cpus-per-task,-c", o->cpus_per_task,
                   "CPUs per task; the labeler's threads follow SLURM_CPUS_PER_TASK")
-      ->check(CLI::PositiveNumber);
+      ->check(PositiveInteger);
   cmd->add_option("--partition,-p", o->partition, "sbatch --partition");
   cmd->add_option("--time,-t", o->time, "sbatch --time (per task)");
   cmd->add_option("--mem", o->mem, "sbatch --mem (per task)");

@@ -14,12 +14,11 @@ void add_model_perf_commands(CLI::App& perf) {
   add_object_source_options(*cmd, a->objects);
   cmd->add_option("--object", a->object, "Object name in the --objects set");
   cmd->add_option("--model", a->model, "Stability model (TorchScript)")->required();
-  cmd->add_option("-n,--grasps", a->grasps, "Grasps")->check(CLI::PositiveNumber);
-  cmd->add_option("--repeats", a->repeats, "Timed repeats")->check(CLI::PositiveNumber);
-  cmd->add_option("--threads-max", a->threads_max, "Measure 1..N threads")
-      ->check(CLI::PositiveNumber);
+  cmd->add_option("-n,--grasps", a->grasps, "Grasps")->check(PositiveInteger);
+  cmd->add_option("--repeats", a->repeats, "Timed repeats")->check(PositiveInteger);
+  cmd->add_option("--threads-max", a->threads_max, "Measure 1..N threads")->check(PositiveInteger);
   cmd->add_option("--chunks", a->chunks, "Grasps per model call to measure (default: the default)")
-      ->check(CLI::PositiveNumber);
+      ->check(PositiveInteger);
   cmd->callback([a] { run_guarded("perf stability", [&] { run_model_perf(*a); }); });
 }
 
@@ -36,15 +35,15 @@ void add_train_command(CLI::App& app) {
     add_object_source_options(*sub, a->objects);
     sub->add_option("--shards", a->shards, "Labeled dataset folder (graspflow label)")
         ->required()
-        ->check(CLI::ExistingDirectory);
+        ->check(ExistingDirectory);
     sub->add_option("--out", a->out, "Output model (TorchScript .pt)")->required();
     sub->add_option("--config", a->config, "Training config YAML (default: configs/train.yaml)")
-        ->check(CLI::ExistingFile);
+        ->check(ExistingFile);
     sub->add_option("--seed", a->seed, "Random seed (overrides the config's)");
     sub->add_option("--epochs", a->epochs, "Epochs (overrides the config's)")
-        ->check(CLI::PositiveNumber);
+        ->check(PositiveInteger);
     sub->add_option("--log", a->log, "Training log CSV (default: OUT.log.csv)");
-    sub->add_option("--threads,-j", a->threads, "Threads")->check(CLI::PositiveNumber);
+    sub->add_option("--threads,-j", a->threads, "Threads")->check(PositiveInteger);
     sub->add_flag("--quiet,-q", a->quiet, "No progress display");
     sub->callback([model, a] { run_guarded("train " + model, [&] { run_train(model, *a); }); });
   }
@@ -62,22 +61,21 @@ void add_train_command(CLI::App& app) {
     add_object_source_options(*sub, a->objects);
     sub->add_option("--shards", a->shards, "Labeled dataset folder")
         ->required()
-        ->check(CLI::ExistingDirectory);
+        ->check(ExistingDirectory);
     sub->add_option("--model", a->model, "Model (TorchScript .pt)")->required();
     sub->add_option("--config", a->config, "Training config YAML (its cloud settings)")
-        ->check(CLI::ExistingFile);
-    sub->add_option("--threads,-j", a->threads, "Threads")->check(CLI::PositiveNumber);
+        ->check(ExistingFile);
+    sub->add_option("--threads,-j", a->threads, "Threads")->check(PositiveInteger);
     sub->add_flag("--quiet,-q", a->quiet, "No progress display");
     if (model == "stability") {
       sub->add_option("--out", a->out,
                       "Folder for stability_calibration.json and stability_reliability.png");
-      sub->add_option("--bins", a->bins, "Calibration bins")->check(CLI::Range(1, 1000));
+      sub->add_option("--bins", a->bins, "Calibration bins")->check(IntegerRange(1, 1000));
     }
     if (model == "vae") {
-      sub->add_option("-n,--samples", a->samples, "Samples per object")->check(CLI::PositiveNumber);
+      sub->add_option("-n,--samples", a->samples, "Samples per object")->check(PositiveInteger);
       sub->add_option("--seed", a->seed, "Random seed of the latents");
-      sub->add_option("--coverage-m", a->coverage_m, "Coverage radius (m)")
-          ->check(CLI::PositiveNumber);
+      sub->add_option("--coverage-m", a->coverage_m, "Coverage radius (m)")->check(PositiveNumber);
     }
     sub->callback(
         [model, a] { run_guarded("evaluate " + model, [&] { run_evaluate(model, *a); }); });

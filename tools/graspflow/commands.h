@@ -13,6 +13,7 @@
 
 #include "graspflow/core/error.h"
 #include "graspflow/objects/object.h"
+#include "option_checks.h"  // the checks of every command's options
 
 namespace graspflow::cli {
 

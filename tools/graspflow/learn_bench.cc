@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "command_config.h"
 #include "graspflow/bench/benchmark.h"
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
@@ -11,14 +12,25 @@
 namespace graspflow::cli {
 
 void run_bench(const BenchArgs& a) {
-  bench::BenchConfig config;
-  if (!a.config.empty()) config = load_config<bench::BenchConfig>(a.config);
-  if (a.seed) config.seed = *a.seed;
-  if (a.grasps) config.grasps_per_object = *a.grasps;
-  if (!a.stability_model.empty()) config.models.stability = a.stability_model;
-  if (!a.vae_model.empty()) config.models.vae = a.vae_model;
-  if (!a.objects.mesh.empty()) config.objects.split = "all";  // a given mesh is the object set
-  bench::check_bench_config(config);
+  CommandConfig<bench::BenchConfig> given(a.config);
+  if (a.seed) {
+    given->seed = *a.seed;
+    given.set_by("seed", "--seed");
+  }
+  if (a.grasps) {
+    given->grasps_per_object = *a.grasps;
+    given.set_by("grasps_per_object", "--grasps-per-object");
+  }
+  if (!a.stability_model.empty()) {
+    given->models.stability = a.stability_model;
+    given.set_by("models.stability", "--stability-model");
+  }
+  if (!a.vae_model.empty()) {
+    given->models.vae = a.vae_model;
+    given.set_by("models.vae", "--vae-model");
+  }
+  if (!a.objects.mesh.empty()) given->objects.split = "all";  // a given mesh is the object set
+  const bench::BenchConfig& config = given.check(bench::check_bench_config);
   ObjectSource source = a.objects;
   if (source.dir.empty() && source.mesh.empty()) source.dir = "out/objects";
   bench::BenchOptions options;

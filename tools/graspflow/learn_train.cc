@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "command_config.h"
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/child_process.h"
 #include "graspflow/core/config.h"
@@ -30,13 +31,19 @@
 namespace graspflow::cli {
 namespace {
 
-learn::TrainConfig train_config(const TrainArgs& a) {
-  learn::TrainConfig config;
-  if (!a.config.empty()) config = load_config<learn::TrainConfig>(a.config);
-  if (a.seed) config.seed = *a.seed;
-  if (a.epochs) config.stability.epochs = config.vae.epochs = *a.epochs;
-  validate_config(config);
-  return config;
+CommandConfig<learn::TrainConfig> train_config(const TrainArgs& a) {
+  CommandConfig<learn::TrainConfig> given(a.config);
+  if (a.seed) {
+    given->seed = *a.seed;
+    given.set_by("seed", "--seed");
+  }
+  if (a.epochs) {
+    given->stability.epochs = given->vae.epochs = *a.epochs;
+    given.set_by("stability.epochs", "--epochs");
+    given.set_by("vae.epochs", "--epochs");
+  }
+  given.check();
+  return given;
 }
 
 std::string provenance(const char* model, const learn::TrainConfig& config,
@@ -86,7 +93,10 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 }  // namespace
 
 void run_train(const std::string& model, const TrainArgs& a) {
-  const learn::TrainConfig config = train_config(a);
+  // The data and the model check the config against what they find (stability.neighbours
+  // against the cloud's points): naming_fields names the file or flag of such a field.
+  const CommandConfig<learn::TrainConfig> given = train_config(a);
+  const learn::TrainConfig& config = given.value();
   if (a.out.empty()) fail("train", "give --out MODEL.pt");
   learn::TrainOptions options;
   options.out = a.out;
@@ -103,22 +113,26 @@ void run_train(const std::string& model, const TrainArgs& a) {
       vae ? config.vae.validation_per_category : config.stability.validation_per_category;
   load.positives_only = vae;
   load.progress = !a.quiet;
-  learn::TrainingData data =
-      learn::load_training_data(a.shards, load_objects(a.objects), config, load);
+  learn::TrainingData data;
+  given.naming_fields(
+      [&] { data = learn::load_training_data(a.shards, load_objects(a.objects), config, load); });
   const double load_s = seconds_since(t0);
   t0 = std::chrono::steady_clock::now();
   std::size_t mined = 0;
   if (!vae) {
     sim::Labeler labeler(data.objects, shards_label_config(a.shards));
-    mined = learn::mine_samples(data, labeler, config, !a.quiet);
+    given.naming_fields([&] { mined = learn::mine_samples(data, labeler, config, !a.quiet); });
   }
   const double mine_s = seconds_since(t0);
   std::printf("data: %zu objects, %zu training grasps (%zu mined), %zu validation grasps\n",
               data.objects.size(), data.train.size(), mined, data.validation.size());
   t0 = std::chrono::steady_clock::now();
   const std::string prov = provenance(model.c_str(), config, data, a, mined);
-  const auto log = vae ? learn::train_vae(data, config, prov, options)
-                       : learn::train_stability(data, config, prov, options);
+  std::vector<learn::EpochLog> log;
+  given.naming_fields([&] {
+    log = vae ? learn::train_vae(data, config, prov, options)
+              : learn::train_stability(data, config, prov, options);
+  });
   print_summary(model.c_str(), log, a.out, load_s, mine_s, seconds_since(t0));
 }
 
@@ -270,8 +284,8 @@ void evaluate_stability(const learn::TrainingData& data, const learn::TrainConfi
 }  // namespace
 
 void run_evaluate(const std::string& model, const EvaluateArgs& a) {
-  learn::TrainConfig config;
-  if (!a.config.empty()) config = load_config<learn::TrainConfig>(a.config);
+  const CommandConfig<learn::TrainConfig> given(a.config);  // its clouds settings
+  const learn::TrainConfig& config = given.check();
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                             static_cast<std::size_t>(a.threads));
   learn::set_torch_threads(a.threads);
@@ -279,8 +293,9 @@ void run_evaluate(const std::string& model, const EvaluateArgs& a) {
   load.unseen_only = true;
   load.positives_only = model == "vae";
   load.progress = !a.quiet;
-  const learn::TrainingData data =
-      learn::load_training_data(a.shards, load_objects(a.objects), config, load);
+  learn::TrainingData data;
+  given.naming_fields(
+      [&] { data = learn::load_training_data(a.shards, load_objects(a.objects), config, load); });
   if (model == "stability") {
     evaluate_stability(data, config, a);
     return;

@@ -1,14 +1,14 @@
 // graspflow: grasp dataset generation in simulation and grasp refinement benchmarks.
-#include <charconv>
 #include <cstdio>
 #include <cstdlib>
-#include <limits>
+#include <stdexcept>
 #include <string_view>
 
 #include "commands.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/version.h"
 #include "learn_commands.h"
+#include "option_checks.h"
 #include "stderr_reporter.h"
 
 namespace graspflow::cli {
@@ -23,44 +23,6 @@ void run_guarded(const std::string& command, const std::function<void()>& body) 
 }
 
 namespace {
-
-// CLI11 2.1 reads integers with strtoll/strtoull in base 0: it clamps values beyond 64 bits,
-// wraps "-1" into an unsigned option and reads "010" as octal. This check runs first on every
-// integer option's text: decimal digits (a leading '-' only for signed options) within 64 bits,
-// rewritten to plain decimal for CLI11's conversion, which then refuses values too large for
-// narrower types. Returns the problem, or "" when the text is a valid integer.
-template <class T>
-std::string strict_integer(std::string& text) {
-  T value{};
-  const char* end = text.data() + text.size();
-  const auto [stop, ec] = std::from_chars(text.data(), end, value);
-  const std::string range = fmt::format("an integer from {} to {}", std::numeric_limits<T>::min(),
-                                        std::numeric_limits<T>::max());
-  if (ec == std::errc::result_out_of_range) return fmt::format("{} is not {}", text, range);
-  if (ec != std::errc() || stop != end || text.empty())
-    return fmt::format("'{}' is not {} (decimal digits only)", text, range);
-  text = std::to_string(value);
-  return "";
-}
-
-bool has_type(const std::string& type_name, const std::string& type) {
-  return type_name.starts_with(type) &&
-         (type_name.size() == type.size() || type_name[type.size()] == ':' ||
-          type_name[type.size()] == ' ');
-}
-
-// Adds strict_integer to every integer option of `app` and its subcommands.
-void check_integer_options(CLI::App& app) {
-  for (CLI::Option* option : app.get_options()) {
-    const std::string type = option->get_type_name();
-    if (has_type(type, "UINT"))
-      option->check(CLI::Validator(strict_integer<std::uint64_t>, ""));
-    else if (has_type(type, "INT"))
-      option->check(CLI::Validator(strict_integer<std::int64_t>, ""));
-  }
-  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))
-    check_integer_options(*sub);
-}
 
 // `graspflow benchmark ...` is the old name of `graspflow perf ...`, kept for one release: the
 // command word is rewritten to "perf" before parsing (same subcommands, options and help) with a
@@ -103,15 +65,25 @@ int main(int argc, char** argv) {
   graspflow::cli::add_merge_command(app);
   graspflow::cli::add_slurm_command(app);
   graspflow::cli::add_compare_command(app);
-  graspflow::cli::check_integer_options(app);
+  try {
+    graspflow::cli::check_option_values(app);
+  } catch (const std::logic_error& e) {
+    std::fprintf(stderr, "graspflow: internal error: %s\n", e.what());
+    return 1;
+  }
   graspflow::cli::rename_old_commands(argc, argv);
   graspflow::cli::start_process(argc, argv);  // a hand-over passes on the renamed command line
-  graspflow::cli::install_stderr_reporter();   // the library's notices and progress
+  graspflow::cli::install_stderr_reporter();  // the library's notices and progress
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // CLI11 prints the message (or the help); every command-line error exits 1, as errors
-    // found later do (docs/reliability.md, "Strict inputs": one exit status).
+    // found later do (docs/reliability.md, "Strict inputs": one exit status). A word it did not
+    // take is said in our words (CLI11 says "A subcommand is required" without naming it).
+    if (const auto message = graspflow::cli::usage_message(app, e)) {
+      app.exit(CLI::ParseError(*message, e.get_exit_code()));
+      return 1;
+    }
     return app.exit(e) == 0 ? 0 : 1;
   }
   return 0;

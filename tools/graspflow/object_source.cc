@@ -9,11 +9,11 @@ namespace graspflow::cli {
 
 void add_object_source_options(CLI::App& cmd, ObjectSource& source) {
   cmd.add_option("--objects", source.dir, "Object set folder (from 'graspflow objects')")
-      ->check(CLI::ExistingDirectory);
+      ->check(ExistingDirectory);
   cmd.add_option("--mesh", source.mesh, "A mesh file (OBJ, STL, PLY, glTF/GLB, DAE...)")
-      ->check(CLI::ExistingFile);
+      ->check(ExistingFile);
   cmd.add_option("--scale", source.scale, "Scale of --mesh coordinates to metres")
-      ->check(CLI::PositiveNumber);
+      ->check(PositiveNumber);
 }
 
 std::vector<objects::ObjectModel> load_objects(const ObjectSource& source) {
