@@ -29,7 +29,8 @@ Progress::Progress(std::string label, std::uint64_t total, bool enabled)
     : label_(std::move(label)),
       total_(total),
       start_(std::chrono::steady_clock::now()),
-      display_(enabled && installed_reporter.load() && installed_reporter.load()->shows_progress()) {
+      display_(enabled && installed_reporter.load() &&
+               installed_reporter.load()->shows_progress()) {
   if (!display_) return;
   thread_ = std::thread([this] {
     std::unique_lock lock(mutex_);

@@ -194,8 +194,8 @@ void set_provenance(torch::jit::Module& m, const std::string& provenance) {
 void report_stability_epoch(const EpochLog& e, int epochs) {
   notice("", fmt::format("stability epoch {}/{}  loss {:.4f} (bce {:.4f} aux {:.4f})  validation "
                          "loss {:.4f} auc {:.4f} ap {:.4f}  {:.1f} s",
-                         e.epoch, epochs, e.train_loss, e.train_bce, e.train_aux,
-                         e.validation_loss, e.validation_auc, e.validation_ap, e.seconds));
+                         e.epoch, epochs, e.train_loss, e.train_bce, e.train_aux, e.validation_loss,
+                         e.validation_auc, e.validation_ap, e.seconds));
 }
 
 void report_vae_epoch(const EpochLog& e, int epochs) {

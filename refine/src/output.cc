@@ -7,10 +7,10 @@
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
+#include "graspflow/core/provenance.h"
 #include "graspflow/core/version.h"
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/refine/execution.h"
-#include "graspflow/core/provenance.h"
 
 namespace graspflow::refine {
 

@@ -12,10 +12,10 @@
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
+#include "graspflow/core/provenance.h"
 #include "graspflow/core/rng.h"
 #include "graspflow/core/version.h"
 #include "graspflow/objects/point_grid.h"
-#include "graspflow/core/provenance.h"
 #include "graspflow/sim/world.h"
 
 namespace graspflow::render {
