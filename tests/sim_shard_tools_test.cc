@@ -682,29 +682,26 @@ TEST(PreviousRelease, FolderVerifiesMergesAndResumesOrIsRefusedByProtocol) {
 
 // A config field added after a folder was written, whose default keeps the old behaviour, does
 // not make the folder another dataset: the stored config lacks the field (simulated by removing
-// one from the fixture's), and the resume skips its complete shards. A changed value does, and
-// the refusal names the field.
-TEST(PreviousRelease, AFieldAddedSinceDoesNotBreakResumeAChangedValueIsRefused) {
-  TempDir tmp;
-  const fs::path dir = tmp.path() / "dataset";
-  fs::copy(kPreviousRelease / "dataset", dir);
-  if (read_dataset_plan(dir).label_protocol != kLabelProtocolVersion)
-    GTEST_SKIP() << "the fixture's protocol is not this release's (the test above covers it)";
-  const LabelConfig config = stored_config(dir);
+// one from a folder this release labeled), and the resume skips its complete shards. A changed
+// value does, and the refusal names the field.
+TEST_F(ShardToolsTest, AFieldAddedSinceDoesNotBreakResumeAChangedValueIsRefused) {
+  const fs::path dir = dir_ / "a";
   std::string older = read_dataset_plan(dir).config_yaml;
   const std::string added = "  stop_when_decided: true\n";
   ASSERT_NE(older.find(added), std::string::npos) << older;
   older.erase(older.find(added), added.size());
   store_config(dir, older);
-  fs::remove(shard_path(dir, 1));
-  const LabelRunSummary summary = resume(dir, config);
+  fs::remove(shard(1));
+  const LabelRunSummary summary = label(dir, 1);
   EXPECT_EQ(summary.shards_written, 1);
   EXPECT_EQ(summary.shards_skipped, 3);
+  EXPECT_EQ(read_bytes(shard(1)), reference(1));
   EXPECT_TRUE(verify_dataset(dir, false).complete());
 
-  LabelConfig changed = config;
+  LabelConfig changed = small_config(1);
   changed.shake.lost_distance_m *= 2;
-  const std::string message = error_of([&] { resume(dir, changed); });
+  Labeler labeler(small_objects(), changed);
+  const std::string message = error_of([&] { label_dataset(labeler, {dir, 0, 1, false}); });
   EXPECT_CONTAINS(message, dir.string() + ": holds shards of another dataset");
   EXPECT_CONTAINS(message, "shake.lost_distance_m: 0.05 vs 0.1");
 }
