@@ -9,6 +9,11 @@ namespace {
 
 std::atomic<Reporter*> installed_reporter{nullptr};
 
+bool shows_progress() {
+  const Reporter* reporter = installed_reporter.load();
+  return reporter && reporter->shows_progress();
+}
+
 }  // namespace
 
 Reporter* set_reporter(Reporter* reporter) { return installed_reporter.exchange(reporter); }
@@ -29,8 +34,7 @@ Progress::Progress(std::string label, std::uint64_t total, bool enabled)
     : label_(std::move(label)),
       total_(total),
       start_(std::chrono::steady_clock::now()),
-      display_(enabled && installed_reporter.load() &&
-               installed_reporter.load()->shows_progress()) {
+      display_(enabled && shows_progress()) {
   if (!display_) return;
   thread_ = std::thread([this] {
     std::unique_lock lock(mutex_);
