@@ -2,7 +2,7 @@
 # disk (dataset folders and shards, ACRONYM files, label comparison, trial traces).
 graspflow_library(graspflow_sim
   SOURCES src/acronym.cc src/acronym_relabel.cc src/candidates.cc src/convex_collision.cc
-          src/dataset.cc src/dataset_lock.cc src/grasp_checks.cc src/grasp_fields.cc
+          src/dataset.cc src/grasp_checks.cc src/grasp_fields.cc
           src/label_compare.cc src/shard.cc
           src/labeler.cc src/provenance.cc src/shake_test.cc src/shard_tools.cc
           src/trial_trace.cc src/world.cc

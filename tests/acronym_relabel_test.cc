@@ -16,12 +16,12 @@
 
 #include "graspflow/core/h5.h"
 #include "graspflow/core/hash.h"
+#include "graspflow/core/job_lock.h"
 #include "graspflow/objects/grasp_frame.h"
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/mesh_import.h"
 #include "graspflow/objects/object_io.h"
 #include "graspflow/objects/primitives.h"
-#include "graspflow/sim/dataset_lock.h"
 #include "graspflow/sim/label_compare.h"
 #include "graspflow/sim/labeler.h"
 #include "test_support.h"
@@ -416,7 +416,7 @@ TEST(AcronymRelabel, TasksSplitTheFilesAndBadRunsExitOne) {
   fs::create_directories(out);
   {
     // A run owning OUT keeps every other run out, a whole run or a task.
-    const DatasetLock run = DatasetLock::whole_folder(out, "the test's own run");
+    const JobLock run = JobLock::whole_folder(out, "the test's own run");
     EXPECT_EQ(run_graspflow(fx.args(out), &err), 1);
     EXPECT_CONTAINS(err, "is in use by the test's own run");
     EXPECT_EQ(run_graspflow(fx.args(out) + " --task-index 0 --task-count 2", &err), 1);
@@ -425,7 +425,7 @@ TEST(AcronymRelabel, TasksSplitTheFilesAndBadRunsExitOne) {
   EXPECT_FALSE(fs::exists(out / "relabel_report.json"));
   {
     // Task 1 of 2 running: the same task is refused, a whole run too, task 0 runs beside it.
-    const DatasetLock task = DatasetLock::task(out, 1, 2, "task one");
+    const JobLock task = JobLock::task(out, 1, 2, "task one");
     EXPECT_EQ(run_graspflow(fx.args(out) + " --task-index 1 --task-count 2", &err), 1);
     EXPECT_CONTAINS(err, "task 1 of 2 is already running: task one");
     EXPECT_EQ(run_graspflow(fx.args(out), &err), 1);

@@ -15,10 +15,10 @@
 
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
+#include "graspflow/core/job_lock.h"
 #include "graspflow/objects/object_generator.h"
 #include "graspflow/objects/object_io.h"
 #include "graspflow/sim/dataset.h"
-#include "graspflow/sim/dataset_lock.h"
 #include "graspflow/sim/labeler.h"
 #include "graspflow/sim/shard_tools.h"
 #include "test_support.h"
@@ -292,7 +292,7 @@ TEST_F(ShardToolsTest, VirtualAndCopiedMergesEqualTheConcatenatedShards) {
 TEST_F(ShardToolsTest, RunIntoAFolderInUseIsRefusedNamingHostAndPid) {
   const fs::path dir = dir_ / "a";
   fs::remove(shard(2));
-  const DatasetLock other = DatasetLock::whole_folder(dir, "graspflow label (the other run)");
+  const JobLock other = JobLock::whole_folder(dir, "graspflow label (the other run)");
   const std::string pid = fmt::format("pid {}", ::getpid());
   for (std::uint64_t seed : {1, 2}) {  // the same config, and another one
     const std::string message = error_of([&] { label(dir, seed); });
@@ -315,8 +315,8 @@ TEST_F(ShardToolsTest, RunIntoAFolderInUseIsRefusedNamingHostAndPid) {
 TEST_F(ShardToolsTest, LockIsReleasedWithItsHolder) {
   const fs::path dir = dir_ / "a";
   fs::remove(shard(2));
-  { const DatasetLock other = DatasetLock::whole_folder(dir, "graspflow label"); }
-  EXPECT_EQ(dataset_folder_users(dir), "");
+  { const JobLock other = JobLock::whole_folder(dir, "graspflow label"); }
+  EXPECT_EQ(folder_users(dir), "");
   EXPECT_EQ(label(dir, 1).shards_written, 1);
   EXPECT_EQ(read_bytes(shard(2)), reference(2));
 }
@@ -325,7 +325,7 @@ TEST_F(ShardToolsTest, LockIsReleasedWithItsHolder) {
 TEST_F(ShardToolsTest, ClusterTasksShareTheFolderButNotATask) {
   const fs::path dir = dir_ / "a";
   for (int s = 0; s < 4; ++s) fs::remove(shard(s));
-  const DatasetLock task0 = DatasetLock::task(dir, 0, 2, "graspflow label task 0 (live)");
+  const JobLock task0 = JobLock::task(dir, 0, 2, "graspflow label task 0 (live)");
   const LabelRunSummary summary = label(dir, 1, 1, 2);  // beside the live task 0
   EXPECT_EQ(summary.shards_written, 2);
   EXPECT_EQ(read_bytes(shard(1)), reference(1));
@@ -343,8 +343,8 @@ TEST_F(ShardToolsTest, OverlappingTasksWaitForAShardAndDoNotLabelItTwice) {
   const fs::path dir = dir_ / "a";
   fs::remove(shard(1));
   fs::remove(shard(3));
-  const DatasetLock other = DatasetLock::task(dir, 1, 4, "graspflow label task 1 of 4");
-  std::optional<FileLock> busy = other.try_lock_shard(1, nullptr);
+  const JobLock other = JobLock::task(dir, 1, 4, "graspflow label task 1 of 4");
+  std::optional<FileLock> busy = other.try_lock_item(shard_lock_name(1), nullptr);
   ASSERT_TRUE(busy);
   LabelRunSummary summary;
   std::thread task([&] { summary = label(dir, 1, 1, 2); });  // shards 1 and 3
@@ -368,8 +368,8 @@ TEST_F(ShardToolsTest, RepairLeavesALiveTasksFilesAlone) {
   fs::rename(shard(3), dir / in_flight);
   fs::copy_file(shard(2), dir / stale);
   {
-    const DatasetLock task = DatasetLock::task(dir, 1, 2, "graspflow label task 1 (live)");
-    const std::optional<FileLock> writing = task.try_lock_shard(3, nullptr);
+    const JobLock task = JobLock::task(dir, 1, 2, "graspflow label task 1 (live)");
+    const std::optional<FileLock> writing = task.try_lock_item(shard_lock_name(3), nullptr);
     ASSERT_TRUE(writing);
     const VerifyReport report = verify_dataset(dir, true);
     EXPECT_TRUE(fs::exists(dir / in_flight));

@@ -16,9 +16,9 @@
 #include "graspflow/core/child_process.h"
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
-#include "graspflow/core/file_lock.h"
 #include "graspflow/core/hash.h"
 #include "graspflow/core/progress.h"
+#include "graspflow/core/resumable_job.h"
 #include "graspflow/core/version.h"
 #include "graspflow/objects/object_io.h"
 
@@ -463,61 +463,36 @@ void remove_object_files(const fs::path& dir, const std::string& name) {
 
 }  // namespace
 
-MeshCollectionSummary import_mesh_collection(const MeshCollectionOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
-  if (options.parallel < 1) fail("parallel", "must be at least 1, got {}", options.parallel);
-  validate_config(options.import);
-  const fs::path& out = options.out_dir;
-  const fs::path records_dir = out / kRecordFolder;
-  std::error_code ec;
-  if (fs::exists(out, ec) && !fs::is_directory(out, ec))
-    fail(out.string(), "exists and is not a folder");
-  if (fs::exists(out, ec) && !fs::is_empty(out, ec) && !fs::is_directory(records_dir, ec))
-    fail(out.string(),
-         "is not empty and is not the output of an earlier 'objects --meshes' (no {}/): refusing "
-         "to write there",
-         kRecordFolder);
-  const std::vector<PlannedMesh> meshes = plan(options);  // a bad table fails before any write
-  fs::create_directories(records_dir, ec);
-  require_writable_dir(records_dir, true);
-  auto lock = FileLock::try_acquire(records_dir / "lock", LockMode::kExclusive);
-  if (!lock)
-    fail(out.string(), "another import is writing here: {}", lock_holder(records_dir / "lock"));
-  lock->record_holder("graspflow objects --meshes");
+namespace {
 
-  MeshCollectionSummary summary;
-  summary.records.resize(meshes.size());
-  std::vector<std::size_t> todo;
-  for (std::size_t i = 0; i < meshes.size(); ++i) {
-    const PlannedMesh& m = meshes[i];
-    const auto previous = read_record(records_dir / (m.name + ".json"));
-    const bool same = previous && previous->source_digest == m.source_digest &&
-                      previous->settings_digest == m.settings_digest;
-    if (same && previous->imported() && fs::exists(out / (m.name + ".json"), ec)) {
-      summary.records[i] = *previous;
-      summary.records[i].outcome = "reused";
-    } else if (same && !previous->imported() && !options.retry_failed) {
-      summary.records[i] = *previous;
-      summary.records[i].outcome = "failed_before";
-    } else {
-      todo.push_back(i);
-    }
-  }
-  // Objects of meshes gone from the folder (or renamed) are removed with their records.
+// Objects of meshes gone from the folder (or renamed) go with their records; returns how many.
+std::size_t remove_stale(const fs::path& out, const std::vector<PlannedMesh>& meshes) {
+  const fs::path records_dir = out / kRecordFolder;
   std::set<std::string> names;
   for (const auto& m : meshes) names.insert(m.name);
   std::vector<std::string> stale;
   for (const auto& entry : fs::directory_iterator(records_dir))
     if (entry.path().extension() == ".json" && !names.count(entry.path().stem().string()))
       stale.push_back(entry.path().stem().string());
-  if (!todo.empty() || !stale.empty()) fs::remove(out / "index.json", ec);  // not a set until done
+  std::error_code ec;
+  if (!stale.empty()) fs::remove(out / "index.json", ec);  // not a set until done
   for (const auto& name : stale) {
     remove_object_files(out, name);
     fs::remove(records_dir / (name + ".json"), ec);
   }
-  summary.stale_removed = stale.size();
+  return stale.size();
+}
 
-  Progress progress("import meshes", todo.size(), options.progress);
+// Imports `todo` in child processes (options.parallel at a time), each bounded in time and
+// memory; a child that dies gets its record from the parent.
+void import_in_children(const std::vector<std::size_t>& todo,
+                        const std::vector<PlannedMesh>& meshes,
+                        const MeshCollectionOptions& options, Progress& progress,
+                        std::vector<MeshImportRecord>& records) {
+  const fs::path& out = options.out_dir;
+  const fs::path records_dir = out / kRecordFolder;
+  std::error_code ec;
+  fs::remove(out / "index.json", ec);  // not a set until done
   run_in_child_processes(
       todo.size(), options.parallel, options.import.timeout_s,
       static_cast<std::uint64_t>(options.import.max_memory_mb * (1 << 20)),
@@ -544,44 +519,36 @@ MeshCollectionSummary import_mesh_collection(const MeshCollectionOptions& option
           record = r;
         }
         if (!record->imported()) remove_object_files(out, m.name);  // an older import's
-        summary.records[todo[k]] = *record;
+        records[todo[k]] = *record;
         progress.add();
       });
-  progress.finish();
+}
 
-  // Leftovers of killed children (their temporary files) go; then the index makes it a set.
-  for (const auto& entry : fs::directory_iterator(out))
-    if (entry.path().filename().string().find(".tmp.") != std::string::npos)
-      fs::remove_all(entry.path(), ec);
-  // Splits by the rule among the meshes that were imported (a failed mesh holds nothing out).
+// Splits by the rule among the meshes that were imported (a failed mesh holds nothing out);
+// the objects and records whose split changed are rewritten.
+void assign_rule_splits(const std::vector<PlannedMesh>& meshes,
+                        const MeshCollectionOptions& options,
+                        std::vector<MeshImportRecord>& records) {
   std::map<std::string, std::string> category_by_id;
   for (std::size_t i = 0; i < meshes.size(); ++i)
-    if (meshes[i].split.empty() && summary.records[i].imported())
+    if (meshes[i].split.empty() && records[i].imported())
       category_by_id[meshes[i].id] = meshes[i].category;
   const auto splits = assign_splits(category_by_id, options.seed, options.import.unseen_fraction);
   for (std::size_t i = 0; i < meshes.size(); ++i) {
-    MeshImportRecord& r = summary.records[i];
+    MeshImportRecord& r = records[i];
     const auto it = splits.find(meshes[i].id);
     if (it == splits.end() || it->second == r.split) continue;
-    ObjectModel object = read_object(out / (r.name + ".json"));
+    ObjectModel object = read_object(options.out_dir / (r.name + ".json"));
     object.split = r.split = it->second;
-    write_object(object, out);
+    write_object(object, options.out_dir);
     MeshImportRecord stored = r;
     if (stored.outcome == "reused") stored.outcome = "imported";
-    write_record(records_dir / (r.name + ".json"), stored);
+    write_record(options.out_dir / kRecordFolder / (r.name + ".json"), stored);
   }
-  std::vector<std::string> imported;
-  for (const auto& r : summary.records) {
-    if (r.outcome == "imported") ++summary.imported;
-    if (r.outcome == "reused") ++summary.reused;
-    if (r.imported())
-      imported.push_back(r.name);
-    else
-      ++summary.failed;
-  }
-  if (!imported.empty()) write_object_set_index(out, imported);
+}
 
-  summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+std::string import_report_json(const MeshCollectionSummary& summary,
+                               const MeshCollectionOptions& options) {
   json report = {{"schema", kImportReportSchema},
                  {"schema_version", kImportReportVersion},
                  {"graspflow_version", project_version()},
@@ -600,7 +567,75 @@ MeshCollectionSummary import_mesh_collection(const MeshCollectionOptions& option
                  {"wall_s", summary.wall_s},
                  {"meshes", json::array()}};
   for (const auto& r : summary.records) report["meshes"].push_back(record_json(r));
-  write_file_atomically(out / "import_report.json", report.dump(2) + "\n");
+  return report.dump(2) + "\n";
+}
+
+}  // namespace
+
+MeshCollectionSummary import_mesh_collection(const MeshCollectionOptions& options) {
+  if (options.parallel < 1) fail("parallel", "must be at least 1, got {}", options.parallel);
+  validate_config(options.import);
+  const fs::path& out = options.out_dir;
+  std::error_code ec;
+  if (fs::exists(out, ec) && !fs::is_directory(out, ec))
+    fail(out.string(), "exists and is not a folder");
+  if (fs::exists(out, ec) && !fs::is_empty(out, ec) && !fs::is_directory(out / kRecordFolder, ec))
+    fail(out.string(),
+         "is not empty and is not the output of an earlier 'objects --meshes' (no {}/): refusing "
+         "to write there",
+         kRecordFolder);
+  const std::vector<PlannedMesh> meshes = plan(options);  // a bad table fails before any write
+  JobOptions job_options;
+  job_options.dir = out;
+  job_options.what = "graspflow objects --meshes";
+  job_options.lock_file = fs::path(kRecordFolder) / "lock";
+  job_options.item_count = meshes.size();
+  job_options.items = fmt::format("the {} meshes", meshes.size());
+  job_options.item_name = [&](std::size_t i) { return meshes[i].name; };
+  job_options.progress_label = "import meshes";
+  job_options.progress = options.progress;
+  ResumableJob job(std::move(job_options));
+
+  MeshCollectionSummary summary;
+  summary.records.resize(meshes.size());
+  // A mesh is done when its record says it was imported (or failed, unless retried) from the
+  // same bytes and settings: its record is reused.
+  JobSteps steps;
+  steps.check = [&](std::size_t i) {
+    const PlannedMesh& m = meshes[i];
+    const auto previous = read_record(out / kRecordFolder / (m.name + ".json"));
+    const bool same = previous && previous->source_digest == m.source_digest &&
+                      previous->settings_digest == m.settings_digest;
+    if (same && previous->imported() && fs::exists(out / (m.name + ".json"))) {
+      summary.records[i] = *previous;
+      summary.records[i].outcome = "reused";
+      return ItemState::complete();
+    }
+    if (same && !previous->imported() && !options.retry_failed) {
+      summary.records[i] = *previous;
+      summary.records[i].outcome = "failed_before";
+      return ItemState::complete();
+    }
+    return ItemState::to_do();
+  };
+  summary.stale_removed = remove_stale(out, meshes);
+  steps.run_all = [&](const std::vector<std::size_t>& todo, Progress& progress) {
+    import_in_children(todo, meshes, options, progress, summary.records);
+  };
+  const JobOutcome outcome = job.run(steps);
+  assign_rule_splits(meshes, options, summary.records);
+  std::vector<std::string> imported;
+  for (const auto& r : summary.records) {
+    if (r.outcome == "imported") ++summary.imported;
+    if (r.outcome == "reused") ++summary.reused;
+    if (r.imported())
+      imported.push_back(r.name);
+    else
+      ++summary.failed;
+  }
+  if (!imported.empty()) write_object_set_index(out, imported);
+  summary.wall_s = job.elapsed_s();
+  job.write_report("import_report.json", import_report_json(summary, options));
   return summary;
 }
 

@@ -14,14 +14,13 @@
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
-#include "graspflow/core/file_lock.h"
 #include "graspflow/core/h5.h"
 #include "graspflow/core/hash.h"
 #include "graspflow/core/progress.h"
+#include "graspflow/core/resumable_job.h"
 #include "graspflow/core/version.h"
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/mesh_import.h"
-#include "graspflow/sim/dataset_lock.h"
 #include "graspflow/sim/grasp_fields.h"
 #include "graspflow/sim/provenance.h"
 #include "graspflow/sim/world.h"
@@ -295,161 +294,144 @@ fs::path relabel_report_path(const fs::path& out_dir, int task_index, int task_c
   return out_dir / fmt::format("relabel_report-task-{:05}-of-{:05}.json", task_index, task_count);
 }
 
+namespace {
+
+// Relabels one input into `output` (written atomically); errors name the file and the problem.
+void relabel_file(const fs::path& input, const fs::path& output, const LabelConfig& config,
+                  const std::string& config_yaml, const RelabelOptions& options, Progress& progress,
+                  RelabelFileResult& r) {
+  const AcronymInput in = read_acronym_input(input);
+  r.grasps = in.X_OG.size();
+  if (in.has_mujoco && !options.replace_quality)
+    fail(input.string(),
+         "already has a {} group; give --replace-quality to relabel it and replace that group",
+         kQualityGroup);
+  const fs::path mesh = resolve_mesh(options.meshes_dir, in.mesh_file);
+  r.mesh = mesh.string();
+  if (!fs::exists(mesh))
+    fail(input.string(), "its mesh '{}' (dataset 'object/file') is missing: no file {}",
+         in.mesh_file, mesh.string());
+  objects::MeshImportOptions import;
+  import.scale = in.scale;
+  import.density_kg_m3 = in.density;
+  import.friction = in.friction;
+  objects::ImportedObject imported = [&] {
+    try {
+      return objects::import_mesh(mesh, import);
+    } catch (const Error& e) {
+      fail(input.string(), "its mesh could not be imported: {}", e.what());
+    }
+  }();
+  // The file's mass properties where it gives them (what its FleX labels were simulated
+  // with), else the mesh's: our own export round-trips exactly only so, since an imported
+  // object's mass comes from its mesh and its re-import's from the parts.
+  if (in.mass) imported.object.mass = *in.mass;
+  Provenance prov;
+  prov.mass_from = in.mass ? "file" : "mesh";
+  prov.config_yaml = config_yaml;
+  prov.seed = config.seed;
+  prov.source_file = r.file;
+  prov.source_digest = file_digest(input);
+  prov.mesh_file = in.mesh_file;
+  prov.mesh_path = mesh.string();
+  prov.mesh_digest = file_digest(mesh);
+  prov.mesh_report = imported.report;
+  Labeler labeler({std::move(imported.object)}, config);
+  const std::vector<GraspRecord> records = labeler.label_poses(0, in.X_OG, [&] { progress.add(); });
+  write_output(input, output, records, prov, config.shards.deflate_level);
+  r.status = RelabelStatus::kRelabeled;
+  for (const GraspRecord& record : records) {
+    r.held += record.result.held();
+    ++r.outcomes[static_cast<std::size_t>(record.result.outcome)];
+  }
+}
+
+std::uint64_t input_grasps(const fs::path& input) {
+  try {
+    return h5::dims(h5::File::open_read(input).root(), "grasps/transforms").at(0);
+  } catch (const Error&) {
+    return 0;  // read_acronym_input() says what is wrong, when the file is relabeled
+  }
+}
+
+}  // namespace
+
 RelabelSummary relabel_acronym(const LabelConfig& config, const RelabelOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
   validate_config(config);
-  if (options.task_count < 1 || options.task_index < 0 || options.task_index >= options.task_count)
-    fail("task_index", "{} is not in [0, {}) (the number of tasks)", options.task_index,
-         options.task_count);
   const std::vector<fs::path> all = list_acronym_files(options.acronym_dir);
-  if (static_cast<std::size_t>(options.task_count) > all.size())
-    fail("task_count", "{} is larger than the {} ACRONYM files of {}: use at most {} tasks",
-         options.task_count, all.size(), options.acronym_dir.string(), all.size());
   std::error_code ec;
   if (fs::exists(options.out_dir, ec) && fs::equivalent(options.out_dir, options.acronym_dir, ec))
     fail("out_dir", "{} is the folder of the ACRONYM files: the outputs would replace their inputs",
          options.out_dir.string());
-  require_writable_dir(options.out_dir, true);
-  const std::string what = "graspflow label --acronym";
-  const bool task = options.task_count > 1;
-  const DatasetLock lock =
-      task ? DatasetLock::task(options.out_dir, options.task_index, options.task_count, what)
-           : DatasetLock::whole_folder(options.out_dir, what);
+  JobOptions job_options;
+  job_options.dir = options.out_dir;
+  job_options.what = "graspflow label --acronym";
+  job_options.task_index = options.task_index;
+  job_options.task_count = options.task_count;
+  job_options.item_count = all.size();
+  job_options.items =
+      fmt::format("the {} ACRONYM files of {}", all.size(), options.acronym_dir.string());
+  job_options.item_name = [&](std::size_t k) { return all[k].filename().string(); };
+  job_options.progress_label = "relabel";
+  job_options.progress = options.progress;
+  ResumableJob job(std::move(job_options));
   const std::string config_yaml = config_to_yaml(config);
-  // A run alone in OUT (not a cluster task, whose neighbours may be writing) removes what killed
-  // runs left: their outputs' temporary files (core/atomic_file.h names them *.h5.tmp.*).
-  if (!task)
-    for (const auto& entry : fs::directory_iterator(options.out_dir))
-      if (entry.path().filename().string().find(".h5.tmp.") != std::string::npos)
-        fs::remove(entry.path(), ec);
+  auto output_of = [&](std::size_t k) { return options.out_dir / all[k].filename(); };
 
-  // First the files' state (cheap), so the progress display knows its total.
-  struct Pending {
-    std::size_t index;
-    std::string redo;  // why an existing output is redone
-    std::uint64_t grasps;
-  };
+  std::map<std::size_t, RelabelFileResult> relabeled;
   RelabelSummary summary;
-  std::vector<Pending> pending;
-  std::uint64_t total = 0;
-  for (const fs::path& input : task_files(all, options.task_index, options.task_count)) {
-    RelabelFileResult& r = summary.files.emplace_back();
-    r.file = input.filename().string();
-    const fs::path output = options.out_dir / r.file;
+  JobSteps steps;
+  steps.check = [&](std::size_t k) {
+    const fs::path output = output_of(k);
     const std::string problem =
-        relabel_output_problem(input, output, options.meshes_dir, config_yaml);
-    if (problem.empty()) {
+        relabel_output_problem(all[k], output, options.meshes_dir, config_yaml);
+    if (problem.empty()) return ItemState::complete();
+    if (!fs::exists(output)) return ItemState::to_do();
+    if (!written_by_relabel(output))
+      return ItemState::refused(fmt::format(
+          "{}: exists and was not written by graspflow label --acronym; refusing to overwrite it "
+          "(move it away or choose another --out)",
+          output.string()));
+    return ItemState::to_do(problem);
+  };
+  steps.work = [&](std::size_t k) { return input_grasps(all[k]); };
+  steps.run = [&](std::size_t k, const std::string& redo, Progress& progress) {
+    RelabelFileResult& r = relabeled[k];
+    r.file = all[k].filename().string();
+    const auto file_start = std::chrono::steady_clock::now();
+    try {
+      relabel_file(all[k], output_of(k), config, config_yaml, options, progress, r);
+      r.reason = redo.empty() ? "" : "redone: " + redo;
+      summary.grasps_labeled += r.grasps;
+    } catch (const Error& e) {
+      r.status = RelabelStatus::kFailed;
+      r.reason = e.what();
+    }
+    r.seconds = seconds_since(file_start);
+  };
+  const JobOutcome outcome = job.run(steps);
+
+  for (const JobOutcome::Item& item : outcome.items) {
+    RelabelFileResult r;
+    if (item.state.kind == ItemState::kToDo) r = relabeled.at(item.index);
+    r.file = all[item.index].filename().string();
+    if (item.state.kind == ItemState::kRefused) r.reason = item.state.reason;
+    if (item.state.kind == ItemState::kComplete) {
       r.status = RelabelStatus::kComplete;
       try {
-        r.grasps = h5::dims(h5::File::open_read(output).root(), "grasps/transforms").at(0);
-        r.held = held_in_output(output);
+        r.grasps = input_grasps(output_of(item.index));
+        r.held = held_in_output(output_of(item.index));
       } catch (const Error& e) {
         r.status = RelabelStatus::kFailed;
         r.reason = e.what();
       }
-      continue;
     }
-    if (fs::exists(output) && !written_by_relabel(output)) {
-      r.reason = fmt::format(
-          "{}: exists and was not written by graspflow label --acronym; refusing to overwrite it "
-          "(move it away or choose another --out)",
-          output.string());
-      continue;
-    }
-    std::uint64_t grasps = 0;
-    try {
-      const h5::File f = h5::File::open_read(input);
-      grasps = h5::dims(f.root(), "grasps/transforms").at(0);
-    } catch (const Error&) {
-      // read_acronym_input() below says what is wrong.
-    }
-    pending.push_back({summary.files.size() - 1, fs::exists(output) ? problem : "", grasps});
-    total += grasps;
+    summary.files.push_back(std::move(r));
   }
-
-  Progress progress("relabel", total, options.progress);
-  std::size_t done_files = 0;
-  for (const Pending& p : pending) {
-    RelabelFileResult& r = summary.files[p.index];
-    const auto file_start = std::chrono::steady_clock::now();
-    const fs::path input = options.acronym_dir / r.file;
-    const fs::path output = options.out_dir / r.file;
-    progress.set_label(fmt::format("relabel {}/{} {}", ++done_files, pending.size(), r.file));
-    try {
-      // Cluster tasks of overlapping arrays: one at a time per file, and a file another task
-      // finished meanwhile is complete.
-      std::optional<FileLock> file_lock;
-      if (task) {
-        fs::create_directories(options.out_dir / "locks");
-        file_lock = FileLock::acquire(options.out_dir / "locks" / ("file-" + r.file + ".lock"),
-                                      LockMode::kExclusive);
-        file_lock->record_holder(what);
-        if (relabel_output_problem(input, output, options.meshes_dir, config_yaml).empty()) {
-          r.status = RelabelStatus::kComplete;
-          r.grasps = p.grasps;
-          r.held = held_in_output(output);
-          progress.add(p.grasps);
-          continue;
-        }
-      }
-      const AcronymInput in = read_acronym_input(input);
-      r.grasps = in.X_OG.size();
-      if (in.has_mujoco && !options.replace_quality)
-        fail(input.string(),
-             "already has a {} group; give --replace-quality to relabel it and replace that group",
-             kQualityGroup);
-      const fs::path mesh = resolve_mesh(options.meshes_dir, in.mesh_file);
-      r.mesh = mesh.string();
-      if (!fs::exists(mesh))
-        fail(input.string(), "its mesh '{}' (dataset 'object/file') is missing: no file {}",
-             in.mesh_file, mesh.string());
-      objects::MeshImportOptions import;
-      import.scale = in.scale;
-      import.density_kg_m3 = in.density;
-      import.friction = in.friction;
-      objects::ImportedObject imported = [&] {
-        try {
-          return objects::import_mesh(mesh, import);
-        } catch (const Error& e) {
-          fail(input.string(), "its mesh could not be imported: {}", e.what());
-        }
-      }();
-      // The file's mass properties where it gives them (what its FleX labels were simulated
-      // with), else the mesh's: our own export round-trips exactly only so, since an imported
-      // object's mass comes from its mesh and its re-import's from the parts.
-      if (in.mass) imported.object.mass = *in.mass;
-      Provenance prov;
-      prov.mass_from = in.mass ? "file" : "mesh";
-      prov.config_yaml = config_yaml;
-      prov.seed = config.seed;
-      prov.source_file = r.file;
-      prov.source_digest = file_digest(input);
-      prov.mesh_file = in.mesh_file;
-      prov.mesh_path = mesh.string();
-      prov.mesh_digest = file_digest(mesh);
-      prov.mesh_report = imported.report;
-      Labeler labeler({std::move(imported.object)}, config);
-      const std::vector<GraspRecord> records =
-          labeler.label_poses(0, in.X_OG, [&] { progress.add(); });
-      write_output(input, output, records, prov, config.shards.deflate_level);
-      r.status = RelabelStatus::kRelabeled;
-      r.reason = p.redo.empty() ? "" : "redone: " + p.redo;
-      for (const GraspRecord& record : records) {
-        r.held += record.result.held();
-        ++r.outcomes[static_cast<std::size_t>(record.result.outcome)];
-      }
-      summary.grasps_labeled += records.size();
-    } catch (const Error& e) {
-      r.status = RelabelStatus::kFailed;
-      r.reason = e.what();
-      // Keep the display's total honest: this file's grasps will not be labeled.
-    }
-    r.seconds = seconds_since(file_start);
-  }
-  progress.finish();
-  summary.wall_s = seconds_since(start);
+  summary.wall_s = job.elapsed_s();
   summary.report = relabel_report_path(options.out_dir, options.task_index, options.task_count);
-  write_file_atomically(summary.report, format_relabel_report_json(summary, options, config));
+  job.write_report(summary.report.filename().string(),
+                   format_relabel_report_json(summary, options, config));
   return summary;
 }
 

@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <chrono>
 #include <nlohmann/json.hpp>
 #include <optional>
 
@@ -11,7 +10,7 @@
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
 #include "graspflow/core/progress.h"
-#include "graspflow/sim/dataset_lock.h"
+#include "graspflow/core/resumable_job.h"
 
 namespace graspflow::sim {
 
@@ -82,106 +81,92 @@ void write_manifest(const std::filesystem::path& dir) {
   write_file_atomically(dir / "manifest.json", json{{"shards", list}}.dump(2) + "\n");
 }
 
+std::string shard_lock_name(std::int64_t index) { return fmt::format("shard-{:05}", index); }
+
+namespace {
+
+// A completed shard's records in the run's summary.
+void count_records(const std::vector<GraspRecord>& records,
+                   const std::vector<objects::ObjectModel>& objects, LabelRunSummary& summary) {
+  for (const GraspRecord& r : records) {
+    ++summary.outcome_counts[static_cast<std::size_t>(r.result.outcome)];
+    auto& [held, all] =
+        summary.held_by_category[objects[static_cast<std::size_t>(r.object_index)].category];
+    held += r.result.held();
+    ++all;
+    summary.shake_tests += static_cast<std::uint64_t>(r.shake_tests);  // every replica's
+    summary.mj_steps += static_cast<std::uint64_t>(r.mj_steps);
+    summary.replica_trials += static_cast<std::uint64_t>(r.replica_trials);
+    summary.grasps_with_replicas += r.replica_trials > 0;
+  }
+  summary.grasps_labeled += records.size();
+}
+
+}  // namespace
+
 LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) {
-  if (options.task_count < 1 || options.task_index < 0 || options.task_index >= options.task_count)
-    fail("task_index", "{} is not in [0, {}) (the number of tasks)", options.task_index,
-         options.task_count);
-  require_writable_dir(options.dir, true);
-  const DatasetLock lock =
-      options.task_count == 1
-          ? DatasetLock::whole_folder(options.dir, "graspflow label")
-          : DatasetLock::task(options.dir, options.task_index, options.task_count,
-                              fmt::format("graspflow label --shard-index {} --shard-count {}",
-                                          options.task_index, options.task_count));
   const DatasetPlan plan = plan_dataset(labeler);
+  JobOptions job_options;
+  job_options.dir = options.dir;
+  job_options.what = options.task_count == 1
+                         ? "graspflow label"
+                         : fmt::format("graspflow label --shard-index {} --shard-count {}",
+                                       options.task_index, options.task_count);
+  job_options.task_index = options.task_index;
+  job_options.task_count = options.task_count;
+  job_options.item_count = static_cast<std::size_t>(plan.shard_count);
+  job_options.items = fmt::format("the dataset's {} shards", plan.shard_count);
+  job_options.item_name = [](std::size_t s) {
+    return shard_lock_name(static_cast<std::int64_t>(s));
+  };
+  job_options.progress_label = "label";
+  job_options.progress = options.progress;
+  ResumableJob job(std::move(job_options));
   claim_folder(options.dir, plan);
-  const auto start = std::chrono::steady_clock::now();
+
   LabelRunSummary summary;
   summary.shard_count = plan.shard_count;
-  if (options.task_count > summary.shard_count)
-    fail("task_count", "{} is larger than the dataset's {} shards", options.task_count,
-         summary.shard_count);
-
+  JobSteps steps;
   // Complete by construction (written under a temporary name), unless damaged since: a
-  // truncated or corrupt shard is removed and relabeled; one of another dataset is never
-  // touched (the run is refused).
-  auto refuse_foreign = [](const std::filesystem::path& path, const ShardCheck& check) {
+  // truncated or corrupt shard is relabeled; one of another dataset is never touched (the run
+  // is refused).
+  steps.check = [&](std::size_t s) {
+    const std::filesystem::path path = shard_path(options.dir, static_cast<std::int64_t>(s));
+    if (!std::filesystem::exists(path)) return ItemState::to_do();
+    const ShardCheck check = check_shard(path, expected_shard(plan, static_cast<std::int64_t>(s)));
     if (check.state == ShardState::kForeign)
       fail(path.string(),
            "{}; refusing to overwrite it (move it out of the folder, or label into another one)",
            check.problem);
+    return check.state == ShardState::kGood ? ItemState::complete()
+                                            : ItemState::to_do(check.problem);
   };
-  // Whether shard s needs labeling (false: it is complete).
-  auto needs_labeling = [&](std::int64_t s) {
-    const std::filesystem::path path = shard_path(options.dir, s);
-    if (!std::filesystem::exists(path)) return true;
-    const ShardCheck check = check_shard(path, expected_shard(plan, s));
-    if (check.state == ShardState::kGood) return false;
-    refuse_foreign(path, check);
-    notice("label", fmt::format("{}: {}; relabeling it", path.string(), check.problem));
-    std::filesystem::remove(path);
-    return true;
+  steps.work = [&](std::size_t s) {
+    return static_cast<std::uint64_t>(
+        expected_shard(plan, static_cast<std::int64_t>(s)).grasp_count);
   };
-  std::vector<std::int64_t> todo;
-  for (std::int64_t s = options.task_index; s < summary.shard_count; s += options.task_count) {
-    if (lock.owns_whole_folder()) {
-      if (needs_labeling(s))
-        todo.push_back(s);
-      else
-        ++summary.shards_skipped;
-      continue;
-    }
-    // A cluster task looks again under the shard's lock (another task may be at it); here it
-    // only refuses early a shard of another dataset.
+  steps.run = [&](std::size_t item, const std::string& damage, Progress& progress) {
+    const auto s = static_cast<std::int64_t>(item);
     const std::filesystem::path path = shard_path(options.dir, s);
-    if (!std::filesystem::exists(path)) {
-      todo.push_back(s);
-      continue;
+    if (!damage.empty()) {
+      notice("label", fmt::format("{}: {}; relabeling it", path.string(), damage));
+      std::filesystem::remove(path);
     }
-    const ShardCheck check = check_shard(path, expected_shard(plan, s));
-    refuse_foreign(path, check);
-    if (check.state == ShardState::kGood)
-      ++summary.shards_skipped;
-    else
-      todo.push_back(s);
-  }
-  std::uint64_t todo_grasps = 0;
-  for (std::int64_t s : todo) todo_grasps += expected_shard(plan, s).grasp_count;
-
-  Progress progress("label", todo_grasps, options.progress);
-  for (std::int64_t s : todo) {
-    const std::optional<FileLock> shard_lock = lock.lock_shard(s);
-    if (shard_lock && !needs_labeling(s)) {  // completed by another task meanwhile
-      ++summary.shards_skipped;
-      continue;
-    }
-    progress.set_label(fmt::format("label shard {}/{}", s + 1, summary.shard_count));
     const ShardExpectation shard = expected_shard(plan, s);
     const auto first = static_cast<std::uint64_t>(shard.first_grasp);
     const std::vector<GraspRecord> records =
         labeler.label_range(first, first + static_cast<std::uint64_t>(shard.grasp_count),
                             [&progress] { progress.add(); });
-    write_shard(shard_path(options.dir, s), records, labeler.objects(),
+    write_shard(path, records, labeler.objects(),
                 {plan.config_yaml, plan.seed, s, plan.shard_count, shard.first_grasp},
                 labeler.config().shards.deflate_level, plan.identity);
-    ++summary.shards_written;
-    for (const GraspRecord& r : records) {
-      ++summary.outcome_counts[static_cast<std::size_t>(r.result.outcome)];
-      auto& [held, all] =
-          summary.held_by_category[labeler.objects()[static_cast<std::size_t>(r.object_index)]
-                                       .category];
-      held += r.result.held();
-      ++all;
-      summary.shake_tests += static_cast<std::uint64_t>(r.shake_tests);  // every replica's
-      summary.mj_steps += static_cast<std::uint64_t>(r.mj_steps);
-      summary.replica_trials += static_cast<std::uint64_t>(r.replica_trials);
-      summary.grasps_with_replicas += r.replica_trials > 0;
-    }
-    summary.grasps_labeled += records.size();
-  }
-  progress.finish();
+    count_records(records, labeler.objects(), summary);
+  };
+  const JobOutcome outcome = job.run(steps);
+  summary.shards_written = static_cast<std::int64_t>(outcome.count(ItemState::kToDo));
+  summary.shards_skipped = static_cast<std::int64_t>(outcome.count(ItemState::kComplete));
   write_manifest(options.dir);
-  summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.wall_s = job.elapsed_s();
   return summary;
 }
 

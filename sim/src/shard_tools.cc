@@ -10,7 +10,8 @@
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
-#include "graspflow/sim/dataset_lock.h"
+#include "graspflow/core/job_lock.h"
+#include "graspflow/sim/dataset.h"
 #include "graspflow/sim/labeler.h"
 
 namespace graspflow::sim {
@@ -81,7 +82,7 @@ void rebuild_description(const std::filesystem::path& dir) {
 
 // verify_dataset() under `lock` (null: the folder is in use by `in_use`, only read it). One lock
 // per process and file: over NFS a second descriptor's close would drop the first one's lock.
-VerifyReport verify_locked(const std::filesystem::path& dir, bool repair, const DatasetLock* lock,
+VerifyReport verify_locked(const std::filesystem::path& dir, bool repair, const JobLock* lock,
                            const std::string& in_use) {
   VerifyReport report;
   if (std::filesystem::is_directory(dir) && !std::filesystem::exists(dir / "dataset.json") &&
@@ -140,7 +141,8 @@ VerifyReport verify_locked(const std::filesystem::path& dir, bool repair, const 
     for (const ShardFile& file : doomed) {
       // A cluster task holds the lock of the shard it is writing: its files are left alone.
       std::string holder;
-      const std::optional<FileLock> shard_lock = lock->try_lock_shard(file.index, &holder);
+      const std::optional<FileLock> shard_lock =
+          lock->try_lock_item(shard_lock_name(file.index), &holder);
       if (!shard_lock) {
         report.live.emplace_back(file.name, holder);
         continue;
@@ -168,12 +170,12 @@ VerifyReport verify_locked(const std::filesystem::path& dir, bool repair, const 
 
 VerifyReport verify_dataset(const std::filesystem::path& dir, bool repair) {
   if (repair) {
-    const DatasetLock lock = DatasetLock::shared(dir, "graspflow verify --repair");
+    const JobLock lock = JobLock::shared(dir, "graspflow verify --repair");
     return verify_locked(dir, true, &lock, "");
   }
   if (!std::filesystem::is_directory(dir)) return verify_locked(dir, false, nullptr, "");
   std::string in_use;
-  const std::optional<DatasetLock> lock = DatasetLock::try_shared(dir, "graspflow verify", &in_use);
+  const std::optional<JobLock> lock = JobLock::try_shared(dir, "graspflow verify", &in_use);
   return verify_locked(dir, false, lock ? &*lock : nullptr, in_use);
 }
 
@@ -181,7 +183,7 @@ MergeSummary merge_dataset(const std::filesystem::path& dir, const std::filesyst
                            const MergeOptions& options) {
   if (std::filesystem::exists(out) && !options.force)
     fail(out.string(), "exists; refusing to overwrite it (use --force to replace it)");
-  const DatasetLock lock = DatasetLock::shared(dir, "graspflow merge");
+  const JobLock lock = JobLock::shared(dir, "graspflow merge");
   const VerifyReport report = verify_locked(dir, false, &lock, "");
   if (!report.bad.empty()) {
     std::string list;

@@ -97,9 +97,10 @@ struct RelabelSummary {
 std::filesystem::path relabel_report_path(const std::filesystem::path& out_dir, int task_index,
                                           int task_count);
 
-// Relabels this task's files of options.acronym_dir into options.out_dir (created), holding the
-// folder's locks (dataset_lock.h: the whole folder for a single run, shared plus this task's
-// lock for a cluster task, and while relabeling a file OUT/locks/file-NAME.lock), and writes
+// Relabels this task's files of options.acronym_dir into options.out_dir (created) as a
+// resumable job (core/resumable_job.h; items: the files), holding the folder's locks
+// (core/job_lock.h: the whole folder for a single run, shared plus this task's lock for a
+// cluster task, and while relabeling a file OUT/locks/NAME.lock), and writes
 // the report (atomically). A file that cannot be relabeled (bad layout, missing mesh, failed
 // import, an existing mujoco group without replace_quality, an output of the same name that
 // graspflow did not write) is listed as failed with the reason; only errors that concern the

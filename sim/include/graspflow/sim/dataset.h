@@ -6,7 +6,7 @@
 //                        same text (attribute dataset_identity), so a lost dataset.json is
 //                        rebuilt from the shards, and a shard of another dataset is never
 //                        overwritten
-//   DIR/dataset.lock, DIR/locks/   run locks (dataset_lock.h)
+//   DIR/dataset.lock, DIR/locks/   run locks (core/job_lock.h; a shard's is locks/shard-NNNNN)
 //   DIR/shard-NNNNN.h5   shard NNNNN, written under a temporary name and renamed when complete,
 //                        so a file with this name is always whole
 //   DIR/manifest.json    the complete shards, rewritten at the end of every run
@@ -54,12 +54,16 @@ DatasetPlan plan_dataset(const Labeler& labeler);
 // claim an empty folder, one wins and the others compare with it).
 void claim_folder(const std::filesystem::path& dir, const DatasetPlan& plan);
 
-// Labels every shard of the dataset that this task owns and that is not complete yet, holding
-// the folder's locks (dataset_lock.h: the whole folder for one task, else this task's shards):
+// Labels every shard of the dataset that this task owns and that is not complete yet, as a
+// resumable job (core/resumable_job.h; items: shards), holding the folder's locks (the whole
+// folder for one task, else this task's shards):
 // a run into a folder in use is refused naming the other run. A damaged shard (check_shard(),
 // shard.h) is removed and relabeled; a whole shard of another dataset is never
 // overwritten: the run is refused, naming it.
 LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options);
+
+// The name of shard `index`'s lock (core/job_lock.h): "shard-NNNNN".
+std::string shard_lock_name(std::int64_t index);
 
 // Rewrites DIR/manifest.json from the complete shards found in DIR.
 void write_manifest(const std::filesystem::path& dir);
