@@ -833,36 +833,59 @@ TriangleMesh simplified_hull(const TriangleMesh& hull, std::size_t max_vertices)
   return current.triangles.empty() ? hull : current;
 }
 
-}  // namespace
-
-ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOptions& options) {
-  const std::string where = file.string();
+// The file within max_file_mb, read and scaled (read_mesh_file's checks).
+std::vector<NamedMesh> read_within_file_limit(const std::filesystem::path& file,
+                                              const MeshImportOptions& options) {
   std::error_code ec;
   if (const auto bytes = std::filesystem::file_size(file, ec);
       !ec && static_cast<double>(bytes) > options.max_file_mb * (1 << 20))
-    refuse(MeshFailure::kTooLarge, where, "file is {:.1f} MiB, over the limit of {} MiB",
+    refuse(MeshFailure::kTooLarge, file.string(), "file is {:.1f} MiB, over the limit of {} MiB",
            static_cast<double>(bytes) / (1 << 20), options.max_file_mb);
-  std::vector<NamedMesh> meshes = read_mesh_file(file, options.scale);
+  return read_mesh_file(file, options.scale);
+}
+
+struct MeshExtent {
   Eigen::AlignedBox3d bounds;
   std::size_t triangles = 0;
+};
+
+MeshExtent extent_of(const std::vector<NamedMesh>& meshes) {
+  MeshExtent extent;
   for (const auto& m : meshes) {
-    bounds.extend(m.mesh.bounds());
-    triangles += m.mesh.triangles.size();
+    extent.bounds.extend(m.mesh.bounds());
+    extent.triangles += m.mesh.triangles.size();
   }
+  return extent;
+}
+
+void check_triangle_limit(const std::string& where, std::size_t triangles,
+                          const MeshImportOptions& options) {
   if (triangles > options.max_triangles)
     refuse(MeshFailure::kTooManyTriangles, where, "{} triangles, over the limit of {}", triangles,
            options.max_triangles);
-  // Several meshes are a convex decomposition (V-HACD's output, our own object files) when each
-  // is a closed convex solid; otherwise (ShapeNet's OBJ groups by material, a scan in pieces)
-  // they are pieces of one surface, welded into one mesh.
-  const bool given_parts =
-      meshes.size() > 1 && std::all_of(meshes.begin(), meshes.end(), [&](const NamedMesh& m) {
-        return is_closed_convex(m.mesh, options.convex_tolerance);
-      });
-  if (given_parts && meshes.size() > static_cast<std::size_t>(options.decomposition.max_parts))
+}
+
+// Several meshes are a convex decomposition (V-HACD's output, our own object files) when each
+// is a closed convex solid; otherwise (ShapeNet's OBJ groups by material, a scan in pieces)
+// they are pieces of one surface, welded into one mesh.
+bool is_given_decomposition(const std::vector<NamedMesh>& meshes,
+                            const MeshImportOptions& options) {
+  return meshes.size() > 1 && std::all_of(meshes.begin(), meshes.end(), [&](const NamedMesh& m) {
+           return is_closed_convex(m.mesh, options.convex_tolerance);
+         });
+}
+
+void check_part_limit(const std::string& where, std::size_t parts,
+                      const MeshImportOptions& options) {
+  if (parts > static_cast<std::size_t>(options.decomposition.max_parts))
     refuse(MeshFailure::kTooManyParts, where,
-           "{} meshes (each a closed convex part), over the limit of {} parts", meshes.size(),
+           "{} meshes (each a closed convex part), over the limit of {} parts", parts,
            options.decomposition.max_parts);
+}
+
+// The largest extent after scaling within [min_size_m, max_size_m].
+void check_size(const std::string& where, const Eigen::AlignedBox3d& bounds,
+                const MeshImportOptions& options) {
   const double size = bounds.sizes().maxCoeff();
   if (size > options.max_size_m)
     refuse(
@@ -874,120 +897,179 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
         MeshFailure::kTooSmall, where,
         "object is {:.4g} m across after scaling by {}: smaller than {} m (wrong scale or units?)",
         size, options.scale, options.min_size_m);
+}
 
+// The object named after the file, with no parts yet, and the report's counts.
+ImportedObject new_import(const std::filesystem::path& file, std::size_t mesh_count,
+                          std::size_t triangles, const MeshImportOptions& options) {
   ImportedObject result;
   ObjectModel& object = result.object;
-  DecompositionReport& report = result.report;
   object.name = file.stem().string();
   object.category = "mesh";
   object.source = file.string();
   object.scale = options.scale;
   object.density_kg_m3 = options.density_kg_m3;
   object.friction = options.friction;
-  report.mesh_count = meshes.size();
-  report.triangle_count = triangles;
+  result.report.mesh_count = mesh_count;
+  result.report.triangle_count = triangles;
+  return result;
+}
 
-  auto add_part = [&](const std::string& name, const std::vector<Vec3>& points) {
-    std::vector<Vec3> rounded;
-    for (const Vec3& p : points) rounded.push_back(round_to_file_precision(p));
-    try {
-      object.parts.push_back(
-          {name, "body", simplified_hull(convex_hull(rounded), options.max_hull_vertices)});
-    } catch (const Error&) {
-      return false;
-    }
-    return true;
-  };
-
-  // The parts against the surface they stand for: the report and the object's JSON keep it.
-  auto measure = [&](const TriangleMesh& source) {
-    std::vector<TriangleMesh> hulls;
-    for (const auto& p : object.parts) hulls.push_back(p.hull);
-    const SurfaceDeviation deviation =
-        surface_deviation(hulls, source, options.deviation_samples, 0);
-    report.max_surface_deviation_m = deviation.max_m;
-    report.deviation_samples = deviation.samples;
-    object.approximation = MeshApproximation{
-        report.method,
-        report.method == "given" ? std::numeric_limits<double>::quiet_NaN() : report.volume_error,
-        deviation.max_m, deviation.samples};
-  };
-
-  if (given_parts) {
-    TriangleMesh given;  // the file's meshes, each standing for its hull
-    for (const auto& m : meshes) {
-      // A part that is a hull already is kept as the file has it (our own object files read
-      // back exactly as `graspflow objects` wrote them; re-hulling would reorder its faces).
-      if (m.mesh.vertices.size() <= options.max_hull_vertices &&
-          convex_part_problem(m.mesh).empty()) {
-        object.parts.push_back({m.name, "body", m.mesh});
-        given.append(m.mesh);
-        continue;
-      }
-      if (!add_part(m.name, m.mesh.vertices))
-        refuse(MeshFailure::kDegenerate, where, "mesh '{}' is flat or degenerate (zero volume)",
-               m.name);
-      given.append(m.mesh);
-    }
-    object.update_mass();
-    report.method = "given";
-    report.parts_volume_m3 = object.mass.volume_m3;
-    report.part_count = object.parts.size();
-    measure(given);
-    return result;
+// Adds the (simplified) hull of `points`, rounded to file precision; false if it has no volume.
+bool add_part(ObjectModel& object, const std::string& name, const std::vector<Vec3>& points,
+              const MeshImportOptions& options) {
+  std::vector<Vec3> rounded;
+  for (const Vec3& p : points) rounded.push_back(round_to_file_precision(p));
+  try {
+    object.parts.push_back(
+        {name, "body", simplified_hull(convex_hull(rounded), options.max_hull_vertices)});
+  } catch (const Error&) {
+    return false;
   }
+  return true;
+}
 
+// The parts against the surface they stand for: the report and the object's JSON keep it.
+// Reads report.method and report.volume_error, so it comes last.
+void measure_deviation(ImportedObject& result, const TriangleMesh& source,
+                       const MeshImportOptions& options) {
+  ObjectModel& object = result.object;
+  DecompositionReport& report = result.report;
+  std::vector<TriangleMesh> hulls;
+  for (const auto& p : object.parts) hulls.push_back(p.hull);
+  const SurfaceDeviation deviation = surface_deviation(hulls, source, options.deviation_samples, 0);
+  report.max_surface_deviation_m = deviation.max_m;
+  report.deviation_samples = deviation.samples;
+  object.approximation = MeshApproximation{
+      report.method,
+      report.method == "given" ? std::numeric_limits<double>::quiet_NaN() : report.volume_error,
+      deviation.max_m, deviation.samples};
+}
+
+// A decomposition given in the file: one part per mesh, mass properties from the parts.
+void import_given_parts(const std::string& where, const std::vector<NamedMesh>& meshes,
+                        const MeshImportOptions& options, ImportedObject& result) {
+  ObjectModel& object = result.object;
+  TriangleMesh given;  // the file's meshes, each standing for its hull
+  for (const auto& m : meshes) {
+    // A part that is a hull already is kept as the file has it (our own object files read
+    // back exactly as `graspflow objects` wrote them; re-hulling would reorder its faces).
+    if (m.mesh.vertices.size() <= options.max_hull_vertices &&
+        convex_part_problem(m.mesh).empty()) {
+      object.parts.push_back({m.name, "body", m.mesh});
+      given.append(m.mesh);
+      continue;
+    }
+    if (!add_part(object, m.name, m.mesh.vertices, options))
+      refuse(MeshFailure::kDegenerate, where, "mesh '{}' is flat or degenerate (zero volume)",
+             m.name);
+    given.append(m.mesh);
+  }
+  object.update_mass();
+  result.report.method = "given";
+  result.report.parts_volume_m3 = object.mass.volume_m3;
+  result.report.part_count = object.parts.size();
+  measure_deviation(result, given, options);
+}
+
+// Not watertight: say how, so the user knows what to repair.
+[[noreturn]] void refuse_not_watertight(const std::string& where, const TriangleMesh& mesh,
+                                        const std::string& name, const MeshRepairReport& repair) {
+  const EdgeDefects d = edge_defects(mesh);
+  std::vector<std::string> what;
+  if (d.boundary > 0)
+    what.push_back(fmt::format("{} hole(s) ({} edges with one triangle)", d.holes, d.boundary));
+  if (d.non_manifold > 0)
+    what.push_back(fmt::format("{} edges shared by more than two triangles", d.non_manifold));
+  if (d.misoriented > 0)
+    what.push_back(
+        fmt::format("{} edges between triangles of opposite orientation", d.misoriented));
+  refuse(MeshFailure::kNotClosed, where,
+         "mesh '{}' is not watertight: {}{}; a closed, consistently oriented surface is needed "
+         "for its volume and decomposition (close it in a mesh editor, or give its convex "
+         "parts as separate meshes)",
+         name, fmt::join(what, ", "),
+         repair.attempted ? fmt::format(" (repair: {})", repair.summary()) : "");
+}
+
+// The file's meshes as one closed surface: welded, repaired if enabled and needed, else refused.
+TriangleMesh closed_mesh(const std::string& where, const std::vector<NamedMesh>& meshes,
+                         const MeshImportOptions& options, MeshRepairReport& repair) {
   TriangleMesh mesh = meshes.size() == 1 ? meshes[0].mesh : welded(meshes);
   if (mesh.open_edge_count() > 0 && options.repair)
-    result.repair = repair_mesh(mesh, options.repair_options);
-  if (mesh.open_edge_count() > 0) {
-    // Not watertight: say how, so the user knows what to repair.
-    const EdgeDefects d = edge_defects(mesh);
-    std::vector<std::string> what;
-    if (d.boundary > 0)
-      what.push_back(fmt::format("{} hole(s) ({} edges with one triangle)", d.holes, d.boundary));
-    if (d.non_manifold > 0)
-      what.push_back(fmt::format("{} edges shared by more than two triangles", d.non_manifold));
-    if (d.misoriented > 0)
-      what.push_back(
-          fmt::format("{} edges between triangles of opposite orientation", d.misoriented));
-    refuse(MeshFailure::kNotClosed, where,
-           "mesh '{}' is not watertight: {}{}; a closed, consistently oriented surface is needed "
-           "for its volume and decomposition (close it in a mesh editor, or give its convex "
-           "parts as separate meshes)",
-           meshes[0].name, fmt::join(what, ", "),
-           result.repair.attempted ? fmt::format(" (repair: {})", result.repair.summary()) : "");
-  }
-  MassProperties props = mass_properties(mesh, options.density_kg_m3);
+    repair = repair_mesh(mesh, options.repair_options);
+  if (mesh.open_edge_count() > 0) refuse_not_watertight(where, mesh, meshes[0].name, repair);
+  return mesh;
+}
+
+// The closed mesh's mass properties, refusing zero volume; an inside-out mesh is flipped.
+MassProperties outward_mass(const std::string& where, TriangleMesh& mesh,
+                            const Eigen::AlignedBox3d& bounds, double density_kg_m3) {
+  MassProperties props = mass_properties(mesh, density_kg_m3);
   const double box_volume = bounds.sizes().prod();
   if (!(std::abs(props.volume_m3) > 1e-9 * std::max(box_volume, 1e-30)))
     refuse(MeshFailure::kDegenerate, where, "mesh encloses zero volume ({:.3g} m^3)",
            props.volume_m3);
   if (props.volume_m3 < 0) {  // inside-out: flip every triangle
     for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
-    props = mass_properties(mesh, options.density_kg_m3);
+    props = mass_properties(mesh, density_kg_m3);
   }
-  report.mesh_volume_m3 = props.volume_m3;
+  return props;
+}
+
+// The closed mesh's parts: its hull if it is convex within convex_tolerance, else decomposed.
+void split_into_parts(const std::string& where, const TriangleMesh& mesh, double volume_m3,
+                      const MeshImportOptions& options, ImportedObject& result) {
+  ObjectModel& object = result.object;
   const TriangleMesh hull = convex_hull(mesh.vertices);
   const double hull_volume = mass_properties(hull, 1.0).volume_m3;
-  if (hull_volume <= (1 + options.convex_tolerance) * props.volume_m3) {
-    add_part("body_0", hull.vertices);
-    report.method = "convex";
+  if (hull_volume <= (1 + options.convex_tolerance) * volume_m3) {
+    add_part(object, "body_0", hull.vertices, options);
+    result.report.method = "convex";
   } else {
     const auto parts = decompose_convex(mesh, options.decomposition);
     for (std::size_t i = 0; i < parts.size(); ++i)
-      add_part(fmt::format("body_{}", object.parts.size()), parts[i].vertices);
-    report.method = "decomposed";
+      add_part(object, fmt::format("body_{}", object.parts.size()), parts[i].vertices, options);
+    result.report.method = "decomposed";
   }
   if (object.parts.empty())
     refuse(MeshFailure::kDegenerate, where, "decomposition produced no parts");
+}
+
+// The mesh's own mass properties on the object, and the parts' volumes against the mesh's.
+void report_parts_volume(const MassProperties& props, ImportedObject& result) {
+  ObjectModel& object = result.object;
+  DecompositionReport& report = result.report;
   object.mass = props;  // exact, from the mesh itself
   object.mass_from_mesh = true;
   report.part_count = object.parts.size();
   for (const auto& p : object.parts)
     report.parts_volume_m3 += mass_properties(p.hull, 1.0).volume_m3;
   report.volume_error = (report.parts_volume_m3 - report.mesh_volume_m3) / report.mesh_volume_m3;
-  measure(mesh);
+}
+
+}  // namespace
+
+ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOptions& options) {
+  const std::string where = file.string();
+  const std::vector<NamedMesh> meshes = read_within_file_limit(file, options);
+  const MeshExtent extent = extent_of(meshes);
+  check_triangle_limit(where, extent.triangles, options);
+  const bool given_parts = is_given_decomposition(meshes, options);
+  if (given_parts) check_part_limit(where, meshes.size(), options);
+  check_size(where, extent.bounds, options);
+
+  ImportedObject result = new_import(file, meshes.size(), extent.triangles, options);
+  if (given_parts) {
+    import_given_parts(where, meshes, options, result);
+    return result;
+  }
+  TriangleMesh mesh = closed_mesh(where, meshes, options, result.repair);
+  const MassProperties props = outward_mass(where, mesh, extent.bounds, options.density_kg_m3);
+  result.report.mesh_volume_m3 = props.volume_m3;
+  split_into_parts(where, mesh, props.volume_m3, options, result);
+  report_parts_volume(props, result);
+  measure_deviation(result, mesh, options);
   return result;
 }
 
