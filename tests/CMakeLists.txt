@@ -14,7 +14,8 @@ function(graspflow_test name)
   gtest_discover_tests(${name})
 endfunction()
 
-graspflow_test(core_tests SOURCES core_config_test.cc core_child_process_test.cc test_support_test.cc
+graspflow_test(core_tests SOURCES core_config_test.cc core_child_process_test.cc core_resumable_job_test.cc
+               test_support_test.cc
                LIBS graspflow_core)
 graspflow_test(sim_hand_tests SOURCES sim_hand_test.cc LIBS graspflow_sim)
 graspflow_test(sim_shake_tests SOURCES sim_shake_test.cc LIBS graspflow_sim)

@@ -29,8 +29,10 @@
 namespace graspflow::sim {
 namespace {
 
+using graspflow::testing::kill_when_exists;
 using graspflow::testing::read_bytes;
 using graspflow::testing::run_graspflow;
+using graspflow::testing::start_graspflow;
 using graspflow::testing::TempDir;
 using json = nlohmann::json;
 namespace fs = std::filesystem;
@@ -406,6 +408,45 @@ TEST(AcronymRelabel, AFileWrittenWithH5pyIsRelabeledLikeOurs) {
             read_labels(tmp / "direct.h5").held);
   EXPECT_EQ(digests_outside_ours(tmp / "py_out" / fx.box.file),
             digests_outside_ours(tmp / "py_in" / fx.box.file));
+}
+
+// Issue 24 item 2: a run killed (SIGKILL) between two files resumes through the resumable-job
+// mechanism: what it finished is complete and not redone, the rest is relabeled, no temporary
+// file stays, and every output equals an uninterrupted run's, byte for byte.
+TEST(AcronymRelabel, AKilledRunResumesToTheOutputsOfAnUninterruptedRun) {
+  TempDir tmp;
+  const Fixture fx(tmp.path());
+  const fs::path in = tmp / "box_files";
+  fs::create_directories(in);
+  std::vector<std::string> names;
+  for (int k = 0; k < 4; ++k) {  // about a second each with one thread
+    FixtureObject box = fx.box;
+    box.file = fmt::format("Box_{}.h5", k);
+    box.poses = fixture_poses(0.03, 60);
+    write_acronym_file(in / box.file, box, static_cast<std::uint64_t>(k + 1));
+    names.push_back(box.file);
+  }
+  auto args = [&](const fs::path& out) {
+    return fmt::format("label --acronym {} --meshes {} --out {} --threads 1 -q", in.string(),
+                       fx.meshes.string(), out.string());
+  };
+  std::string err;
+  ASSERT_EQ(run_graspflow(args(tmp / "whole"), &err), 0) << err;
+  const fs::path out = tmp / "killed";
+  ASSERT_TRUE(kill_when_exists(start_graspflow(args(out)), out / names[0]))
+      << "the run ended before it could be killed";
+  EXPECT_FALSE(fs::exists(out / names[3])) << "killed too late to test a resume";
+  const std::string first = read_bytes(out / names[0]);
+
+  ASSERT_EQ(run_graspflow(args(out), &err), 0) << err;
+  const json report = read_json(out / "relabel_report.json");
+  EXPECT_EQ(file_entry(report, names[0])["status"], "complete");
+  EXPECT_EQ(file_entry(report, names[3])["status"], "relabeled");
+  EXPECT_EQ(read_bytes(out / names[0]), first) << "a complete output was rewritten";
+  for (const std::string& name : names)
+    EXPECT_EQ(read_bytes(out / name), read_bytes(tmp / "whole" / name)) << name;
+  for (const auto& entry : fs::directory_iterator(out))
+    EXPECT_NOT_CONTAINS(entry.path().filename().string(), ".tmp.");
 }
 
 TEST(AcronymRelabel, TasksSplitTheFilesAndBadRunsExitOne) {

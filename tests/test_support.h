@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -157,6 +158,36 @@ inline int run_graspflow(const std::string& args, std::string* err, std::string*
   if (out) *out = read_bytes(log / "out");
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
+
+// Starts `graspflow ARGS` in the background (its output discarded); returns its pid, a child of
+// this process, for kill_when_exists().
+inline pid_t start_graspflow(const std::string& args) {
+  const std::string cmd = fmt::format("exec {} {} >/dev/null 2>&1", GRASPFLOW_BIN, args);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  return pid;
+}
 #endif
+
+// Kills child `pid` with SIGKILL as soon as `path` exists, and reaps it. False (the child reaped
+// too) if the child ended first or `path` did not appear within `timeout_s`.
+inline bool kill_when_exists(pid_t pid, const fs::path& path, double timeout_s = 120) {
+  for (int waited_ms = 0; waited_ms < timeout_s * 1000; waited_ms += 5) {
+    int status = 0;
+    if (::waitpid(pid, &status, WNOHANG) == pid) return false;  // it ended on its own
+    if (fs::exists(path)) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &status, 0);
+      return WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL;
+    }
+    ::usleep(5000);
+  }
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, nullptr, 0);
+  return false;
+}
 
 }  // namespace graspflow::testing

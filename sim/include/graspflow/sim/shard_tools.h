@@ -40,7 +40,7 @@ struct VerifyReport {
 };
 // Checks the folder; with `repair`, removes bad shard files (and stale temporary files) so the
 // next `graspflow label` relabels them, except shards of another dataset and the files of a
-// shard a live cluster task holds (dataset_lock.h), and rebuilds a lost dataset.json from the
+// shard a live cluster task holds (core/job_lock.h), and rebuilds a lost dataset.json from the
 // shards when they agree. Repair holds the folder shared (refused while a run owns the whole
 // folder). Rewrites DIR/manifest.json (good shards, and the missing and bad ones) unless a
 // run owns the folder; a failure to write it is reported in manifest_problem, not thrown.
