@@ -156,149 +156,201 @@ void run_objects(const ObjectsOptions& opt, bool seed_given) {
   print_set_summary(objects, seconds, dir);
 }
 
-}  // namespace
-
-void add_objects_command(CLI::App& app) {
-  auto opt = std::make_shared<ObjectsOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "objects",
-      "Generate the built-in object set (10 categories, seeded), import one mesh file, or import "
-      "a folder of meshes, into DIR as <name>.obj (one mesh per convex part) + <name>.json "
-      "(metadata) + index.json");
-  cmd->add_option("--out", opt->out,
-                  "Output folder (created whole once complete; if it exists it must be empty, or "
-                  "an object set and --force given; with --meshes: filled mesh by mesh, index.json "
-                  "last, and a rerun resumes)")
-      ->required();
-  cmd->add_flag("--force", opt->force,
-                "Replace the object set in --out (the new set is swapped in whole once complete)");
-  cmd->add_option("--config", opt->config,
-                  "YAML object set config (default: built-in defaults = configs/objects.yaml)");
-  CLI::Option* seed =
-      cmd->add_option("--seed", opt->seed, "Seed of the set (overrides the config)");
-  CLI::Option* mesh = cmd->add_option(
-      "--mesh", opt->mesh,
-      "Import this mesh file instead (OBJ, STL, PLY, glTF/GLB, DAE, ...): several meshes = a "
-      "convex decomposition, one non-convex closed mesh is decomposed");
-  CLI::Option* meshes = cmd->add_option(
-      "--meshes", opt->meshes,
-      "Import every mesh file under this folder instead, each in a child process (a crash or "
-      "a hang costs that mesh only); category = parent folder name (Category/id.obj); failures "
-      "are skipped and listed in OUT/import_report.json; rerunning resumes");
-  mesh->excludes(meshes);
-  seed->excludes(mesh);
-  CLI::Option* scale =
-      cmd->add_option("--scale", opt->scale, "Scale applied to the mesh coordinates (to metres)");
-  CLI::Option* density =
-      cmd->add_option("--density", opt->density_kg_m3,
-                      "Density, kg/m^3 (default: the config's density_kg_m3, 150)")
-          ->check(PositiveNumber);
-  CLI::Option* friction =
-      cmd->add_option("--friction", opt->friction, "Friction coefficient (default: the config's)")
-          ->check(PositiveNumber);
-  CLI::Option* table = cmd->add_option(
-      "--table", opt->table,
-      "With --meshes: per-mesh settings, CSV with a header or JSON array; columns mesh (path under "
-      "--meshes, extension optional), scale, density_kg_m3, friction, category, split "
-      "(train|unseen); empty cells take the defaults");
-  table->check(ExistingFile)->needs(meshes);
-  cmd->add_option("--threads,-j", opt->threads,
-                  "With --meshes: meshes imported at once (default: all cores)")
-      ->check(PositiveInteger)
-      ->needs(meshes);
-  cmd->add_flag("--retry-failed", opt->retry_failed,
-                "With --meshes: import again the unchanged meshes that failed in an earlier run")
-      ->needs(meshes);
-  cmd->add_flag("--quiet,-q", opt->quiet, "No progress display");
-  // Import settings: defaults from the config's `import` section (configs/objects.yaml).
-  std::vector<CLI::Option*> import_only{scale, density, friction};
-  // Each setting's option, its field (as validate_config names it) and how it is copied.
+// The objects command as it is declared: its options, and those its callback checks and reads.
+struct ObjectsCommand {
+  std::shared_ptr<ObjectsOptions> opt = std::make_shared<ObjectsOptions>();
+  CLI::App* cmd = nullptr;
+  CLI::Option *seed = nullptr, *mesh = nullptr, *meshes = nullptr, *no_repair = nullptr;
+  // Options that apply to --mesh or --meshes only, in the order they are checked.
+  std::vector<CLI::Option*> import_only;
+  // Each import setting's option, its field (as validate_config names it) and how it is copied.
   struct Setting {
     CLI::Option* option;
     std::string field;
     std::function<void(objects::MeshImportOptions&)> apply;
   };
   std::vector<Setting> settings;
-  auto setting = [&](CLI::Option* option, auto field, const char* field_name) {
+
+  // An import setting: defaults from the config's `import` section (configs/objects.yaml).
+  template <typename Field>
+  CLI::Option* setting(CLI::Option* option, Field objects::MeshImportOptions::*field,
+                       const char* field_name) {
     option->capture_default_str();
     import_only.push_back(option);
-    settings.push_back({option, field_name, [opt, field](objects::MeshImportOptions& to) {
+    settings.push_back({option, field_name, [opt = opt, field](objects::MeshImportOptions& to) {
                           to.*field = opt->import.*field;
                         }});
     return option;
-  };
-  setting(cmd->add_option("--timeout", opt->import.timeout_s,
-                          "With --meshes: seconds one mesh may take before its import is killed"),
-          &objects::MeshImportOptions::timeout_s, "timeout_s")
-      ->needs(meshes);
-  setting(cmd->add_option("--max-memory-mb", opt->import.max_memory_mb,
-                          "With --meshes: memory one mesh's import may allocate, MiB"),
-          &objects::MeshImportOptions::max_memory_mb, "max_memory_mb")
-      ->needs(meshes);
-  setting(cmd->add_option("--unseen-fraction", opt->import.unseen_fraction,
-                          "With --meshes: share of each category held out as unseen where the "
-                          "table gives no split (seeded by the config's seed; at least one of two "
-                          "or more)"),
-          &objects::MeshImportOptions::unseen_fraction, "unseen_fraction")
-      ->needs(meshes);
-  setting(cmd->add_option("--max-triangles", opt->import.max_triangles,
-                          "Refuse a mesh with more triangles than this"),
-          &objects::MeshImportOptions::max_triangles, "max_triangles");
-  setting(
-      cmd->add_option("--max-hull-vertices", opt->import.max_hull_vertices,
-                      "Vertices of each convex part at most (a larger hull is replaced by an "
-                      "inscribed one of its farthest vertices; collision time grows with them)"),
-      &objects::MeshImportOptions::max_hull_vertices, "max_hull_vertices");
-  setting(cmd->add_option("--max-file-mb", opt->import.max_file_mb,
-                          "Refuse a mesh file larger than this, MiB"),
-          &objects::MeshImportOptions::max_file_mb, "max_file_mb");
-  CLI::Option* no_repair = cmd->add_flag(
-      "--no-repair", opt->no_repair,
-      "Refuse a mesh that is not closed instead of repairing it (dropping degenerate and "
-      "duplicate faces, sewing borders, filling holes up to 20 % of its area)");
-  import_only.push_back(no_repair);
-  auto decomposition = [&](const char* name, auto field, const char* field_name, const char* help) {
+  }
+
+  template <typename Field>
+  void decomposition(const char* name, Field objects::DecompositionOptions::*field,
+                     const char* field_name, const char* help) {
     CLI::Option* option = cmd->add_option(name, opt->import.decomposition.*field, help);
     option->capture_default_str();
     import_only.push_back(option);
     settings.push_back({option, std::string("decomposition.") + field_name,
-                        [opt, field](objects::MeshImportOptions& to) {
+                        [opt = opt, field](objects::MeshImportOptions& to) {
                           to.decomposition.*field = opt->import.decomposition.*field;
                         }});
-  };
-  decomposition("--resolution", &objects::DecompositionOptions::resolution, "resolution",
-                "Decomposition: scanlines across the largest extent");
-  decomposition("--max-parts", &objects::DecompositionOptions::max_parts, "max_parts",
-                "Decomposition: maximum number of convex parts (a file of more meshes, each a "
-                "closed convex part, is refused)");
-  decomposition("--target-error", &objects::DecompositionOptions::target_volume_error,
-                "target_volume_error",
-                "Decomposition: stop once the parts exceed the mesh volume by this fraction");
-  decomposition("--target-deviation", &objects::DecompositionOptions::target_surface_deviation_m,
-                "target_surface_deviation_m",
-                "Decomposition: and once no part's surface is farther than this from the mesh's, "
-                "m");
-  cmd->footer(
+  }
+};
+
+// The generated set's options, shared by every mode: --out, --force, --config, --seed.
+void add_set_options(ObjectsCommand& c) {
+  CLI::App* cmd = c.cmd;
+  ObjectsOptions& opt = *c.opt;
+  cmd->add_option("--out", opt.out,
+                  "Output folder (created whole once complete; if it exists it must be empty, or "
+                  "an object set and --force given; with --meshes: filled mesh by mesh, index.json "
+                  "last, and a rerun resumes)")
+      ->required();
+  cmd->add_flag("--force", opt.force,
+                "Replace the object set in --out (the new set is swapped in whole once complete)");
+  cmd->add_option("--config", opt.config,
+                  "YAML object set config (default: built-in defaults = configs/objects.yaml)");
+  c.seed = cmd->add_option("--seed", opt.seed, "Seed of the set (overrides the config)");
+}
+
+// --mesh or --meshes, and the per-object settings both take: --scale, --density, --friction.
+void add_mesh_options(ObjectsCommand& c) {
+  CLI::App* cmd = c.cmd;
+  ObjectsOptions& opt = *c.opt;
+  c.mesh = cmd->add_option(
+      "--mesh", opt.mesh,
+      "Import this mesh file instead (OBJ, STL, PLY, glTF/GLB, DAE, ...): several meshes = a "
+      "convex decomposition, one non-convex closed mesh is decomposed");
+  c.meshes = cmd->add_option(
+      "--meshes", opt.meshes,
+      "Import every mesh file under this folder instead, each in a child process (a crash or "
+      "a hang costs that mesh only); category = parent folder name (Category/id.obj); failures "
+      "are skipped and listed in OUT/import_report.json; rerunning resumes");
+  c.mesh->excludes(c.meshes);
+  c.seed->excludes(c.mesh);
+  CLI::Option* scale =
+      cmd->add_option("--scale", opt.scale, "Scale applied to the mesh coordinates (to metres)");
+  CLI::Option* density =
+      cmd->add_option("--density", opt.density_kg_m3,
+                      "Density, kg/m^3 (default: the config's density_kg_m3, 150)")
+          ->check(PositiveNumber);
+  CLI::Option* friction =
+      cmd->add_option("--friction", opt.friction, "Friction coefficient (default: the config's)")
+          ->check(PositiveNumber);
+  c.import_only = {scale, density, friction};
+}
+
+// --meshes only: --table, --threads, --retry-failed; and --quiet (any mode).
+void add_collection_options(ObjectsCommand& c) {
+  CLI::App* cmd = c.cmd;
+  ObjectsOptions& opt = *c.opt;
+  CLI::Option* table = cmd->add_option(
+      "--table", opt.table,
+      "With --meshes: per-mesh settings, CSV with a header or JSON array; columns mesh (path under "
+      "--meshes, extension optional), scale, density_kg_m3, friction, category, split "
+      "(train|unseen); empty cells take the defaults");
+  table->check(ExistingFile)->needs(c.meshes);
+  cmd->add_option("--threads,-j", opt.threads,
+                  "With --meshes: meshes imported at once (default: all cores)")
+      ->check(PositiveInteger)
+      ->needs(c.meshes);
+  cmd->add_flag("--retry-failed", opt.retry_failed,
+                "With --meshes: import again the unchanged meshes that failed in an earlier run")
+      ->needs(c.meshes);
+  cmd->add_flag("--quiet,-q", opt.quiet, "No progress display");
+}
+
+// The config's `import` settings that a flag overrides: limits, the split and --no-repair.
+void add_import_settings(ObjectsCommand& c) {
+  CLI::App* cmd = c.cmd;
+  objects::MeshImportOptions& import = c.opt->import;
+  using Import = objects::MeshImportOptions;
+  c.setting(cmd->add_option("--timeout", import.timeout_s,
+                            "With --meshes: seconds one mesh may take before its import is killed"),
+            &Import::timeout_s, "timeout_s")
+      ->needs(c.meshes);
+  c.setting(cmd->add_option("--max-memory-mb", import.max_memory_mb,
+                            "With --meshes: memory one mesh's import may allocate, MiB"),
+            &Import::max_memory_mb, "max_memory_mb")
+      ->needs(c.meshes);
+  c.setting(cmd->add_option("--unseen-fraction", import.unseen_fraction,
+                            "With --meshes: share of each category held out as unseen where the "
+                            "table gives no split (seeded by the config's seed; at least one of "
+                            "two or more)"),
+            &Import::unseen_fraction, "unseen_fraction")
+      ->needs(c.meshes);
+  c.setting(cmd->add_option("--max-triangles", import.max_triangles,
+                            "Refuse a mesh with more triangles than this"),
+            &Import::max_triangles, "max_triangles");
+  c.setting(
+      cmd->add_option("--max-hull-vertices", import.max_hull_vertices,
+                      "Vertices of each convex part at most (a larger hull is replaced by an "
+                      "inscribed one of its farthest vertices; collision time grows with them)"),
+      &Import::max_hull_vertices, "max_hull_vertices");
+  c.setting(cmd->add_option("--max-file-mb", import.max_file_mb,
+                            "Refuse a mesh file larger than this, MiB"),
+            &Import::max_file_mb, "max_file_mb");
+  c.no_repair = cmd->add_flag(
+      "--no-repair", c.opt->no_repair,
+      "Refuse a mesh that is not closed instead of repairing it (dropping degenerate and "
+      "duplicate faces, sewing borders, filling holes up to 20 % of its area)");
+  c.import_only.push_back(c.no_repair);
+}
+
+// The config's `import.decomposition` settings that a flag overrides.
+void add_decomposition_settings(ObjectsCommand& c) {
+  using Decomposition = objects::DecompositionOptions;
+  c.decomposition("--resolution", &Decomposition::resolution, "resolution",
+                  "Decomposition: scanlines across the largest extent");
+  c.decomposition("--max-parts", &Decomposition::max_parts, "max_parts",
+                  "Decomposition: maximum number of convex parts (a file of more meshes, each a "
+                  "closed convex part, is refused)");
+  c.decomposition("--target-error", &Decomposition::target_volume_error, "target_volume_error",
+                  "Decomposition: stop once the parts exceed the mesh volume by this fraction");
+  c.decomposition("--target-deviation", &Decomposition::target_surface_deviation_m,
+                  "target_surface_deviation_m",
+                  "Decomposition: and once no part's surface is farther than this from the "
+                  "mesh's, m");
+}
+
+// The callback: refuses import settings without --mesh/--meshes, collects the settings given
+// (and the flags that name them) into the options, then runs the command.
+void run_objects_command(const ObjectsCommand& c) {
+  ObjectsOptions& opt = *c.opt;
+  if (c.mesh->count() == 0 && c.meshes->count() == 0)
+    for (CLI::Option* option : c.import_only)
+      if (option->count() > 0) fail(option->get_name(), "applies to --mesh or --meshes only");
+  opt.overrides.clear();
+  opt.override_flags.clear();
+  for (const ObjectsCommand::Setting& s : c.settings)
+    if (s.option->count() > 0) {
+      opt.overrides.push_back(s.apply);
+      opt.override_flags[s.field] = s.option->get_name();
+    }
+  if (c.no_repair->count() > 0)
+    opt.overrides.push_back([](objects::MeshImportOptions& to) { to.repair = false; });
+  run_objects(opt, c.seed->count() > 0);
+}
+
+}  // namespace
+
+void add_objects_command(CLI::App& app) {
+  ObjectsCommand c;
+  c.cmd = app.add_subcommand(
+      "objects",
+      "Generate the built-in object set (10 categories, seeded), import one mesh file, or import "
+      "a folder of meshes, into DIR as <name>.obj (one mesh per convex part) + <name>.json "
+      "(metadata) + index.json");
+  // Added in this order, which is the order --help lists them.
+  add_set_options(c);
+  add_mesh_options(c);
+  add_collection_options(c);
+  add_import_settings(c);
+  add_decomposition_settings(c);
+  c.cmd->footer(
       "The import settings (--timeout ... --target-deviation) default to the `import` section of "
       "the object config (configs/objects.yaml; `graspflow config objects` prints it); an option "
       "given here overrides it.");
-  cmd->callback([opt, seed, mesh, meshes, import_only, settings, no_repair] {
-    run_guarded("objects", [&] {
-      if (mesh->count() == 0 && meshes->count() == 0)
-        for (CLI::Option* option : import_only)
-          if (option->count() > 0) fail(option->get_name(), "applies to --mesh or --meshes only");
-      opt->overrides.clear();
-      opt->override_flags.clear();
-      for (const Setting& s : settings)
-        if (s.option->count() > 0) {
-          opt->overrides.push_back(s.apply);
-          opt->override_flags[s.field] = s.option->get_name();
-        }
-      if (no_repair->count() > 0)
-        opt->overrides.push_back([](objects::MeshImportOptions& to) { to.repair = false; });
-      run_objects(*opt, seed->count() > 0);
-    });
-  });
+  c.cmd->callback([c] { run_guarded("objects", [&] { run_objects_command(c); }); });
 }
 
 }  // namespace graspflow::cli
