@@ -19,9 +19,13 @@ import:
   timeout_s: 300               # --meshes: each mesh's import (a child process) is killed after
   max_memory_mb: 4096          # --meshes: an allocation past this fails (out_of_memory)
   max_hull_vertices: 64        # per convex part (V-HACD's default)
-  repair: true                 # close open meshes (CGAL) ...
+  repair: true                 # close open meshes (CGAL; true = close, false = off) ...
   repair_options:
     max_filled_area_fraction: 0.2  # ... when the holes' filling is at most this share of the area
+  # repair: wrap: CGAL's alpha wrap of any mesh, m after scaling (docs/mesh-import.md, "Wrap"):
+  wrap_options:
+    alpha_m: 0.0015            # keeps a 3 mm wall and a 6 mm rod; gaps over 3 mm stay open
+    offset_m: 0.0002           # a fifth of a finger pad's ~1 mm contact tolerance
   unseen_fraction: 0.1         # --meshes: share of each category held out where the table says nothing
   decomposition:               # a non-convex closed mesh into convex parts (decompose_convex)
     resolution: 64

@@ -25,6 +25,8 @@ graspflow_test(objects_tests SOURCES objects_test.cc LIBS graspflow_objects assi
                USES_TOOL)
 graspflow_test(objects_mesh_collection_tests SOURCES objects_mesh_collection_test.cc
                LIBS graspflow_objects nlohmann_json::nlohmann_json USES_TOOL)
+# The alpha wrap (repair: wrap) on raw meshes and assimp-testmodels' failing files.
+graspflow_test(objects_wrap_tests SOURCES objects_wrap_test.cc LIBS graspflow_objects USES_TOOL)
 graspflow_test(sim_label_tests SOURCES sim_label_test.cc
                LIBS graspflow_sim nlohmann_json::nlohmann_json)
 graspflow_test(cli_label_tests SOURCES cli_label_test.cc LIBS graspflow_sim nlohmann_json::nlohmann_json

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <new>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -247,25 +248,29 @@ std::string safe_name(const std::string& text) {
 std::string settings_digest(const PlannedMesh& m) {
   const MeshImportOptions& o = m.import;
   const DecompositionOptions& d = o.decomposition;
-  const json settings = {{"name", m.name},
-                         {"category", m.category},
-                         {"scale", o.scale},
-                         {"density", o.density_kg_m3},
-                         {"friction", o.friction},
-                         {"convex_tolerance", o.convex_tolerance},
-                         {"deviation_samples", o.deviation_samples},
-                         {"size", {o.min_size_m, o.max_size_m}},
-                         {"max_file_mb", o.max_file_mb},
-                         {"max_triangles", o.max_triangles},
-                         {"max_hull_vertices", o.max_hull_vertices},
-                         {"repair", o.repair},
-                         {"max_filled_area_fraction", o.repair_options.max_filled_area_fraction},
-                         {"decomposition",
-                          {d.resolution, d.target_volume_error, d.target_surface_deviation_m,
-                           d.deviation_samples_per_part, d.max_parts}},
-                         {"timeout_s", o.timeout_s},
-                         {"max_memory_mb", o.max_memory_mb},
-                         {"version", project_version()}};
+  json settings = {{"name", m.name},
+                   {"category", m.category},
+                   {"scale", o.scale},
+                   {"density", o.density_kg_m3},
+                   {"friction", o.friction},
+                   {"convex_tolerance", o.convex_tolerance},
+                   {"deviation_samples", o.deviation_samples},
+                   {"size", {o.min_size_m, o.max_size_m}},
+                   {"max_file_mb", o.max_file_mb},
+                   {"max_triangles", o.max_triangles},
+                   {"max_hull_vertices", o.max_hull_vertices},
+                   // true / false for close / off as before: their digests stay.
+                   {"repair", o.repair == RepairMode::kWrap ? json("wrap")
+                                                            : json(o.repair == RepairMode::kClose)},
+                   {"max_filled_area_fraction", o.repair_options.max_filled_area_fraction},
+                   {"decomposition",
+                    {d.resolution, d.target_volume_error, d.target_surface_deviation_m,
+                     d.deviation_samples_per_part, d.max_parts}},
+                   {"timeout_s", o.timeout_s},
+                   {"max_memory_mb", o.max_memory_mb},
+                   {"version", project_version()}};
+  if (o.repair == RepairMode::kWrap)
+    settings["wrap_options"] = {o.wrap_options.alpha_m, o.wrap_options.offset_m};
   Fnv1a hash;
   hash.mix_string(settings.dump());
   return hash.hex();
@@ -332,6 +337,80 @@ std::vector<PlannedMesh> plan(const MeshCollectionOptions& options) {
 
 // ---- records ----
 
+// NaN (an open input has no volume) as null.
+json number_or_null(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+
+json wrap_json(const WrapReport& w) {
+  return {{"alpha_m", w.alpha_m},
+          {"offset_m", w.offset_m},
+          {"input_triangles", w.input_triangles},
+          {"wrap_triangles", w.wrap_triangles},
+          {"samples", w.samples},
+          {"wrap_to_input_max_m", w.wrap_to_input_max_m},
+          {"wrap_to_input_mean_m", w.wrap_to_input_mean_m},
+          {"input_to_wrap_max_m", w.input_to_wrap_max_m},
+          {"input_to_wrap_mean_m", w.input_to_wrap_mean_m},
+          {"buried_area_fraction", w.buried_area_fraction},
+          {"input_volume_m3", number_or_null(w.input_volume_m3)},
+          {"wrap_volume_m3", w.wrap_volume_m3},
+          {"volume_change", number_or_null(w.volume_change)},
+          {"seconds", w.seconds}};
+}
+
+double number_of(const json& j) {
+  return j.is_null() ? std::numeric_limits<double>::quiet_NaN() : j.get<double>();
+}
+
+WrapReport wrap_of(const json& j) {
+  WrapReport w;
+  w.wrapped = true;
+  w.alpha_m = j.at("alpha_m");
+  w.offset_m = j.at("offset_m");
+  w.input_triangles = j.at("input_triangles");
+  w.wrap_triangles = j.at("wrap_triangles");
+  w.samples = j.at("samples");
+  w.wrap_to_input_max_m = j.at("wrap_to_input_max_m");
+  w.wrap_to_input_mean_m = j.at("wrap_to_input_mean_m");
+  w.input_to_wrap_max_m = j.at("input_to_wrap_max_m");
+  w.input_to_wrap_mean_m = j.at("input_to_wrap_mean_m");
+  w.buried_area_fraction = j.at("buried_area_fraction");
+  w.input_volume_m3 = number_of(j.at("input_volume_m3"));
+  w.wrap_volume_m3 = j.at("wrap_volume_m3");
+  w.volume_change = number_of(j.at("volume_change"));
+  w.seconds = j.at("seconds");
+  return w;
+}
+
+// The option that would get a failed mesh past its failure, "" where none would.
+std::string remedy_for(const MeshImportRecord& r, const MeshImportOptions& o) {
+  const bool file_size = r.reason.find("MiB, over the limit") != std::string::npos;
+  const bool collapsed = r.reason.find("collapse to points") != std::string::npos;
+  if (r.failure == "not_closed")
+    return o.repair == RepairMode::kWrap
+               ? "a smaller import.wrap_options.alpha_m (the wrap came out open)"
+               : "--repair wrap (a watertight surface around it)";
+  if (r.failure == "too_large" && file_size)
+    return fmt::format("--max-file-mb above the file's size (now {})", o.max_file_mb);
+  if (r.failure == "too_large")
+    return fmt::format(
+        "a scale (--scale, or the table's scale column) that brings it under {} m: it is "
+        "probably not in metres",
+        o.max_size_m);
+  if (r.failure == "too_small" || (r.failure == "degenerate" && collapsed))
+    return fmt::format("a larger scale (--scale, or the table's scale column; now {})", r.scale);
+  if (r.failure == "degenerate" && o.repair != RepairMode::kWrap)
+    return "--repair wrap (a flat or inside-out surface becomes a thin closed shell)";
+  if (r.failure == "too_many_triangles")
+    return fmt::format("--max-triangles above its count (now {})", o.max_triangles);
+  if (r.failure == "too_many_parts")
+    return fmt::format("--max-parts above its meshes (now {})", o.decomposition.max_parts);
+  if (r.failure == "out_of_memory")
+    return fmt::format("--max-memory-mb above {} (or a coarser --resolution)", o.max_memory_mb);
+  if (r.failure == "timeout")
+    return fmt::format("--timeout above {} s (or a coarser --resolution)", o.timeout_s);
+  return "";
+}
+
 json record_json(const MeshImportRecord& r) {
   const DecompositionReport& d = r.decomposition;
   json j = {{"mesh", r.mesh},
@@ -348,6 +427,8 @@ json record_json(const MeshImportRecord& r) {
             {"source_digest", r.source_digest},
             {"settings_digest", r.settings_digest},
             {"repair", r.repair}};
+  if (!r.remedy.empty()) j["remedy"] = r.remedy;
+  if (r.wrap.wrapped) j["wrap"] = wrap_json(r.wrap);
   if (r.imported())
     j["decomposition"] = {
         {"method", d.method},
@@ -384,6 +465,8 @@ std::optional<MeshImportRecord> read_record(const fs::path& file) {
     r.source_digest = m.at("source_digest");
     r.settings_digest = m.at("settings_digest");
     r.repair = m.at("repair");
+    if (m.contains("remedy")) r.remedy = m["remedy"];
+    if (m.contains("wrap")) r.wrap = wrap_of(m["wrap"]);
     if (m.contains("decomposition")) {
       const json& d = m["decomposition"];
       DecompositionReport& o = r.decomposition;
@@ -436,6 +519,10 @@ int import_one(const PlannedMesh& m, const MeshCollectionOptions& options,
     r.outcome = "imported";
     r.decomposition = imported.report;
     if (imported.repair.attempted) r.repair = imported.repair.summary();
+    if (imported.wrap.wrapped) {
+      r.wrap = imported.wrap;
+      r.repair = imported.wrap.summary();
+    }
   } catch (const MeshImportError& e) {
     r.outcome = "failed";
     r.failure = mesh_failure_name(e.failure());
@@ -451,6 +538,7 @@ int import_one(const PlannedMesh& m, const MeshCollectionOptions& options,
     r.reason = e.what();
   }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.remedy = remedy_for(r, m.import);
   write_record(record_file, r);
   return 0;
 }
@@ -514,6 +602,7 @@ void import_in_children(const std::vector<std::size_t>& todo,
           r.reason = fmt::format("{}: the import {}", (options.meshes_dir / m.file).string(),
                                  describe(outcome, options.import.timeout_s));
           r.seconds = outcome.seconds;
+          r.remedy = remedy_for(r, m.import);
           remove_object_files(out, m.name);
           write_record(record_file, r);
           record = r;
@@ -647,6 +736,7 @@ std::string format_import_table(const MeshCollectionSummary& summary) {
     const DecompositionReport& d = r.decomposition;
     std::string mesh = r.mesh.size() > 40 ? "..." + r.mesh.substr(r.mesh.size() - 37) : r.mesh;
     std::string note = r.imported() ? r.repair : r.failure + ": " + r.reason;
+    if (!r.imported() && !r.remedy.empty()) note += " (try " + r.remedy + ")";
     if (r.outcome == "imported" || r.outcome == "failed" || r.outcome == "timeout" ||
         r.outcome == "crashed")
       times.push_back(r.seconds);

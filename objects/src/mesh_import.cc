@@ -986,19 +986,32 @@ void import_given_parts(const std::string& where, const std::vector<NamedMesh>& 
         fmt::format("{} edges between triangles of opposite orientation", d.misoriented));
   refuse(MeshFailure::kNotClosed, where,
          "mesh '{}' is not watertight: {}{}; a closed, consistently oriented surface is needed "
-         "for its volume and decomposition (close it in a mesh editor, or give its convex "
-         "parts as separate meshes)",
+         "for its volume and decomposition (import it with --repair wrap, close it in a mesh "
+         "editor, or give its convex parts as separate meshes)",
          name, fmt::join(what, ", "),
          repair.attempted ? fmt::format(" (repair: {})", repair.summary()) : "");
 }
 
-// The file's meshes as one closed surface: welded, repaired if enabled and needed, else refused.
+// The file's meshes as one closed surface: welded, then closed (repair: close, where needed) or
+// wrapped (repair: wrap, always); one still open is refused. `given` keeps the welded input.
 TriangleMesh closed_mesh(const std::string& where, const std::vector<NamedMesh>& meshes,
-                         const MeshImportOptions& options, MeshRepairReport& repair) {
-  TriangleMesh mesh = meshes.size() == 1 ? meshes[0].mesh : welded(meshes);
-  if (mesh.open_edge_count() > 0 && options.repair)
-    repair = repair_mesh(mesh, options.repair_options);
-  if (mesh.open_edge_count() > 0) refuse_not_watertight(where, mesh, meshes[0].name, repair);
+                         const MeshImportOptions& options, ImportedObject& result,
+                         TriangleMesh& given) {
+  given = meshes.size() == 1 ? meshes[0].mesh : welded(meshes);
+  TriangleMesh mesh = given;
+  if (options.repair == RepairMode::kWrap) {
+    try {
+      result.wrap = wrap_mesh(mesh, options.wrap_options, options.deviation_samples);
+    } catch (const MeshImportError&) {
+      throw;
+    } catch (const Error& e) {
+      refuse(MeshFailure::kNotClosed, where, "mesh '{}': {}", meshes[0].name, e.what());
+    }
+    return mesh;
+  }
+  if (mesh.open_edge_count() > 0 && options.repair == RepairMode::kClose)
+    result.repair = repair_mesh(mesh, options.repair_options);
+  if (mesh.open_edge_count() > 0) refuse_not_watertight(where, mesh, meshes[0].name, result.repair);
   return mesh;
 }
 
@@ -1064,12 +1077,15 @@ ImportedObject import_mesh(const std::filesystem::path& file, const MeshImportOp
     import_given_parts(where, meshes, options, result);
     return result;
   }
-  TriangleMesh mesh = closed_mesh(where, meshes, options, result.repair);
+  TriangleMesh given;
+  TriangleMesh mesh = closed_mesh(where, meshes, options, result, given);
   const MassProperties props = outward_mass(where, mesh, extent.bounds, options.density_kg_m3);
   result.report.mesh_volume_m3 = props.volume_m3;
   split_into_parts(where, mesh, props.volume_m3, options, result);
   report_parts_volume(props, result);
-  measure_deviation(result, mesh, options);
+  // Against the surface the file gave, not the closed one: a filled hole or a wrap's offset is
+  // part of what the parts deviate by (an open cone closed into a solid shows its base).
+  measure_deviation(result, given, options);
   return result;
 }
 

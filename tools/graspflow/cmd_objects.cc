@@ -35,6 +35,7 @@ struct ObjectsOptions {
   // (`overrides` copies those that were given, `override_flags` names their flags by field).
   objects::MeshImportOptions import;
   bool no_repair = false;
+  std::string repair;  // --repair: off, close or wrap
   std::vector<std::function<void(objects::MeshImportOptions&)>> overrides;
   FlagNames override_flags;
   // --meshes: a folder of meshes
@@ -146,6 +147,7 @@ void run_objects(const ObjectsOptions& opt, bool seed_given) {
                 o.bounds().sizes().maxCoeff() * 100, o.mass.mass_kg * 1000, o.density_kg_m3,
                 o.mass_from_mesh ? "mesh" : "parts");
     if (imported.repair.attempted) std::printf("repair: %s\n", imported.repair.summary().c_str());
+    if (imported.wrap.wrapped) std::printf("wrap: %s\n", imported.wrap.summary().c_str());
     std::printf("written %s/%s.{obj,json}\n", dir.c_str(), o.name.c_str());
     return;
   }
@@ -160,7 +162,8 @@ void run_objects(const ObjectsOptions& opt, bool seed_given) {
 struct ObjectsCommand {
   std::shared_ptr<ObjectsOptions> opt = std::make_shared<ObjectsOptions>();
   CLI::App* cmd = nullptr;
-  CLI::Option *seed = nullptr, *mesh = nullptr, *meshes = nullptr, *no_repair = nullptr;
+  CLI::Option *seed = nullptr, *mesh = nullptr, *meshes = nullptr, *no_repair = nullptr,
+              *repair = nullptr;
   // Options that apply to --mesh or --meshes only, in the order they are checked.
   std::vector<CLI::Option*> import_only;
   // Each import setting's option, its field (as validate_config names it) and how it is copied.
@@ -259,7 +262,7 @@ void add_collection_options(ObjectsCommand& c) {
   cmd->add_flag("--quiet,-q", opt.quiet, "No progress display");
 }
 
-// The config's `import` settings that a flag overrides: limits, the split and --no-repair.
+// The config's `import` settings that a flag overrides: limits, the split and the repair.
 void add_import_settings(ObjectsCommand& c) {
   CLI::App* cmd = c.cmd;
   objects::MeshImportOptions& import = c.opt->import;
@@ -292,8 +295,18 @@ void add_import_settings(ObjectsCommand& c) {
   c.no_repair = cmd->add_flag(
       "--no-repair", c.opt->no_repair,
       "Refuse a mesh that is not closed instead of repairing it (dropping degenerate and "
-      "duplicate faces, sewing borders, filling holes up to 20 % of its area)");
+      "duplicate faces, sewing borders, filling holes up to 20 % of its area); the same as "
+      "--repair off");
+  c.repair = cmd->add_option("--repair", c.opt->repair,
+                             "What is done to a single mesh before its decomposition: off (refuse "
+                             "one that is not closed), close (fill its holes, the config's "
+                             "default), wrap (CGAL's alpha wrap: a watertight surface around any "
+                             "mesh, open, self-intersecting or in loose pieces, within the "
+                             "config's import.wrap_options offset_m and alpha_m of it)")
+                 ->check(OneOf({"off", "close", "wrap"}))
+                 ->excludes(c.no_repair);
   c.import_only.push_back(c.no_repair);
+  c.import_only.push_back(c.repair);
 }
 
 // The config's `import.decomposition` settings that a flag overrides.
@@ -327,7 +340,13 @@ void run_objects_command(const ObjectsCommand& c) {
       opt.override_flags[s.field] = s.option->get_name();
     }
   if (c.no_repair->count() > 0)
-    opt.overrides.push_back([](objects::MeshImportOptions& to) { to.repair = false; });
+    opt.overrides.push_back(
+        [](objects::MeshImportOptions& to) { to.repair = objects::RepairMode::kOff; });
+  if (c.repair->count() > 0) {
+    const objects::RepairMode mode = *objects::kRepairModeNames.parse(opt.repair);
+    opt.overrides.push_back([mode](objects::MeshImportOptions& to) { to.repair = mode; });
+    opt.override_flags["repair"] = c.repair->get_name();
+  }
   run_objects(opt, c.seed->count() > 0);
 }
 

@@ -86,7 +86,10 @@ struct MeshImportRecord {
   std::string reason;  // the error message
   double scale = 1, density_kg_m3 = 0, friction = 0;
   DecompositionReport decomposition;
-  std::string repair;  // MeshRepairReport::summary() when a repair was attempted
+  // MeshRepairReport::summary() when a repair was attempted, WrapReport::summary() for a wrap
+  std::string repair;
+  WrapReport wrap;     // repair: wrap, the wrap's deviation from the file's surface
+  std::string remedy;  // a failure's way past it: "--repair wrap", a scale, "--max-memory-mb ..."
   double seconds = 0;
   std::string source_digest, settings_digest;
 

@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <span>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "graspflow/core/config.h"
@@ -154,15 +155,16 @@ struct MeshRepairOptions {
 };
 
 struct MeshRepairReport {
-  bool attempted = false;           // the mesh was not closed
-  bool closed = false;              // and is now
-  std::size_t removed_faces = 0;    // duplicate and degenerate triangles dropped
-  std::size_t stitched_edges = 0;   // border edge pairs sewn together
-  std::size_t filled_holes = 0;     // boundary loops triangulated
-  std::size_t added_triangles = 0;  // by the hole filling
-  double filled_area_fraction = 0;  // added area / repaired mesh's area
-  std::string refused;              // why a closed result was not taken, if it was not
-  std::string summary() const;      // "removed 2 faces, filled 1 hole (14 triangles, 3.1 %)"
+  bool attempted = false;            // the mesh was not closed
+  bool closed = false;               // and is now
+  std::size_t removed_faces = 0;     // duplicate and degenerate triangles dropped
+  std::size_t stitched_edges = 0;    // border edge pairs sewn together
+  std::size_t filled_holes = 0;      // boundary loops triangulated
+  std::size_t added_triangles = 0;   // by the hole filling
+  double filled_area_fraction = 0;   // added area / repaired mesh's area
+  double filled_max_distance_m = 0;  // the filling's largest distance from the given surface
+  std::string refused;               // why a closed result was not taken, if it was not
+  std::string summary() const;       // "removed 2 faces, filled 1 hole (14 triangles, 3.1 %)"
 };
 
 // Closes a triangle soup where it can (CGAL's Polygon Mesh Processing): drops degenerate and
@@ -170,6 +172,64 @@ struct MeshRepairReport {
 // holes (each within max_filled_area_fraction of the area in all) and orients the result to bound
 // a volume. `mesh` is replaced by the repaired surface only when it came out closed.
 MeshRepairReport repair_mesh(TriangleMesh& mesh, const MeshRepairOptions& options);
+
+// What is done to a single mesh before it is decomposed: nothing (an open mesh is refused),
+// close it (repair_mesh: fill its holes), or wrap it (wrap_mesh: a new watertight surface around
+// it). `repair: true` / `false` in older configs mean close / off.
+enum class RepairMode { kOff, kClose, kWrap };
+inline constexpr auto kRepairModeNames = enum_names<RepairMode>(
+    {{RepairMode::kOff, "off"}, {RepairMode::kClose, "close"}, {RepairMode::kWrap, "wrap"}});
+static_assert(kRepairModeNames.unique());
+inline const char* repair_mode_name(RepairMode mode) { return kRepairModeNames.name(mode); }
+
+// CGAL's alpha wrap (CGAL::alpha_wrap_3), in metres after scaling. Defaults from the Panda's
+// fingers (docs/mesh-import.md, "Wrap"):
+// - offset_m: the wrap lies about this far outside the input everywhere (an open sheet becomes a
+//   plate 2 x offset thick). 0.2 mm is a fifth of the finger pad's ~1 mm contact tolerance;
+//   smaller offsets cost more time (the wrap is refined until it is within the offset).
+// - alpha_m: the wrap's triangles have circumradius at most about alpha and its ball enters any
+//   gap wider than 2 alpha. At 1.5 mm a 3 mm wall (2 alpha) keeps its rim, a 6 mm rod (radius
+//   2 alpha) its cross-section (chord sagitta r - sqrt(r^2 - alpha^2) = 0.40 mm, under the pad's
+//   1 mm), and a gap of 3 mm or more (a handle's) stays open. A point of the wrap then lies
+//   within offset + alpha of the input (the bound the tests hold it to).
+struct WrapOptions {
+  double alpha_m = 0.0015;
+  double offset_m = 0.0002;
+
+  template <class V>
+  void visit(V& v) {
+    v("alpha_m", alpha_m, in_range(1e-6, 1));
+    v("offset_m", offset_m, in_range(1e-7, 0.1));
+  }
+};
+
+// The wrap against its input, both ways, on seeded area-weighted surface samples.
+struct WrapReport {
+  bool wrapped = false;
+  double alpha_m = 0, offset_m = 0;
+  std::size_t input_triangles = 0, wrap_triangles = 0;
+  std::size_t samples = 0;  // on each surface
+  // Distance of the wrap's points from the input's surface: about offset; up to offset + alpha
+  // where the wrap bridges a gap narrower than 2 alpha.
+  double wrap_to_input_max_m = 0, wrap_to_input_mean_m = 0;
+  // Distance of the input's points from the wrap, all of them (interior faces included)...
+  double input_to_wrap_max_m = 0, input_to_wrap_mean_m = 0;
+  // ... and the share of the input's area buried deeper than offset + alpha inside the wrap:
+  // faces inside a self-intersecting union, cavities the wrap closed over. Not on the surface a
+  // finger can touch.
+  double buried_area_fraction = 0;
+  // The input's volume where it is closed (NaN for an open input), the wrap's, and
+  // (wrap - input) / input (NaN when the input has none).
+  double input_volume_m3 = 0, wrap_volume_m3 = 0, volume_change = 0;
+  double seconds = 0;
+  std::string summary() const;  // "wrapped (alpha 1.5 mm, offset 0.2 mm): 2310 triangles, ..."
+};
+
+// Replaces `mesh` (any triangle soup: open, self-intersecting, loose pieces) by its alpha wrap,
+// watertight, 2-manifold and outward, and measures it against the input on `samples` points of
+// each surface (Rng(seed)). Throws Error when the wrap comes out empty or not closed.
+WrapReport wrap_mesh(TriangleMesh& mesh, const WrapOptions& options, std::size_t samples,
+                     std::uint64_t seed = 0);
 
 // How meshes are imported (graspflow objects --mesh and --meshes): the `import` section of
 // configs/objects.yaml (ObjectSetConfig), which the command's options override. Scale, density
@@ -198,9 +258,11 @@ struct MeshImportOptions {
   // by an inscribed hull of this many of its vertices (the farthest first; the surface deviation
   // reports what that costs). Collision time grows with a part's vertices and edges.
   std::size_t max_hull_vertices = 64;
-  // A single mesh that is not closed is repaired (repair_mesh) when true, else refused.
-  bool repair = true;
+  // A single mesh: kClose repairs one that is not closed (repair_mesh); kWrap wraps every one
+  // (wrap_mesh), closed or not; kOff refuses one that is not closed.
+  RepairMode repair = RepairMode::kClose;
   MeshRepairOptions repair_options;
+  WrapOptions wrap_options;
   // --meshes: the share of each category held out as unseen where the table gives no split
   // (assign_splits in mesh_collection.h).
   double unseen_fraction = 0.1;
@@ -216,10 +278,36 @@ struct MeshImportOptions {
     v("timeout_s", timeout_s, positive());
     v("max_memory_mb", max_memory_mb, positive());
     v("max_hull_vertices", max_hull_vertices, in_range(4, 100000));
-    v("repair", repair);
+    visit_repair_mode(v);
     v.section("repair_options", repair_options);
+    // Written only for wrap: the configs of older imports dump as they did.
+    if (!std::is_same_v<V, ConfigWriter> || repair == RepairMode::kWrap)
+      v.section("wrap_options", wrap_options);
     v("unseen_fraction", unseen_fraction, in_range(0, 0.99));
     v.section("decomposition", decomposition);
+  }
+
+ private:
+  // `repair` reads off / close / wrap, and true / false as older configs wrote it (close / off);
+  // it is written as true / false for those two, so their dumps and digests do not change.
+  template <class V>
+  void visit_repair_mode(V& v) {
+    std::string text = repair == RepairMode::kWrap    ? "wrap"
+                       : repair == RepairMode::kClose ? "true"
+                                                      : "false";
+    if constexpr (std::is_same_v<V, ConfigReader>) {
+      v.choice("repair", text, {"off", "close", "wrap", "true", "false"});
+      repair = text == "wrap"                      ? RepairMode::kWrap
+               : text == "close" || text == "true" ? RepairMode::kClose
+                                                   : RepairMode::kOff;
+    } else if constexpr (std::is_same_v<V, ConfigWriter>) {
+      if (repair == RepairMode::kWrap)
+        v("repair", text);
+      else
+        v("repair", repair == RepairMode::kClose);
+    } else {
+      v.choice("repair", text, {"wrap", "true", "false"});
+    }
   }
 };
 
@@ -227,6 +315,7 @@ struct ImportedObject {
   ObjectModel object;
   DecompositionReport report;
   MeshRepairReport repair;  // what was done to close the mesh (nothing for a closed one)
+  WrapReport wrap;          // the wrap and its deviation (repair: wrap)
 };
 
 // Imports a mesh file as an object named after the file's stem (category "mesh"). Throws
