@@ -1,7 +1,7 @@
-# Off-screen rendering (OSMesa), observations (depth point clouds) and trial-trace contact
+# Off-screen rendering (OSMesa), observations (depth point clouds), trial-trace and object contact
 # sheets: a library of its own so the labeler does not depend on GL.
 graspflow_library(graspflow_render
-  SOURCES src/render.cc src/observation.cc src/trace_sheet.cc
+  SOURCES src/render.cc src/observation.cc src/trace_sheet.cc src/object_sheet.cc
   PUBLIC_DEPS graspflow_sim
   PRIVATE_DEPS ${CMAKE_DL_LIBS})
 # render.cc opens libOSMesa (by its soname) at the first renderer instead of linking it: OSMesa

@@ -42,6 +42,8 @@ graspflow_test(sim_grasp_fields_tests SOURCES sim_grasp_fields_test.cc
                LIBS graspflow_sim graspflow_refine USES_TOOL)
 graspflow_test(render_tests SOURCES render_test.cc LIBS graspflow_render USES_TOOL)
 graspflow_test(sim_trace_tests SOURCES sim_trace_test.cc LIBS graspflow_render USES_TOOL)
+graspflow_test(render_object_sheet_tests SOURCES render_object_sheet_test.cc LIBS graspflow_render
+               USES_TOOL)
 graspflow_test(bench_sampler_tests SOURCES bench_sampler_test.cc LIBS graspflow_bench)
 graspflow_test(bench_report_tests SOURCES bench_report_test.cc bench_coverage_test.cc
                LIBS graspflow_bench nlohmann_json::nlohmann_json)

@@ -69,19 +69,26 @@ std::string render_scene_mjcf(const objects::ObjectModel& object, const RenderSc
              bg.r, bg.g, bg.b);
   for (std::size_t p = 0; p < object.parts.size(); ++p) {
     xml << fmt::format("    <mesh name=\"part_{}\" vertex=\"", p);
-    for (const Vec3& v : object.parts[p].hull.vertices)
+    const objects::TriangleMesh& mesh = object.parts[p].hull;
+    for (const Vec3& v : mesh.vertices)
       xml << fmt::format("{:.9g} {:.9g} {:.9g} ", v.x(), v.y(), v.z());
+    if (o.part_faces) {
+      xml << "\" face=\"";
+      for (const auto& t : mesh.triangles) xml << fmt::format("{} {} {} ", t[0], t[1], t[2]);
+    }
     xml << "\"/>\n";
   }
   xml << "  </asset>\n  <worldbody>\n"
       << "    <light directional=\"true\" pos=\"0 0 1\" dir=\"-0.3 0.2 -1\" diffuse=\"0.35 0.35 "
          "0.35\" castshadow=\"false\"/>\n";
   if (o.movable_object) xml << "    <body name=\"object\" mocap=\"true\">\n";
-  for (std::size_t p = 0; p < object.parts.size(); ++p)
+  for (std::size_t p = 0; p < object.parts.size(); ++p) {
+    const Rgba& pc = o.part_colors.empty() ? c : o.part_colors[p % o.part_colors.size()];
     xml << fmt::format(
         "    <geom name=\"part_{0}\" type=\"mesh\" mesh=\"part_{0}\" group=\"0\" "
         "rgba=\"{1} {2} {3} {4}\"/>\n",
-        p, c.r, c.g, c.b, c.a);
+        p, pc.r, pc.g, pc.b, pc.a);
+  }
   if (o.movable_object) xml << "    </body>\n";
   xml << "  </worldbody>\n</mujoco>\n";
   return xml.str();

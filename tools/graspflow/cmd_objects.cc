@@ -19,6 +19,7 @@
 #include "graspflow/objects/mesh_import.h"
 #include "graspflow/objects/object_generator.h"
 #include "graspflow/objects/object_io.h"
+#include "graspflow/render/object_sheet.h"
 
 namespace graspflow::cli {
 namespace {
@@ -42,6 +43,7 @@ struct ObjectsOptions {
   std::string meshes, table;
   int threads = 0;
   bool retry_failed = false, quiet = false;
+  std::string sheet;  // --sheet: a PNG of each imported mesh beside its parts
 };
 
 objects::MeshImportOptions import_options(const ObjectsOptions& opt,
@@ -54,6 +56,37 @@ objects::MeshImportOptions import_options(const ObjectsOptions& opt,
   // The config's values were checked as it loaded: a bad value here is a flag's.
   with_flag_names(opt.override_flags, [&] { validate_config(import); });
   return import;
+}
+
+// The source's caption in the sheet: parts, volume error (not for given parts), deviation.
+std::string sheet_caption(const objects::DecompositionReport& r) {
+  std::string caption = fmt::format("{} parts", r.part_count);
+  if (r.method != "given") caption += fmt::format(", vol {:+.1f} %", 100 * r.volume_error);
+  return caption + fmt::format(", dev {:.1f} mm", 1000 * r.max_surface_deviation_m);
+}
+
+struct SheetObject {
+  objects::ObjectModel object;
+  std::filesystem::path file;  // the mesh file, read again at `scale` for its source half
+  double scale = 1;
+  std::string caption;
+};
+
+// Writes the sheet (render/object_sheet.h): each object's source mesh, read again from its file,
+// beside its parts. Rendering is the command's: objects/ does not depend on render/.
+void write_sheet(const std::string& path, const std::vector<SheetObject>& objects) {
+  if (objects.empty()) return;
+  std::vector<render::ObjectSheetEntry> entries;
+  for (const SheetObject& o : objects) {
+    render::ObjectSheetEntry entry;
+    entry.object = &o.object;
+    entry.caption = o.caption;
+    for (objects::NamedMesh& m : objects::read_mesh_file(o.file, o.scale))
+      entry.source.push_back(std::move(m.mesh));
+    entries.push_back(std::move(entry));
+  }
+  render::write_png(path, render::render_object_sheet(entries));
+  std::printf("sheet: %s (%zu meshes)\n", path.c_str(), entries.size());
 }
 
 // Exit status 0 with a warning count when some meshes failed; 1 when none could be imported.
@@ -76,6 +109,15 @@ void run_collection(const ObjectsOptions& opt, const objects::ObjectSetConfig& c
   std::printf("report: %s/import_report.json\n", opt.out.c_str());
   if (summary.imported + summary.reused == 0)
     fail(opt.meshes, "no mesh could be imported (reasons in {}/import_report.json)", opt.out);
+  if (!opt.sheet.empty()) {
+    std::vector<SheetObject> shown;
+    for (const objects::MeshImportRecord& r : summary.records)
+      if (r.imported())
+        shown.push_back({objects::read_object(std::filesystem::path(opt.out) / (r.name + ".json")),
+                         std::filesystem::path(opt.meshes) / r.mesh, r.scale,
+                         sheet_caption(r.decomposition) + (r.wrap.wrapped ? ", wrapped" : "")});
+    write_sheet(opt.sheet, shown);
+  }
   std::fflush(stdout);
   if (summary.failed > 0)
     std::fprintf(stderr, "graspflow objects: warning: %zu of %zu meshes failed (listed above)\n",
@@ -149,6 +191,7 @@ void run_objects(const ObjectsOptions& opt, bool seed_given) {
     if (imported.repair.attempted) std::printf("repair: %s\n", imported.repair.summary().c_str());
     if (imported.wrap.wrapped) std::printf("wrap: %s\n", imported.wrap.summary().c_str());
     std::printf("written %s/%s.{obj,json}\n", dir.c_str(), o.name.c_str());
+    if (!opt.sheet.empty()) write_sheet(opt.sheet, {{o, opt.mesh, opt.scale, sheet_caption(r)}});
     return;
   }
   const std::vector<objects::ObjectModel> objects = objects::generate_object_set(config);
@@ -260,6 +303,10 @@ void add_collection_options(ObjectsCommand& c) {
                 "With --meshes: import again the unchanged meshes that failed in an earlier run")
       ->needs(c.meshes);
   cmd->add_flag("--quiet,-q", opt.quiet, "No progress display");
+  c.import_only.push_back(
+      cmd->add_option("--sheet", opt.sheet,
+                      "With --mesh or --meshes: write a PNG contact sheet, one panel per imported "
+                      "mesh: the mesh as the file gives it beside its convex parts, coloured"));
 }
 
 // The config's `import` settings that a flag overrides: limits, the split and the repair.

@@ -95,6 +95,11 @@ struct RenderSceneOptions {
   int max_overlay_geoms = 4096;
   // The object's geoms on a mocap body, so set_object_pose() can move them (trial traces).
   bool movable_object = false;
+  // Part p's colour is part_colors[p % size] (empty: object_color for every part).
+  std::vector<Rgba> part_colors;
+  // Draw each part's own triangles instead of their convex hull (MuJoCo's default for a mesh
+  // of vertices): a source mesh, concave or open, drawn as it is (object sheets).
+  bool part_faces = false;
 };
 
 // MJCF text of the render scene for `object`.
