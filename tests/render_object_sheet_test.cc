@@ -89,6 +89,25 @@ TEST(ObjectSheet, AnOpenSourceInPiecesIsDrawnWhereItsPartsAre) {
   EXPECT_LT(overlap(mask, shifted), 0.85);
 }
 
+TEST(ObjectSheet, AFlatSourceIsDrawn) {
+  // A flat 4 cm square (assimp-testmodels' concave_polygon.obj is one), whose wrap is a 1 cm
+  // cube here: the source half shows the square, much larger than the cube, not the parts'
+  // union the sheet falls back to for a source it cannot draw.
+  objects::TriangleMesh square;
+  square.vertices = {{-0.02, -0.02, 0}, {0.02, -0.02, 0}, {0.02, 0.02, 0}, {-0.02, 0.02, 0}};
+  square.triangles = {{0, 1, 2}, {0, 2, 3}};
+  const objects::ObjectModel cube = objects::make_box_object("cube", Vec3(0.01, 0.01, 0.01));
+  ObjectSheetEntry entry{&cube, {square}, "flat"};
+  ObjectSheetOptions o;
+  const Image sheet = render_object_sheet(std::span(&entry, 1), o);
+  const int caption = o.frame_height / 4;
+  const std::size_t source = count(foreground(sheet, 0, 0, o.frame_width, o.frame_height, caption));
+  const std::size_t parts =
+      count(foreground(sheet, o.frame_width, 0, o.frame_width, o.frame_height, caption));
+  EXPECT_GT(parts, 100u);
+  EXPECT_GT(source, 4 * parts);
+}
+
 TEST(ObjectSheet, SpiderSourceMatchesItsParts) {
   const fs::path file = "/usr/share/assimp/models/OBJ/spider.obj";
   if (!fs::exists(file)) GTEST_SKIP() << "assimp-testmodels not installed";

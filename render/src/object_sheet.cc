@@ -37,6 +37,25 @@ CameraSpec sheet_camera(const Eigen::AlignedBox3d& box, const ObjectSheetOptions
   return camera;
 }
 
+// The mesh with each triangle drawn from both sides too, so an open mesh's inside shows through
+// its holes: the back face a copy 1e-4 of the mesh's size behind the front (MuJoCo takes every
+// mesh's convex hull, which a flat mesh, a sheet or a polygon, would not have otherwise).
+objects::TriangleMesh two_sided(const objects::TriangleMesh& mesh) {
+  objects::TriangleMesh out = mesh;
+  Eigen::AlignedBox3d box;
+  for (const Vec3& v : mesh.vertices) box.extend(v);
+  const double behind = 1e-4 * box.sizes().norm();
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const Eigen::Vector3i& tri = mesh.triangles[t];
+    Vec3 shift = -behind * objects::triangle_normal(mesh, static_cast<int>(t));
+    if (!shift.allFinite()) shift.setZero();  // a degenerate triangle
+    const int base = static_cast<int>(out.vertices.size());
+    for (int k : {0, 2, 1}) out.vertices.push_back(mesh.vertices[tri[k]] + shift);
+    out.triangles.emplace_back(base, base + 1, base + 2);
+  }
+  return out;
+}
+
 }  // namespace
 
 Rgba part_color(std::size_t p) {
@@ -78,11 +97,7 @@ Image render_object_sheet(std::span<const ObjectSheetEntry> entries, const Objec
     source.name = object.name + "_source";
     for (std::size_t m = 0; m < entry.source.size(); ++m) {
       if (entry.source[m].empty()) continue;
-      // Each triangle drawn from both sides too: an open mesh's inside shows through its holes.
-      objects::TriangleMesh both = entry.source[m];
-      for (const Eigen::Vector3i& t : entry.source[m].triangles)
-        both.triangles.emplace_back(t[0], t[2], t[1]);
-      source.parts.push_back({fmt::format("source_{}", m), "source", std::move(both)});
+      source.parts.push_back({fmt::format("source_{}", m), "source", two_sided(entry.source[m])});
       for (const Vec3& v : entry.source[m].vertices) box.extend(v);
     }
     const CameraSpec camera = sheet_camera(box, o);
@@ -95,8 +110,16 @@ Image render_object_sheet(std::span<const ObjectSheetEntry> entries, const Objec
     scene.part_colors = {Rgba{0.72f, 0.72f, 0.76f, 1.0f}};
     scene.part_faces = !source.parts.empty();
     const std::string name = fmt::format("{}\n{}", object.name, entry.caption);
-    Image mesh_view = OffscreenRenderer(source.parts.empty() ? object : source, scene)
-                          .render(camera, {}, name + (source.parts.empty() ? "\n(no source)" : ""));
+    Image mesh_view;
+    try {
+      if (source.parts.empty()) fail(object.name, "no source mesh given");
+      mesh_view = OffscreenRenderer(source, scene).render(camera, {}, name);
+    } catch (const Error&) {
+      // A source MuJoCo will not take still gets its panel: the parts' union, and why.
+      scene.part_faces = false;
+      mesh_view = OffscreenRenderer(object, scene)
+                      .render(camera, {}, name + "\n(source not drawn, the parts' union)");
+    }
     scene.part_colors.clear();
     for (std::size_t p = 0; p < object.parts.size(); ++p)
       scene.part_colors.push_back(part_color(p));

@@ -1,7 +1,7 @@
 // The contact sheet of imported objects (`graspflow objects --sheet`): one panel per object, its
 // source mesh as the file gave it (concave, open or in pieces, drawn triangle by triangle) beside
-// its convex parts, each part in its own colour, both seen by the same camera, with a caption
-// (name, parts, volume error, surface deviation). A quick look over a folder for a bad
+// its convex parts, each part in its own colour, both seen by the same camera, with captions
+// (the name and the caller's lines; the parts' count). A quick look over a folder for a bad
 // decomposition: a part bridging a gap, a lost handle, a filled cavity.
 #pragma once
 
@@ -24,9 +24,10 @@ struct ObjectSheetOptions {
 
 struct ObjectSheetEntry {
   const objects::ObjectModel* object = nullptr;  // its convex parts, in O
-  // The source mesh(es) in O (after scaling); empty: the mesh half shows the parts' union grey.
+  // The source mesh(es) in O (after scaling). Empty, or one MuJoCo will not take: the mesh half
+  // shows the parts' union in the source's grey, and says so.
   std::vector<objects::TriangleMesh> source;
-  std::string caption;  // below the name; e.g. "64 parts, +1.7 %, 3.3 mm"
+  std::string caption;  // lines below the name, e.g. "vol +1.7 %, dev 3.3 mm\nwrapped"
 };
 
 // The distinct colour of part p (of a fixed palette of well-separated hues).
