@@ -27,6 +27,8 @@ graspflow_test(objects_mesh_collection_tests SOURCES objects_mesh_collection_tes
                LIBS graspflow_objects nlohmann_json::nlohmann_json USES_TOOL)
 # The alpha wrap (repair: wrap) on raw meshes and assimp-testmodels' failing files.
 graspflow_test(objects_wrap_tests SOURCES objects_wrap_test.cc LIBS graspflow_objects USES_TOOL)
+# The decomposition checked for grasping: mesh to parts, thin parts (cup, rod, plate).
+graspflow_test(objects_grasp_check_tests SOURCES objects_grasp_check_test.cc LIBS graspflow_objects)
 graspflow_test(sim_label_tests SOURCES sim_label_test.cc
                LIBS graspflow_sim nlohmann_json::nlohmann_json)
 graspflow_test(cli_label_tests SOURCES cli_label_test.cc LIBS graspflow_sim nlohmann_json::nlohmann_json

@@ -429,7 +429,7 @@ json record_json(const MeshImportRecord& r) {
             {"repair", r.repair}};
   if (!r.remedy.empty()) j["remedy"] = r.remedy;
   if (r.wrap.wrapped) j["wrap"] = wrap_json(r.wrap);
-  if (r.imported())
+  if (r.imported()) {
     j["decomposition"] = {
         {"method", d.method},
         {"meshes", d.mesh_count},
@@ -440,6 +440,14 @@ json record_json(const MeshImportRecord& r) {
         {"volume_error", d.method == "given" ? json(nullptr) : json(d.volume_error)},
         {"max_surface_deviation_m", d.max_surface_deviation_m},
         {"deviation_samples", d.deviation_samples}};
+    if (d.has_grasp_check) {
+      json& out = j["decomposition"];
+      out["mesh_to_parts_max_m"] = d.mesh_to_parts_max_m;
+      out["mesh_to_parts_mean_m"] = d.mesh_to_parts_mean_m;
+      out["thinnest_part_m"] = d.thinnest_part_m;
+      out["thin_parts"] = d.thin_parts;
+    }
+  }
   return j;
 }
 
@@ -479,6 +487,13 @@ std::optional<MeshImportRecord> read_record(const fs::path& file) {
       o.volume_error = d.at("volume_error").is_null() ? 0.0 : d["volume_error"].get<double>();
       o.max_surface_deviation_m = d.at("max_surface_deviation_m");
       o.deviation_samples = d.at("deviation_samples");
+      if (d.contains("mesh_to_parts_max_m")) {
+        o.has_grasp_check = true;
+        o.mesh_to_parts_max_m = d["mesh_to_parts_max_m"];
+        o.mesh_to_parts_mean_m = d.at("mesh_to_parts_mean_m");
+        o.thinnest_part_m = d.at("thinnest_part_m");
+        o.thin_parts = d.at("thin_parts");
+      }
     }
     return r;
   } catch (const std::exception&) {

@@ -14,6 +14,7 @@
 #include <map>
 #include <memory>
 #include <new>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -665,43 +666,119 @@ std::vector<TriangleMesh> decompose_convex(const TriangleMesh& mesh,
   return parts;
 }
 
-SurfaceDeviation surface_deviation(std::span<const TriangleMesh> parts, const TriangleMesh& source,
-                                   std::size_t samples, std::uint64_t seed) {
+namespace {
+
+// Outward planes (n, d: n.p <= d inside) of a convex part, one per face.
+std::vector<std::pair<Vec3, double>> outward_planes(const TriangleMesh& part) {
+  std::vector<std::pair<Vec3, double>> planes;
+  for (std::size_t t = 0; t < part.triangles.size(); ++t) {
+    const Vec3 n = triangle_normal(part, int(t));
+    planes.push_back({n, n.dot(part.vertices[part.triangles[t][0]])});
+  }
+  return planes;
+}
+
+// How far p is outside the part of these planes (< 0 inside).
+double outside_of(const std::vector<std::pair<Vec3, double>>& planes, const Vec3& p) {
+  double outside = -std::numeric_limits<double>::infinity();
+  for (const auto& [n, d] : planes) outside = std::max(outside, n.dot(p) - d);
+  return outside;
+}
+
+// A point of a face two parts share lies on or in the other part: within this of its planes
+// (the parts' vertices are rounded to float, ~1e-7 relative).
+constexpr double kSharedToleranceM = 1e-6;
+
+// `samples` area-weighted points of the parts' surfaces (Rng(seed)), those on faces two parts
+// share dropped: points of the union's outer surface.
+std::vector<Vec3> outer_surface_samples(
+    std::span<const TriangleMesh> parts,
+    const std::vector<std::vector<std::pair<Vec3, double>>>& planes, std::size_t samples,
+    std::uint64_t seed) {
   TriangleMesh all;
   std::vector<std::size_t> part_of;  // per triangle of `all`
-  // Outward planes (n, d: n.p <= d inside) of each part, for the shared-face test.
-  std::vector<std::vector<std::pair<Vec3, double>>> planes(parts.size());
   for (std::size_t i = 0; i < parts.size(); ++i) {
     all.append(parts[i]);
     part_of.insert(part_of.end(), parts[i].triangles.size(), i);
-    for (std::size_t t = 0; t < parts[i].triangles.size(); ++t) {
-      const Vec3 n = triangle_normal(parts[i], int(t));
-      planes[i].push_back({n, n.dot(parts[i].vertices[parts[i].triangles[t][0]])});
-    }
   }
-  // A point of a face two parts share lies on or in the other part: within this of its planes
-  // (the parts' vertices are rounded to float, ~1e-7 relative).
-  const double shared_tolerance_m = 1e-6;
-  const SurfaceDistance distance(source);
   Rng rng(seed, {0x5d});
-  SurfaceDeviation out;
-  double sum = 0;
+  std::vector<Vec3> out;
   for (const SurfaceSample& s : sample_surface(all, samples, rng)) {
     const std::size_t part = part_of[std::size_t(s.triangle)];
     bool shared = false;
-    for (std::size_t j = 0; j < parts.size() && !shared; ++j) {
-      if (j == part) continue;
-      double outside = -std::numeric_limits<double>::infinity();
-      for (const auto& [n, d] : planes[j]) outside = std::max(outside, n.dot(s.point) - d);
-      shared = outside < shared_tolerance_m;
-    }
-    if (shared) continue;
-    const double d = distance.distance(s.point);
+    for (std::size_t j = 0; j < parts.size() && !shared; ++j)
+      shared = j != part && outside_of(planes[j], s.point) < kSharedToleranceM;
+    if (!shared) out.push_back(s.point);
+  }
+  return out;
+}
+
+std::vector<std::vector<std::pair<Vec3, double>>> parts_planes(
+    std::span<const TriangleMesh> parts) {
+  std::vector<std::vector<std::pair<Vec3, double>>> planes;
+  for (const auto& part : parts) planes.push_back(outward_planes(part));
+  return planes;
+}
+
+}  // namespace
+
+SurfaceDeviation surface_deviation(std::span<const TriangleMesh> parts, const TriangleMesh& source,
+                                   std::size_t samples, std::uint64_t seed) {
+  const SurfaceDistance distance(source);
+  SurfaceDeviation out;
+  double sum = 0;
+  for (const Vec3& p : outer_surface_samples(parts, parts_planes(parts), samples, seed)) {
+    const double d = distance.distance(p);
     out.max_m = std::max(out.max_m, d);
     sum += d;
     ++out.samples;
   }
   if (out.samples > 0) out.mean_m = sum / double(out.samples);
+  return out;
+}
+
+double convex_width(const TriangleMesh& hull) {
+  double width = std::numeric_limits<double>::infinity();
+  for (const auto& [n, d] : outward_planes(hull)) {
+    double low = std::numeric_limits<double>::infinity();
+    for (const Vec3& v : hull.vertices) low = std::min(low, n.dot(v));
+    width = std::min(width, d - low);
+  }
+  return std::isfinite(width) ? width : 0.0;
+}
+
+DecompositionCheck check_decomposition(std::span<const TriangleMesh> parts,
+                                       const TriangleMesh& source, std::size_t samples,
+                                       std::uint64_t seed) {
+  if (parts.empty() || source.empty())
+    fail("check_decomposition", "{} parts and {} source triangles: both needed", parts.size(),
+         source.triangles.size());
+  DecompositionCheck out;
+  out.thinnest_part_m = std::numeric_limits<double>::infinity();
+  for (const auto& part : parts) {
+    const double width = convex_width(part);
+    out.thinnest_part_m = std::min(out.thinnest_part_m, width);
+    out.thin_parts += width < kThinnestHeldWallM;
+  }
+  const auto planes = parts_planes(parts);
+  const std::vector<Vec3> outer = outer_surface_samples(parts, planes, samples, seed);
+  TriangleMesh all;
+  for (const auto& part : parts) all.append(part);
+  const SurfaceDistance to_parts(all);
+  std::optional<PointSetDistance> to_outer;
+  if (!outer.empty()) to_outer.emplace(outer);
+  Rng rng(seed, {0x5e});
+  double sum = 0;
+  for (const SurfaceSample& s : sample_surface(source, samples, rng)) {
+    bool inside = false;
+    for (std::size_t j = 0; j < parts.size() && !inside; ++j)
+      inside = outside_of(planes[j], s.point) < -kSharedToleranceM;
+    const double d = inside && to_outer ? to_outer->distance(s.point) : to_parts.distance(s.point);
+    out.mesh_to_parts_max_m = std::max(out.mesh_to_parts_max_m, d);
+    sum += d;
+    ++out.samples;
+  }
+  if (out.samples > 0) out.mesh_to_parts_mean_m = sum / double(out.samples);
   return out;
 }
 
@@ -940,6 +1017,12 @@ void measure_deviation(ImportedObject& result, const TriangleMesh& source,
   const SurfaceDeviation deviation = surface_deviation(hulls, source, options.deviation_samples, 0);
   report.max_surface_deviation_m = deviation.max_m;
   report.deviation_samples = deviation.samples;
+  const DecompositionCheck check = check_decomposition(hulls, source, options.deviation_samples);
+  report.has_grasp_check = true;
+  report.mesh_to_parts_max_m = check.mesh_to_parts_max_m;
+  report.mesh_to_parts_mean_m = check.mesh_to_parts_mean_m;
+  report.thinnest_part_m = check.thinnest_part_m;
+  report.thin_parts = check.thin_parts;
   object.approximation = MeshApproximation{
       report.method,
       report.method == "given" ? std::numeric_limits<double>::quiet_NaN() : report.volume_error,

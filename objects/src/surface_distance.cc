@@ -3,6 +3,8 @@
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Orthogonal_k_neighbor_search.h>
+#include <CGAL/Search_traits_3.h>
 #include <CGAL/Simple_cartesian.h>
 
 #include <algorithm>
@@ -17,6 +19,7 @@ using Kernel = CGAL::Simple_cartesian<double>;
 using Triangles = std::vector<Kernel::Triangle_3>;
 using Primitive = CGAL::AABB_triangle_primitive<Kernel, Triangles::const_iterator>;
 using AabbTree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
+using NearestSearch = CGAL::Orthogonal_k_neighbor_search<CGAL::Search_traits_3<Kernel>>;
 
 Kernel::Point_3 point(const Vec3& p) { return {p.x(), p.y(), p.z()}; }
 
@@ -42,6 +45,24 @@ SurfaceDistance::~SurfaceDistance() = default;
 
 double SurfaceDistance::distance(const Vec3& p) const {
   return std::sqrt(tree_->tree.squared_distance(point(p)));
+}
+
+struct PointSetDistance::Tree {
+  NearestSearch::Tree tree;
+};
+
+PointSetDistance::PointSetDistance(const std::vector<Vec3>& points)
+    : tree_(std::make_unique<Tree>()) {
+  if (points.empty()) fail("PointSetDistance", "no points");
+  for (const Vec3& p : points) tree_->tree.insert(point(p));
+  tree_->tree.build();
+}
+
+PointSetDistance::~PointSetDistance() = default;
+
+double PointSetDistance::distance(const Vec3& p) const {
+  const NearestSearch search(tree_->tree, point(p), 1);
+  return std::sqrt(search.begin()->second);
 }
 
 std::vector<SurfaceSample> sample_surface(const TriangleMesh& mesh, std::size_t n, Rng& rng) {

@@ -58,11 +58,12 @@ objects::MeshImportOptions import_options(const ObjectsOptions& opt,
   return import;
 }
 
-// The source's caption in the sheet: parts, volume error (not for given parts), deviation.
+// The source's caption in the sheet (the parts' half names their count): volume error (not for
+// given parts) and deviation.
 std::string sheet_caption(const objects::DecompositionReport& r) {
-  std::string caption = fmt::format("{} parts", r.part_count);
-  if (r.method != "given") caption += fmt::format(", vol {:+.1f} %", 100 * r.volume_error);
-  return caption + fmt::format(", dev {:.1f} mm", 1000 * r.max_surface_deviation_m);
+  std::string caption;
+  if (r.method != "given") caption += fmt::format("vol {:+.1f} %, ", 100 * r.volume_error);
+  return caption + fmt::format("dev {:.1f} mm", 1000 * r.max_surface_deviation_m);
 }
 
 struct SheetObject {
@@ -115,7 +116,7 @@ void run_collection(const ObjectsOptions& opt, const objects::ObjectSetConfig& c
       if (r.imported())
         shown.push_back({objects::read_object(std::filesystem::path(opt.out) / (r.name + ".json")),
                          std::filesystem::path(opt.meshes) / r.mesh, r.scale,
-                         sheet_caption(r.decomposition) + (r.wrap.wrapped ? ", wrapped" : "")});
+                         sheet_caption(r.decomposition) + (r.wrap.wrapped ? "\nwrapped" : "")});
     write_sheet(opt.sheet, shown);
   }
   std::fflush(stdout);
@@ -185,6 +186,12 @@ void run_objects(const ObjectsOptions& opt, bool seed_given) {
                   100 * r.volume_error);
     std::printf(", max surface deviation %.3f mm (%zu samples)", 1000 * r.max_surface_deviation_m,
                 r.deviation_samples);
+    if (r.has_grasp_check)
+      std::printf(
+          "\nmesh to parts max %.3f mm (mean %.3f mm); thinnest part %.2f mm, %zu under "
+          "%.0f mm",
+          1000 * r.mesh_to_parts_max_m, 1000 * r.mesh_to_parts_mean_m, 1000 * r.thinnest_part_m,
+          r.thin_parts, 1000 * objects::kThinnestHeldWallM);
     std::printf("\nsize %.1f cm, mass %.1f g (density %g kg/m^3, from the %s)\n",
                 o.bounds().sizes().maxCoeff() * 100, o.mass.mass_kg * 1000, o.density_kg_m3,
                 o.mass_from_mesh ? "mesh" : "parts");

@@ -122,6 +122,13 @@ struct DecompositionReport {
   // Hausdorff, estimated on `deviation_samples` points; see surface_deviation()).
   double max_surface_deviation_m = 0;
   std::size_t deviation_samples = 0;
+  // And back (check_decomposition()): the largest and mean distance of the source's surface
+  // from the parts' union, and the parts' thinness. Not measured for records written before
+  // (has_grasp_check false).
+  bool has_grasp_check = false;
+  double mesh_to_parts_max_m = 0, mesh_to_parts_mean_m = 0;
+  double thinnest_part_m = 0;
+  std::size_t thin_parts = 0;
 };
 
 // One-sided Hausdorff estimate from the parts to `source`: `samples` points drawn area-weighted
@@ -134,6 +141,35 @@ struct SurfaceDeviation {
 };
 SurfaceDeviation surface_deviation(std::span<const TriangleMesh> parts, const TriangleMesh& source,
                                    std::size_t samples, std::uint64_t seed = 0);
+
+// The thinnest wall the Panda's pads are taken to hold (the wrap's alpha keeps one: 2 alpha).
+// A thinner convex part is a plate MuJoCo's contacts may pass through under the pads' force,
+// or a sliver a cut left: either is worth a look.
+inline constexpr double kThinnestHeldWallM = 0.003;
+
+// The width of a closed convex mesh: the smallest extent along its faces' normals (exact for
+// boxes and prisms; for other hulls an upper bound on the width, whose minimum may lie between
+// two edges).
+double convex_width(const TriangleMesh& hull);
+
+// The decomposition checked for grasping, against the surface it stands for:
+// - mesh to parts: `samples` points of `source`'s surface (Rng(seed)), each one's distance from
+//   the boundary of the parts' union: exact for a point outside every part (its nearest point of
+//   the union is on a part's face), and for a point inside one (a part bulging over a concave
+//   region, a filled cavity) the distance to the nearest of `samples` points of the union's
+//   outer surface (parts' faces off the faces two parts share), so within about the spacing of
+//   those points. Where a finger meets the simulated surface early (or late) of the real one.
+// - the way back is surface_deviation().
+// - thin parts: convex_width() under kThinnestHeldWallM, and the thinnest.
+struct DecompositionCheck {
+  double mesh_to_parts_max_m = 0, mesh_to_parts_mean_m = 0;
+  std::size_t samples = 0;
+  double thinnest_part_m = 0;
+  std::size_t thin_parts = 0;
+};
+DecompositionCheck check_decomposition(std::span<const TriangleMesh> parts,
+                                       const TriangleMesh& source, std::size_t samples,
+                                       std::uint64_t seed = 0);
 
 // Splits a closed, outward-oriented mesh into convex parts: recursive axis-aligned cuts (the cut
 // that most reduces the hulls' excess volume, among candidates at the mesh's vertex coordinates

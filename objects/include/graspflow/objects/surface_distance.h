@@ -26,6 +26,22 @@ class SurfaceDistance {
   std::unique_ptr<Tree> tree_;
 };
 
+// Distances from points to the nearest of a fixed set of points (CGAL's k-d tree): the surface
+// of a union known only by samples of it.
+class PointSetDistance {
+ public:
+  // Throws Error if `points` is empty.
+  explicit PointSetDistance(const std::vector<Vec3>& points);
+  ~PointSetDistance();
+  PointSetDistance(const PointSetDistance&) = delete;
+  PointSetDistance& operator=(const PointSetDistance&) = delete;
+  double distance(const Vec3& p) const;
+
+ private:
+  struct Tree;
+  std::unique_ptr<Tree> tree_;
+};
+
 // n points uniformly distributed over the mesh's area (triangle by its area, then uniform in
 // the triangle), each with the index of its triangle; the same Rng state gives the same points.
 struct SurfaceSample {
