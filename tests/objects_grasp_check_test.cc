@@ -114,6 +114,18 @@ TEST(DecompositionCheck, AThinWalledCupKeepsItsCavityAndItsWall) {
       1000 * report.max_surface_deviation_m, 1000 * check.thinnest_part_m, check.thin_parts);
 }
 
+TEST(DecompositionCheck, AnOffsetPartReadsItsOffsetExactly) {
+  // A wrap's 0.2 mm offset: a 5 cm cube inside its part, a 5.04 cm cube. Each point of the
+  // cube's faces is 0.2 mm from the part's parallel face and no nearer to another: exact, not
+  // the samples' spacing (~0.9 mm here).
+  const ObjectModel cube = make_box_object("cube", Vec3(0.05, 0.05, 0.05));
+  const ObjectModel part = make_box_object("part", Vec3(0.0504, 0.0504, 0.0504));
+  const DecompositionCheck check =
+      check_decomposition(std::span(&part.parts.at(0).hull, 1), cube.parts.at(0).hull, 20000);
+  EXPECT_NEAR(check.mesh_to_parts_max_m, 0.0002, 1e-9);
+  EXPECT_NEAR(check.mesh_to_parts_mean_m, 0.0002, 1e-9);
+}
+
 TEST(DecompositionCheck, ALostHandleReadsAsFarAsItReaches) {
   // Source: a 4 cm cube and a 3 x 1 x 1 cm handle from its +x face; parts: the cube alone. The
   // handle's end face is 3 cm from the cube everywhere: the largest distance, exactly.

@@ -773,7 +773,13 @@ DecompositionCheck check_decomposition(std::span<const TriangleMesh> parts,
     bool inside = false;
     for (std::size_t j = 0; j < parts.size() && !inside; ++j)
       inside = outside_of(planes[j], s.point) < -kSharedToleranceM;
-    const double d = inside && to_outer ? to_outer->distance(s.point) : to_parts.distance(s.point);
+    // The nearest point of any part's faces is the nearest of the union's boundary unless it
+    // lies on a face two parts share (then it is inside the union: only the samples tell).
+    const Vec3 q = to_parts.closest_point(s.point);
+    std::size_t touching = 0;
+    for (std::size_t j = 0; j < parts.size() && inside && touching < 2; ++j)
+      touching += outside_of(planes[j], q) < kSharedToleranceM;
+    const double d = touching >= 2 && to_outer ? to_outer->distance(s.point) : (q - s.point).norm();
     out.mesh_to_parts_max_m = std::max(out.mesh_to_parts_max_m, d);
     sum += d;
     ++out.samples;

@@ -47,6 +47,11 @@ double SurfaceDistance::distance(const Vec3& p) const {
   return std::sqrt(tree_->tree.squared_distance(point(p)));
 }
 
+Vec3 SurfaceDistance::closest_point(const Vec3& p) const {
+  const Kernel::Point_3 q = tree_->tree.closest_point(point(p));
+  return {q.x(), q.y(), q.z()};
+}
+
 struct PointSetDistance::Tree {
   NearestSearch::Tree tree;
 };

@@ -154,11 +154,12 @@ double convex_width(const TriangleMesh& hull);
 
 // The decomposition checked for grasping, against the surface it stands for:
 // - mesh to parts: `samples` points of `source`'s surface (Rng(seed)), each one's distance from
-//   the boundary of the parts' union: exact for a point outside every part (its nearest point of
-//   the union is on a part's face), and for a point inside one (a part bulging over a concave
-//   region, a filled cavity) the distance to the nearest of `samples` points of the union's
-//   outer surface (parts' faces off the faces two parts share), so within about the spacing of
-//   those points. Where a finger meets the simulated surface early (or late) of the real one.
+//   the boundary of the parts' union: the distance to the nearest point of the parts' faces,
+//   exact for a point outside every part and for one inside whose nearest face point is on no
+//   other part; else (inside, nearest to a face two parts share) the distance to the nearest of
+//   `samples` points of the union's outer surface (parts' faces off the shared ones), within
+//   about the spacing of those points. Where a finger meets the simulated surface early (or
+//   late) of the real one: a lost leg reads far, a part bulging over a concavity its depth.
 // - the way back is surface_deviation().
 // - thin parts: convex_width() under kThinnestHeldWallM, and the thinnest.
 struct DecompositionCheck {

@@ -20,6 +20,8 @@ class SurfaceDistance {
   SurfaceDistance& operator=(const SurfaceDistance&) = delete;
   // Unsigned distance of p from the nearest point of the surface, m.
   double distance(const Vec3& p) const;
+  // That nearest point.
+  Vec3 closest_point(const Vec3& p) const;
 
  private:
   struct Tree;
