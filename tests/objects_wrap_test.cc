@@ -308,5 +308,27 @@ TEST(MeshWrap, CollectionReportHasWrapFiguresAndRemedies) {
             0);
 }
 
+TEST(MeshWrap, AWrapOverItsLimitsNamesTheScale) {
+  // assimp-testmodels' triangle.stl at scale 1 is a 2 m triangle: at alpha 1.5 mm its wrap runs
+  // out of memory after 1.5 minutes; under a 1 s timeout it times out, and the remedy names
+  // the scale and alpha, not only the limit.
+  const fs::path file = kAssimpModels / "STL/triangle.stl";
+  if (!fs::exists(file)) GTEST_SKIP() << "assimp-testmodels not installed";
+  TempDir dir;
+  fs::create_directories(dir / "meshes");
+  fs::copy_file(file, dir / "meshes/triangle.stl");
+  std::string err, out;
+  ASSERT_EQ(run_graspflow(fmt::format("objects --meshes {} --out {} -q -j 1 --repair wrap "
+                                      "--timeout 1",
+                                      (dir / "meshes").string(), (dir / "wrap").string()),
+                          &err, &out),
+            1)
+      << err;
+  EXPECT_CONTAINS(out, "timeout");
+  EXPECT_CONTAINS(out, "(try --timeout above 1 s (wrapped: first check the scale");
+  const std::string report = graspflow::testing::read_bytes(dir / "wrap/import_report.json");
+  EXPECT_CONTAINS(report, "import.wrap_options.alpha_m");
+}
+
 }  // namespace
 }  // namespace graspflow::objects

@@ -404,10 +404,17 @@ std::string remedy_for(const MeshImportRecord& r, const MeshImportOptions& o) {
     return fmt::format("--max-triangles above its count (now {})", o.max_triangles);
   if (r.failure == "too_many_parts")
     return fmt::format("--max-parts above its meshes (now {})", o.decomposition.max_parts);
+  // A wrap's cost grows with the surface's area over alpha squared: a mesh of a metre or more
+  // (assimp-testmodels' 2 m triangle at scale 1) runs out of memory or time at 1.5 mm, where
+  // the limits are not the way past it but the scale is.
+  const std::string wrap_cost =
+      o.repair == RepairMode::kWrap
+          ? " (wrapped: first check the scale, or take a larger import.wrap_options.alpha_m; the "
+            "wrap's cost grows with the area over alpha squared)"
+          : " (or a coarser --resolution)";
   if (r.failure == "out_of_memory")
-    return fmt::format("--max-memory-mb above {} (or a coarser --resolution)", o.max_memory_mb);
-  if (r.failure == "timeout")
-    return fmt::format("--timeout above {} s (or a coarser --resolution)", o.timeout_s);
+    return fmt::format("--max-memory-mb above {}{}", o.max_memory_mb, wrap_cost);
+  if (r.failure == "timeout") return fmt::format("--timeout above {} s{}", o.timeout_s, wrap_cost);
   return "";
 }
 
