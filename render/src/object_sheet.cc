@@ -15,8 +15,9 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 
 // One camera for both halves: from the front-left and above, fitted to the bounding sphere of
-// the parts and the source, the object pushed down to leave the top for the caption.
-CameraSpec sheet_camera(const Eigen::AlignedBox3d& box, const ObjectSheetOptions& o) {
+// the parts and the source, the object pushed down to leave the top for `caption_lines` lines.
+CameraSpec sheet_camera(const Eigen::AlignedBox3d& box, int caption_lines,
+                        const ObjectSheetOptions& o) {
   CameraSpec camera;
   camera.azimuth_deg = 45;
   camera.elevation_deg = -25;
@@ -28,12 +29,15 @@ CameraSpec sheet_camera(const Eigen::AlignedBox3d& box, const ObjectSheetOptions
   const double aspect = static_cast<double>(o.frame_width) / o.frame_height;
   // The sphere within the narrower field of view, with a margin and room for the caption.
   const double half = std::min(half_fov, std::atan(std::tan(half_fov) * aspect));
-  constexpr double kCaptionShare = 0.2;  // of the frame's height, at the top
-  camera.distance_m = radius / std::sin(half) / (1 - kCaptionShare) * 1.05;
+  // Of the frame's height, at the top: MuJoCo's caption font (mjFONTSCALE_100) takes about 23
+  // pixels a line.
+  const double caption_share =
+      std::min(0.5, (23.0 * caption_lines + 6) / static_cast<double>(o.frame_height));
+  camera.distance_m = radius / std::sin(half) / (1 - caption_share) * 1.05;
   const double az = camera.azimuth_deg * kPi / 180, el = camera.elevation_deg * kPi / 180;
   const Vec3 forward(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
   const Vec3 up = (Vec3::UnitZ() - forward.z() * forward).normalized();
-  camera.lookat = box.center() + kCaptionShare * camera.distance_m * std::tan(half_fov) * up;
+  camera.lookat = box.center() + caption_share * camera.distance_m * std::tan(half_fov) * up;
   return camera;
 }
 
@@ -100,7 +104,9 @@ Image render_object_sheet(std::span<const ObjectSheetEntry> entries, const Objec
       source.parts.push_back({fmt::format("source_{}", m), "source", two_sided(entry.source[m])});
       for (const Vec3& v : entry.source[m].vertices) box.extend(v);
     }
-    const CameraSpec camera = sheet_camera(box, o);
+    const int lines =
+        2 + static_cast<int>(std::count(entry.caption.begin(), entry.caption.end(), '\n'));
+    const CameraSpec camera = sheet_camera(box, lines, o);
     RenderSceneOptions scene;
     scene.max_width = o.frame_width;
     scene.max_height = o.frame_height;
