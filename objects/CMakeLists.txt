@@ -1,5 +1,7 @@
-# Objects and meshes: generation, import and repair, convex decomposition, object sets and grasp
-# files on disk. No physics: this target does not link MuJoCo, so nothing here can reach it.
+# Objects and meshes: generation, import and repair, convex decomposition, object sets on disk.
+# No physics and no HDF5: graspflow_objects links neither MuJoCo nor HDF5 (checked below), so
+# nothing here, and nothing in sim/ above it, can reach them. Grasp-pose files (HDF5) are
+# graspflow_grasp_io's.
 
 # CGAL (AABB tree distances, mesh repair) in an object library of its own: its headers are slow
 # to compile and its target adds -frounding-math, which the rest should not get.
@@ -9,8 +11,16 @@ target_link_libraries(graspflow_surface_distance PRIVATE graspflow_core CGAL::CG
 graspflow_target_settings(graspflow_surface_distance)
 
 graspflow_library(graspflow_objects
-  SOURCES src/grasp_io.cc src/mesh.cc src/mesh_collection.cc src/mesh_import.cc src/object.cc
+  SOURCES src/mesh.cc src/mesh_collection.cc src/mesh_import.cc src/object.cc
           src/object_generator.cc src/object_io.cc src/primitives.cc
   PUBLIC_DEPS graspflow_core
   PRIVATE_DEPS PkgConfig::QHULL assimp::assimp nlohmann_json::nlohmann_json
                graspflow_surface_distance)
+graspflow_forbid_links(graspflow_objects TARGETS mujoco::mujoco graspflow_h5 hdf5::hdf5
+                         FILES "^libmujoco" "^libhdf5")
+
+# Grasp-pose files (grasp_io.h: /transforms, ACRONYM's /grasps/transforms), in HDF5: a target of
+# its own so that graspflow_objects, and sim above it, need no HDF5.
+graspflow_library(graspflow_grasp_io
+  SOURCES src/grasp_io.cc
+  PUBLIC_DEPS graspflow_objects graspflow_h5)

@@ -2,7 +2,7 @@
 # sheets: a library of its own so the labeler does not depend on GL.
 graspflow_library(graspflow_render
   SOURCES src/render.cc src/observation.cc src/trace_sheet.cc
-  PUBLIC_DEPS graspflow_sim
+  PUBLIC_DEPS graspflow_dataset
   PRIVATE_DEPS ${CMAKE_DL_LIBS})
 # render.cc opens libOSMesa (by its soname) at the first renderer instead of linking it: OSMesa
 # and LLVM cost ~0.1 s of relocation at every start of a program linking them.

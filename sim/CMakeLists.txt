@@ -1,13 +1,16 @@
-# Physics (the MuJoCo world, candidates, checks, the shake test, the labeler) and labeled data on
-# disk (dataset folders and shards, ACRONYM files, label comparison, trial traces).
+# Physics: the MuJoCo world, contacts (convex_collision), candidates, geometric checks, the
+# shake test and the labeler, whose result per grasp is a plain GraspRecord (grasp_record.h).
+# Files of labeled data (shards, dataset folders, ACRONYM files, traces) are dataset/'s, which
+# links this target; this target can reach neither dataset/ nor HDF5 (checked below).
+# dataset_lock.cc (a dataset folder's locks, no HDF5) is here until it moves to core/.
 graspflow_library(graspflow_sim
-  SOURCES src/acronym.cc src/acronym_relabel.cc src/candidates.cc src/convex_collision.cc
-          src/dataset.cc src/dataset_lock.cc src/grasp_checks.cc src/grasp_fields.cc
-          src/label_compare.cc src/shard.cc
-          src/labeler.cc src/provenance.cc src/shake_test.cc src/shard_tools.cc
-          src/trial_trace.cc src/world.cc
+  SOURCES src/candidates.cc src/convex_collision.cc src/dataset_lock.cc src/grasp_checks.cc
+          src/labeler.cc src/shake_test.cc src/world.cc
   PUBLIC_DEPS graspflow_objects mujoco::mujoco TBB::tbb
-  PRIVATE_DEPS fcl nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS fcl)
+graspflow_forbid_links(graspflow_sim
+  TARGETS graspflow_dataset graspflow_h5 graspflow_grasp_io hdf5::hdf5
+  FILES "^libhdf5")
 
 # The hand asset is compiled into the library so the tool runs from any folder.
 file(READ ${PROJECT_SOURCE_DIR}/assets/panda_hand.xml GRASPFLOW_HAND_XML)

@@ -15,7 +15,7 @@ function(graspflow_test name)
 endfunction()
 
 graspflow_test(core_tests SOURCES core_config_test.cc core_child_process_test.cc test_support_test.cc
-               LIBS graspflow_core)
+               LIBS graspflow_h5)
 graspflow_test(sim_hand_tests SOURCES sim_hand_test.cc LIBS graspflow_sim)
 graspflow_test(sim_shake_tests SOURCES sim_shake_test.cc LIBS graspflow_sim)
 graspflow_test(sim_physics_tests SOURCES sim_physics_test.cc LIBS graspflow_sim)
@@ -24,21 +24,22 @@ graspflow_test(objects_tests SOURCES objects_test.cc LIBS graspflow_objects assi
                USES_TOOL)
 graspflow_test(objects_mesh_collection_tests SOURCES objects_mesh_collection_test.cc
                LIBS graspflow_objects nlohmann_json::nlohmann_json USES_TOOL)
+# Labeling: the labeler (sim/) and the shards and folders it fills (dataset/).
 graspflow_test(sim_label_tests SOURCES sim_label_test.cc
-               LIBS graspflow_sim nlohmann_json::nlohmann_json)
-graspflow_test(cli_label_tests SOURCES cli_label_test.cc LIBS graspflow_sim nlohmann_json::nlohmann_json
-               USES_TOOL)
-graspflow_test(sim_compare_tests SOURCES sim_compare_test.cc
-               LIBS graspflow_sim nlohmann_json::nlohmann_json USES_TOOL)
-graspflow_test(acronym_relabel_tests SOURCES acronym_relabel_test.cc
-               LIBS graspflow_sim nlohmann_json::nlohmann_json USES_TOOL)
-graspflow_test(sim_shard_tools_tests SOURCES sim_shard_tools_test.cc
-               LIBS graspflow_sim nlohmann_json::nlohmann_json)
+               LIBS graspflow_dataset nlohmann_json::nlohmann_json)
+graspflow_test(cli_label_tests SOURCES cli_label_test.cc
+               LIBS graspflow_dataset nlohmann_json::nlohmann_json USES_TOOL)
+graspflow_test(dataset_compare_tests SOURCES dataset_compare_test.cc
+               LIBS graspflow_dataset nlohmann_json::nlohmann_json USES_TOOL)
+graspflow_test(dataset_acronym_relabel_tests SOURCES dataset_acronym_relabel_test.cc
+               LIBS graspflow_dataset nlohmann_json::nlohmann_json USES_TOOL)
+graspflow_test(dataset_shard_tools_tests SOURCES dataset_shard_tools_test.cc
+               LIBS graspflow_dataset nlohmann_json::nlohmann_json)
 # The per-grasp field table against every writer's files, and the enum name tables.
-graspflow_test(sim_grasp_fields_tests SOURCES sim_grasp_fields_test.cc
-               LIBS graspflow_sim graspflow_refine USES_TOOL)
+graspflow_test(dataset_grasp_fields_tests SOURCES dataset_grasp_fields_test.cc
+               LIBS graspflow_dataset graspflow_refine USES_TOOL)
 graspflow_test(render_tests SOURCES render_test.cc LIBS graspflow_render USES_TOOL)
-graspflow_test(sim_trace_tests SOURCES sim_trace_test.cc LIBS graspflow_render USES_TOOL)
+graspflow_test(dataset_trace_tests SOURCES dataset_trace_test.cc LIBS graspflow_render USES_TOOL)
 graspflow_test(bench_sampler_tests SOURCES bench_sampler_test.cc LIBS graspflow_bench)
 graspflow_test(bench_report_tests SOURCES bench_report_test.cc bench_coverage_test.cc
                LIBS graspflow_bench nlohmann_json::nlohmann_json)
@@ -73,7 +74,7 @@ graspflow_test(bench_smoke_tests SOURCES bench_smoke_test.cc
 # /usr/bin/python3 and python3-torch).
 graspflow_test(torch_interop_tests SOURCES torch_interop_test.cc LIBS graspflow_learn USES_TOOL)
 # graspflow neither links nor loads LibTorch; the learning commands hand over to graspflow-learn.
-graspflow_test(cli_startup_tests SOURCES cli_startup_test.cc LIBS graspflow_objects USES_TOOL)
+graspflow_test(cli_startup_tests SOURCES cli_startup_test.cc LIBS graspflow_grasp_io USES_TOOL)
 
 # Same seed, same data: a seeded recipe of every command that writes data against
 # tests/golden/output_digests.json, byte digests for the deterministic outputs and behaviour

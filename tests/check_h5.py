@@ -16,7 +16,7 @@ def check_shard(path, expected_path):
     expected = json.load(open(expected_path))
     with h5py.File(path, "r") as f:
         n = expected["count"]
-        # The columns as sim/src/grasp_fields.cc declares them (graspflow schema shard --format json).
+        # The columns as dataset/src/grasp_fields.cc declares them (graspflow schema shard --format json).
         for column in expected["layout"]["columns"]:
             name = column["name"]
             assert f[name].shape == (n, *column["row_dims"]), (name, f[name].shape)

@@ -8,14 +8,16 @@
 #include <nlohmann/json.hpp>
 
 #include "graspflow/core/h5.h"
+#include "graspflow/dataset/dataset.h"
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/object_io.h"
 #include "graspflow/objects/primitives.h"
-#include "graspflow/sim/dataset.h"
 #include "test_support.h"
 
 namespace graspflow::sim {
 namespace {
+
+using namespace graspflow::dataset;  // the files labeling writes
 
 using graspflow::testing::read_bytes;
 using graspflow::testing::run_graspflow;
@@ -338,8 +340,8 @@ TEST(CommandLine, SchemaShardIsTheShardsLayoutAndTheDocumentedTable) {
   ASSERT_EQ(run_graspflow("schema shard", &err, &markdown), 0) << err;
   ASSERT_EQ(run_graspflow("schema shard --format json", &err, &json_text), 0) << err;
   const auto listing = nlohmann::json::parse(json_text);
-  EXPECT_EQ(listing["schema"], sim::kShardSchema.name);
-  ASSERT_EQ(listing["columns"].size(), sim::shard_columns().size());
+  EXPECT_EQ(listing["schema"], dataset::kShardSchema.name);
+  ASSERT_EQ(listing["columns"].size(), dataset::shard_columns().size());
   std::vector<std::string> names;
   for (const auto& column : listing["columns"]) {
     names.push_back(column["name"]);
@@ -353,7 +355,7 @@ TEST(CommandLine, SchemaShardIsTheShardsLayoutAndTheDocumentedTable) {
   sim::LabelConfig config;
   config.grasps_per_object = 4;
   sim::Labeler labeler(set, config);
-  sim::write_shard(tmp / "shard.h5", labeler.label_range(0, 4), set, {}, 0);
+  dataset::write_shard(tmp / "shard.h5", labeler.label_range(0, 4), set, {}, 0);
   const h5::File file = h5::File::open_read(tmp / "shard.h5");
   std::vector<std::string> written;  // the per-grasp datasets: 4 rows
   for (const std::string& path : h5::dataset_paths(file.root()))

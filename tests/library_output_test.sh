@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$1"
 pattern='\bstd::(cerr|cout|clog)\b|\b(printf|fprintf|vfprintf|puts|fputs|putchar|perror)[[:space:]]*\(|\bfmt::print[[:space:]]*\(|\bspdlog::'
 libraries=()
-for module in core objects sim render refine learn bench; do libraries+=("$module/src" "$module/include"); done
+for module in core objects sim dataset render refine learn bench; do libraries+=("$module/src" "$module/include"); done
 hits=$(grep -nE "$pattern" -r --include='*.cc' --include='*.h' "${libraries[@]}" |
   grep -vE '^[^:]+:[0-9]+:[[:space:]]*//' || true)
 if [[ -n "$hits" ]]; then

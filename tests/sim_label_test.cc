@@ -11,17 +11,19 @@
 
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
+#include "graspflow/dataset/acronym.h"
+#include "graspflow/dataset/dataset.h"
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/object_generator.h"
 #include "graspflow/objects/object_io.h"
 #include "graspflow/objects/primitives.h"
-#include "graspflow/sim/acronym.h"
-#include "graspflow/sim/dataset.h"
 #include "sim_fixture.h"
 #include "test_support.h"
 
 namespace graspflow::sim {
 namespace {
+
+using namespace graspflow::dataset;  // the files labeling writes
 
 namespace fs = std::filesystem;
 using graspflow::testing::read_bytes;

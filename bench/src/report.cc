@@ -14,6 +14,7 @@
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/child_process.h"
 #include "graspflow/core/error.h"
+#include "graspflow/core/provenance.h"
 #include "graspflow/core/version.h"
 
 namespace graspflow::bench {

@@ -7,10 +7,10 @@
 #include "graspflow/core/error.h"
 #include "graspflow/core/progress.h"
 #include "graspflow/core/rng.h"
+#include "graspflow/dataset/dataset.h"
 #include "graspflow/learn/train.h"
 #include "graspflow/objects/grasp_frame.h"
 #include "graspflow/render/render.h"
-#include "graspflow/sim/dataset.h"
 
 namespace graspflow::learn {
 namespace {
@@ -82,11 +82,11 @@ TrainingData load_training_data(const std::filesystem::path& shards_dir,
   const std::vector<bool> held_out = validation_objects(objects, options.validation_per_category);
 
   TrainingData data;
-  const std::vector<std::filesystem::path> shards = sim::list_shards(shards_dir);
+  const std::vector<std::filesystem::path> shards = dataset::list_shards(shards_dir);
   data.shards_description = fmt::format("{} ({} shards)", shards_dir.string(), shards.size());
   std::vector<bool> used(objects.size(), false);
   for (const auto& path : shards) {
-    const sim::ShardContents shard = sim::read_shard(path);
+    const dataset::ShardContents shard = dataset::read_shard(path);
     for (const sim::GraspRecord& r : shard.records) {
       if (r.object_index < 0 ||
           static_cast<std::size_t>(r.object_index) >= shard.object_names.size())

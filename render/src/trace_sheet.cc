@@ -22,7 +22,7 @@ double hand_offset(const Pose& a, const Pose& b) {
 // The camera: looks along the grasp's y axis (the side whose view shows both pads and the gap),
 // from above rather than below, at the hand and the object over the frames, fitted to their
 // extent across the view and leaving the top for the caption.
-CameraSpec sheet_camera(const objects::ObjectModel& object, const sim::TrialTrace& trace,
+CameraSpec sheet_camera(const objects::ObjectModel& object, const dataset::TrialTrace& trace,
                         const std::vector<int>& steps, const Pose& X_OG,
                         const TraceSheetOptions& o) {
   Vec3 forward = X_OG.linear().col(1);
@@ -75,7 +75,7 @@ CameraSpec sheet_camera(const objects::ObjectModel& object, const sim::TrialTrac
 
 }  // namespace
 
-std::vector<SheetFrame> trace_sheet_frames(const sim::TrialTrace& trace,
+std::vector<SheetFrame> trace_sheet_frames(const dataset::TrialTrace& trace,
                                            const std::vector<std::string>& motions) {
   std::vector<SheetFrame> frames;
   const int n = static_cast<int>(trace.steps());
@@ -113,7 +113,7 @@ std::vector<SheetFrame> trace_sheet_frames(const sim::TrialTrace& trace,
   return frames;
 }
 
-Image render_trace_sheet(const objects::ObjectModel& object, const sim::TrialTrace& trace,
+Image render_trace_sheet(const objects::ObjectModel& object, const dataset::TrialTrace& trace,
                          const Pose& X_OG, const sim::TrialResult& result,
                          const std::vector<std::string>& motions, const TraceSheetOptions& o) {
   if (o.frame_width <= 0 || o.frame_height <= 0 || o.columns <= 0)

@@ -10,7 +10,7 @@ add_library(graspflow_commands OBJECT
   object_source.cc)
 # graspflow_learn_headers: learn's configs for `graspflow config` and the learning commands'
 # options, without learn's code.
-target_link_libraries(graspflow_commands PUBLIC graspflow_sim graspflow_render graspflow_bench_base
+target_link_libraries(graspflow_commands PUBLIC graspflow_dataset graspflow_render graspflow_bench_base
                                                 graspflow_refine graspflow_learn_headers CLI11::CLI11
                                                 spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json)
 graspflow_target_settings(graspflow_commands)

@@ -9,7 +9,7 @@
 #include "commands.h"
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/error.h"
-#include "graspflow/sim/label_compare.h"
+#include "graspflow/dataset/label_compare.h"
 
 namespace graspflow::cli {
 namespace {
@@ -36,7 +36,7 @@ Vec3 parse_vec3(const std::string& text, const char* option) {
   return v;
 }
 
-// compare --acronym DIR: per file and pooled (sim::compare_acronym_folder).
+// compare --acronym DIR: per file and pooled (dataset::compare_acronym_folder).
 void run_compare_folder(const CompareOptions& options) {
   if (!options.a.empty() || !options.b.empty())
     fail("--acronym", "compares the quality groups within each file of the folder: give no A B");
@@ -46,11 +46,11 @@ void run_compare_folder(const CompareOptions& options) {
          "apply to two files only");
   const std::string quality_a = options.quality_a.empty() ? "flex" : options.quality_a;
   const std::string quality_b = options.quality_b.empty() ? "mujoco" : options.quality_b;
-  const sim::FolderCompareReport report = sim::compare_acronym_folder(
+  const dataset::FolderCompareReport report = dataset::compare_acronym_folder(
       options.acronym_dir, quality_a, quality_b, options.pose_tolerance);
-  std::fputs(sim::format_folder_compare_text(report).c_str(), stdout);
+  std::fputs(dataset::format_folder_compare_text(report).c_str(), stdout);
   if (!options.json_out.empty()) {
-    write_file_atomically(options.json_out, sim::format_folder_compare_json(report));
+    write_file_atomically(options.json_out, dataset::format_folder_compare_json(report));
     std::printf("wrote %s\n", options.json_out.c_str());
   }
   if (report.files.empty())
@@ -63,10 +63,10 @@ void run_compare(const CompareOptions& options) {
   if (!options.acronym_dir.empty()) return run_compare_folder(options);
   if (options.a.empty() || options.b.empty())
     fail("compare", "give two label files A B, or --acronym DIR");
-  const sim::LabelSet a = sim::read_labels(options.a, {options.quality_a, options.object});
-  const sim::LabelSet b = sim::read_labels(options.b, {options.quality_b, options.object});
+  const dataset::LabelSet a = dataset::read_labels(options.a, {options.quality_a, options.object});
+  const dataset::LabelSet b = dataset::read_labels(options.b, {options.quality_b, options.object});
 
-  sim::CompareOptions compare;
+  dataset::CompareOptions compare;
   compare.pose_tolerance = options.pose_tolerance;
   compare.down_O = parse_vec3(options.down_axis, "--down-axis");
   if (compare.down_O.norm() == 0) fail("--down-axis", "must be a non-zero vector");
@@ -81,7 +81,7 @@ void run_compare(const CompareOptions& options) {
     compare.com_O = object.mass.com;
     compare.com_source = fmt::format("object '{}' of {}", object.name, options.objects_dir);
   } else {
-    for (const sim::LabelSet* set : {&a, &b})
+    for (const dataset::LabelSet* set : {&a, &b})
       if (set->com_O) {
         compare.com_O = set->com_O;
         compare.com_source = fmt::format("/object/com of {}", set->file.string());
@@ -89,12 +89,12 @@ void run_compare(const CompareOptions& options) {
       }
   }
 
-  sim::CompareReport report;
+  dataset::CompareReport report;
   with_flag_names({{"down_axis", "--down-axis"}},
-                  [&] { report = sim::compare_labels(a, b, compare); });
-  std::fputs(sim::format_compare_text(report).c_str(), stdout);
+                  [&] { report = dataset::compare_labels(a, b, compare); });
+  std::fputs(dataset::format_compare_text(report).c_str(), stdout);
   if (!options.json_out.empty()) {
-    write_file_atomically(options.json_out, sim::format_compare_json(report));
+    write_file_atomically(options.json_out, dataset::format_compare_json(report));
     std::printf("wrote %s\n", options.json_out.c_str());
   }
 }

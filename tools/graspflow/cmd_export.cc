@@ -4,7 +4,7 @@
 
 #include "commands.h"
 #include "graspflow/core/error.h"
-#include "graspflow/sim/acronym.h"
+#include "graspflow/dataset/acronym.h"
 
 namespace graspflow::cli {
 
@@ -27,7 +27,7 @@ void add_export_command(CLI::App& app) {
   cmd->add_option("--out", options->out, "Output folder (created)")->required();
   cmd->callback([options] {
     run_guarded("export", [&] {
-      const auto summary = sim::export_acronym(options->shards, options->objects, options->out);
+      const auto summary = dataset::export_acronym(options->shards, options->objects, options->out);
       std::printf("wrote %zu ACRONYM files (%zu grasps) to %s\n", summary.files, summary.grasps,
                   options->out.c_str());
     });

@@ -14,13 +14,13 @@
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/progress.h"
+#include "graspflow/dataset/acronym_relabel.h"
+#include "graspflow/dataset/dataset.h"
+#include "graspflow/dataset/trial_trace.h"
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/object_io.h"
 #include "graspflow/render/trace_sheet.h"
-#include "graspflow/sim/acronym_relabel.h"
-#include "graspflow/sim/dataset.h"
 #include "graspflow/sim/grasp_checks.h"
-#include "graspflow/sim/trial_trace.h"
 
 namespace graspflow::cli {
 namespace {
@@ -53,7 +53,7 @@ void trace_grasp(const objects::ObjectModel& object, const sim::LabelConfig& con
   const sim::GraspChecker checker(world);
   const sim::ShakeTest test(config.shake);
   sim::WorldData data(world);
-  sim::TrialRecorder recorder;
+  dataset::TrialRecorder recorder;
   // The whole robust label again (config robust), the recorder on replica 0: the nominal trial.
   const sim::RobustLabel label = sim::label_grasp_robust(
       checker, test, config.robust, data, record.X_OG,
@@ -74,10 +74,10 @@ void trace_grasp(const objects::ObjectModel& object, const sim::LabelConfig& con
                         sim::outcome_name(record.result.outcome), record.replica_successes,
                         record.replica_trials)
           : "";
-  const sim::TrialTrace& trace = recorder.trace();
+  const dataset::TrialTrace& trace = recorder.trace();
   const std::filesystem::path h5_path = dir / fmt::format("trace-{}.h5", k);
   const std::filesystem::path png_path = dir / fmt::format("trace-{}.png", k);
-  sim::TraceMetadata meta;
+  dataset::TraceMetadata meta;
   meta.grasp_index = k;
   meta.object_name = object.name;
   meta.result = result;
@@ -85,7 +85,7 @@ void trace_grasp(const objects::ObjectModel& object, const sim::LabelConfig& con
   meta.motions = config.shake.motions;
   meta.config_yaml = config_to_yaml(config);
   meta.seed = config.seed;
-  sim::write_trial_trace(h5_path, trace, meta);
+  dataset::write_trial_trace(h5_path, trace, meta);
   render::write_png(png_path, render::render_trace_sheet(object, trace, record.X_OG, result,
                                                          config.shake.motions));
   if (trace.steps() == 0) {
@@ -101,7 +101,7 @@ void trace_grasp(const objects::ObjectModel& object, const sim::LabelConfig& con
       1000 * result.final_width_m, trace.steps(), h5_path.c_str(), png_path.c_str());
 }
 
-void print_summary(const sim::LabelRunSummary& s, int threads, int robust_replicas) {
+void print_summary(const dataset::LabelRunSummary& s, int threads, int robust_replicas) {
   std::printf("labeled %llu grasps in %.1f s (%d threads): %.0f grasps/s, %.0f shake tests/s\n",
               static_cast<unsigned long long>(s.grasps_labeled), s.wall_s, threads,
               s.grasps_labeled / std::max(s.wall_s, 1e-9),
@@ -132,25 +132,25 @@ void print_summary(const sim::LabelRunSummary& s, int threads, int robust_replic
 }
 
 // The per-file table of a relabeling run.
-void print_relabel_summary(const sim::RelabelSummary& s, int threads) {
+void print_relabel_summary(const dataset::RelabelSummary& s, int threads) {
   std::printf("%-40s %-10s %8s %7s %8s  %s\n", "file", "status", "grasps", "held", "time",
               "reason");
-  for (const sim::RelabelFileResult& f : s.files) {
+  for (const dataset::RelabelFileResult& f : s.files) {
     const std::string held =
-        f.status == sim::RelabelStatus::kFailed || f.grasps == 0
+        f.status == dataset::RelabelStatus::kFailed || f.grasps == 0
             ? "-"
             : fmt::format("{:.1f}%", 100.0 * static_cast<double>(f.held) / f.grasps);
     std::printf("%-40s %-10s %8llu %7s %7.1fs  %s\n", f.file.c_str(),
-                sim::relabel_status_name(f.status), static_cast<unsigned long long>(f.grasps),
+                dataset::relabel_status_name(f.status), static_cast<unsigned long long>(f.grasps),
                 held.c_str(), f.seconds, f.reason.c_str());
   }
   std::printf(
       "relabeled %zu files (%llu grasps) in %.1f s (%d threads, %.0f grasps/s); %zu already "
       "complete, %zu failed; report %s\n",
-      s.count(sim::RelabelStatus::kRelabeled), static_cast<unsigned long long>(s.grasps_labeled),
-      s.wall_s, threads, s.grasps_labeled / std::max(s.wall_s, 1e-9),
-      s.count(sim::RelabelStatus::kComplete), s.count(sim::RelabelStatus::kFailed),
-      s.report.c_str());
+      s.count(dataset::RelabelStatus::kRelabeled),
+      static_cast<unsigned long long>(s.grasps_labeled), s.wall_s, threads,
+      s.grasps_labeled / std::max(s.wall_s, 1e-9), s.count(dataset::RelabelStatus::kComplete),
+      s.count(dataset::RelabelStatus::kFailed), s.report.c_str());
 }
 
 // label --acronym: relabels a folder of ACRONYM files (sim/acronym_relabel.h). Exit 0 when any
@@ -165,7 +165,7 @@ void run_relabel(const LabelOptions& options, const sim::LabelConfig& config, in
   if (options.out_file.empty()) fail("--acronym", "needs --out DIR (the relabeled files' folder)");
   if (options.task_index >= options.task_count)
     fail("--task-index", "{} is not below --task-count {}", options.task_index, options.task_count);
-  sim::RelabelOptions relabel;
+  dataset::RelabelOptions relabel;
   relabel.acronym_dir = options.acronym_dir;
   relabel.meshes_dir = options.meshes_dir;
   relabel.out_dir = options.out_file;
@@ -174,12 +174,12 @@ void run_relabel(const LabelOptions& options, const sim::LabelConfig& config, in
   relabel.replace_quality = options.replace_quality;
   relabel.progress = !options.quiet;
   relabel.threads = threads;
-  sim::RelabelSummary summary;
+  dataset::RelabelSummary summary;
   with_flag_names(
       {{"task_index", "--task-index"}, {"task_count", "--task-count"}, {"out_dir", "--out"}},
-      [&] { summary = sim::relabel_acronym(config, relabel); });
+      [&] { summary = dataset::relabel_acronym(config, relabel); });
   print_relabel_summary(summary, threads);
-  const std::size_t failed = summary.count(sim::RelabelStatus::kFailed);
+  const std::size_t failed = summary.count(dataset::RelabelStatus::kFailed);
   if (failed == summary.files.size())
     fail(options.acronym_dir, "none of its {} files could be relabeled (see {})", failed,
          summary.report.string());
@@ -238,8 +238,9 @@ void run_label(const LabelOptions& options) {
     Progress progress("label poses", poses.size(), !options.quiet);
     const auto records = labeler.label_poses(0, poses, [&] { progress.add(); });
     progress.finish();
-    sim::write_shard(options.out_file, records, one, {config_to_yaml(config), config.seed, 0, 1, 0},
-                     config.shards.deflate_level);
+    dataset::write_shard(options.out_file, records, one,
+                         {config_to_yaml(config), config.seed, 0, 1, 0},
+                         config.shards.deflate_level);
     std::size_t held = 0, trials = 0, shaken = 0;
     for (const auto& r : records) {
       held += r.result.held();
@@ -266,9 +267,9 @@ void run_label(const LabelOptions& options) {
           : std::vector{load_one_object(options.objects, options.object_name)};
   check_shard_plan(objects.size(), config.grasps_per_object, config.shards.shard_size);
   sim::Labeler labeler(std::move(objects), config);
-  sim::LabelRunSummary summary;
+  dataset::LabelRunSummary summary;
   with_flag_names({{"task_index", "--shard-index"}, {"task_count", "--shard-count"}}, [&] {
-    summary = sim::label_dataset(
+    summary = dataset::label_dataset(
         labeler, {options.shards_dir, options.shard_index, options.shard_count, !options.quiet});
   });
   print_summary(summary, threads, config.robust.replicas);

@@ -5,14 +5,14 @@
 
 #include "commands.h"
 #include "graspflow/core/error.h"
-#include "graspflow/sim/shard.h"
+#include "graspflow/dataset/shard.h"
 
 namespace graspflow::cli {
 namespace {
 
 std::string columns_markdown() {
   std::string text = "| dataset | type | unit | meaning |\n| --- | --- | --- | --- |\n";
-  for (const sim::ShardColumn& c : sim::shard_columns())
+  for (const dataset::ShardColumn& c : dataset::shard_columns())
     text +=
         fmt::format("| `{}` | {} {} | {} | {} |\n", c.name, c.dtype, c.shape, c.unit, c.meaning);
   return text;
@@ -32,7 +32,7 @@ void add_schema_command(CLI::App& app) {
   cmd->callback([name, format] {
     run_guarded("schema", [&] {
       if (*name != "shard") throw Error(not_one_of(*name, "format", {"shard"}));
-      std::fputs((*format == "json" ? sim::shard_columns_json() : columns_markdown()).c_str(),
+      std::fputs((*format == "json" ? dataset::shard_columns_json() : columns_markdown()).c_str(),
                  stdout);
     });
   });

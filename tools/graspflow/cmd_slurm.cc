@@ -24,10 +24,10 @@
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
-#include "graspflow/sim/acronym_relabel.h"
-#include "graspflow/sim/dataset.h"
+#include "graspflow/dataset/acronym_relabel.h"
+#include "graspflow/dataset/dataset.h"
+#include "graspflow/dataset/shard_tools.h"
 #include "graspflow/sim/labeler.h"
-#include "graspflow/sim/shard_tools.h"
 
 namespace graspflow::cli {
 namespace {
@@ -179,7 +179,7 @@ void run_slurm_relabel(const SlurmLabelOptions& o) {
   const std::filesystem::path meshes = std::filesystem::absolute(o.meshes_dir).lexically_normal();
   const std::filesystem::path out = std::filesystem::absolute(o.out_dir).lexically_normal();
   const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe");
-  const std::vector<std::filesystem::path> files = sim::list_acronym_files(acronym);
+  const std::vector<std::filesystem::path> files = dataset::list_acronym_files(acronym);
   std::error_code ec;
   if (std::filesystem::exists(out, ec) && std::filesystem::equivalent(out, acronym, ec))
     fail("--out", "{} is the --acronym folder: the outputs would replace their inputs",
@@ -227,8 +227,8 @@ void run_slurm_relabel(const SlurmLabelOptions& o) {
   // Tasks owning a file whose output is not complete (a re-submission runs only those).
   std::vector<int> pending;
   for (int task = 0; task < o.tasks; ++task)
-    for (const std::filesystem::path& input : sim::task_files(files, task, o.tasks))
-      if (!sim::relabel_output_problem(input, out / input.filename(), meshes, config_yaml)
+    for (const std::filesystem::path& input : dataset::task_files(files, task, o.tasks))
+      if (!dataset::relabel_output_problem(input, out / input.filename(), meshes, config_yaml)
                .empty()) {
         pending.push_back(task);
         break;
@@ -267,7 +267,8 @@ void run_slurm_label(SlurmLabelOptions o) {
 
   const std::string sbatch = find_sbatch(o.dry_run);
 
-  sim::claim_folder(out, sim::plan_dataset(labeler));  // refuses a folder of another dataset
+  dataset::claim_folder(out,
+                        dataset::plan_dataset(labeler));  // refuses a folder of another dataset
   const std::filesystem::path slurm_dir = out / "slurm";
   require_writable_dir(slurm_dir, true);
   const std::filesystem::path config_path = slurm_dir / "config.yaml";
@@ -302,13 +303,13 @@ void run_slurm_label(SlurmLabelOptions o) {
   write_file_atomically(slurm_dir / "merge.sbatch", merge_script);
 
   // Tasks owning a missing or bad shard (a re-submission runs only those).
-  const sim::DatasetPlan plan = sim::read_dataset_plan(out);
+  const dataset::DatasetPlan plan = dataset::read_dataset_plan(out);
   std::vector<int> pending;
   for (int task = 0; task < o.tasks; ++task)
     for (std::int64_t s = task; s < shard_count; s += o.tasks) {
-      const auto path = sim::shard_path(out, s);
+      const auto path = dataset::shard_path(out, s);
       if (!std::filesystem::exists(path) ||
-          !sim::shard_problem(path, sim::expected_shard(plan, s)).empty()) {
+          !dataset::shard_problem(path, dataset::expected_shard(plan, s)).empty()) {
         pending.push_back(task);
         break;
       }

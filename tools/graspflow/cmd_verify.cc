@@ -6,7 +6,7 @@
 
 #include "commands.h"
 #include "graspflow/core/error.h"
-#include "graspflow/sim/shard_tools.h"
+#include "graspflow/dataset/shard_tools.h"
 
 namespace graspflow::cli {
 namespace {
@@ -17,7 +17,7 @@ struct VerifyOptions {
 };
 
 void run_verify(const VerifyOptions& options) {
-  const sim::VerifyReport report = sim::verify_dataset(options.dir, options.repair);
+  const dataset::VerifyReport report = dataset::verify_dataset(options.dir, options.repair);
   if (report.rebuilt_description)
     std::fprintf(stderr, "graspflow verify: %s: rebuilt the lost dataset.json from the shards\n",
                  options.dir.c_str());
@@ -76,11 +76,12 @@ void run_verify(const VerifyOptions& options) {
 
 struct MergeCommandOptions {
   std::string dir, out;
-  sim::MergeOptions merge;
+  dataset::MergeOptions merge;
 };
 
 void run_merge(const MergeCommandOptions& options) {
-  const sim::MergeSummary summary = sim::merge_dataset(options.dir, options.out, options.merge);
+  const dataset::MergeSummary summary =
+      dataset::merge_dataset(options.dir, options.out, options.merge);
   std::printf("merged %lld shards (%lld grasps) into %s (%s, %.1f MB)\n",
               static_cast<long long>(summary.shards), static_cast<long long>(summary.grasps),
               options.out.c_str(),

@@ -19,13 +19,14 @@
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
+#include "graspflow/core/provenance.h"
 #include "graspflow/core/rng.h"
 #include "graspflow/core/version.h"
+#include "graspflow/dataset/dataset.h"
 #include "graspflow/learn/metrics.h"
 #include "graspflow/learn/models.h"
 #include "graspflow/learn/train.h"
 #include "graspflow/objects/grasp_frame.h"
-#include "graspflow/sim/dataset.h"
 #include "learn_commands.h"
 
 namespace graspflow::cli {
@@ -79,7 +80,7 @@ void print_summary(const char* model, const std::vector<learn::EpochLog>& log,
 // The labeling protocol a dataset was made with (mined and sampled grasps are judged the same).
 sim::LabelConfig shards_label_config(const std::string& dir) {
   // Only the root attribute: reading the whole shard for it would load every record.
-  const auto first = sim::list_shards(dir).front();
+  const auto first = dataset::list_shards(dir).front();
   const h5::File file = h5::File::open_read(first);
   sim::LabelConfig config;
   load_config_text(h5::attr_string(file.root(), "config"), first.string() + ":config", config);

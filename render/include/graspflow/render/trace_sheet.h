@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "graspflow/dataset/trial_trace.h"
 #include "graspflow/render/render.h"
-#include "graspflow/sim/trial_trace.h"
 
 namespace graspflow::render {
 
@@ -25,12 +25,12 @@ struct SheetFrame {
 };
 
 // The steps shown: distinct, in time order. Empty for a trace without steps.
-std::vector<SheetFrame> trace_sheet_frames(const sim::TrialTrace& trace,
+std::vector<SheetFrame> trace_sheet_frames(const dataset::TrialTrace& trace,
                                            const std::vector<std::string>& motions);
 
 // Renders the sheet. A trace without steps (collision, empty: no trial was run) gives one frame
 // of the open hand at X_OG.
-Image render_trace_sheet(const objects::ObjectModel& object, const sim::TrialTrace& trace,
+Image render_trace_sheet(const objects::ObjectModel& object, const dataset::TrialTrace& trace,
                          const Pose& X_OG, const sim::TrialResult& result,
                          const std::vector<std::string>& motions,
                          const TraceSheetOptions& options = {});

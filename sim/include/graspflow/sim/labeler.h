@@ -16,8 +16,8 @@
 
 #include "graspflow/core/config.h"
 #include "graspflow/sim/candidates.h"
+#include "graspflow/sim/grasp_record.h"
 #include "graspflow/sim/shake_test.h"
-#include "graspflow/sim/shard.h"
 #include "graspflow/sim/world.h"
 
 namespace graspflow::sim {
@@ -53,6 +53,19 @@ struct RobustConfig {
     v("friction_sigma", friction_sigma, in_range(0.0, 2.0));
     v("success_threshold", success_threshold, Bounds{0.0, 1.0, true, false});  // (0, 1]
     v("stop_when_decided", stop_when_decided);
+  }
+};
+
+// How a dataset is cut into shard files (dataset/'s shard.h writes them). Part of the label
+// config, under `shards`, because a dataset's identity is its config; the labeler reads none of it.
+struct ShardConfig {
+  int shard_size = 100000;  // grasps per shard (the last one may hold fewer)
+  int deflate_level = 4;    // gzip level of the datasets, 0 = off
+
+  template <class V>
+  void visit(V& v) {
+    v("shard_size", shard_size, in_range(1, 100000000));
+    v("deflate_level", deflate_level, in_range(0, 9));
   }
 };
 

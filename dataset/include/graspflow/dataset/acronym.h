@@ -18,7 +18,7 @@
 
 #include "graspflow/objects/object.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
 
 struct AcronymExportSummary {
   std::size_t files = 0, grasps = 0;
@@ -32,4 +32,4 @@ AcronymExportSummary export_acronym(const std::filesystem::path& shards_dir,
                                     const std::filesystem::path& objects_dir,
                                     const std::filesystem::path& out_dir);
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

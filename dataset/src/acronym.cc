@@ -1,4 +1,4 @@
-#include "graspflow/sim/acronym.h"
+#include "graspflow/dataset/acronym.h"
 
 #include <fmt/format.h>
 
@@ -11,12 +11,14 @@
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
 #include "graspflow/core/version.h"
+#include "graspflow/dataset/dataset.h"
+#include "graspflow/dataset/grasp_fields.h"
 #include "graspflow/objects/grasp_frame.h"
 #include "graspflow/objects/object_io.h"
-#include "graspflow/sim/dataset.h"
-#include "graspflow/sim/grasp_fields.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
+
+using sim::GraspRecord;
 
 AcronymExportSummary export_acronym(const std::filesystem::path& shards_dir,
                                     const std::filesystem::path& objects_dir,
@@ -88,4 +90,4 @@ AcronymExportSummary export_acronym(const std::filesystem::path& shards_dir,
   return summary;
 }
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

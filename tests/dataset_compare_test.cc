@@ -9,16 +9,18 @@
 
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
+#include "graspflow/dataset/dataset.h"
+#include "graspflow/dataset/label_compare.h"
 #include "graspflow/objects/grasp_frame.h"
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/object_io.h"
 #include "graspflow/objects/primitives.h"
-#include "graspflow/sim/dataset.h"
-#include "graspflow/sim/label_compare.h"
 #include "test_support.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
 namespace {
+
+using namespace graspflow::sim;  // the records and the physics that the files hold
 
 using graspflow::testing::read_bytes;
 using graspflow::testing::run_graspflow;
@@ -453,4 +455,4 @@ TEST(CompareCommand, LabelPosesOutputAgainstItsAcronymInput) {
 }
 
 }  // namespace
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

@@ -1,4 +1,4 @@
-#include "graspflow/sim/shard_tools.h"
+#include "graspflow/dataset/shard_tools.h"
 
 #include <fmt/format.h>
 
@@ -13,7 +13,10 @@
 #include "graspflow/sim/dataset_lock.h"
 #include "graspflow/sim/labeler.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
+
+using sim::DatasetLock;
+using sim::LabelConfig;
 namespace {
 
 using json = nlohmann::json;
@@ -243,4 +246,4 @@ MergeSummary merge_dataset(const std::filesystem::path& dir, const std::filesyst
   return {plan.shard_count, plan.total_grasps, std::filesystem::file_size(out_abs)};
 }
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

@@ -30,9 +30,10 @@
 #include <vector>
 
 #include "graspflow/core/enum_names.h"
+#include "graspflow/core/h5.h"
 #include "graspflow/sim/labeler.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
 
 inline constexpr h5::Schema kRelabelSchema{"graspflow.acronym_relabel", 1, "ACRONYM relabel group"};
 inline constexpr const char* kRelabelReportSchema = "graspflow.relabel_report";
@@ -81,7 +82,7 @@ struct RelabelFileResult {
   std::string reason;
   std::string mesh;  // the resolved mesh path ("" when unknown)
   std::uint64_t grasps = 0, held = 0;
-  std::array<std::uint64_t, kOutcomeCount> outcomes{};  // kRelabeled only
+  std::array<std::uint64_t, sim::kOutcomeCount> outcomes{};  // kRelabeled only
   double seconds = 0;
 };
 
@@ -104,10 +105,10 @@ std::filesystem::path relabel_report_path(const std::filesystem::path& out_dir, 
 // import, an existing mujoco group without replace_quality, an output of the same name that
 // graspflow did not write) is listed as failed with the reason; only errors that concern the
 // whole run (folders, locks, the config) throw.
-RelabelSummary relabel_acronym(const LabelConfig& config, const RelabelOptions& options);
+RelabelSummary relabel_acronym(const sim::LabelConfig& config, const RelabelOptions& options);
 
 // The report (schema graspflow.relabel_report, version 1; docs/output-formats.md).
 std::string format_relabel_report_json(const RelabelSummary& summary, const RelabelOptions& options,
-                                       const LabelConfig& config);
+                                       const sim::LabelConfig& config);
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

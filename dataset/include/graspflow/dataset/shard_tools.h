@@ -20,9 +20,9 @@
 #include <utility>
 #include <vector>
 
-#include "graspflow/sim/shard.h"
+#include "graspflow/dataset/shard.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
 
 struct VerifyReport {
   std::int64_t shard_count = 0, grasps = 0;  // grasps in good shards
@@ -60,4 +60,4 @@ struct MergeSummary {
 MergeSummary merge_dataset(const std::filesystem::path& dir, const std::filesystem::path& out,
                            const MergeOptions& options);
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

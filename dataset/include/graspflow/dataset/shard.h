@@ -19,46 +19,15 @@
 
 #include "graspflow/core/config.h"
 #include "graspflow/core/h5.h"
+#include "graspflow/dataset/grasp_fields.h"
+#include "graspflow/dataset/provenance.h"
 #include "graspflow/objects/object.h"
 #include "graspflow/sim/candidates.h"
-#include "graspflow/sim/grasp_fields.h"
-#include "graspflow/sim/provenance.h"
 #include "graspflow/sim/shake_test.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
 
 inline constexpr h5::Schema kShardSchema{"graspflow.shard", 1, "shard"};
-
-// How a dataset is cut into shard files.
-struct ShardConfig {
-  int shard_size = 100000;  // grasps per shard (the last one may hold fewer)
-  int deflate_level = 4;    // gzip level of the datasets, 0 = off
-
-  template <class V>
-  void visit(V& v) {
-    v("shard_size", shard_size, in_range(1, 100000000));
-    v("deflate_level", deflate_level, in_range(0, 9));
-  }
-};
-
-// One labeled grasp: a row of a shard.
-struct GraspRecord {
-  Pose X_OG;
-  std::int32_t object_index = 0;
-  std::int64_t grasp_index = 0;  // within its object
-  CandidateSource source = CandidateSource::kGiven;
-  TrialResult result;
-  // Robust labels (labeler.h RobustConfig): replicas held of replicas run (0 of 0 when the
-  // nominal pose failed the geometric checks; 1 of 1 or 0 of 1 with a single replica).
-  std::int32_t replica_successes = 0, replica_trials = 0;
-  // Not stored: replicas shake-tested and their mj_step calls, for the run's figures.
-  std::int32_t shake_tests = 0;
-  std::int64_t mj_steps = 0;
-};
-// replica_successes / replica_trials, 0 without replicas (the nominal pose failed the checks).
-inline double replica_success_fraction(const GraspRecord& r) {
-  return r.replica_trials > 0 ? static_cast<double>(r.replica_successes) / r.replica_trials : 0.0;
-}
 
 // A per-grasp column of a shard: an HDF5 dataset of N rows, one of the per-grasp fields
 // (grasp_fields.h, where the table that also drives the ACRONYM export, the relabel output and
@@ -79,14 +48,14 @@ struct ShardMetadata {
 // Writes records as one shard, atomically, stamped with kLabelProtocolVersion (attribute
 // label_protocol); `dataset_identity` (a dataset folder's dataset.json text, attribute
 // dataset_identity) is left out when empty (a shard not in a dataset folder).
-void write_shard(const std::filesystem::path& path, const std::vector<GraspRecord>& records,
+void write_shard(const std::filesystem::path& path, const std::vector<sim::GraspRecord>& records,
                  const std::vector<objects::ObjectModel>& objects, const ShardMetadata& metadata,
                  int deflate_level, const std::string& dataset_identity = "");
 
 struct ShardContents {
   ShardMetadata metadata;
   int label_protocol = kLabelProtocolUnrecorded;  // attribute label_protocol (absent: 1)
-  std::vector<GraspRecord> records;
+  std::vector<sim::GraspRecord> records;
   std::vector<std::string> object_names;
 };
 // Reads a shard back (checks the schema and the shapes; errors name the file and dataset).
@@ -112,7 +81,7 @@ struct DatasetPlan {
   std::string config_yaml;
   // What its labels mean (shake_test.h): kLabelProtocolVersion for a plan made now, the field
   // label_protocol of a dataset.json read (kLabelProtocolUnrecorded without one).
-  int label_protocol = kLabelProtocolVersion;
+  int label_protocol = sim::kLabelProtocolVersion;
   std::uint64_t seed = 0;
   std::int64_t total_grasps = 0, shard_count = 0, shard_size = 0;
   std::vector<std::string> object_names;
@@ -129,7 +98,7 @@ DatasetPlan read_dataset_plan(const std::filesystem::path& dir);
 // What shard `index` of a dataset must hold.
 struct ShardExpectation {
   std::string identity, config_yaml;
-  int label_protocol = kLabelProtocolVersion;  // its attribute label_protocol (absent: 1)
+  int label_protocol = sim::kLabelProtocolVersion;  // its attribute label_protocol (absent: 1)
   std::uint64_t seed = 0;
   std::int64_t shard_index = 0, shard_count = 1, first_grasp = 0, grasp_count = 0;
   std::vector<std::string> object_names;  // empty: not checked
@@ -165,4 +134,4 @@ std::string label_config_difference(const std::string& theirs, const std::string
 std::string foreign_shard(const std::filesystem::path& path, const std::string& identity,
                           const std::string& config_yaml);
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

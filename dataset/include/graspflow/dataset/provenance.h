@@ -5,7 +5,7 @@
 #include "graspflow/core/h5.h"
 #include "graspflow/core/provenance.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
 
 // The label protocol (shake_test.h, kLabelProtocolVersion) of an output that records none: it
 // was made before the protocol was recorded.
@@ -16,4 +16,4 @@ void write_label_protocol(const h5::Location& loc);
 // The attribute label_protocol of `loc`; kLabelProtocolUnrecorded without one.
 int read_label_protocol(const h5::Location& loc);
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

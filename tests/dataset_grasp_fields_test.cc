@@ -12,17 +12,19 @@
 
 #include "graspflow/core/enum_names.h"
 #include "graspflow/core/h5.h"
+#include "graspflow/dataset/acronym_relabel.h"
+#include "graspflow/dataset/grasp_fields.h"
+#include "graspflow/dataset/shard.h"
 #include "graspflow/objects/mesh_import.h"
 #include "graspflow/refine/refine.h"
-#include "graspflow/sim/acronym_relabel.h"
 #include "graspflow/sim/candidates.h"
-#include "graspflow/sim/grasp_fields.h"
 #include "graspflow/sim/shake_test.h"
-#include "graspflow/sim/shard.h"
 #include "test_support.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
 namespace {
+
+using namespace graspflow::sim;  // the records and the physics that the files hold
 
 namespace fs = std::filesystem;
 using testing::TempDir;
@@ -355,4 +357,4 @@ TEST(EnumNames, TellsTablesThatAreNotCodesOrRepeatANameOrValue) {
 }
 
 }  // namespace
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

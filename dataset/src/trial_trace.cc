@@ -1,4 +1,4 @@
-#include "graspflow/sim/trial_trace.h"
+#include "graspflow/dataset/trial_trace.h"
 
 #include <mujoco/mujoco.h>
 
@@ -7,11 +7,17 @@
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
-#include "graspflow/sim/grasp_fields.h"
-#include "graspflow/sim/provenance.h"
-#include "graspflow/sim/shard.h"
+#include "graspflow/dataset/grasp_fields.h"
+#include "graspflow/dataset/provenance.h"
+#include "graspflow/dataset/shard.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
+
+using sim::GraspRecord;
+using sim::kTrialPhaseNames;
+using sim::TrialPhase;
+using sim::World;
+using sim::WorldData;
 namespace {
 
 std::string geom_name(const mjModel* m, int geom) {
@@ -170,4 +176,4 @@ void write_trial_trace(const std::filesystem::path& path, const TrialTrace& t,
   out.commit();
 }
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

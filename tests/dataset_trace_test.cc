@@ -7,6 +7,7 @@
 
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
+#include "graspflow/dataset/trial_trace.h"
 #include "graspflow/objects/grasp_frame.h"
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/object_io.h"
@@ -14,12 +15,13 @@
 #include "graspflow/render/trace_sheet.h"
 #include "graspflow/sim/grasp_checks.h"
 #include "graspflow/sim/labeler.h"
-#include "graspflow/sim/trial_trace.h"
 #include "sim_fixture.h"
 #include "test_support.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
 namespace {
+
+using namespace graspflow::sim;  // the records and the physics that the files hold
 
 using graspflow::testing::run_graspflow;
 using graspflow::testing::TempDir;
@@ -200,4 +202,4 @@ TEST(LabelTrace, IndexOutOfRangeIsOneClearError) {
 }
 
 }  // namespace
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

@@ -1,4 +1,4 @@
-#include "graspflow/sim/grasp_fields.h"
+#include "graspflow/dataset/grasp_fields.h"
 
 #include <fmt/format.h>
 
@@ -9,10 +9,16 @@
 
 #include "graspflow/core/enum_names.h"
 #include "graspflow/core/error.h"
+#include "graspflow/dataset/shard.h"
 #include "graspflow/objects/grasp_io.h"
-#include "graspflow/sim/shard.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
+
+using sim::CandidateSource;
+using sim::GraspRecord;
+using sim::kCandidateSourceNames;
+using sim::kOutcomeNames;
+using sim::Outcome;
 namespace {
 
 // A field's accessors: the value of a record and, where it is not derived from others, how a
@@ -396,4 +402,4 @@ void write_trace_fields(const h5::Location& loc, const GraspRecord& record) {
           d.access);
 }
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

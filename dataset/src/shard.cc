@@ -1,4 +1,4 @@
-#include "graspflow/sim/shard.h"
+#include "graspflow/dataset/shard.h"
 
 #include <fmt/format.h>
 
@@ -12,10 +12,13 @@
 
 #include "graspflow/core/atomic_file.h"
 #include "graspflow/core/error.h"
+#include "graspflow/dataset/provenance.h"
 #include "graspflow/sim/labeler.h"
-#include "graspflow/sim/provenance.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
+
+using sim::GraspRecord;
+using sim::LabelConfig;
 namespace {
 
 using json = nlohmann::json;
@@ -402,4 +405,4 @@ std::string dataset_difference(const std::string& identity, const std::string& o
   }
 }
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

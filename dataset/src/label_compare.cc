@@ -1,4 +1,4 @@
-#include "graspflow/sim/label_compare.h"
+#include "graspflow/dataset/label_compare.h"
 
 #include <fmt/format.h>
 
@@ -11,12 +11,16 @@
 
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
+#include "graspflow/dataset/acronym_relabel.h"
+#include "graspflow/dataset/dataset.h"
 #include "graspflow/objects/grasp_frame.h"
 #include "graspflow/objects/grasp_io.h"
-#include "graspflow/sim/acronym_relabel.h"
-#include "graspflow/sim/dataset.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
+
+using sim::GraspRecord;
+using sim::kOutcomeCount;
+using sim::Outcome;
 namespace {
 
 using json = nlohmann::json;
@@ -512,4 +516,4 @@ std::string format_folder_compare_json(const FolderCompareReport& r) {
   return j.dump(2) + "\n";
 }
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

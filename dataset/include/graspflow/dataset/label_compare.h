@@ -24,7 +24,7 @@
 
 #include "graspflow/core/pose.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
 
 inline constexpr const char* kCompareSchema = "graspflow.compare";
 inline constexpr std::int64_t kCompareSchemaVersion = 1;
@@ -152,4 +152,4 @@ FolderCompareReport compare_acronym_folder(const std::filesystem::path& dir,
 std::string format_folder_compare_text(const FolderCompareReport& report);
 std::string format_folder_compare_json(const FolderCompareReport& report);
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

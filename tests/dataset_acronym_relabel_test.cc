@@ -3,8 +3,6 @@
 // every input dataset and add the mujoco group; the labels are label --poses' labels; bad files
 // are reported and the rest relabeled; reruns skip complete outputs and redo changed inputs;
 // tasks split the files; the pooled comparison is the sum of the files'.
-#include "graspflow/sim/acronym_relabel.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -16,18 +14,21 @@
 
 #include "graspflow/core/h5.h"
 #include "graspflow/core/hash.h"
+#include "graspflow/dataset/acronym_relabel.h"
+#include "graspflow/dataset/label_compare.h"
 #include "graspflow/objects/grasp_frame.h"
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/mesh_import.h"
 #include "graspflow/objects/object_io.h"
 #include "graspflow/objects/primitives.h"
 #include "graspflow/sim/dataset_lock.h"
-#include "graspflow/sim/label_compare.h"
 #include "graspflow/sim/labeler.h"
 #include "test_support.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
 namespace {
+
+using namespace graspflow::sim;  // the records and the physics that the files hold
 
 using graspflow::testing::read_bytes;
 using graspflow::testing::run_graspflow;
@@ -677,4 +678,4 @@ TEST(AcronymRelabel, OurOwnExportRelabeledGivesItsLabelsForAnyThreadCount) {
 }
 
 }  // namespace
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

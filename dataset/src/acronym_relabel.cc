@@ -1,4 +1,4 @@
-#include "graspflow/sim/acronym_relabel.h"
+#include "graspflow/dataset/acronym_relabel.h"
 
 #include <fmt/format.h>
 
@@ -19,14 +19,24 @@
 #include "graspflow/core/hash.h"
 #include "graspflow/core/progress.h"
 #include "graspflow/core/version.h"
+#include "graspflow/dataset/grasp_fields.h"
+#include "graspflow/dataset/provenance.h"
+#include "graspflow/dataset/shard.h"
 #include "graspflow/objects/grasp_io.h"
 #include "graspflow/objects/mesh_import.h"
 #include "graspflow/sim/dataset_lock.h"
-#include "graspflow/sim/grasp_fields.h"
-#include "graspflow/sim/provenance.h"
 #include "graspflow/sim/world.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
+
+using sim::DatasetLock;
+using sim::GraspRecord;
+using sim::kLabelProtocolVersion;
+using sim::kOutcomeCount;
+using sim::LabelConfig;
+using sim::Labeler;
+using sim::Outcome;
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -502,4 +512,4 @@ std::string format_relabel_report_json(const RelabelSummary& summary, const Rela
   return report.dump(2) + "\n";
 }
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

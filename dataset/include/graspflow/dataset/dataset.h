@@ -20,10 +20,10 @@
 #include <string>
 #include <vector>
 
+#include "graspflow/dataset/shard.h"
 #include "graspflow/sim/labeler.h"
-#include "graspflow/sim/shard.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
 
 struct LabelRunOptions {
   std::filesystem::path dir;
@@ -35,7 +35,7 @@ struct LabelRunOptions {
 struct LabelRunSummary {
   std::uint64_t grasps_labeled = 0;  // in this run (skipped shards not counted)
   std::int64_t shards_written = 0, shards_skipped = 0, shard_count = 0;
-  std::array<std::uint64_t, kOutcomeCount> outcome_counts{};
+  std::array<std::uint64_t, sim::kOutcomeCount> outcome_counts{};
   std::map<std::string, std::pair<std::uint64_t, std::uint64_t>> held_by_category;  // held, all
   std::uint64_t shake_tests = 0, mj_steps = 0;  // every replica's (robust labels)
   // Robust labels: replicas run over the grasps whose nominal pose passed the checks.
@@ -44,7 +44,7 @@ struct LabelRunSummary {
 };
 
 // The plan of the labeler's dataset (its config, objects and shard size).
-DatasetPlan plan_dataset(const Labeler& labeler);
+DatasetPlan plan_dataset(const sim::Labeler& labeler);
 
 // Creates DIR (if needed) and DIR/dataset.json, or checks that the one there describes the
 // dataset of `plan`; fails if the folder holds another dataset, first (naming both versions)
@@ -59,9 +59,9 @@ void claim_folder(const std::filesystem::path& dir, const DatasetPlan& plan);
 // a run into a folder in use is refused naming the other run. A damaged shard (check_shard(),
 // shard.h) is removed and relabeled; a whole shard of another dataset is never
 // overwritten: the run is refused, naming it.
-LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options);
+LabelRunSummary label_dataset(sim::Labeler& labeler, const LabelRunOptions& options);
 
 // Rewrites DIR/manifest.json from the complete shards found in DIR.
 void write_manifest(const std::filesystem::path& dir);
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

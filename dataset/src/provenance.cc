@@ -1,8 +1,10 @@
-#include "graspflow/sim/provenance.h"
+#include "graspflow/dataset/provenance.h"
 
 #include "graspflow/sim/shake_test.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
+
+using sim::kLabelProtocolVersion;
 
 void write_label_protocol(const h5::Location& loc) {
   h5::set_attr(loc, "label_protocol", std::int64_t{kLabelProtocolVersion});
@@ -13,4 +15,4 @@ int read_label_protocol(const h5::Location& loc) {
   return static_cast<int>(h5::attr_int(loc, "label_protocol"));
 }
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

@@ -1,4 +1,4 @@
-#include "graspflow/sim/dataset.h"
+#include "graspflow/dataset/dataset.h"
 
 #include <fmt/format.h>
 
@@ -13,7 +13,12 @@
 #include "graspflow/core/progress.h"
 #include "graspflow/sim/dataset_lock.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
+
+using sim::DatasetLock;
+using sim::GraspRecord;
+using sim::LabelConfig;
+using sim::Labeler;
 
 using json = nlohmann::json;
 
@@ -185,4 +190,4 @@ LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) 
   return summary;
 }
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

@@ -15,16 +15,18 @@
 
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
+#include "graspflow/dataset/dataset.h"
+#include "graspflow/dataset/shard_tools.h"
 #include "graspflow/objects/object_generator.h"
 #include "graspflow/objects/object_io.h"
-#include "graspflow/sim/dataset.h"
 #include "graspflow/sim/dataset_lock.h"
 #include "graspflow/sim/labeler.h"
-#include "graspflow/sim/shard_tools.h"
 #include "test_support.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
 namespace {
+
+using namespace graspflow::sim;  // the records and the physics that the files hold
 
 namespace fs = std::filesystem;
 using graspflow::testing::error_of;
@@ -707,4 +709,4 @@ TEST_F(ShardToolsTest, AFieldAddedSinceDoesNotBreakResumeAChangedValueIsRefused)
 }
 
 }  // namespace
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

@@ -1,4 +1,4 @@
-// The per-grasp fields of a labeled grasp (GraspRecord, shard.h), declared once in
+// The per-grasp fields of a labeled grasp (sim::GraspRecord, sim/grasp_record.h), declared once in
 // grasp_fields.cc: name, type, shape, unit, meaning, how the value is got from (and stored into)
 // a record, and every place a graspflow file stores it, under the name and type it has there:
 //   kShard             a shard's columns (shard.h; `graspflow schema shard`), in table order
@@ -22,10 +22,9 @@
 #include <vector>
 
 #include "graspflow/core/h5.h"
+#include "graspflow/sim/grasp_record.h"
 
-namespace graspflow::sim {
-
-struct GraspRecord;
+namespace graspflow::dataset {
 
 enum class FieldGroup { kShard, kAcronymGrasps, kAcronymQualities, kRelabelOwn, kTrace };
 // "shard", "acronym grasps", ... (for messages).
@@ -74,14 +73,14 @@ const GraspField& grasp_field(const std::string& name);
 // Writes the datasets of the fields placed in `group` (not kTrace) for `records`, in table
 // order, at `loc`.
 void write_grasp_fields(const h5::Location& loc, FieldGroup group,
-                        std::span<const GraspRecord> records, const h5::WriteOptions& options);
+                        std::span<const sim::GraspRecord> records, const h5::WriteOptions& options);
 // Sets the names attribute of each enum field placed in `group` on `loc`.
 void write_value_names(const h5::Location& loc, FieldGroup group);
 // Reads a shard's columns of label protocol `label_protocol` (the others keep the record's
 // defaults); the first column gives the row count, which the others must have; a code outside
 // its enum's names is an error naming the dataset and the row.
-std::vector<GraspRecord> read_shard_fields(const h5::Location& root, int label_protocol);
+std::vector<sim::GraspRecord> read_shard_fields(const h5::Location& root, int label_protocol);
 // Sets the trace attributes (kTrace) of `record` on `loc`.
-void write_trace_fields(const h5::Location& loc, const GraspRecord& record);
+void write_trace_fields(const h5::Location& loc, const sim::GraspRecord& record);
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

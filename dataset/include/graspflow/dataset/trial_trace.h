@@ -14,7 +14,7 @@
 #include "graspflow/core/pose.h"
 #include "graspflow/sim/shake_test.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
 
 inline constexpr h5::Schema kTraceSchema{"graspflow.trace", 1, "trial trace"};
 
@@ -52,12 +52,12 @@ struct TrialTrace {
   // Largest penetration over all contacts (0 without contacts).
   double max_penetration_m() const;
   // The last step of `phase`, or -1 if the trial never reached it.
-  int last_step_of(TrialPhase phase) const;
+  int last_step_of(sim::TrialPhase phase) const;
 };
 
-class TrialRecorder : public TrialObserver {
+class TrialRecorder : public sim::TrialObserver {
  public:
-  void on_step(const WorldData& data, TrialPhase phase, int motion) override;
+  void on_step(const sim::WorldData& data, sim::TrialPhase phase, int motion) override;
   const TrialTrace& trace() const { return trace_; }
   TrialTrace take() { return std::move(trace_); }
 
@@ -69,7 +69,7 @@ class TrialRecorder : public TrialObserver {
 struct TraceMetadata {
   std::int64_t grasp_index = 0;  // pose index in the labeled file
   std::string object_name;
-  TrialResult result;  // the label (outcome and motions), stored as attributes
+  sim::TrialResult result;  // the label (outcome and motions), stored as attributes
   Pose X_OG = Pose::Identity();
   std::vector<std::string> motions;  // ShakeConfig::motions (names of `motion` indices)
   std::string config_yaml;           // the full label config
@@ -80,4 +80,4 @@ struct TraceMetadata {
 void write_trial_trace(const std::filesystem::path& path, const TrialTrace& trace,
                        const TraceMetadata& metadata);
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset
