@@ -8,7 +8,7 @@ endif()
 configure_file(src/version.cc.in ${CMAKE_CURRENT_BINARY_DIR}/version.cc @ONLY)
 
 graspflow_library(graspflow_core
-  SOURCES src/atomic_file.cc src/child_process.cc src/config.cc src/file_lock.cc src/hash.cc src/pose.cc src/progress.cc src/rng.cc
+  SOURCES src/atomic_file.cc src/child_process.cc src/config.cc src/file_lock.cc src/hash.cc src/job_lock.cc src/resumable_job.cc src/pose.cc src/progress.cc src/rng.cc
           ${CMAKE_CURRENT_BINARY_DIR}/version.cc
   PUBLIC_DEPS Eigen3::Eigen fmt::fmt yaml-cpp)
 # No HDF5 in graspflow_core: a target that writes or reads HDF5 files links graspflow_h5 (h5.h,

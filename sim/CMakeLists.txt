@@ -2,9 +2,8 @@
 # shake test and the labeler, whose result per grasp is a plain GraspRecord (grasp_record.h).
 # Files of labeled data (shards, dataset folders, ACRONYM files, traces) are dataset/'s, which
 # links this target; this target can reach neither dataset/ nor HDF5 (checked below).
-# dataset_lock.cc (a dataset folder's locks, no HDF5) is here until it moves to core/.
 graspflow_library(graspflow_sim
-  SOURCES src/candidates.cc src/convex_collision.cc src/dataset_lock.cc src/grasp_checks.cc
+  SOURCES src/candidates.cc src/convex_collision.cc src/grasp_checks.cc
           src/labeler.cc src/shake_test.cc src/world.cc
   PUBLIC_DEPS graspflow_objects mujoco::mujoco TBB::tbb
   PRIVATE_DEPS fcl)

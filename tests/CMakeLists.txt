@@ -14,7 +14,8 @@ function(graspflow_test name)
   gtest_discover_tests(${name})
 endfunction()
 
-graspflow_test(core_tests SOURCES core_config_test.cc core_child_process_test.cc test_support_test.cc
+graspflow_test(core_tests SOURCES core_config_test.cc core_child_process_test.cc core_resumable_job_test.cc
+               test_support_test.cc
                LIBS graspflow_h5)
 graspflow_test(sim_hand_tests SOURCES sim_hand_test.cc LIBS graspflow_sim)
 graspflow_test(sim_shake_tests SOURCES sim_shake_test.cc LIBS graspflow_sim)
@@ -24,6 +25,8 @@ graspflow_test(objects_tests SOURCES objects_test.cc LIBS graspflow_objects assi
                USES_TOOL)
 graspflow_test(objects_mesh_collection_tests SOURCES objects_mesh_collection_test.cc
                LIBS graspflow_objects nlohmann_json::nlohmann_json USES_TOOL)
+# The alpha wrap (repair: wrap) on raw meshes and assimp-testmodels' failing files.
+graspflow_test(objects_wrap_tests SOURCES objects_wrap_test.cc LIBS graspflow_objects USES_TOOL)
 # Labeling: the labeler (sim/) and the shards and folders it fills (dataset/).
 graspflow_test(sim_label_tests SOURCES sim_label_test.cc
                LIBS graspflow_dataset nlohmann_json::nlohmann_json)
@@ -40,6 +43,8 @@ graspflow_test(dataset_grasp_fields_tests SOURCES dataset_grasp_fields_test.cc
                LIBS graspflow_dataset graspflow_refine USES_TOOL)
 graspflow_test(render_tests SOURCES render_test.cc LIBS graspflow_render USES_TOOL)
 graspflow_test(dataset_trace_tests SOURCES dataset_trace_test.cc LIBS graspflow_render USES_TOOL)
+graspflow_test(render_object_sheet_tests SOURCES render_object_sheet_test.cc LIBS graspflow_render
+               USES_TOOL)
 graspflow_test(bench_sampler_tests SOURCES bench_sampler_test.cc LIBS graspflow_bench)
 graspflow_test(bench_report_tests SOURCES bench_report_test.cc bench_coverage_test.cc
                LIBS graspflow_bench nlohmann_json::nlohmann_json)

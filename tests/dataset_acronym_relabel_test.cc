@@ -14,6 +14,7 @@
 
 #include "graspflow/core/h5.h"
 #include "graspflow/core/hash.h"
+#include "graspflow/core/job_lock.h"
 #include "graspflow/dataset/acronym_relabel.h"
 #include "graspflow/dataset/label_compare.h"
 #include "graspflow/objects/grasp_frame.h"
@@ -21,7 +22,6 @@
 #include "graspflow/objects/mesh_import.h"
 #include "graspflow/objects/object_io.h"
 #include "graspflow/objects/primitives.h"
-#include "graspflow/sim/dataset_lock.h"
 #include "graspflow/sim/labeler.h"
 #include "test_support.h"
 
@@ -30,8 +30,10 @@ namespace {
 
 using namespace graspflow::sim;  // the records and the physics that the files hold
 
+using graspflow::testing::kill_when_exists;
 using graspflow::testing::read_bytes;
 using graspflow::testing::run_graspflow;
+using graspflow::testing::start_graspflow;
 using graspflow::testing::TempDir;
 using json = nlohmann::json;
 namespace fs = std::filesystem;
@@ -409,6 +411,45 @@ TEST(AcronymRelabel, AFileWrittenWithH5pyIsRelabeledLikeOurs) {
             digests_outside_ours(tmp / "py_in" / fx.box.file));
 }
 
+// Issue 24 item 2: a run killed (SIGKILL) between two files resumes through the resumable-job
+// mechanism: what it finished is complete and not redone, the rest is relabeled, no temporary
+// file stays, and every output equals an uninterrupted run's, byte for byte.
+TEST(AcronymRelabel, AKilledRunResumesToTheOutputsOfAnUninterruptedRun) {
+  TempDir tmp;
+  const Fixture fx(tmp.path());
+  const fs::path in = tmp / "box_files";
+  fs::create_directories(in);
+  std::vector<std::string> names;
+  for (int k = 0; k < 4; ++k) {  // about a second each with one thread
+    FixtureObject box = fx.box;
+    box.file = fmt::format("Box_{}.h5", k);
+    box.poses = fixture_poses(0.03, 60);
+    write_acronym_file(in / box.file, box, static_cast<std::uint64_t>(k + 1));
+    names.push_back(box.file);
+  }
+  auto args = [&](const fs::path& out) {
+    return fmt::format("label --acronym {} --meshes {} --out {} --threads 1 -q", in.string(),
+                       fx.meshes.string(), out.string());
+  };
+  std::string err;
+  ASSERT_EQ(run_graspflow(args(tmp / "whole"), &err), 0) << err;
+  const fs::path out = tmp / "killed";
+  ASSERT_TRUE(kill_when_exists(start_graspflow(args(out)), out / names[0]))
+      << "the run ended before it could be killed";
+  EXPECT_FALSE(fs::exists(out / names[3])) << "killed too late to test a resume";
+  const std::string first = read_bytes(out / names[0]);
+
+  ASSERT_EQ(run_graspflow(args(out), &err), 0) << err;
+  const json report = read_json(out / "relabel_report.json");
+  EXPECT_EQ(file_entry(report, names[0])["status"], "complete");
+  EXPECT_EQ(file_entry(report, names[3])["status"], "relabeled");
+  EXPECT_EQ(read_bytes(out / names[0]), first) << "a complete output was rewritten";
+  for (const std::string& name : names)
+    EXPECT_EQ(read_bytes(out / name), read_bytes(tmp / "whole" / name)) << name;
+  for (const auto& entry : fs::directory_iterator(out))
+    EXPECT_NOT_CONTAINS(entry.path().filename().string(), ".tmp.");
+}
+
 TEST(AcronymRelabel, TasksSplitTheFilesAndBadRunsExitOne) {
   TempDir tmp;
   const Fixture fx(tmp.path());
@@ -417,7 +458,7 @@ TEST(AcronymRelabel, TasksSplitTheFilesAndBadRunsExitOne) {
   fs::create_directories(out);
   {
     // A run owning OUT keeps every other run out, a whole run or a task.
-    const DatasetLock run = DatasetLock::whole_folder(out, "the test's own run");
+    const JobLock run = JobLock::whole_folder(out, "the test's own run");
     EXPECT_EQ(run_graspflow(fx.args(out), &err), 1);
     EXPECT_CONTAINS(err, "is in use by the test's own run");
     EXPECT_EQ(run_graspflow(fx.args(out) + " --task-index 0 --task-count 2", &err), 1);
@@ -426,7 +467,7 @@ TEST(AcronymRelabel, TasksSplitTheFilesAndBadRunsExitOne) {
   EXPECT_FALSE(fs::exists(out / "relabel_report.json"));
   {
     // Task 1 of 2 running: the same task is refused, a whole run too, task 0 runs beside it.
-    const DatasetLock task = DatasetLock::task(out, 1, 2, "task one");
+    const JobLock task = JobLock::task(out, 1, 2, "task one");
     EXPECT_EQ(run_graspflow(fx.args(out) + " --task-index 1 --task-count 2", &err), 1);
     EXPECT_CONTAINS(err, "task 1 of 2 is already running: task one");
     EXPECT_EQ(run_graspflow(fx.args(out), &err), 1);

@@ -1,4 +1,4 @@
-// The per-grasp field table (sim/grasp_fields.h) against the files the writers make, and the
+// The per-grasp field table (dataset/grasp_fields.h) against the files the writers make, and the
 // enum name tables (core/enum_names.h): a writer whose names, types or shapes drift from the
 // table, a field written by hand beside it, or a name list spelled apart from its enum fails
 // here.

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <new>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -16,9 +17,9 @@
 #include "graspflow/core/child_process.h"
 #include "graspflow/core/config.h"
 #include "graspflow/core/error.h"
-#include "graspflow/core/file_lock.h"
 #include "graspflow/core/hash.h"
 #include "graspflow/core/progress.h"
+#include "graspflow/core/resumable_job.h"
 #include "graspflow/core/version.h"
 #include "graspflow/objects/object_io.h"
 
@@ -247,25 +248,29 @@ std::string safe_name(const std::string& text) {
 std::string settings_digest(const PlannedMesh& m) {
   const MeshImportOptions& o = m.import;
   const DecompositionOptions& d = o.decomposition;
-  const json settings = {{"name", m.name},
-                         {"category", m.category},
-                         {"scale", o.scale},
-                         {"density", o.density_kg_m3},
-                         {"friction", o.friction},
-                         {"convex_tolerance", o.convex_tolerance},
-                         {"deviation_samples", o.deviation_samples},
-                         {"size", {o.min_size_m, o.max_size_m}},
-                         {"max_file_mb", o.max_file_mb},
-                         {"max_triangles", o.max_triangles},
-                         {"max_hull_vertices", o.max_hull_vertices},
-                         {"repair", o.repair},
-                         {"max_filled_area_fraction", o.repair_options.max_filled_area_fraction},
-                         {"decomposition",
-                          {d.resolution, d.target_volume_error, d.target_surface_deviation_m,
-                           d.deviation_samples_per_part, d.max_parts}},
-                         {"timeout_s", o.timeout_s},
-                         {"max_memory_mb", o.max_memory_mb},
-                         {"version", project_version()}};
+  json settings = {{"name", m.name},
+                   {"category", m.category},
+                   {"scale", o.scale},
+                   {"density", o.density_kg_m3},
+                   {"friction", o.friction},
+                   {"convex_tolerance", o.convex_tolerance},
+                   {"deviation_samples", o.deviation_samples},
+                   {"size", {o.min_size_m, o.max_size_m}},
+                   {"max_file_mb", o.max_file_mb},
+                   {"max_triangles", o.max_triangles},
+                   {"max_hull_vertices", o.max_hull_vertices},
+                   // true / false for close / off as before: their digests stay.
+                   {"repair", o.repair == RepairMode::kWrap ? json("wrap")
+                                                            : json(o.repair == RepairMode::kClose)},
+                   {"max_filled_area_fraction", o.repair_options.max_filled_area_fraction},
+                   {"decomposition",
+                    {d.resolution, d.target_volume_error, d.target_surface_deviation_m,
+                     d.deviation_samples_per_part, d.max_parts}},
+                   {"timeout_s", o.timeout_s},
+                   {"max_memory_mb", o.max_memory_mb},
+                   {"version", project_version()}};
+  if (o.repair == RepairMode::kWrap)
+    settings["wrap_options"] = {o.wrap_options.alpha_m, o.wrap_options.offset_m};
   Fnv1a hash;
   hash.mix_string(settings.dump());
   return hash.hex();
@@ -332,6 +337,80 @@ std::vector<PlannedMesh> plan(const MeshCollectionOptions& options) {
 
 // ---- records ----
 
+// NaN (an open input has no volume) as null.
+json number_or_null(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+
+json wrap_json(const WrapReport& w) {
+  return {{"alpha_m", w.alpha_m},
+          {"offset_m", w.offset_m},
+          {"input_triangles", w.input_triangles},
+          {"wrap_triangles", w.wrap_triangles},
+          {"samples", w.samples},
+          {"wrap_to_input_max_m", w.wrap_to_input_max_m},
+          {"wrap_to_input_mean_m", w.wrap_to_input_mean_m},
+          {"input_to_wrap_max_m", w.input_to_wrap_max_m},
+          {"input_to_wrap_mean_m", w.input_to_wrap_mean_m},
+          {"buried_area_fraction", w.buried_area_fraction},
+          {"input_volume_m3", number_or_null(w.input_volume_m3)},
+          {"wrap_volume_m3", w.wrap_volume_m3},
+          {"volume_change", number_or_null(w.volume_change)},
+          {"seconds", w.seconds}};
+}
+
+double number_of(const json& j) {
+  return j.is_null() ? std::numeric_limits<double>::quiet_NaN() : j.get<double>();
+}
+
+WrapReport wrap_of(const json& j) {
+  WrapReport w;
+  w.wrapped = true;
+  w.alpha_m = j.at("alpha_m");
+  w.offset_m = j.at("offset_m");
+  w.input_triangles = j.at("input_triangles");
+  w.wrap_triangles = j.at("wrap_triangles");
+  w.samples = j.at("samples");
+  w.wrap_to_input_max_m = j.at("wrap_to_input_max_m");
+  w.wrap_to_input_mean_m = j.at("wrap_to_input_mean_m");
+  w.input_to_wrap_max_m = j.at("input_to_wrap_max_m");
+  w.input_to_wrap_mean_m = j.at("input_to_wrap_mean_m");
+  w.buried_area_fraction = j.at("buried_area_fraction");
+  w.input_volume_m3 = number_of(j.at("input_volume_m3"));
+  w.wrap_volume_m3 = j.at("wrap_volume_m3");
+  w.volume_change = number_of(j.at("volume_change"));
+  w.seconds = j.at("seconds");
+  return w;
+}
+
+// The option that would get a failed mesh past its failure, "" where none would.
+std::string remedy_for(const MeshImportRecord& r, const MeshImportOptions& o) {
+  const bool file_size = r.reason.find("MiB, over the limit") != std::string::npos;
+  const bool collapsed = r.reason.find("collapse to points") != std::string::npos;
+  if (r.failure == "not_closed")
+    return o.repair == RepairMode::kWrap
+               ? "a smaller import.wrap_options.alpha_m (the wrap came out open)"
+               : "--repair wrap (a watertight surface around it)";
+  if (r.failure == "too_large" && file_size)
+    return fmt::format("--max-file-mb above the file's size (now {})", o.max_file_mb);
+  if (r.failure == "too_large")
+    return fmt::format(
+        "a scale (--scale, or the table's scale column) that brings it under {} m: it is "
+        "probably not in metres",
+        o.max_size_m);
+  if (r.failure == "too_small" || (r.failure == "degenerate" && collapsed))
+    return fmt::format("a larger scale (--scale, or the table's scale column; now {})", r.scale);
+  if (r.failure == "degenerate" && o.repair != RepairMode::kWrap)
+    return "--repair wrap (a flat or inside-out surface becomes a thin closed shell)";
+  if (r.failure == "too_many_triangles")
+    return fmt::format("--max-triangles above its count (now {})", o.max_triangles);
+  if (r.failure == "too_many_parts")
+    return fmt::format("--max-parts above its meshes (now {})", o.decomposition.max_parts);
+  if (r.failure == "out_of_memory")
+    return fmt::format("--max-memory-mb above {} (or a coarser --resolution)", o.max_memory_mb);
+  if (r.failure == "timeout")
+    return fmt::format("--timeout above {} s (or a coarser --resolution)", o.timeout_s);
+  return "";
+}
+
 json record_json(const MeshImportRecord& r) {
   const DecompositionReport& d = r.decomposition;
   json j = {{"mesh", r.mesh},
@@ -348,6 +427,8 @@ json record_json(const MeshImportRecord& r) {
             {"source_digest", r.source_digest},
             {"settings_digest", r.settings_digest},
             {"repair", r.repair}};
+  if (!r.remedy.empty()) j["remedy"] = r.remedy;
+  if (r.wrap.wrapped) j["wrap"] = wrap_json(r.wrap);
   if (r.imported())
     j["decomposition"] = {
         {"method", d.method},
@@ -384,6 +465,8 @@ std::optional<MeshImportRecord> read_record(const fs::path& file) {
     r.source_digest = m.at("source_digest");
     r.settings_digest = m.at("settings_digest");
     r.repair = m.at("repair");
+    if (m.contains("remedy")) r.remedy = m["remedy"];
+    if (m.contains("wrap")) r.wrap = wrap_of(m["wrap"]);
     if (m.contains("decomposition")) {
       const json& d = m["decomposition"];
       DecompositionReport& o = r.decomposition;
@@ -436,6 +519,10 @@ int import_one(const PlannedMesh& m, const MeshCollectionOptions& options,
     r.outcome = "imported";
     r.decomposition = imported.report;
     if (imported.repair.attempted) r.repair = imported.repair.summary();
+    if (imported.wrap.wrapped) {
+      r.wrap = imported.wrap;
+      r.repair = imported.wrap.summary();
+    }
   } catch (const MeshImportError& e) {
     r.outcome = "failed";
     r.failure = mesh_failure_name(e.failure());
@@ -451,6 +538,7 @@ int import_one(const PlannedMesh& m, const MeshCollectionOptions& options,
     r.reason = e.what();
   }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.remedy = remedy_for(r, m.import);
   write_record(record_file, r);
   return 0;
 }
@@ -463,61 +551,36 @@ void remove_object_files(const fs::path& dir, const std::string& name) {
 
 }  // namespace
 
-MeshCollectionSummary import_mesh_collection(const MeshCollectionOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
-  if (options.parallel < 1) fail("parallel", "must be at least 1, got {}", options.parallel);
-  validate_config(options.import);
-  const fs::path& out = options.out_dir;
-  const fs::path records_dir = out / kRecordFolder;
-  std::error_code ec;
-  if (fs::exists(out, ec) && !fs::is_directory(out, ec))
-    fail(out.string(), "exists and is not a folder");
-  if (fs::exists(out, ec) && !fs::is_empty(out, ec) && !fs::is_directory(records_dir, ec))
-    fail(out.string(),
-         "is not empty and is not the output of an earlier 'objects --meshes' (no {}/): refusing "
-         "to write there",
-         kRecordFolder);
-  const std::vector<PlannedMesh> meshes = plan(options);  // a bad table fails before any write
-  fs::create_directories(records_dir, ec);
-  require_writable_dir(records_dir, true);
-  auto lock = FileLock::try_acquire(records_dir / "lock", LockMode::kExclusive);
-  if (!lock)
-    fail(out.string(), "another import is writing here: {}", lock_holder(records_dir / "lock"));
-  lock->record_holder("graspflow objects --meshes");
+namespace {
 
-  MeshCollectionSummary summary;
-  summary.records.resize(meshes.size());
-  std::vector<std::size_t> todo;
-  for (std::size_t i = 0; i < meshes.size(); ++i) {
-    const PlannedMesh& m = meshes[i];
-    const auto previous = read_record(records_dir / (m.name + ".json"));
-    const bool same = previous && previous->source_digest == m.source_digest &&
-                      previous->settings_digest == m.settings_digest;
-    if (same && previous->imported() && fs::exists(out / (m.name + ".json"), ec)) {
-      summary.records[i] = *previous;
-      summary.records[i].outcome = "reused";
-    } else if (same && !previous->imported() && !options.retry_failed) {
-      summary.records[i] = *previous;
-      summary.records[i].outcome = "failed_before";
-    } else {
-      todo.push_back(i);
-    }
-  }
-  // Objects of meshes gone from the folder (or renamed) are removed with their records.
+// Objects of meshes gone from the folder (or renamed) go with their records; returns how many.
+std::size_t remove_stale(const fs::path& out, const std::vector<PlannedMesh>& meshes) {
+  const fs::path records_dir = out / kRecordFolder;
   std::set<std::string> names;
   for (const auto& m : meshes) names.insert(m.name);
   std::vector<std::string> stale;
   for (const auto& entry : fs::directory_iterator(records_dir))
     if (entry.path().extension() == ".json" && !names.count(entry.path().stem().string()))
       stale.push_back(entry.path().stem().string());
-  if (!todo.empty() || !stale.empty()) fs::remove(out / "index.json", ec);  // not a set until done
+  std::error_code ec;
+  if (!stale.empty()) fs::remove(out / "index.json", ec);  // not a set until done
   for (const auto& name : stale) {
     remove_object_files(out, name);
     fs::remove(records_dir / (name + ".json"), ec);
   }
-  summary.stale_removed = stale.size();
+  return stale.size();
+}
 
-  Progress progress("import meshes", todo.size(), options.progress);
+// Imports `todo` in child processes (options.parallel at a time), each bounded in time and
+// memory; a child that dies gets its record from the parent.
+void import_in_children(const std::vector<std::size_t>& todo,
+                        const std::vector<PlannedMesh>& meshes,
+                        const MeshCollectionOptions& options, Progress& progress,
+                        std::vector<MeshImportRecord>& records) {
+  const fs::path& out = options.out_dir;
+  const fs::path records_dir = out / kRecordFolder;
+  std::error_code ec;
+  fs::remove(out / "index.json", ec);  // not a set until done
   run_in_child_processes(
       todo.size(), options.parallel, options.import.timeout_s,
       static_cast<std::uint64_t>(options.import.max_memory_mb * (1 << 20)),
@@ -539,49 +602,42 @@ MeshCollectionSummary import_mesh_collection(const MeshCollectionOptions& option
           r.reason = fmt::format("{}: the import {}", (options.meshes_dir / m.file).string(),
                                  describe(outcome, options.import.timeout_s));
           r.seconds = outcome.seconds;
+          r.remedy = remedy_for(r, m.import);
           remove_object_files(out, m.name);
           write_record(record_file, r);
           record = r;
         }
         if (!record->imported()) remove_object_files(out, m.name);  // an older import's
-        summary.records[todo[k]] = *record;
+        records[todo[k]] = *record;
         progress.add();
       });
-  progress.finish();
+}
 
-  // Leftovers of killed children (their temporary files) go; then the index makes it a set.
-  for (const auto& entry : fs::directory_iterator(out))
-    if (entry.path().filename().string().find(".tmp.") != std::string::npos)
-      fs::remove_all(entry.path(), ec);
-  // Splits by the rule among the meshes that were imported (a failed mesh holds nothing out).
+// Splits by the rule among the meshes that were imported (a failed mesh holds nothing out);
+// the objects and records whose split changed are rewritten.
+void assign_rule_splits(const std::vector<PlannedMesh>& meshes,
+                        const MeshCollectionOptions& options,
+                        std::vector<MeshImportRecord>& records) {
   std::map<std::string, std::string> category_by_id;
   for (std::size_t i = 0; i < meshes.size(); ++i)
-    if (meshes[i].split.empty() && summary.records[i].imported())
+    if (meshes[i].split.empty() && records[i].imported())
       category_by_id[meshes[i].id] = meshes[i].category;
   const auto splits = assign_splits(category_by_id, options.seed, options.import.unseen_fraction);
   for (std::size_t i = 0; i < meshes.size(); ++i) {
-    MeshImportRecord& r = summary.records[i];
+    MeshImportRecord& r = records[i];
     const auto it = splits.find(meshes[i].id);
     if (it == splits.end() || it->second == r.split) continue;
-    ObjectModel object = read_object(out / (r.name + ".json"));
+    ObjectModel object = read_object(options.out_dir / (r.name + ".json"));
     object.split = r.split = it->second;
-    write_object(object, out);
+    write_object(object, options.out_dir);
     MeshImportRecord stored = r;
     if (stored.outcome == "reused") stored.outcome = "imported";
-    write_record(records_dir / (r.name + ".json"), stored);
+    write_record(options.out_dir / kRecordFolder / (r.name + ".json"), stored);
   }
-  std::vector<std::string> imported;
-  for (const auto& r : summary.records) {
-    if (r.outcome == "imported") ++summary.imported;
-    if (r.outcome == "reused") ++summary.reused;
-    if (r.imported())
-      imported.push_back(r.name);
-    else
-      ++summary.failed;
-  }
-  if (!imported.empty()) write_object_set_index(out, imported);
+}
 
-  summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+std::string import_report_json(const MeshCollectionSummary& summary,
+                               const MeshCollectionOptions& options) {
   json report = {{"schema", kImportReportSchema},
                  {"schema_version", kImportReportVersion},
                  {"graspflow_version", project_version()},
@@ -600,7 +656,75 @@ MeshCollectionSummary import_mesh_collection(const MeshCollectionOptions& option
                  {"wall_s", summary.wall_s},
                  {"meshes", json::array()}};
   for (const auto& r : summary.records) report["meshes"].push_back(record_json(r));
-  write_file_atomically(out / "import_report.json", report.dump(2) + "\n");
+  return report.dump(2) + "\n";
+}
+
+}  // namespace
+
+MeshCollectionSummary import_mesh_collection(const MeshCollectionOptions& options) {
+  if (options.parallel < 1) fail("parallel", "must be at least 1, got {}", options.parallel);
+  validate_config(options.import);
+  const fs::path& out = options.out_dir;
+  std::error_code ec;
+  if (fs::exists(out, ec) && !fs::is_directory(out, ec))
+    fail(out.string(), "exists and is not a folder");
+  if (fs::exists(out, ec) && !fs::is_empty(out, ec) && !fs::is_directory(out / kRecordFolder, ec))
+    fail(out.string(),
+         "is not empty and is not the output of an earlier 'objects --meshes' (no {}/): refusing "
+         "to write there",
+         kRecordFolder);
+  const std::vector<PlannedMesh> meshes = plan(options);  // a bad table fails before any write
+  JobOptions job_options;
+  job_options.dir = out;
+  job_options.what = "graspflow objects --meshes";
+  job_options.lock_file = fs::path(kRecordFolder) / "lock";
+  job_options.item_count = meshes.size();
+  job_options.items = fmt::format("the {} meshes", meshes.size());
+  job_options.item_name = [&](std::size_t i) { return meshes[i].name; };
+  job_options.progress_label = "import meshes";
+  job_options.progress = options.progress;
+  ResumableJob job(std::move(job_options));
+
+  MeshCollectionSummary summary;
+  summary.records.resize(meshes.size());
+  // A mesh is done when its record says it was imported (or failed, unless retried) from the
+  // same bytes and settings: its record is reused.
+  JobSteps steps;
+  steps.check = [&](std::size_t i) {
+    const PlannedMesh& m = meshes[i];
+    const auto previous = read_record(out / kRecordFolder / (m.name + ".json"));
+    const bool same = previous && previous->source_digest == m.source_digest &&
+                      previous->settings_digest == m.settings_digest;
+    if (same && previous->imported() && fs::exists(out / (m.name + ".json"))) {
+      summary.records[i] = *previous;
+      summary.records[i].outcome = "reused";
+      return ItemState::complete();
+    }
+    if (same && !previous->imported() && !options.retry_failed) {
+      summary.records[i] = *previous;
+      summary.records[i].outcome = "failed_before";
+      return ItemState::complete();
+    }
+    return ItemState::to_do();
+  };
+  summary.stale_removed = remove_stale(out, meshes);
+  steps.run_all = [&](const std::vector<std::size_t>& todo, Progress& progress) {
+    import_in_children(todo, meshes, options, progress, summary.records);
+  };
+  const JobOutcome outcome = job.run(steps);
+  assign_rule_splits(meshes, options, summary.records);
+  std::vector<std::string> imported;
+  for (const auto& r : summary.records) {
+    if (r.outcome == "imported") ++summary.imported;
+    if (r.outcome == "reused") ++summary.reused;
+    if (r.imported())
+      imported.push_back(r.name);
+    else
+      ++summary.failed;
+  }
+  if (!imported.empty()) write_object_set_index(out, imported);
+  summary.wall_s = job.elapsed_s();
+  job.write_report("import_report.json", import_report_json(summary, options));
   return summary;
 }
 
@@ -612,6 +736,7 @@ std::string format_import_table(const MeshCollectionSummary& summary) {
     const DecompositionReport& d = r.decomposition;
     std::string mesh = r.mesh.size() > 40 ? "..." + r.mesh.substr(r.mesh.size() - 37) : r.mesh;
     std::string note = r.imported() ? r.repair : r.failure + ": " + r.reason;
+    if (!r.imported() && !r.remedy.empty()) note += " (try " + r.remedy + ")";
     if (r.outcome == "imported" || r.outcome == "failed" || r.outcome == "timeout" ||
         r.outcome == "crashed")
       times.push_back(r.seconds);

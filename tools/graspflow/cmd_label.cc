@@ -153,7 +153,7 @@ void print_relabel_summary(const dataset::RelabelSummary& s, int threads) {
       s.count(dataset::RelabelStatus::kFailed), s.report.c_str());
 }
 
-// label --acronym: relabels a folder of ACRONYM files (sim/acronym_relabel.h). Exit 0 when any
+// label --acronym: relabels a folder of ACRONYM files (dataset/acronym_relabel.h). Exit 0 when any
 // file is relabeled or complete (a warning counts the failed ones), 1 when none is.
 void run_relabel(const LabelOptions& options, const sim::LabelConfig& config, int threads) {
   if (options.meshes_dir.empty()) fail("--acronym", "needs --meshes DIR (the meshes' root)");

@@ -1,4 +1,4 @@
-// graspflow schema shard: the shard's per-grasp columns (sim/shard.h, declared once) as the
+// graspflow schema shard: the shard's per-grasp columns (dataset/shard.h, declared once) as the
 // table in docs/output-formats.md (Markdown) or as JSON, for the Python checkers and others.
 #include <cstdio>
 #include <memory>

@@ -6,7 +6,7 @@
 // the whole array (afterok). Re-submitting submits only the tasks that own a missing or bad
 // shard, and each task skips its complete shards.
 //
-// With --acronym DIR --meshes M --out OUT (relabeling ACRONYM files, sim/acronym_relabel.h):
+// With --acronym DIR --meshes M --out OUT (relabeling ACRONYM files, dataset/acronym_relabel.h):
 // OUT/slurm/{config.yaml,label.sbatch,report.sbatch}; task i runs `graspflow label --acronym
 // --task-index i --task-count N` (the files k with k % N == i in sorted order), and the report
 // job, after the array, runs the same command as a single run: every file is complete by then,
