@@ -20,6 +20,24 @@ class SurfaceDistance {
   SurfaceDistance& operator=(const SurfaceDistance&) = delete;
   // Unsigned distance of p from the nearest point of the surface, m.
   double distance(const Vec3& p) const;
+  // That nearest point.
+  Vec3 closest_point(const Vec3& p) const;
+
+ private:
+  struct Tree;
+  std::unique_ptr<Tree> tree_;
+};
+
+// Distances from points to the nearest of a fixed set of points (CGAL's k-d tree): the surface
+// of a union known only by samples of it.
+class PointSetDistance {
+ public:
+  // Throws Error if `points` is empty.
+  explicit PointSetDistance(const std::vector<Vec3>& points);
+  ~PointSetDistance();
+  PointSetDistance(const PointSetDistance&) = delete;
+  PointSetDistance& operator=(const PointSetDistance&) = delete;
+  double distance(const Vec3& p) const;
 
  private:
   struct Tree;
