@@ -1,4 +1,4 @@
-#include "graspflow/sim/shard_tools.h"
+#include "graspflow/dataset/shard_tools.h"
 
 #include <fmt/format.h>
 
@@ -11,10 +11,12 @@
 #include "graspflow/core/error.h"
 #include "graspflow/core/h5.h"
 #include "graspflow/core/job_lock.h"
-#include "graspflow/sim/dataset.h"
+#include "graspflow/dataset/dataset.h"
 #include "graspflow/sim/labeler.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
+
+using sim::LabelConfig;
 namespace {
 
 using json = nlohmann::json;
@@ -245,4 +247,4 @@ MergeSummary merge_dataset(const std::filesystem::path& dir, const std::filesyst
   return {plan.shard_count, plan.total_grasps, std::filesystem::file_size(out_abs)};
 }
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

@@ -1,4 +1,4 @@
-// The per-grasp field table (sim/grasp_fields.h) against the files the writers make, and the
+// The per-grasp field table (dataset/grasp_fields.h) against the files the writers make, and the
 // enum name tables (core/enum_names.h): a writer whose names, types or shapes drift from the
 // table, a field written by hand beside it, or a name list spelled apart from its enum fails
 // here.
@@ -12,17 +12,19 @@
 
 #include "graspflow/core/enum_names.h"
 #include "graspflow/core/h5.h"
+#include "graspflow/dataset/acronym_relabel.h"
+#include "graspflow/dataset/grasp_fields.h"
+#include "graspflow/dataset/shard.h"
 #include "graspflow/objects/mesh_import.h"
 #include "graspflow/refine/refine.h"
-#include "graspflow/sim/acronym_relabel.h"
 #include "graspflow/sim/candidates.h"
-#include "graspflow/sim/grasp_fields.h"
 #include "graspflow/sim/shake_test.h"
-#include "graspflow/sim/shard.h"
 #include "test_support.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
 namespace {
+
+using namespace graspflow::sim;  // the records and the physics that the files hold
 
 namespace fs = std::filesystem;
 using testing::TempDir;
@@ -355,4 +357,4 @@ TEST(EnumNames, TellsTablesThatAreNotCodesOrRepeatANameOrValue) {
 }
 
 }  // namespace
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset

@@ -1,4 +1,4 @@
-#include "graspflow/sim/dataset.h"
+#include "graspflow/dataset/dataset.h"
 
 #include <fmt/format.h>
 
@@ -12,7 +12,11 @@
 #include "graspflow/core/progress.h"
 #include "graspflow/core/resumable_job.h"
 
-namespace graspflow::sim {
+namespace graspflow::dataset {
+
+using sim::GraspRecord;
+using sim::LabelConfig;
+using sim::Labeler;
 
 using json = nlohmann::json;
 
@@ -170,4 +174,4 @@ LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) 
   return summary;
 }
 
-}  // namespace graspflow::sim
+}  // namespace graspflow::dataset
