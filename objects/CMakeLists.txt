@@ -24,3 +24,12 @@ graspflow_forbid_links(graspflow_objects TARGETS mujoco::mujoco graspflow_h5 hdf
 graspflow_library(graspflow_grasp_io
   SOURCES src/grasp_io.cc
   PUBLIC_DEPS graspflow_objects graspflow_h5)
+
+# Our decomposition against CGAL's exact convex_decomposition_3 (not a test; docs/mesh-import.md,
+# "Against CGAL's convex decomposition"): build with --target graspflow-perf-decomposition. It
+# links CGAL itself; graspflow_objects still reaches CGAL only through graspflow_surface_distance.
+add_executable(graspflow-perf-decomposition perf/perf_decomposition.cc)
+target_link_libraries(graspflow-perf-decomposition PRIVATE graspflow_objects CGAL::CGAL)
+graspflow_target_settings(graspflow-perf-decomposition)
+# GCC 12 warns inside CGAL's self_intersections.h (an Epeck temporary), not in our code.
+target_compile_options(graspflow-perf-decomposition PRIVATE -Wno-maybe-uninitialized)
