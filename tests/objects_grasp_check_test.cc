@@ -14,35 +14,6 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-// A round cup: the closed profile (r, z) revolved about z in n steps (outer radius r, wall and
-// bottom thickness, height h).
-TriangleMesh revolved_cup(double r, double h, double wall, double bottom, int n) {
-  const std::vector<std::pair<double, double>> profile{
-      {0, 0}, {r, 0}, {r, h}, {r - wall, h}, {r - wall, bottom}, {0, bottom}};
-  TriangleMesh mesh;
-  std::vector<std::vector<int>> ids(profile.size());
-  for (std::size_t i = 0; i < profile.size(); ++i) {
-    const auto [pr, pz] = profile[i];
-    for (int k = 0; k < (pr == 0 ? 1 : n); ++k) {
-      ids[i].push_back(int(mesh.vertices.size()));
-      mesh.vertices.emplace_back(pr * std::cos(2 * kPi * k / n), pr * std::sin(2 * kPi * k / n),
-                                 pz);
-    }
-  }
-  auto id = [&](std::size_t i, int k) { return ids[i].size() == 1 ? ids[i][0] : ids[i][k % n]; };
-  for (std::size_t i = 0; i < profile.size(); ++i) {
-    const std::size_t j = (i + 1) % profile.size();
-    for (int k = 0; k < n; ++k) {
-      const int a = id(i, k), b = id(j, k), c = id(j, k + 1), d = id(i, k + 1);
-      if (a != d) mesh.triangles.emplace_back(a, d, c);
-      if (b != c) mesh.triangles.emplace_back(a, c, b);
-    }
-  }
-  if (mass_properties(mesh, 1).volume_m3 < 0)
-    for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
-  return mesh;
-}
-
 TEST(DecompositionCheck, ARodIsOnePartAsWideAsItsSection) {
   // A 6 mm rod, 12 cm long, as a 16-sided prism: its width across faces is 2 r cos(pi / 16).
   const double r = 0.003;
@@ -78,7 +49,7 @@ TEST(DecompositionCheck, AThinWalledCupKeepsItsCavityAndItsWall) {
   // Inner radius 3.5 cm, 3 mm wall and bottom, 8 cm tall, 48 sides.
   const double r_in = 0.035, wall = 0.003, h = 0.08;
   const int n = 48;
-  const TriangleMesh cup = revolved_cup(r_in + wall, h, wall, wall, n);
+  const TriangleMesh cup = revolved_cup_mesh(r_in + wall, h, wall, wall, n);
   DecompositionReport report;
   const std::vector<TriangleMesh> parts = decompose_convex(cup, DecompositionOptions{}, &report);
   const DecompositionCheck check = check_decomposition(parts, cup, 20000);
@@ -148,7 +119,7 @@ TEST(DecompositionCheck, AFilledCavityReadsAsDeepTheOtherWay) {
   // wall's 3 mm of the hull's side (so mesh to parts is small), but the hull's top cap is far
   // from the cup: its centre is the rim's inner radius away (surface_deviation, the way back).
   const double r_in = 0.035, wall = 0.003, h = 0.08;
-  const TriangleMesh cup = revolved_cup(r_in + wall, h, wall, wall, 48);
+  const TriangleMesh cup = revolved_cup_mesh(r_in + wall, h, wall, wall, 48);
   const TriangleMesh hull = convex_hull(cup.vertices);
   const DecompositionCheck check = check_decomposition(std::span(&hull, 1), cup, 20000);
   EXPECT_LT(check.mesh_to_parts_max_m, wall + 0.002);

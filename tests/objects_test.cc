@@ -24,6 +24,7 @@
 #include "graspflow/objects/mesh_import.h"
 #include "graspflow/objects/object_generator.h"
 #include "graspflow/objects/object_io.h"
+#include "graspflow/objects/primitives.h"
 #include "test_support.h"
 
 namespace graspflow::objects {
@@ -116,40 +117,13 @@ TriangleMesh cup_shape() {
   return voxel_mesh(cells, 0.01);
 }
 
-// A round mug shell: a closed profile (r, z) revolved about z in n steps (m).
-TriangleMesh revolved_cup(double r, double h, double wall, double bottom, int n) {
-  const std::vector<std::pair<double, double>> profile{
-      {0, 0}, {r, 0}, {r, h}, {r - wall, h}, {r - wall, bottom}, {0, bottom}};
-  TriangleMesh mesh;
-  std::vector<std::vector<int>> ids(profile.size());
-  for (std::size_t i = 0; i < profile.size(); ++i) {
-    const auto [pr, pz] = profile[i];
-    for (int k = 0; k < (pr == 0 ? 1 : n); ++k) {
-      ids[i].push_back(int(mesh.vertices.size()));
-      mesh.vertices.emplace_back(pr * std::cos(2 * kPi * k / n), pr * std::sin(2 * kPi * k / n),
-                                 pz);
-    }
-  }
-  auto id = [&](std::size_t i, int k) { return ids[i].size() == 1 ? ids[i][0] : ids[i][k % n]; };
-  for (std::size_t i = 0; i < profile.size(); ++i) {
-    const std::size_t j = (i + 1) % profile.size();
-    for (int k = 0; k < n; ++k) {
-      const int a = id(i, k), b = id(j, k), c = id(j, k + 1), d = id(i, k + 1);
-      if (a != d) mesh.triangles.emplace_back(a, d, c);
-      if (b != c) mesh.triangles.emplace_back(a, c, b);
-    }
-  }
-  if (mass_properties(mesh, 1).volume_m3 < 0)
-    for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
-  return mesh;
-}
-
-// A thin-walled cup like a real scan: the revolved profile of `revolved_cup` (inner radius
-// r_in, wall, height h, bottom thickness) in n steps, every vertex moved by up to `jitter_m`
-// along each axis by a seeded Rng (closed and consistently oriented still).
+// A thin-walled cup like a real scan: the revolved profile of `revolved_cup_mesh`
+// (objects/primitives.h) (inner radius r_in, wall, height h, bottom thickness) in n steps, every
+// vertex moved by up to `jitter_m` along each axis by a seeded Rng (closed and consistently
+// oriented still).
 TriangleMesh irregular_cup(double r_in, double wall, double h, double bottom, int n,
                            double jitter_m, std::uint64_t seed) {
-  TriangleMesh mesh = revolved_cup(r_in + wall, h, wall, bottom, n);
+  TriangleMesh mesh = revolved_cup_mesh(r_in + wall, h, wall, bottom, n);
   Rng rng(seed, {});
   for (Vec3& v : mesh.vertices)
     v += Vec3(rng.uniform(-jitter_m, jitter_m), rng.uniform(-jitter_m, jitter_m),
@@ -851,7 +825,7 @@ TEST(Decomposition, CupKeepsItsCavityEmpty) {
 
 TEST(Decomposition, RoundMugShellKeepsItsCavityEmpty) {
   const double r = 0.04, h = 0.1, wall = 0.005, bottom = 0.008;
-  const TriangleMesh mesh = revolved_cup(r, h, wall, bottom, 32);
+  const TriangleMesh mesh = revolved_cup_mesh(r, h, wall, bottom, 32);
   ASSERT_EQ(mesh.open_edge_count(), 0u);
   DecompositionReport report;
   const auto parts = decompose_convex(mesh, {}, &report);

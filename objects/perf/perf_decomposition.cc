@@ -35,6 +35,7 @@
 #include "graspflow/core/child_process.h"
 #include "graspflow/core/error.h"
 #include "graspflow/objects/mesh_import.h"
+#include "graspflow/objects/primitives.h"
 
 using namespace graspflow;
 using namespace graspflow::objects;
@@ -81,34 +82,6 @@ TriangleMesh to_triangles(const Nef& nef) {
     out.triangles.push_back(t);
   }
   return out;
-}
-
-// The closed profile (r, z) of a cup revolved about z in n steps (as objects_grasp_check_test).
-TriangleMesh revolved_cup(double r, double h, double wall, double bottom, int n) {
-  const std::vector<std::pair<double, double>> profile{
-      {0, 0}, {r, 0}, {r, h}, {r - wall, h}, {r - wall, bottom}, {0, bottom}};
-  TriangleMesh mesh;
-  std::vector<std::vector<int>> ids(profile.size());
-  for (std::size_t i = 0; i < profile.size(); ++i) {
-    const auto [pr, pz] = profile[i];
-    for (int k = 0; k < (pr == 0 ? 1 : n); ++k) {
-      ids[i].push_back(int(mesh.vertices.size()));
-      const double a = 2 * std::numbers::pi * k / n;
-      mesh.vertices.emplace_back(pr * std::cos(a), pr * std::sin(a), pz);
-    }
-  }
-  auto id = [&](std::size_t i, int k) { return ids[i].size() == 1 ? ids[i][0] : ids[i][k % n]; };
-  for (std::size_t i = 0; i < profile.size(); ++i) {
-    const std::size_t j = (i + 1) % profile.size();
-    for (int k = 0; k < n; ++k) {
-      const int a = id(i, k), b = id(j, k), c = id(j, k + 1), d = id(i, k + 1);
-      if (a != d) mesh.triangles.emplace_back(a, d, c);
-      if (b != c) mesh.triangles.emplace_back(a, c, b);
-    }
-  }
-  if (mass_properties(mesh, 1).volume_m3 < 0)
-    for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
-  return mesh;
 }
 
 // Wuson as the import closes it: read at scale 0.03 (vertices rounded to float), welded, holes
@@ -235,7 +208,7 @@ int main(int argc, char** argv) {
                                        box({0.015, 0.015, -0.01}, {0.035, 0.035, 0.06})));
     }
     if (only.empty() || only == "cup")
-      meshes.emplace_back("cup", revolved_cup(0.038, 0.08, 0.003, 0.003, 48));
+      meshes.emplace_back("cup", revolved_cup_mesh(0.038, 0.08, 0.003, 0.003, 48));
     if (only.empty() || only == "wuson") meshes.emplace_back("wuson", wuson(models));
     if (only.empty() || only == "wuson_wrapped") {
       // Wuson's alpha wrap (--repair wrap's defaults): free of self-intersections, Nef's domain.

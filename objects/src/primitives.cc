@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <numbers>
+#include <utility>
+#include <vector>
 
 #include "graspflow/objects/mesh_import.h"
 
@@ -84,6 +86,36 @@ ObjectModel make_cup_object(const std::string& name, double outer_radius_m, doub
   object.update_mass();
   if (mass_kg > 0) set_object_mass(object, mass_kg);
   return object;
+}
+
+TriangleMesh revolved_cup_mesh(double outer_radius_m, double height_m, double wall_m,
+                               double bottom_m, int sides) {
+  const double r = outer_radius_m, h = height_m;
+  const int n = sides;
+  const std::vector<std::pair<double, double>> profile{
+      {0, 0}, {r, 0}, {r, h}, {r - wall_m, h}, {r - wall_m, bottom_m}, {0, bottom_m}};
+  TriangleMesh mesh;
+  std::vector<std::vector<int>> ids(profile.size());
+  for (std::size_t i = 0; i < profile.size(); ++i) {
+    const auto [pr, pz] = profile[i];
+    for (int k = 0; k < (pr == 0 ? 1 : n); ++k) {  // a point on the axis is one vertex
+      ids[i].push_back(int(mesh.vertices.size()));
+      const double a = 2 * std::numbers::pi * k / n;
+      mesh.vertices.emplace_back(pr * std::cos(a), pr * std::sin(a), pz);
+    }
+  }
+  auto id = [&](std::size_t i, int k) { return ids[i].size() == 1 ? ids[i][0] : ids[i][k % n]; };
+  for (std::size_t i = 0; i < profile.size(); ++i) {
+    const std::size_t j = (i + 1) % profile.size();
+    for (int k = 0; k < n; ++k) {
+      const int a = id(i, k), b = id(j, k), c = id(j, k + 1), d = id(i, k + 1);
+      if (a != d) mesh.triangles.emplace_back(a, d, c);
+      if (b != c) mesh.triangles.emplace_back(a, c, b);
+    }
+  }
+  if (mass_properties(mesh, 1).volume_m3 < 0)
+    for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
+  return mesh;
 }
 
 void set_object_mass(ObjectModel& object, double mass_kg) {

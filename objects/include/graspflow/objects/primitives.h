@@ -23,6 +23,11 @@ ObjectModel make_cup_object(const std::string& name, double outer_radius_m, doub
                             double wall_m, double bottom_m, int sides = 24, double mass_kg = 0,
                             double density_kg_m3 = 150.0, double friction = 1.0);
 
+// The same cup as one closed surface (a mesh file would give): the profile (r, z) of its wall and
+// bottom revolved about z in `sides` steps, triangles facing out.
+TriangleMesh revolved_cup_mesh(double outer_radius_m, double height_m, double wall_m,
+                               double bottom_m, int sides);
+
 // Sets the density so that the object weighs `mass_kg`, and its mass properties.
 void set_object_mass(ObjectModel& object, double mass_kg);
 
