@@ -313,7 +313,7 @@ TEST(MeshWrap, AWrapOverItsLimitsNamesTheScale) {
   // out of memory after 1.5 minutes; under a 1 s timeout it times out, and the remedy names
   // the scale and alpha, not only the limit.
   const fs::path file = kAssimpModels / "STL/triangle.stl";
-  if (!fs::exists(file)) GTEST_SKIP() << "assimp-testmodels not installed";
+  ASSERT_TRUE(fs::exists(file)) << "no assimp-testmodels: tools/install-deps installs it";
   TempDir dir;
   fs::create_directories(dir / "meshes");
   fs::copy_file(file, dir / "meshes/triangle.stl");

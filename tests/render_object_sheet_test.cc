@@ -110,7 +110,7 @@ TEST(ObjectSheet, AFlatSourceIsDrawn) {
 
 TEST(ObjectSheet, SpiderSourceMatchesItsParts) {
   const fs::path file = "/usr/share/assimp/models/OBJ/spider.obj";
-  if (!fs::exists(file)) GTEST_SKIP() << "assimp-testmodels not installed";
+  ASSERT_TRUE(fs::exists(file)) << "no assimp-testmodels: tools/install-deps installs it";
   TempDir tmp;
   std::string err;
   ASSERT_EQ(
@@ -129,7 +129,8 @@ TEST(ObjectSheet, SpiderSourceMatchesItsParts) {
 
 TEST(ObjectSheet, ObjectsSheetHasOnePanelPerImportedMesh) {
   const fs::path models = "/usr/share/assimp/models";
-  if (!fs::exists(models / "OBJ/box.obj")) GTEST_SKIP() << "assimp-testmodels not installed";
+  ASSERT_TRUE(fs::exists(models / "OBJ/box.obj"))
+      << "no assimp-testmodels: tools/install-deps installs it";
   TempDir tmp;
   fs::create_directories(tmp / "meshes/box");
   fs::copy_file(models / "OBJ/box.obj", tmp / "meshes/box/box.obj");

@@ -87,6 +87,18 @@ OneWay one_way(const TriangleMesh& from, const TriangleMesh& to, std::size_t sam
   return out;
 }
 
+// The mesh as CGAL's polygon soup (points, index triples).
+std::pair<std::vector<Point>, std::vector<std::array<std::size_t, 3>>> polygon_soup(
+    const TriangleMesh& mesh) {
+  std::vector<Point> points;
+  for (const Vec3& v : mesh.vertices) points.emplace_back(v.x(), v.y(), v.z());
+  std::vector<std::array<std::size_t, 3>> faces;
+  for (const auto& t : mesh.triangles)
+    faces.push_back({static_cast<std::size_t>(t[0]), static_cast<std::size_t>(t[1]),
+                     static_cast<std::size_t>(t[2])});
+  return {std::move(points), std::move(faces)};
+}
+
 }  // namespace
 
 std::string WrapReport::summary() const {
@@ -109,12 +121,7 @@ WrapReport wrap_mesh(TriangleMesh& mesh, const WrapOptions& options, std::size_t
   report.input_triangles = mesh.triangles.size();
   report.samples = samples;
   if (mesh.empty()) fail("wrap_mesh", "the mesh has no triangles");
-  std::vector<Point> points;
-  for (const Vec3& v : mesh.vertices) points.emplace_back(v.x(), v.y(), v.z());
-  std::vector<std::array<std::size_t, 3>> faces;
-  for (const auto& t : mesh.triangles)
-    faces.push_back({static_cast<std::size_t>(t[0]), static_cast<std::size_t>(t[1]),
-                     static_cast<std::size_t>(t[2])});
+  auto [points, faces] = polygon_soup(mesh);
   Surface surface;
   CGAL::alpha_wrap_3(points, faces, options.alpha_m, options.offset_m, surface);
   if (surface.is_empty() || !CGAL::is_closed(surface))
@@ -169,12 +176,7 @@ std::string MeshRepairReport::summary() const {
 MeshRepairReport repair_mesh(TriangleMesh& mesh, const MeshRepairOptions& options) {
   MeshRepairReport report;
   report.attempted = true;
-  std::vector<Point> points;
-  for (const Vec3& v : mesh.vertices) points.emplace_back(v.x(), v.y(), v.z());
-  std::vector<std::array<std::size_t, 3>> faces;
-  for (const auto& t : mesh.triangles)
-    faces.push_back({static_cast<std::size_t>(t[0]), static_cast<std::size_t>(t[1]),
-                     static_cast<std::size_t>(t[2])});
+  auto [points, faces] = polygon_soup(mesh);
   const std::size_t faces_before = faces.size();
   PMP::repair_polygon_soup(points, faces);
   report.removed_faces = faces_before - faces.size();
