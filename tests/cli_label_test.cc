@@ -76,6 +76,51 @@ TEST(LabelCommand, LabelsResumesAndSummarises) {
   EXPECT_CONTAINS(out, "labeled 24 given poses on box_a");
 }
 
+// In a log (stderr not a terminal: a cluster job's), progress is a line at intervals with the
+// rate, the ETA and the counts per outcome; its last line's counts are the run's.
+TEST(LabelCommand, InALogProgressIsALineAtIntervalsWithCountsPerOutcome) {
+  TempDir tmp;
+  write_small_set(tmp / "objects");
+  const std::string args = fmt::format("label --objects {} -n 150 --shards {}",
+                                       (tmp / "objects").string(), (tmp / "shards").string());
+  std::string err, out;
+  ASSERT_EQ(run_graspflow(fmt::format("{} -j1", args), &err, &out), 0) << err;
+  EXPECT_EQ(err, "") << "the default interval (60 s) is longer than this run: the log stays clean";
+  fs::remove_all(tmp / "shards");
+  const std::string in_log = "env GRASPFLOW_PROGRESS_INTERVAL_S=0.2 " GRASPFLOW_BIN " " + args;
+  const int status = std::system(
+      fmt::format("{} -j1 >{} 2>{}", in_log, (tmp / "out").string(), (tmp / "err").string())
+          .c_str());
+  ASSERT_EQ(status, 0) << read_bytes(tmp / "err");
+  err = read_bytes(tmp / "err");
+  out = read_bytes(tmp / "out");
+  std::vector<std::string> lines;
+  for (std::size_t at = 0, end; (end = err.find('\n', at)) != std::string::npos; at = end + 1)
+    lines.push_back(err.substr(at, end - at));
+  ASSERT_GE(lines.size(), 2u) << err;
+  for (const std::string& line : lines) {
+    EXPECT_EQ(line.find('\r'), std::string::npos) << "no in-place redraw in a log";
+    EXPECT_TRUE(line.starts_with("label ")) << line;
+    EXPECT_CONTAINS(line, "/300");
+  }
+  EXPECT_CONTAINS(lines.front(), "ETA");
+  EXPECT_CONTAINS(lines.back(), "300/300");
+  EXPECT_CONTAINS(lines.back(), "took");
+  for (int k = 0; k < sim::kOutcomeCount; ++k) {
+    const std::string name = sim::outcome_name(static_cast<sim::Outcome>(k));
+    const std::size_t in_table = out.find("\n" + name + " ");
+    ASSERT_NE(in_table, std::string::npos) << out;
+    const long long count = std::stoll(out.substr(in_table + 1 + name.size()));
+    EXPECT_CONTAINS(lines.back(), fmt::format("  {} {}", name, count));
+  }
+  // -q: none.
+  fs::remove_all(tmp / "shards");
+  ASSERT_EQ(
+      std::system(fmt::format("{} -j1 -q >/dev/null 2>{}", in_log, (tmp / "err").string()).c_str()),
+      0);
+  EXPECT_EQ(read_bytes(tmp / "err"), "");
+}
+
 TEST(LabelCommand, BadInputIsOneClearErrorAndNoShard) {
   TempDir tmp;
   write_small_set(tmp / "objects");

@@ -345,7 +345,8 @@ void relabel_file(const fs::path& input, const fs::path& output, const LabelConf
   prov.mesh_digest = file_digest(mesh);
   prov.mesh_report = imported.report;
   Labeler labeler({std::move(imported.object)}, config);
-  const std::vector<GraspRecord> records = labeler.label_poses(0, in.X_OG, [&] { progress.add(); });
+  const std::vector<GraspRecord> records =
+      labeler.label_poses(0, in.X_OG, sim::count_outcomes(progress));
   write_output(input, output, records, prov, config.shards.deflate_level);
   r.status = RelabelStatus::kRelabeled;
   for (const GraspRecord& record : records) {

@@ -160,7 +160,7 @@ LabelRunSummary label_dataset(Labeler& labeler, const LabelRunOptions& options) 
     const auto first = static_cast<std::uint64_t>(shard.first_grasp);
     const std::vector<GraspRecord> records =
         labeler.label_range(first, first + static_cast<std::uint64_t>(shard.grasp_count),
-                            [&progress] { progress.add(); });
+                            sim::count_outcomes(progress));
     write_shard(path, records, labeler.objects(),
                 {plan.config_yaml, plan.seed, s, plan.shard_count, shard.first_grasp},
                 labeler.config().shards.deflate_level, plan.identity);

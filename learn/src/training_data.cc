@@ -223,7 +223,7 @@ std::size_t mine_samples(TrainingData& data, sim::Labeler& labeler, const TrainC
     std::vector<Pose> poses;
     for (const Sample& s : mined[o]) poses.push_back(s.X_OG);
     const std::vector<sim::GraspRecord> records =
-        labeler.label_poses(static_cast<int>(o), poses, [&] { progress.add(); });
+        labeler.label_poses(static_cast<int>(o), poses, sim::count_outcomes(progress));
     for (std::size_t k = 0; k < records.size(); ++k) {
       mined[o][k].label = records[k].result.outcome == sim::Outcome::kHeld;
       data.train.push_back(mined[o][k]);

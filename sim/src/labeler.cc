@@ -69,7 +69,7 @@ void Labeler::keep_only(int first_object, int last_object) {
 }
 
 std::vector<GraspRecord> Labeler::label_range(std::uint64_t first, std::uint64_t last,
-                                              const std::function<void()>& on_done) {
+                                              const OnLabeled& on_done) {
   if (first > last || last > total_grasps())
     fail("Labeler::label_range", "range [{}, {}) outside the run's {} grasps", first, last,
          total_grasps());
@@ -77,15 +77,14 @@ std::vector<GraspRecord> Labeler::label_range(std::uint64_t first, std::uint64_t
 }
 
 std::vector<GraspRecord> Labeler::label_poses(int object_index, const std::vector<Pose>& X_OG,
-                                              const std::function<void()>& on_done) {
+                                              const OnLabeled& on_done) {
   if (object_index < 0 || object_index >= static_cast<int>(objects_.size()))
     fail("Labeler::label_poses", "object index {} out of range", object_index);
   return run(object_index, 0, X_OG.size(), &X_OG, on_done);
 }
 
 std::vector<GraspRecord> Labeler::run(int given_object, std::uint64_t first, std::uint64_t last,
-                                      const std::vector<Pose>* given,
-                                      const std::function<void()>& on_done) {
+                                      const std::vector<Pose>* given, const OnLabeled& on_done) {
   const std::uint64_t per_object = static_cast<std::uint64_t>(config_.grasps_per_object);
   auto object_of = [&](std::uint64_t g) {
     return given ? given_object : static_cast<int>(g / per_object);
@@ -133,7 +132,7 @@ std::vector<GraspRecord> Labeler::run(int given_object, std::uint64_t first, std
       record.replica_trials = label.trials;
       record.shake_tests = label.shake_tests;
       record.mj_steps = label.steps;
-      if (on_done) on_done();
+      if (on_done) on_done(record);
     }
   });
   return records;
@@ -233,6 +232,15 @@ RobustLabel label_grasp_robust(const GraspChecker& checker, const ShakeTest& tes
   else if (label.nominal.held())
     label.result.outcome = Outcome::kDropped;
   return label;
+}
+
+Labeler::OnLabeled count_outcomes(Progress& progress) {
+  std::vector<std::string> names;
+  for (int k = 0; k < kOutcomeCount; ++k) names.emplace_back(outcome_name(static_cast<Outcome>(k)));
+  progress.set_tallies(std::move(names));
+  return [&progress](const GraspRecord& record) {
+    progress.add_to(static_cast<std::size_t>(record.result.outcome));
+  };
 }
 
 }  // namespace graspflow::sim

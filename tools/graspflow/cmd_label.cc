@@ -21,6 +21,7 @@
 #include "graspflow/objects/object_io.h"
 #include "graspflow/render/trace_sheet.h"
 #include "graspflow/sim/grasp_checks.h"
+#include "resource_usage.h"
 
 namespace graspflow::cli {
 namespace {
@@ -106,6 +107,9 @@ void print_summary(const dataset::LabelRunSummary& s, int threads, int robust_re
               static_cast<unsigned long long>(s.grasps_labeled), s.wall_s, threads,
               s.grasps_labeled / std::max(s.wall_s, 1e-9),
               s.shake_tests / std::max(s.wall_s, 1e-9));
+  const ResourceUsage usage = resource_usage();
+  std::printf("resources: %.1f s of CPU (%.2f cores), peak memory %.0f MB\n", usage.cpu_s,
+              usage.cpu_s / std::max(s.wall_s, 1e-9), usage.peak_memory_mb);
   std::printf("shards: %lld written, %lld already complete, %lld in the dataset\n",
               static_cast<long long>(s.shards_written), static_cast<long long>(s.shards_skipped),
               static_cast<long long>(s.shard_count));
@@ -236,7 +240,7 @@ void run_label(const LabelOptions& options) {
     if (!options.trace.empty()) require_writable_dir(trace_dir, true);
     sim::Labeler labeler(one, config);
     Progress progress("label poses", poses.size(), !options.quiet);
-    const auto records = labeler.label_poses(0, poses, [&] { progress.add(); });
+    const auto records = labeler.label_poses(0, poses, sim::count_outcomes(progress));
     progress.finish();
     dataset::write_shard(options.out_file, records, one,
                          {config_to_yaml(config), config.seed, 0, 1, 0},

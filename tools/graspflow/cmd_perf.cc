@@ -1,6 +1,5 @@
 // graspflow perf label: the labeler's speed against a bare mj_step loop on the same
 // compiled model, in the same process, per category of the object set.
-#include <sys/resource.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -13,6 +12,7 @@
 #include "graspflow/core/error.h"
 #include "graspflow/sim/grasp_checks.h"
 #include "graspflow/sim/labeler.h"
+#include "resource_usage.h"
 
 namespace graspflow::cli {
 namespace {
@@ -20,12 +20,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-double peak_memory_mb() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return usage.ru_maxrss / 1024.0;
 }
 
 struct CategoryFigures {
@@ -140,7 +134,7 @@ void run_label_perf(const ObjectSource& source, int per_object, int threads_max)
     std::printf("%d thread%s: %.0f candidates/s, speed-up %.2f\n", threads, threads > 1 ? "s" : "",
                 labeler.total_grasps() / elapsed, one_thread_s / elapsed);
   }
-  std::printf("peak memory: %.0f MB\n", peak_memory_mb());
+  std::printf("peak memory: %.0f MB\n", resource_usage().peak_memory_mb);
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "graspflow/core/config.h"
+#include "graspflow/core/progress.h"
 #include "graspflow/sim/candidates.h"
 #include "graspflow/sim/grasp_record.h"
 #include "graspflow/sim/shake_test.h"
@@ -138,6 +139,7 @@ RobustLabel label_grasp_robust(const GraspChecker& checker, const ShakeTest& tes
 
 class Labeler {
  public:
+  using OnLabeled = std::function<void(const GraspRecord&)>;
   // Validates the config; compiles objects lazily (see prepare()).
   Labeler(std::vector<objects::ObjectModel> objects, LabelConfig config);
   ~Labeler();
@@ -147,26 +149,29 @@ class Labeler {
   std::uint64_t total_grasps() const;
 
   // Labels global grasps [first, last) in parallel in the current TBB arena. `on_done` is
-  // called (from any thread) after each grasp. Compiled objects outside the range are released,
-  // so memory stays flat over a long run.
+  // called (from any thread) with each grasp's record once it is labeled. Compiled objects outside
+  // the range are released, so memory stays flat over a long run.
   std::vector<GraspRecord> label_range(std::uint64_t first, std::uint64_t last,
-                                       const std::function<void()>& on_done = {});
+                                       const OnLabeled& on_done = {});
   // Labels given poses X_OG on object `object_index`.
   std::vector<GraspRecord> label_poses(int object_index, const std::vector<Pose>& X_OG,
-                                       const std::function<void()>& on_done = {});
+                                       const OnLabeled& on_done = {});
 
  private:
   struct ObjectContext;
   ObjectContext& context(int object_index);
   void keep_only(int first_object, int last_object);
   std::vector<GraspRecord> run(int object_index_for_given, std::uint64_t first, std::uint64_t last,
-                               const std::vector<Pose>* given,
-                               const std::function<void()>& on_done);
+                               const std::vector<Pose>* given, const OnLabeled& on_done);
 
   std::vector<objects::ObjectModel> objects_;
   LabelConfig config_;
   ShakeTest shake_;
   std::vector<std::unique_ptr<ObjectContext>> contexts_;
 };
+
+// A Labeler callback that counts each labeled grasp into `progress`, by outcome, for a progress
+// display that shows "held 812  dropped 95  collision 3012 ...".
+Labeler::OnLabeled count_outcomes(Progress& progress);
 
 }  // namespace graspflow::sim
