@@ -72,7 +72,7 @@ add_test(NAME real_mesh_workflow
 set_tests_properties(fault_inject_kill_resume disk_full_resume objects_atomic_set slurm_end_to_end
                      real_mesh_workflow PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
 
-graspflow_test(learn_tests SOURCES learn_test.cc LIBS graspflow_learn nlohmann_json::nlohmann_json
+graspflow_test(learn_tests SOURCES learn_test.cc learn_sample_store_test.cc LIBS graspflow_learn nlohmann_json::nlohmann_json
                USES_TOOL)
 graspflow_test(bench_smoke_tests SOURCES bench_smoke_test.cc
                LIBS graspflow_bench nlohmann_json::nlohmann_json fmt::fmt

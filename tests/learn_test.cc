@@ -8,6 +8,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <tuple>
 
 #include "graspflow/core/error.h"
 #include "graspflow/core/rng.h"
@@ -15,6 +16,7 @@
 #include "graspflow/learn/models.h"
 #include "graspflow/learn/train.h"
 #include "graspflow/objects/grasp_frame.h"
+#include "graspflow/objects/object_io.h"
 #include "graspflow/objects/primitives.h"
 #include "graspflow/refine/refine.h"
 #include "test_support.h"
@@ -170,9 +172,9 @@ TinySet tiny_set(std::size_t grasps, bool random_labels, std::uint64_t seed) {
     const Vec3 tcp = sample.X_OG * Vec3(0, 0, grasp_frame::kTcpZ);
     sample.label = random_labels ? rng.uniform() < 0.5 : (tcp - Vec3(0, 0, 0.04)).norm() < 0.02;
     sample.has_aux = sample.label;
-    s.data.train.push_back(sample);
+    s.data.train.add(sample);
   }
-  s.data.validation = s.data.train;
+  s.data.validation = s.data.train.read_all();
   return s;
 }
 
@@ -304,14 +306,15 @@ TEST_F(TrainedTiny, TrainingIsDeterministicBySeed) {
   TempDir dir;
   TrainOptions options;
   options.progress = false;
-  TinySet s = *set_;
+  const TinySet& s = *set_;
+  TrainConfig config = s.config;
   options.out = dir / "again.pt";
-  train_stability(s.data, s.config, "provenance: test", options);
+  train_stability(s.data, config, "provenance: test", options);
   EXPECT_EQ(logits_of(StabilityModel::load(dir / "again.pt"), s),
             logits_of(StabilityModel::load(*dir_ / "m.pt"), s));
-  s.config.seed += 1;
+  config.seed += 1;
   options.out = dir / "other.pt";
-  train_stability(s.data, s.config, "provenance: test", options);
+  train_stability(s.data, config, "provenance: test", options);
   EXPECT_NE(logits_of(StabilityModel::load(dir / "other.pt"), s),
             logits_of(StabilityModel::load(*dir_ / "m.pt"), s));
 }
@@ -375,9 +378,9 @@ TEST_P(LearnVae, LearnsAndSamplesDeterministically) {
         Mat3(Eigen::AngleAxisd(rng.uniform(0, M_PI), Vec3::UnitZ())) *
         Mat3(Eigen::AngleAxisd(M_PI, Vec3::UnitX()));  // approach (z of G) points down
     x.X_OG.translation() = top_tcp - x.X_OG.linear() * Vec3(0, 0, grasp_frame::kTcpZ);
-    s.data.train.push_back(x);
+    s.data.train.add(x);
   }
-  s.data.validation = s.data.train;
+  s.data.validation = s.data.train.read_all();
   s.config.vae.epochs = 150;
   s.config.vae.conditioning = GetParam();
   TrainOptions options;
@@ -545,6 +548,47 @@ TEST_F(LearnCli, SmokeRecipeBeatsChanceOnUnseenObjects) {
                              &err),
       1);
   EXPECT_CONTAINS(err, "--stability-model");
+}
+
+// A training set past the store's memory limit is streamed from disk: the same samples, the
+// same mined grasps, the same validation set as in memory.
+TEST_F(LearnCli, TrainingDataSpilledToDiskIsTheInMemoryData) {
+  const std::vector<objects::ObjectModel> objects = objects::read_object_set(path("objs"));
+  TrainConfig config;
+  config.clouds.clouds = 1;
+  LoadOptions options;
+  options.progress = false;
+  options.mine_with = sim::LabelConfig{};
+  const TrainingData in_memory = load_training_data(path("shards"), objects, config, options);
+  options.memory_limit = 100;
+  const TrainingData on_disk = load_training_data(path("shards"), objects, config, options);
+  ASSERT_FALSE(in_memory.train.on_disk());
+  ASSERT_TRUE(on_disk.train.on_disk());
+  EXPECT_GT(in_memory.mined, 100u);
+  EXPECT_EQ(on_disk.mined, in_memory.mined);
+  EXPECT_EQ(on_disk.train.size(), in_memory.train.size());
+  EXPECT_EQ(on_disk.train.positives(), in_memory.train.positives());
+  auto key = [](const Sample& a) {
+    return std::tuple(a.object, a.X_OG.translation().x(), a.X_OG.translation().y(),
+                      a.X_OG.translation().z(), a.X_OG.linear()(0, 0), a.label);
+  };
+  auto sorted = [&](std::vector<Sample> v) {
+    std::sort(v.begin(), v.end(),
+              [&](const Sample& a, const Sample& b) { return key(a) < key(b); });
+    return v;
+  };
+  const std::vector<Sample> a = sorted(in_memory.train.read_all()),
+                            b = sorted(on_disk.train.read_all());
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].X_OG.matrix(), b[i].X_OG.matrix()) << i;
+    EXPECT_EQ(a[i].label, b[i].label) << i;
+    EXPECT_EQ(a[i].has_aux, b[i].has_aux) << i;
+    EXPECT_EQ(a[i].aux_target, b[i].aux_target) << i;
+  }
+  ASSERT_EQ(on_disk.validation.size(), in_memory.validation.size());
+  for (std::size_t i = 0; i < on_disk.validation.size(); ++i)
+    EXPECT_EQ(on_disk.validation[i].X_OG.matrix(), in_memory.validation[i].X_OG.matrix());
 }
 
 TEST_F(LearnCli, SingleClassAndWrongSchemaAreRefusedWithoutAModel) {

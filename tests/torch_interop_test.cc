@@ -137,9 +137,9 @@ TEST(TorchInterop, GraspflowModelsReproduceInPyTorch) {
     s.X_OG = X[i];
     s.label = i % 2 == 0;
     s.has_aux = s.label;
-    data.train.push_back(s);
+    data.train.add(s);
   }
-  data.validation = data.train;
+  data.validation = data.train.read_all();
   TrainOptions options;
   options.progress = false;
   options.out = dir / "stability.pt";

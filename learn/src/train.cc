@@ -92,17 +92,16 @@ struct Batch {
   torch::Tensor points, grasps, labels, weights, aux_target, aux_mask;
 };
 
-// The batch of samples `idx`; with `rng` the scene is augmented and a random cloud is used.
-Batch make_batch(const std::vector<Sample>& samples, std::span<const std::size_t> idx,
-                 const CloudStack& clouds, const StabilityTrainConfig& config, double pos_weight,
-                 Rng* rng) {
-  const auto n = static_cast<std::int64_t>(idx.size());
+// The batch of `samples`; with `rng` the scene is augmented and a random cloud is used.
+Batch make_batch(std::span<const Sample> samples, const CloudStack& clouds,
+                 const StabilityTrainConfig& config, double pos_weight, Rng* rng) {
+  const auto n = static_cast<std::int64_t>(samples.size());
   std::vector<std::int64_t> cloud_rows;
   std::vector<Pose> motion, grasps;
   torch::Tensor labels = torch::empty({n}), weights = torch::empty({n});
   torch::Tensor aux = torch::zeros({n, 6}), mask = torch::zeros({n});
   for (std::int64_t k = 0; k < n; ++k) {
-    const Sample& s = samples[idx[static_cast<std::size_t>(k)]];
+    const Sample& s = samples[static_cast<std::size_t>(k)];
     const std::int64_t c =
         rng ? static_cast<std::int64_t>(rng->below(static_cast<std::uint64_t>(clouds.per_object)))
             : 0;
@@ -154,13 +153,6 @@ LossParts stability_loss(torch::jit::Module& m, const Batch& b, const StabilityT
                                    c.aux_rotation_weight * diff2.slice(1, 3, 6).sum(1);
   const torch::Tensor aux_loss = (per_sample * b.aux_mask).sum() / b.aux_mask.sum().clamp_min(1);
   return {c.bce_weight * bce + aux_loss, bce, aux_loss};
-}
-
-std::vector<std::size_t> permutation(std::size_t n, Rng& rng) {
-  std::vector<std::size_t> order(n);
-  std::iota(order.begin(), order.end(), 0);
-  for (std::size_t i = n; i > 1; --i) std::swap(order[i - 1], order[rng.below(i)]);
-  return order;
 }
 
 std::vector<torch::Tensor> parameters(const torch::jit::Module& m) {
@@ -219,10 +211,11 @@ Vec3 nearest_point(const std::vector<Vec3>& cloud, const Pose& X_OG) {
 // small weights, so z only has to modulate it. From a random start the control-point loss has
 // poor local minima (a hand pointing away from the object fits the fingers and gives up the
 // palm).
-void start_at_mean_grasp(torch::jit::Module& m, const TrainingData& data, const VaeTrainConfig& c) {
+void start_at_mean_grasp(torch::jit::Module& m, const TrainingData& data,
+                         const std::vector<Sample>& train, const VaeTrainConfig& c) {
   Eigen::Matrix4d M = Eigen::Matrix4d::Zero();
   Vec3 offset = Vec3::Zero();
-  for (const Sample& s : data.train) {
+  for (const Sample& s : train) {
     const Eigen::Quaterniond q(s.X_OG.linear());
     const Eigen::Vector4d v(q.w(), q.x(), q.y(), q.z());
     M += v * v.transpose();
@@ -236,7 +229,7 @@ void start_at_mean_grasp(torch::jit::Module& m, const TrainingData& data, const 
     }
     offset += (s.X_OG.translation() - origin) / c.coordinate_scale_m;
   }
-  offset /= static_cast<double>(data.train.size());
+  offset /= static_cast<double>(train.size());
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(M);
   const Eigen::Vector4d q = eig.eigenvectors().col(3);
   const std::string last = fmt::format("d{}", c.mlp_layers.size());
@@ -268,14 +261,12 @@ std::vector<EpochLog> train_stability(const TrainingData& data, const TrainConfi
   validate_config(config);
   check_train_outputs(options);
   const StabilityTrainConfig& c = config.stability;
-  const auto positives = std::count_if(data.train.begin(), data.train.end(),
-                                       [](const Sample& s) { return s.label != 0; });
-  if (positives == 0 || positives == static_cast<std::ptrdiff_t>(data.train.size()))
+  const std::size_t positives = data.train.positives();
+  if (positives == 0 || positives == data.train.size())
     fail("train stability", "the training set needs both classes ({} of {} held)", positives,
          data.train.size());
   const double pos_weight =
-      static_cast<double>(data.train.size() - static_cast<std::size_t>(positives)) /
-      static_cast<double>(positives);
+      static_cast<double>(data.train.size() - positives) / static_cast<double>(positives);
   set_torch_threads(options.threads);
   const CloudStack clouds = stack_clouds(data);
   Rng init(config.seed, {kInitStream});
@@ -294,25 +285,23 @@ std::vector<EpochLog> train_stability(const TrainingData& data, const TrainConfi
   for (int epoch = 1; epoch <= c.epochs; ++epoch) {
     const auto start = std::chrono::steady_clock::now();
     Rng rng(config.seed, {kEpochStream, static_cast<std::uint64_t>(epoch)});
-    const std::vector<std::size_t> order = permutation(data.train.size(), rng);
     EpochLog e;
     e.epoch = epoch;
     m.train();
-    for (std::size_t first = 0; first < order.size(); first += static_cast<std::size_t>(c.batch)) {
-      const std::span<const std::size_t> idx(
-          order.data() + first,
-          std::min<std::size_t>(static_cast<std::size_t>(c.batch), order.size() - first));
-      const Batch b = make_batch(data.train, idx, clouds, c, pos_weight, &rng);
-      optimizer.zero_grad();
-      const LossParts loss = stability_loss(m, b, c);
-      loss.total.backward();
-      optimizer.step();
-      const double w = static_cast<double>(idx.size()) / static_cast<double>(order.size());
-      e.train_loss += w * loss.total.item<double>();
-      e.train_bce += w * loss.bce.item<double>();
-      e.train_aux += w * loss.aux.item<double>();
-      progress.add();
-    }
+    data.train.for_each_batch(
+        rng, static_cast<std::size_t>(c.batch), [&](std::span<const Sample> batch) {
+          const Batch b = make_batch(batch, clouds, c, pos_weight, &rng);
+          optimizer.zero_grad();
+          const LossParts loss = stability_loss(m, b, c);
+          loss.total.backward();
+          optimizer.step();
+          const double w =
+              static_cast<double>(batch.size()) / static_cast<double>(data.train.size());
+          e.train_loss += w * loss.total.item<double>();
+          e.train_bce += w * loss.bce.item<double>();
+          e.train_aux += w * loss.aux.item<double>();
+          progress.add();
+        });
     // Validation: every held-out grasp, its object's first cloud, no augmentation.
     m.eval();
     e.validation_auc = e.validation_ap = e.validation_loss = std::nan("");
@@ -322,17 +311,18 @@ std::vector<EpochLog> train_stability(const TrainingData& data, const TrainConfi
       std::vector<std::int8_t> labels;
       double loss_sum = 0;
       for (std::size_t first = 0; first < data.validation.size(); first += 1024) {
-        std::vector<std::size_t> idx(std::min<std::size_t>(1024, data.validation.size() - first));
-        std::iota(idx.begin(), idx.end(), first);
-        const Batch b = make_batch(data.validation, idx, clouds, c, pos_weight, nullptr);
+        const std::span<const Sample> chunk(
+            data.validation.data() + first,
+            std::min<std::size_t>(1024, data.validation.size() - first));
+        const Batch b = make_batch(chunk, clouds, c, pos_weight, nullptr);
         const auto out = m.run_method("score", b.points, b.grasps).toTuple();
         const torch::Tensor logit = out->elements()[0].toTensor().to(torch::kFloat64).contiguous();
         loss_sum += torch::binary_cross_entropy_with_logits(logit.to(torch::kFloat32), b.labels, {},
                                                             {}, at::Reduction::Sum)
                         .item<double>();
         scores.insert(scores.end(), logit.data_ptr<double>(),
-                      logit.data_ptr<double>() + idx.size());
-        for (std::size_t i : idx) labels.push_back(data.validation[i].label);
+                      logit.data_ptr<double>() + chunk.size());
+        for (const Sample& s : chunk) labels.push_back(s.label);
       }
       e.validation_loss = loss_sum / static_cast<double>(data.validation.size());
       e.validation_auc = roc_auc(scores, labels);
@@ -362,12 +352,13 @@ std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& con
   check_train_outputs(options);
   const VaeTrainConfig& c = config.vae;
   if (data.train.empty()) fail("train vae", "no positive grasps to train on");
+  const std::vector<Sample> train = data.train.read_all();  // held grasps only: few
   set_torch_threads(options.threads);
   const CloudStack clouds = stack_clouds(data);
   Rng init(config.seed, {kInitStream});
   torch::jit::Module m = build_vae_module(c, clouds.num_points, init);
   set_provenance(m, provenance);
-  start_at_mean_grasp(m, data, c);
+  start_at_mean_grasp(m, data, train, c);
   torch::optim::Adam optimizer(parameters(m), torch::optim::AdamOptions(c.learning_rate));
   const auto L = static_cast<std::int64_t>(c.latent_size);  // the continuous latents
   const bool anchored = c.conditioning == "anchor";
@@ -427,13 +418,13 @@ std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& con
   std::vector<EpochLog> log;
   std::string best_bytes;
   double best_loss = std::numeric_limits<double>::infinity();
-  const std::size_t batches = (data.train.size() + static_cast<std::size_t>(c.batch) - 1) /
-                              static_cast<std::size_t>(c.batch);
+  const std::size_t batches =
+      (train.size() + static_cast<std::size_t>(c.batch) - 1) / static_cast<std::size_t>(c.batch);
   Progress progress("train vae", batches * static_cast<std::size_t>(c.epochs), options.progress);
   for (int epoch = 1; epoch <= c.epochs; ++epoch) {
     const auto start = std::chrono::steady_clock::now();
     Rng rng(config.seed, {kEpochStream, static_cast<std::uint64_t>(epoch)});
-    const std::vector<std::size_t> order = object_blocks(data.train, rng);
+    const std::vector<std::size_t> order = object_blocks(train, rng);
     EpochLog e;
     e.epoch = epoch;
     // KL warm-up: the weight grows linearly to kl_weight over the first kl_warmup_epochs, so
@@ -445,7 +436,7 @@ std::vector<EpochLog> train_vae(const TrainingData& data, const TrainConfig& con
           order.data() + first,
           std::min<std::size_t>(static_cast<std::size_t>(c.batch), order.size() - first));
       optimizer.zero_grad();
-      const auto [recon, kl, anchor_ce] = batch_loss(data.train, idx, &rng);
+      const auto [recon, kl, anchor_ce] = batch_loss(train, idx, &rng);
       const torch::Tensor loss = recon + kl_weight * kl + c.anchor_weight * anchor_ce;
       loss.backward();
       optimizer.step();

@@ -1,7 +1,9 @@
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <memory>
+#include <optional>
 #include <tuple>
 
 #include "graspflow/core/error.h"
@@ -38,14 +40,12 @@ std::vector<bool> validation_objects(const std::vector<objects::ObjectModel>& ob
   return held_out;
 }
 
-void require_both_classes(const std::vector<Sample>& samples, const std::string& what,
+void require_both_classes(const SampleStore& samples, const std::string& what,
                           const std::filesystem::path& dir) {
-  const auto positives =
-      std::count_if(samples.begin(), samples.end(), [](const Sample& s) { return s.label != 0; });
   if (samples.empty()) fail(dir.string(), "the {} set is empty", what);
-  if (positives == 0 || positives == static_cast<std::ptrdiff_t>(samples.size()))
+  if (samples.positives() == 0 || samples.positives() == samples.size())
     fail(dir.string(), "the {} set has a single class ({} of {} grasps held): cannot train", what,
-         positives, samples.size());
+         samples.positives(), samples.size());
 }
 
 }  // namespace
@@ -80,36 +80,96 @@ TrainingData load_training_data(const std::filesystem::path& shards_dir,
   for (std::size_t i = 0; i < objects.size(); ++i)
     index_of[objects[i].name] = static_cast<std::int32_t>(i);
   const std::vector<bool> held_out = validation_objects(objects, options.validation_per_category);
-
-  TrainingData data;
+  std::vector<bool> unseen(objects.size());  // (the objects are moved into the data below)
+  for (std::size_t i = 0; i < objects.size(); ++i) unseen[i] = objects[i].split == "unseen";
   const std::vector<std::filesystem::path> shards = dataset::list_shards(shards_dir);
-  data.shards_description = fmt::format("{} ({} shards)", shards_dir.string(), shards.size());
+
+  // The object (index into `objects`) of a shard row, or -1 for a row this load leaves out.
+  auto object_of = [&](const std::filesystem::path& path, const dataset::ShardContents& shard,
+                       const sim::GraspRecord& r) -> std::int32_t {
+    if (r.object_index < 0 || static_cast<std::size_t>(r.object_index) >= shard.object_names.size())
+      fail(path.string(), "object_index {} outside the shard's {} objects", r.object_index,
+           shard.object_names.size());
+    const std::string& name = shard.object_names[static_cast<std::size_t>(r.object_index)];
+    const auto it = index_of.find(name);
+    if (it == index_of.end())
+      fail(path.string(), "object '{}' is not in the object set given (--objects)", name);
+    if (unseen[static_cast<std::size_t>(it->second)] != options.unseen_only) return -1;
+    if (options.positives_only && r.result.outcome != sim::Outcome::kHeld) return -1;
+    return it->second;
+  };
+  auto is_validation = [&](std::int32_t o) {
+    return options.unseen_only || held_out[static_cast<std::size_t>(o)];
+  };
+
+  // Pass 1: the objects with data (only they are kept, renumbered, and get clouds), and the
+  // training positives (for the mining's progress).
   std::vector<bool> used(objects.size(), false);
+  std::size_t training_positives = 0;
   for (const auto& path : shards) {
     const dataset::ShardContents shard = dataset::read_shard(path);
     for (const sim::GraspRecord& r : shard.records) {
-      if (r.object_index < 0 ||
-          static_cast<std::size_t>(r.object_index) >= shard.object_names.size())
-        fail(path.string(), "object_index {} outside the shard's {} objects", r.object_index,
-             shard.object_names.size());
-      const std::string& name = shard.object_names[static_cast<std::size_t>(r.object_index)];
-      const auto it = index_of.find(name);
-      if (it == index_of.end())
-        fail(path.string(), "object '{}' is not in the object set given (--objects)", name);
-      const objects::ObjectModel& object = objects[static_cast<std::size_t>(it->second)];
-      const bool unseen = object.split == "unseen";
-      if (unseen != options.unseen_only) continue;
-      Sample s;
-      s.X_OG = r.X_OG;
-      s.object = it->second;
-      s.label = r.result.outcome == sim::Outcome::kHeld;
-      s.has_aux = s.label != 0;  // a positive's correction is zero
-      if (options.positives_only && !s.label) continue;
-      used[static_cast<std::size_t>(s.object)] = true;
-      (unseen || held_out[static_cast<std::size_t>(s.object)] ? data.validation : data.train)
-          .push_back(s);
+      const std::int32_t o = object_of(path, shard, r);
+      if (o < 0) continue;
+      used[static_cast<std::size_t>(o)] = true;
+      training_positives += !is_validation(o) && r.result.outcome == sim::Outcome::kHeld;
     }
   }
+  TrainingData data;
+  data.train = SampleStore(config.seed, options.memory_limit);
+  data.shards_description = fmt::format("{} ({} shards)", shards_dir.string(), shards.size());
+  std::vector<std::int32_t> new_index(objects.size(), -1);
+  for (std::size_t i = 0; i < objects.size(); ++i)
+    if (used[i]) {
+      new_index[i] = static_cast<std::int32_t>(data.objects.size());
+      data.objects.push_back(std::move(objects[i]));
+    }
+
+  // Pass 2: the samples; the mining of each object's training positives once its rows are read
+  // (a dataset's rows come object by object), kept apart and added after the rows, so that the
+  // training set's order is rows, then mined grasps by object.
+  std::optional<sim::Labeler> labeler;
+  if (options.mine_with) labeler.emplace(data.objects, *options.mine_with);
+  Progress progress("mining", training_positives * mined_per_positive(config.stability),
+                    options.progress && options.mine_with);
+  SampleStore mined(config.seed + 1, options.memory_limit);
+  std::vector<Sample> object_rows;  // the training rows of the current object
+  std::uint64_t object_first = 0;   // the index of object_rows[0] in data.train
+  auto mine_object = [&] {
+    const auto start = std::chrono::steady_clock::now();
+    if (labeler && !object_rows.empty())
+      for (const Sample& s :
+           mine_samples(object_rows, object_first, data.objects, *labeler, config, progress))
+        mined.add(s);
+    data.mining_s +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    object_rows.clear();
+    object_first = data.train.size();
+  };
+  for (const auto& path : shards) {
+    const dataset::ShardContents shard = dataset::read_shard(path);
+    for (const sim::GraspRecord& r : shard.records) {
+      const std::int32_t o = object_of(path, shard, r);
+      if (o < 0) continue;
+      Sample s;
+      s.X_OG = r.X_OG;
+      s.object = new_index[static_cast<std::size_t>(o)];
+      s.label = r.result.outcome == sim::Outcome::kHeld;
+      s.has_aux = s.label != 0;  // a positive's correction is zero
+      if (is_validation(o)) {
+        data.validation.push_back(s);
+        continue;
+      }
+      if (!object_rows.empty() && object_rows.front().object != s.object) mine_object();
+      object_rows.push_back(s);
+      data.train.add(s);
+    }
+  }
+  mine_object();
+  progress.finish();
+  data.mined = mined.size();
+  data.train.add_all(mined);
+
   if (options.unseen_only) {
     if (data.validation.empty()) fail(shards_dir.string(), "no grasp on an unseen object");
   } else if (options.positives_only) {
@@ -118,28 +178,18 @@ TrainingData load_training_data(const std::filesystem::path& shards_dir,
     require_both_classes(data.train, "training", shards_dir);
   }
 
-  // Keep only the objects with data, renumbered, and render their clouds.
-  std::vector<std::int32_t> new_index(objects.size(), -1);
-  for (std::size_t i = 0; i < objects.size(); ++i)
-    if (used[i]) {
-      new_index[i] = static_cast<std::int32_t>(data.objects.size());
-      data.objects.push_back(std::move(objects[i]));
-    }
-  for (auto* set : {&data.train, &data.validation})
-    for (Sample& s : *set) s.object = new_index[static_cast<std::size_t>(s.object)];
-
-  Progress progress("clouds", data.objects.size(), options.progress);
+  Progress clouds("clouds", data.objects.size(), options.progress);
   for (const objects::ObjectModel& object : data.objects) {
     render::RenderSceneOptions scene;
     scene.max_width = config.clouds.observation.width;
     scene.max_height = config.clouds.observation.height;
     render::OffscreenRenderer renderer(object, scene);
-    auto& clouds = data.clouds.emplace_back();
+    auto& object_clouds = data.clouds.emplace_back();
     for (int c = 0; c < config.clouds.clouds; ++c)
-      clouds.push_back(observe_cloud(object, config.clouds, c, &renderer));
-    progress.add();
+      object_clouds.push_back(observe_cloud(object, config.clouds, c, &renderer));
+    clouds.add();
   }
-  progress.finish();
+  clouds.finish();
   return data;
 }
 
@@ -184,18 +234,28 @@ std::vector<Sample> far_samples(const Sample& source, const objects::ObjectModel
   return out;
 }
 
-std::size_t mine_samples(TrainingData& data, sim::Labeler& labeler, const TrainConfig& config,
-                         bool progress_on) {
+std::size_t mined_per_positive(const StabilityTrainConfig& c) {
+  const FarMiningConfig& far = c.far_mining;
+  return static_cast<std::size_t>(c.positive_mining.per_positive + c.negative_mining.per_positive +
+                                  far.large_per_positive + far.beyond_per_positive +
+                                  far.inside_per_positive);
+}
+
+std::vector<Sample> mine_samples(std::span<const Sample> sources, std::uint64_t first_index,
+                                 const std::vector<objects::ObjectModel>& objects,
+                                 sim::Labeler& labeler, const TrainConfig& config,
+                                 Progress& progress) {
   const StabilityTrainConfig& st = config.stability;
-  // Perturbations of every training positive, grouped by object for label_poses().
-  std::vector<std::vector<Sample>> mined(data.objects.size());
-  for (std::size_t i = 0; i < data.train.size(); ++i) {
-    const Sample& source = data.train[i];
+  // Grouped by object for label_poses().
+  std::map<std::int32_t, std::vector<Sample>> mined;
+  for (std::size_t k = 0; k < sources.size(); ++k) {
+    const Sample& source = sources[k];
     if (!source.label) continue;
-    Rng rng(config.seed, {kMiningStream, static_cast<std::uint64_t>(i)});
-    auto& of_object = mined[static_cast<std::size_t>(source.object)];
+    const std::uint64_t i = first_index + k;
+    Rng rng(config.seed, {kMiningStream, i});
+    auto& of_object = mined[source.object];
     for (const MiningConfig* m : {&st.positive_mining, &st.negative_mining})
-      for (int k = 0; k < m->per_positive; ++k) {
+      for (int j = 0; j < m->per_positive; ++j) {
         refine::Tangent xi;
         xi.head<3>() = rng.normal3() * m->sigma_translation_m;
         xi.tail<3>() = rng.normal3() * m->sigma_rotation_rad;
@@ -210,27 +270,23 @@ std::size_t mine_samples(TrainingData& data, sim::Labeler& labeler, const TrainC
         of_object.push_back(s);
       }
     // Far grasps from their own stream: adding them leaves the near perturbations unchanged.
-    Rng far_rng(config.seed, {kFarMiningStream, static_cast<std::uint64_t>(i)});
-    for (const Sample& s : far_samples(
-             source, data.objects[static_cast<std::size_t>(source.object)], st.far_mining, far_rng))
+    Rng far_rng(config.seed, {kFarMiningStream, i});
+    for (const Sample& s : far_samples(source, objects[static_cast<std::size_t>(source.object)],
+                                       st.far_mining, far_rng))
       of_object.push_back(s);
   }
-  std::size_t total = 0;
-  for (const auto& m : mined) total += m.size();
-  Progress progress("mining", total, progress_on);
-  for (std::size_t o = 0; o < mined.size(); ++o) {
-    if (mined[o].empty()) continue;
+  std::vector<Sample> out;
+  for (auto& [object, samples] : mined) {
     std::vector<Pose> poses;
-    for (const Sample& s : mined[o]) poses.push_back(s.X_OG);
+    for (const Sample& s : samples) poses.push_back(s.X_OG);
     const std::vector<sim::GraspRecord> records =
-        labeler.label_poses(static_cast<int>(o), poses, sim::count_outcomes(progress));
+        labeler.label_poses(object, poses, sim::count_outcomes(progress));
     for (std::size_t k = 0; k < records.size(); ++k) {
-      mined[o][k].label = records[k].result.outcome == sim::Outcome::kHeld;
-      data.train.push_back(mined[o][k]);
+      samples[k].label = records[k].result.outcome == sim::Outcome::kHeld;
+      out.push_back(samples[k]);
     }
   }
-  progress.finish();
-  return total;
+  return out;
 }
 
 }  // namespace graspflow::learn

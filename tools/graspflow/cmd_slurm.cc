@@ -210,7 +210,7 @@ void run_slurm_relabel(const SlurmLabelOptions& o) {
   label_script += "set -euo pipefail\n";
   label_script += fmt::format(
       "exec {} --task-index \"$SLURM_ARRAY_TASK_ID\" --task-count {} --threads "
-      "\"${{SLURM_CPUS_PER_TASK:-{}}}\" --quiet\n",
+      "\"${{SLURM_CPUS_PER_TASK:-{}}}\"\n",
       command, o.tasks, o.cpus_per_task);
   write_file_atomically(slurm_dir / "label.sbatch", label_script);
 
@@ -288,7 +288,7 @@ void run_slurm_label(SlurmLabelOptions o) {
   label_script += "set -euo pipefail\n";
   label_script += fmt::format(
       "exec {} label {} --config {} --shards {} --shard-index \"$SLURM_ARRAY_TASK_ID\" "
-      "--shard-count {} --threads \"${{SLURM_CPUS_PER_TASK:-{}}}\" --quiet\n",
+      "--shard-count {} --threads \"${{SLURM_CPUS_PER_TASK:-{}}}\"\n",
       quote(self.string()), objects_args, quote(config_path.string()), quote(out.string()), o.tasks,
       o.cpus_per_task);
   write_file_atomically(slurm_dir / "label.sbatch", label_script);

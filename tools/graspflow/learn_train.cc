@@ -113,20 +113,16 @@ void run_train(const std::string& model, const TrainArgs& a) {
   load.validation_per_category =
       vae ? config.vae.validation_per_category : config.stability.validation_per_category;
   load.positives_only = vae;
+  if (!vae) load.mine_with = shards_label_config(a.shards);
   load.progress = !a.quiet;
   learn::TrainingData data;
   given.naming_fields(
       [&] { data = learn::load_training_data(a.shards, load_objects(a.objects), config, load); });
-  const double load_s = seconds_since(t0);
-  t0 = std::chrono::steady_clock::now();
-  std::size_t mined = 0;
-  if (!vae) {
-    sim::Labeler labeler(data.objects, shards_label_config(a.shards));
-    given.naming_fields([&] { mined = learn::mine_samples(data, labeler, config, !a.quiet); });
-  }
-  const double mine_s = seconds_since(t0);
-  std::printf("data: %zu objects, %zu training grasps (%zu mined), %zu validation grasps\n",
-              data.objects.size(), data.train.size(), mined, data.validation.size());
+  const double mine_s = data.mining_s, load_s = seconds_since(t0) - mine_s;
+  const std::size_t mined = data.mined;
+  std::printf("data: %zu objects, %zu training grasps (%zu mined%s), %zu validation grasps\n",
+              data.objects.size(), data.train.size(), mined,
+              data.train.on_disk() ? "; on disk, streamed" : "", data.validation.size());
   t0 = std::chrono::steady_clock::now();
   const std::string prov = provenance(model.c_str(), config, data, a, mined);
   std::vector<learn::EpochLog> log;
@@ -209,12 +205,21 @@ void write_calibration(const EvaluateArgs& a, const learn::TrainConfig& config,
 void evaluate_stability(const learn::TrainingData& data, const learn::TrainConfig& config,
                         const EvaluateArgs& a) {
   const learn::StabilityModel m = learn::StabilityModel::load(a.model);
-  learn::TrainingData mined;
-  mined.objects = data.objects;
-  mined.train = data.validation;
-  const std::size_t dataset_size = mined.train.size();
-  sim::Labeler labeler(data.objects, shards_label_config(a.shards));
-  learn::mine_samples(mined, labeler, config, !a.quiet);
+  // The dataset's grasps, then those mined around them.
+  std::vector<learn::Sample> samples = data.validation;
+  const std::size_t dataset_size = samples.size();
+  {
+    sim::Labeler labeler(data.objects, shards_label_config(a.shards));
+    const auto positives = std::count_if(samples.begin(), samples.end(),
+                                         [](const learn::Sample& s) { return s.label != 0; });
+    Progress progress(
+        "mining", static_cast<std::size_t>(positives) * learn::mined_per_positive(config.stability),
+        !a.quiet);
+    for (const learn::Sample& s :
+         learn::mine_samples(data.validation, 0, data.objects, labeler, config, progress))
+      samples.push_back(s);
+    progress.finish();
+  }
 
   EvaluatedGroup dataset{"dataset", "the shards' grasps on the unseen objects", {}, {}};
   EvaluatedGroup near{"near",
@@ -229,9 +234,9 @@ void evaluate_stability(const learn::TrainingData& data, const learn::TrainConfi
   for (std::size_t o = 0; o < data.objects.size(); ++o) {
     std::vector<Pose> X;
     std::vector<std::size_t> index;
-    for (std::size_t i = 0; i < mined.train.size(); ++i)
-      if (static_cast<std::size_t>(mined.train[i].object) == o) {
-        X.push_back(mined.train[i].X_OG);
+    for (std::size_t i = 0; i < samples.size(); ++i)
+      if (static_cast<std::size_t>(samples[i].object) == o) {
+        X.push_back(samples[i].X_OG);
         index.push_back(i);
       }
     std::vector<double> logit(X.size());
@@ -239,7 +244,7 @@ void evaluate_stability(const learn::TrainingData& data, const learn::TrainConfi
     std::vector<double> object_logits;
     std::vector<std::int8_t> object_labels;
     for (std::size_t k = 0; k < X.size(); ++k) {
-      const learn::Sample& s = mined.train[index[k]];
+      const learn::Sample& s = samples[index[k]];
       // Mined grasps come after the dataset's; of them, the far ones have no auxiliary target.
       EvaluatedGroup& g = index[k] < dataset_size ? dataset : s.has_aux ? near : far;
       g.logits.push_back(logit[k]);

@@ -18,12 +18,16 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "graspflow/core/config.h"
 #include "graspflow/core/pose.h"
+#include "graspflow/core/progress.h"
 #include "graspflow/core/rng.h"
+#include "graspflow/learn/sample_store.h"
 #include "graspflow/objects/object.h"
 #include "graspflow/refine/classifier.h"
 #include "graspflow/render/observation.h"
@@ -202,19 +206,15 @@ struct TrainConfig {
   }
 };
 
-// One training example.
-struct Sample {
-  Pose X_OG;
-  std::int32_t object = 0;  // index into TrainingData::objects
-  std::int8_t label = 0;    // 1 = held in the shake test
-  bool has_aux = false;     // aux_target is defined (positives and mined perturbations)
-  refine::Tangent aux_target = refine::Tangent::Zero();  // [v in G / scale; phi]
-};
-
 struct TrainingData {
   std::vector<objects::ObjectModel> objects;
   std::vector<std::vector<std::vector<Vec3>>> clouds;  // [object][cloud] -> points, O
-  std::vector<Sample> train, validation;
+  // The training set (on disk once large: sample_store.h), then the validation set (in memory:
+  // validation_per_category objects per category, or the unseen objects).
+  SampleStore train;
+  std::vector<Sample> validation;
+  std::size_t mined = 0;           // grasps of `train` mined (and simulated) around positives
+  double mining_s = 0;             // the time their mining took (in load_training_data)
   std::string shards_description;  // folder and shard count, for the provenance
 };
 
@@ -222,20 +222,32 @@ struct LoadOptions {
   int validation_per_category = 1;  // train objects held out for validation
   bool positives_only = false;      // keep held grasps only (the VAE)
   bool unseen_only = false;         // evaluation: only the unseen objects, all in `validation`
+  // Stability training: mine around every training positive (config.stability's mining),
+  // labeled by the shake test under this config (the shards' own).
+  std::optional<sim::LabelConfig> mine_with;
+  std::size_t memory_limit = SampleStore::kDefaultMemoryLimit;  // training samples kept in memory
   bool progress = true;
 };
 
-// Reads the shards of `shards_dir` labeled on `objects` and renders the clouds of the objects
-// used. Fails on another shard schema, an object name not in `objects`, no shard, or (training)
-// a training set without both classes (positives for the VAE).
+// Reads the shards of `shards_dir` labeled on `objects`, streamed one at a time (twice: which
+// objects have data, then their samples), mines as options.mine_with asks, and renders the
+// clouds of the objects used. Memory: one shard, one object's samples and the store's share.
+// Fails on another shard schema, an object name not in `objects`, no shard, or (training) a
+// training set without both classes (positives for the VAE).
 TrainingData load_training_data(const std::filesystem::path& shards_dir,
                                 std::vector<objects::ObjectModel> objects,
                                 const TrainConfig& config, const LoadOptions& options);
 
-// Adds the mined perturbations and far-away grasps of the training positives, labeled by
-// `labeler` (built on data.objects). Returns the number of grasps simulated.
-std::size_t mine_samples(TrainingData& data, sim::Labeler& labeler, const TrainConfig& config,
-                         bool progress);
+// The grasps mined around the positives among `sources` (all of one object, `first_index` the
+// index of sources[0] in its set, which keys the random streams): config.stability's positive
+// and negative mining, then its far mining, labeled by `labeler` (built on `objects`), in that
+// order per positive. Counts each simulated grasp into `progress`.
+std::vector<Sample> mine_samples(std::span<const Sample> sources, std::uint64_t first_index,
+                                 const std::vector<objects::ObjectModel>& objects,
+                                 sim::Labeler& labeler, const TrainConfig& config,
+                                 Progress& progress);
+// The grasps mine_samples mines per positive.
+std::size_t mined_per_positive(const StabilityTrainConfig& config);
 // The far-away grasps of config.far_mining for positive `source` (unlabeled), drawn from `rng`.
 std::vector<Sample> far_samples(const Sample& source, const objects::ObjectModel& object,
                                 const FarMiningConfig& config, Rng& rng);
