@@ -212,6 +212,36 @@ TEST(Labeling, AcronymPresetFileIsThePreset) {
   EXPECT_EQ(config_to_yaml(preset), config_to_yaml(defaults));
 }
 
+// A trial stops once the object is lost (touching neither finger, its centre of mass
+// lost_distance_m from where it was gripped): the label must be the one the full trial gives. One
+// object of each category, the full trials run with a lost distance no object can reach.
+TEST(Labeler, StoppingALostObjectEarlyKeepsEveryLabel) {
+  std::vector<objects::ObjectModel> set;
+  for (const std::string& category : objects::object_categories())
+    set.push_back(objects::generate_object(category, 0, 1));
+  LabelConfig config;
+  config.seed = 9;
+  config.grasps_per_object = 60;
+  const std::vector<GraspRecord> stopping = Labeler(set, config).label_range(0, 60 * set.size());
+  config.shake.lost_distance_m = 1e9;
+  const std::vector<GraspRecord> full = Labeler(set, config).label_range(0, 60 * set.size());
+  ASSERT_EQ(stopping.size(), full.size());
+  std::int64_t stopped = 0, steps_saved = 0, steps_full = 0, dropped = 0;
+  for (std::size_t g = 0; g < full.size(); ++g) {
+    SCOPED_TRACE(fmt::format("{} grasp {}", set[g / 60].name, g % 60));
+    EXPECT_EQ(stopping[g].result.outcome, full[g].result.outcome);
+    EXPECT_LE(stopping[g].mj_steps, full[g].mj_steps);
+    stopped += stopping[g].mj_steps < full[g].mj_steps;
+    steps_saved += static_cast<std::int64_t>(full[g].mj_steps - stopping[g].mj_steps);
+    steps_full += static_cast<std::int64_t>(full[g].mj_steps);
+    dropped += full[g].result.outcome == Outcome::kDropped;
+  }
+  std::printf("%zu grasps, %lld dropped; %lld trials stopped early, %.1f %% of the steps saved\n",
+              full.size(), static_cast<long long>(dropped), static_cast<long long>(stopped),
+              100.0 * static_cast<double>(steps_saved) / static_cast<double>(steps_full));
+  EXPECT_GT(stopped, 0) << "some trial stops early, or this test checks nothing";
+}
+
 // --- Robust labels (issue 23 item 5; labeler.h RobustConfig) ---
 
 // A few built-in objects (instance 0 of four categories).
