@@ -154,6 +154,38 @@ TEST(Labeling, ShardsAndAcronymExportReadBackInH5py) {
   }
 }
 
+// The export streams one shard at a time, writing an object's file once its grasps end: an
+// object whose grasps resume after another object's is refused, naming it, with no file written.
+TEST(Labeling, AcronymExportRefusesAnObjectSplitByAnotherAndWritesNothing) {
+  const TempDir tmp;
+  const fs::path dir = tmp / "shards", objects_dir = tmp / "objects";
+  fs::create_directories(dir);
+  std::vector<objects::ObjectModel> objects = small_set();
+  objects::write_object_set(objects, objects_dir);
+  Labeler labeler(objects, small_config());
+  const std::vector<GraspRecord> records = labeler.label_range(0, labeler.total_grasps());
+  ASSERT_EQ(records.size(), 72u);  // box_a's 36, then can_a's
+  auto part = [&](std::size_t first, std::size_t last) {
+    return std::vector<GraspRecord>(records.begin() + static_cast<std::ptrdiff_t>(first),
+                                    records.begin() + static_cast<std::ptrdiff_t>(last));
+  };
+  write_shard(shard_path(dir, 0), part(0, 18), objects, {"", 11, 0, 3, 0}, 0);
+  write_shard(shard_path(dir, 1), part(36, 72), objects, {"", 11, 1, 3, 18}, 0);
+  write_shard(shard_path(dir, 2), part(18, 36), objects, {"", 11, 2, 3, 54}, 0);
+  const fs::path acronym = tmp / "acronym";
+  ASSERT_THROW_MESSAGE(export_acronym(dir, objects_dir, acronym), "shard-00002.h5",
+                       "object 'box_a' has grasps here after other objects' grasps");
+  ASSERT_TRUE(fs::is_directory(acronym));
+  EXPECT_TRUE(fs::is_empty(acronym)) << "no file, not even a temporary one";
+  // In order, the same rows export.
+  fs::remove(shard_path(dir, 1));
+  fs::remove(shard_path(dir, 2));
+  write_shard(shard_path(dir, 1), part(18, 72), objects, {"", 11, 1, 2, 18}, 0);
+  const auto summary = export_acronym(dir, objects_dir, acronym);
+  EXPECT_EQ(summary.files, 2u);
+  EXPECT_EQ(objects::read_grasp_poses(acronym / "box_a.h5").size(), 36u);
+}
+
 TEST(Labeling, BadPosesAreRefusedWithTheRow) {
   const TempDir dir;
   auto write_poses = [&](const std::string& name, const std::vector<double>& values) {

@@ -40,12 +40,12 @@ std::vector<bool> validation_objects(const std::vector<objects::ObjectModel>& ob
   return held_out;
 }
 
-void require_both_classes(const SampleStore& samples, const std::string& what,
+void require_both_classes(std::size_t rows, std::size_t positives, const std::string& what,
                           const std::filesystem::path& dir) {
-  if (samples.empty()) fail(dir.string(), "the {} set is empty", what);
-  if (samples.positives() == 0 || samples.positives() == samples.size())
+  if (rows == 0) fail(dir.string(), "the {} set is empty", what);
+  if (positives == 0 || positives == rows)
     fail(dir.string(), "the {} set has a single class ({} of {} grasps held): cannot train", what,
-         samples.positives(), samples.size());
+         positives, rows);
 }
 
 }  // namespace
@@ -103,17 +103,29 @@ TrainingData load_training_data(const std::filesystem::path& shards_dir,
   };
 
   // Pass 1: the objects with data (only they are kept, renumbered, and get clouds), and the
-  // training positives (for the mining's progress).
+  // counts that must be right before hours of mining (and give the mining's progress).
   std::vector<bool> used(objects.size(), false);
-  std::size_t training_positives = 0;
+  std::size_t training_rows = 0, training_positives = 0, validation_rows = 0;
   for (const auto& path : shards) {
     const dataset::ShardContents shard = dataset::read_shard(path);
     for (const sim::GraspRecord& r : shard.records) {
       const std::int32_t o = object_of(path, shard, r);
       if (o < 0) continue;
       used[static_cast<std::size_t>(o)] = true;
-      training_positives += !is_validation(o) && r.result.outcome == sim::Outcome::kHeld;
+      if (is_validation(o)) {
+        ++validation_rows;
+      } else {
+        ++training_rows;
+        training_positives += r.result.outcome == sim::Outcome::kHeld;
+      }
     }
+  }
+  if (options.unseen_only) {
+    if (validation_rows == 0) fail(shards_dir.string(), "no grasp on an unseen object");
+  } else if (options.positives_only) {
+    if (training_rows == 0) fail(shards_dir.string(), "no held grasp on a training object");
+  } else {
+    require_both_classes(training_rows, training_positives, "training", shards_dir);
   }
   TrainingData data;
   data.train = SampleStore(config.seed, options.memory_limit);
@@ -169,14 +181,6 @@ TrainingData load_training_data(const std::filesystem::path& shards_dir,
   progress.finish();
   data.mined = mined.size();
   data.train.add_all(mined);
-
-  if (options.unseen_only) {
-    if (data.validation.empty()) fail(shards_dir.string(), "no grasp on an unseen object");
-  } else if (options.positives_only) {
-    if (data.train.empty()) fail(shards_dir.string(), "no held grasp on a training object");
-  } else {
-    require_both_classes(data.train, "training", shards_dir);
-  }
 
   Progress clouds("clouds", data.objects.size(), options.progress);
   for (const objects::ObjectModel& object : data.objects) {

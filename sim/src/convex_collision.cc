@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -111,10 +112,29 @@ struct MeshGeometry {
 struct Registry {
   std::shared_mutex mutex;
   std::unordered_map<const mjModel*, std::vector<MeshGeometry>> models;
+  std::atomic<std::uint64_t> generation{0};  // changes at every (un)registration
 };
 Registry& registry() {
   static Registry instance;
   return instance;
+}
+
+// The registered meshes of `m` (nullptr: none). Each thread keeps its last answer while no
+// model is (un)registered: the shared lock cost 2 % of a labeling run (rwlock traffic on every
+// box-mesh pair of every step), and a worker steps one model for thousands of steps.
+const std::vector<MeshGeometry>* registered_meshes(const mjModel* m) {
+  thread_local const mjModel* cached_model = nullptr;
+  thread_local const std::vector<MeshGeometry>* cached_meshes = nullptr;
+  thread_local std::uint64_t cached_generation = ~std::uint64_t{0};
+  Registry& r = registry();
+  const std::uint64_t generation = r.generation.load(std::memory_order_acquire);
+  if (m == cached_model && generation == cached_generation) return cached_meshes;
+  std::shared_lock lock(r.mutex);
+  const auto it = r.models.find(m);
+  cached_model = m;
+  cached_meshes = it != r.models.end() ? &it->second : nullptr;
+  cached_generation = r.generation.load(std::memory_order_relaxed);  // stable under the lock
+  return cached_meshes;
 }
 
 // A convex mesh geom (MuJoCo collides a mesh as the convex hull of its vertices; our objects'
@@ -371,13 +391,9 @@ int collide_box_mesh(const mjModel* m, const mjData* d, mjContact* contact, int 
                 Vec3(m->geom_size[3 * g1], m->geom_size[3 * g1 + 1], m->geom_size[3 * g1 + 2])};
   const int mesh_id = m->geom_dataid[g2];
   std::optional<MeshGeometry> unregistered;
-  const MeshGeometry* geometry = nullptr;
-  {
-    std::shared_lock lock(registry().mutex);
-    const auto it = registry().models.find(m);
-    if (it != registry().models.end()) geometry = &it->second[mesh_id];
-  }
-  if (!geometry) geometry = &unregistered.emplace(m, mesh_id);
+  const std::vector<MeshGeometry>* registered = registered_meshes(m);
+  const MeshGeometry* geometry = registered ? &(*registered)[static_cast<std::size_t>(mesh_id)]
+                                            : &unregistered.emplace(m, mesh_id);
   const Mesh mesh{m, mesh_id, Placed(d, g2), *geometry};
   const auto found = least_overlap(box, mesh, margin);
   if (!found) return 0;
@@ -428,11 +444,13 @@ void register_model_meshes(const mjModel* m) {
   for (int id = 0; id < m->nmesh; ++id) meshes.emplace_back(m, id);
   std::unique_lock lock(registry().mutex);
   registry().models[m] = std::move(meshes);
+  registry().generation.fetch_add(1, std::memory_order_release);
 }
 
 void unregister_model_meshes(const mjModel* m) {
   std::unique_lock lock(registry().mutex);
   registry().models.erase(m);
+  registry().generation.fetch_add(1, std::memory_order_release);
 }
 
 void install_box_mesh_collision() {

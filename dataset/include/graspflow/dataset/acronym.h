@@ -24,10 +24,11 @@ struct AcronymExportSummary {
   std::size_t files = 0, grasps = 0;
 };
 
-// Reads every shard of `shards_dir` (all of one label protocol) and writes
-// <out_dir>/<object name>.h5 for each object with grasps. `objects_dir` is the object set the
-// shards were labeled on (for mesh files and mass properties); objects are matched by name and
-// geometry hash.
+// Reads every shard of `shards_dir` (all of one label protocol), one at a time, and writes
+// <out_dir>/<object name>.h5 for each object with grasps; each object's grasps must be
+// together in shard order (as graspflow label writes them). The files appear together at the
+// end (none on failure). `objects_dir` is the object set the shards were labeled on (for mesh
+// files and mass properties); objects are matched by name.
 AcronymExportSummary export_acronym(const std::filesystem::path& shards_dir,
                                     const std::filesystem::path& objects_dir,
                                     const std::filesystem::path& out_dir);
