@@ -4,9 +4,9 @@
 // Up to `memory_limit` samples a store is a vector, and an epoch's order is a permutation of it.
 // Past the limit every sample goes to one of kBuckets files, the bucket drawn at random (seeded),
 // and an epoch reads the buckets in a random order, each shuffled in memory as it is read: a
-// two-pass external shuffle, with one bucket in memory at a time (about size / 128 samples of
-// 152 bytes; 2 MB per million samples). The files live in a fresh folder under TMPDIR (or the
-// system's temporary folder), removed with the store.
+// two-pass external shuffle, with one bucket in memory at a time (size / 128 samples, read from
+// 152-byte records: about 1.5 MB per million samples). The files live in a fresh folder under
+// TMPDIR (or the system's temporary folder), removed with the store.
 #pragma once
 
 #include <cstdint>
